@@ -16,7 +16,7 @@ import copy
 import functools
 import tomllib
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, ClassVar, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, TypeAdapter, ValidationError
 from pydantic import create_model, model_validator
@@ -67,7 +67,21 @@ class AdaptiveTimeStep(_Strict):
     viscous: float = Field(0.0139, gt=0, le=1, description="viscous coefficient C_nu [-]")
     force: float = Field(0.125, gt=0, le=1, description="force coefficient C_f [-]")
     diffusion: float = Field(0.03, gt=0, le=1, description="diffusion coefficient C_D [-]")
+    criteria: dict[str, Annotated[float, Field(gt=0, le=10)]] = Field(
+        default_factory=dict, description="coefficients of further criteria by name (those "
+        "that other equations declare in their dt_criteria), overriding their defaults [-]")
     dt_max: float = Field(1.0, gt=0, description="upper bound on dt [s]")
+
+    #: the named criteria whose coefficients are fields of this model
+    FIELD_OF_CRITERION: ClassVar[dict[str, str]] = {
+        "acoustic": "cfl", "viscous": "viscous", "force": "force", "diffusion": "diffusion"}
+
+    def coefficient(self, criterion: str, default: float) -> float:
+        """The configured coefficient of a named criterion (else ``default``)."""
+        if criterion in self.criteria:
+            return self.criteria[criterion]
+        name = self.FIELD_OF_CRITERION.get(criterion)
+        return float(getattr(self, name)) if name else default
 
 
 TimeStep = Annotated[Union[FixedTimeStep, AdaptiveTimeStep], Field(discriminator="kind")]

@@ -30,7 +30,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from .particles import ParticleSet
     from .solver.state import SolverState
 
-__all__ = ["Kernel", "NeighbourSearch", "Equation", "Boundary", "Integrator", "Scene"]
+__all__ = ["Kernel", "NeighbourSearch", "Equation", "EquationOfState", "Boundary", "Integrator",
+           "Scene"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -233,6 +234,9 @@ class Equation(PluginSpec, abc.ABC):
     reads: ClassVar[tuple[str, ...]] = ()
     writes: ClassVar[tuple[str, ...]] = ()
     stage: ClassVar[int] = 2
+    #: the time-step criteria :meth:`dt_limits` reports, with their default coefficients
+    #: (overridden by the adaptive policy's config; read them with ``state.dt_coefficient``)
+    dt_criteria: ClassVar[dict[str, float]] = {}
 
     def setup(self, state: "SolverState") -> None:
         """Bind constants and compile; called once before the first step."""
@@ -244,6 +248,55 @@ class Equation(PluginSpec, abc.ABC):
     def dt_limits(self, state: "SolverState") -> dict[str, float]:
         """Named upper bounds on the time step that this term imposes (empty if none)."""
         return {}
+
+
+# --------------------------------------------------------------------------------------------
+class EquationOfState(Equation):
+    r"""A barotropic closure :math:`p = p(\rho)` of weakly compressible SPH (stage 1: after the
+    density, before the rates), with its inverse and its sound speed.
+
+    Contract
+    --------
+    Must provide
+        :meth:`pressure`, :meth:`density` (its inverse) and :meth:`sound_speed`, vectorised over
+        numpy arrays and taking the reference density :math:`\rho_0` and the (artificial)
+        sound speed :math:`c_0` at :math:`\rho_0` explicitly, so that a scene can build its
+        initial state and a boundary its wall density without a solver state.
+        :meth:`density_function`: a numba ``@njit`` scalar ``rho(p, rho0, c0, k)`` with one
+        extra constant ``k`` (for pair loops that need the inverse, such as the hydrostatic
+        correction of delta-SPH), and the value of ``k``.
+    May provide
+        a faster :meth:`evaluate` (the default applies :meth:`pressure` to the free particles).
+    Must
+        satisfy :math:`p(\rho_0) = 0` and :math:`\rho(p(\rho)) = \rho`, with
+        :math:`dp/d\rho = c_0^2` at :math:`\rho_0` (the conformance tests check these).
+    """
+
+    reads: ClassVar[tuple[str, ...]] = ("rho",)
+    writes: ClassVar[tuple[str, ...]] = ("p",)
+    stage: ClassVar[int] = 1
+
+    @abc.abstractmethod
+    def pressure(self, rho: Any, rho0: float, c0: float) -> np.ndarray:
+        """:math:`p(\rho)`."""
+
+    @abc.abstractmethod
+    def density(self, p: Any, rho0: float, c0: float) -> np.ndarray:
+        """:math:`\rho(p)`, the inverse of :meth:`pressure`."""
+
+    @abc.abstractmethod
+    def sound_speed(self, rho: Any, rho0: float, c0: float) -> np.ndarray:
+        r""":math:`c(\rho) = \sqrt{dp/d\rho}`."""
+
+    @abc.abstractmethod
+    def density_function(self) -> tuple[Callable[..., float], float]:
+        """``(rho_of_p, k)``: an njit scalar function ``rho_of_p(p, rho0, c0, k)`` and its
+        constant ``k``."""
+
+    def evaluate(self, state: "SolverState") -> None:
+        p, f = state.particles, state.free
+        rho0, c0 = float(state.constant("rho0")), float(state.constant("c0"))
+        p["p"][f] = self.pressure(p["rho"][f], rho0, c0)
 
 
 # --------------------------------------------------------------------------------------------
@@ -269,6 +322,13 @@ class Boundary(PluginSpec, abc.ABC):
 
     def setup(self, state: "SolverState") -> None:
         """Bind constants and compile; called once before the first step."""
+
+    #: as :attr:`Equation.dt_criteria`
+    dt_criteria: ClassVar[dict[str, float]] = {}
+
+    def dt_limits(self, state: "SolverState") -> dict[str, float]:
+        """Named upper bounds on the time step that this boundary imposes (empty if none)."""
+        return {}
 
     def fixed_groups(self) -> tuple[str, ...]:
         """Groups whose state variables are held fixed by this boundary."""

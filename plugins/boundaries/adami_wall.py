@@ -82,6 +82,7 @@ class AdamiWall(Boundary):
                    self._gravity, vwall, self.no_slip, p["vw"])
         if not self.negative_pressure:
             np.maximum(p["p"][s], 0.0, out=p["p"][s])
-        rho_w = state.eos.inverse(state, p["p"][s])
+        rho_w = state.eos.density(p["p"][s], float(state.constant("rho0")),
+                                  float(state.constant("c0")))
         p["rho"][s] = rho_w
         p["m"][s] = rho_w * self._volume

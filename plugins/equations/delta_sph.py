@@ -43,7 +43,9 @@ class DeltaSPH(Equation):
         g = gravity_vector(state)
         b_eos, gamma = 0.0, 1.0
         if self.hydrostatic_correction and state.eos is not None and g.any():
-            b_eos, gamma = state.eos.B(state), float(state.eos.gamma)
+            rho0_, c0_ = float(state.constant("rho0")), float(state.constant("c0"))
+            gamma = float(getattr(state.eos, "gamma", 1.0))
+            b_eos = rho0_ * c0_ * c0_ / gamma
         return 2.0 * self.delta * state.ck.h * c0, rho0, g, b_eos, gamma
 
     def evaluate(self, state):

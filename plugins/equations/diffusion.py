@@ -22,6 +22,7 @@ class Diffusion(Equation):
     kind: Literal["diffusion"] = "diffusion"
     reads: ClassVar[tuple[str, ...]] = ("x", "m", "rho", "T")
     writes: ClassVar[tuple[str, ...]] = ("dT",)
+    dt_criteria: ClassVar[dict[str, float]] = {"diffusion": 0.03}
 
     def evaluate(self, state):
         from ._loops import diffusion_brookshaw
@@ -46,7 +47,5 @@ class Diffusion(Equation):
         return sp.csr_matrix((vals, (rows, cols)), shape=(n, n)), np.zeros(n)
 
     def dt_limits(self, state):
-        c = state.dt_coefficients.get("diffusion")
-        if c is None:
-            return {}
+        c = state.dt_coefficient("diffusion")
         return {"diffusion": c * state.radius**2 / float(state.constant("D"))}

@@ -7,71 +7,86 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import Field
 
-from sphframe.interfaces import Equation
+from sphframe.interfaces import EquationOfState
 
 
-class _EOS(Equation):
-    reads: ClassVar[tuple[str, ...]] = ("rho",)
-    writes: ClassVar[tuple[str, ...]] = ("p",)
-    stage: ClassVar[int] = 1
-    is_equation_of_state: ClassVar[bool] = True
+def acoustic_limit(state) -> dict[str, float]:
+    r"""Acoustic CFL limit :math:`C_a R / (c_0 + |v|_{max})` (R the support radius), the
+    criterion ``acoustic`` (coefficient: the adaptive policy's ``cfl``)."""
+    c = state.dt_coefficient("acoustic")
+    vmax = 0.0
+    if "v" in state.particles:
+        from ._loops import max_norm
 
-    def dt_limits(self, state):
-        """Acoustic CFL :math:`C_a R / (c_0 + |v|_{max})` (R the support radius)."""
-        c = state.dt_coefficients.get("cfl")
-        if c is None:
-            return {}
-        vmax = 0.0
-        if "v" in state.particles:
-            from ._loops import max_norm
-
-            vmax = float(max_norm(state.particles["v"], state.free.start, state.free.stop))
-        return {"acoustic": c * state.radius / (float(state.constant("c0")) + vmax)}
+        vmax = float(max_norm(state.particles["v"], state.free.start, state.free.stop))
+    return {"acoustic": c * state.radius / (float(state.constant("c0")) + vmax)}
 
 
-class Tait(_EOS):
+class Tait(EquationOfState):
     r"""Tait's equation of state (Batchelor 1967; Monaghan 1994, J. Comput. Phys. 110, 399):
 
     .. math:: p = B\left[\left(\frac{\rho}{\rho_0}\right)^\gamma - 1\right],\qquad
-              B = \frac{\rho_0 c_0^2}{\gamma}
+              B = \frac{\rho_0 c_0^2}{\gamma},\qquad
+              \rho(p) = \rho_0\left(1 + \frac{p}{B}\right)^{1/\gamma}
 
     with the scene's ``rho0`` and ``c0`` (artificial sound speed, typically 10 |v|_max).
     """
 
     kind: Literal["tait"] = "tait"
+    dt_criteria: ClassVar[dict[str, float]] = {"acoustic": 0.125}
     gamma: float = Field(7.0, gt=1, le=20, description="polytropic exponent gamma [-]")
 
-    def B(self, state) -> float:
-        return float(state.constant("rho0")) * float(state.constant("c0")) ** 2 / self.gamma
+    def stiffness(self, rho0: float, c0: float) -> float:
+        """:math:`B = \\rho_0 c_0^2/\\gamma`."""
+        return rho0 * c0 * c0 / self.gamma
+
+    def pressure(self, rho, rho0, c0):
+        return self.stiffness(rho0, c0) * ((np.asarray(rho, float) / rho0) ** self.gamma - 1.0)
+
+    def density(self, p, rho0, c0):
+        # below p = -B the inverse does not exist (tension beyond the EOS): clamp near 0
+        u = np.maximum(np.asarray(p, float) / self.stiffness(rho0, c0) + 1.0, 1e-6)
+        return rho0 * u ** (1.0 / self.gamma)
+
+    def sound_speed(self, rho, rho0, c0):
+        return c0 * (np.asarray(rho, float) / rho0) ** (0.5 * (self.gamma - 1.0))
+
+    def density_function(self):
+        from ._eos_kernels import tait_density
+
+        return tait_density, float(self.gamma)
 
     def evaluate(self, state):
         from ._loops import tait
 
         f = state.free
-        tait(state.particles["rho"], f.start, f.stop, float(state.constant("rho0")),
-             self.B(state), self.gamma, state.particles["p"])
+        rho0, c0 = float(state.constant("rho0")), float(state.constant("c0"))
+        tait(state.particles["rho"], f.start, f.stop, rho0, self.stiffness(rho0, c0),
+             self.gamma, state.particles["p"])
 
-    def inverse(self, state, p: np.ndarray) -> np.ndarray:
-        """Density for a pressure: :math:`\\rho_0 (p/B + 1)^{1/\\gamma}`."""
-        rho0 = float(state.constant("rho0"))
-        return rho0 * np.maximum(p / self.B(state) + 1.0, 1e-6) ** (1.0 / self.gamma)
+    def dt_limits(self, state):
+        return acoustic_limit(state)
 
 
-class LinearEOS(_EOS):
+class LinearEOS(EquationOfState):
     r"""Linear equation of state :math:`p = c_0^2 (\rho - \rho_0)` (Morris et al. 1997)."""
 
     kind: Literal["linear_eos"] = "linear_eos"
-    #: a linear EOS is Tait's with gamma = 1 and B = rho0 c0^2 (used by delta-SPH's correction)
-    gamma: ClassVar[float] = 1.0
+    dt_criteria: ClassVar[dict[str, float]] = {"acoustic": 0.125}
 
-    def B(self, state) -> float:
-        return float(state.constant("rho0")) * float(state.constant("c0")) ** 2
+    def pressure(self, rho, rho0, c0):
+        return c0 * c0 * (np.asarray(rho, float) - rho0)
 
-    def evaluate(self, state):
-        p, f = state.particles, state.free
-        c0 = float(state.constant("c0"))
-        p["p"][f] = c0 * c0 * (p["rho"][f] - float(state.constant("rho0")))
+    def density(self, p, rho0, c0):
+        return rho0 + np.asarray(p, float) / (c0 * c0)
 
-    def inverse(self, state, p: np.ndarray) -> np.ndarray:
-        c0 = float(state.constant("c0"))
-        return float(state.constant("rho0")) + p / (c0 * c0)
+    def sound_speed(self, rho, rho0, c0):
+        return np.full(np.shape(rho), float(c0))
+
+    def density_function(self):
+        from ._eos_kernels import linear_density
+
+        return linear_density, 0.0
+
+    def dt_limits(self, state):
+        return acoustic_limit(state)

@@ -50,6 +50,9 @@ class Momentum(Equation):
     kind: Literal["momentum"] = "momentum"
     reads: ClassVar[tuple[str, ...]] = ("x", "v", "m", "rho", "p")
     writes: ClassVar[tuple[str, ...]] = ("dv",)
+    # Morris et al. (1997): dt <= 0.125 h^2 / nu for the quintic spline, whose support is 3h;
+    # written for R = 3h that is 0.125 / 9 = 0.0139, safe for every first-party kernel
+    dt_criteria: ClassVar[dict[str, float]] = {"viscous": 0.0139, "force": 0.125}
 
     viscosity: bool = Field(True, description="include the Morris laminar viscosity term")
     gravity: bool = Field(True, description="include the scene's gravity / body force")
@@ -105,16 +108,14 @@ class Momentum(Equation):
 
     def dt_limits(self, state):
         out = {}
-        c = state.dt_coefficients
         nu = self.nu(state)
-        if nu > 0 and "viscous" in c:
-            out["viscous"] = c["viscous"] * state.radius**2 / nu
-        if "force" in c:
-            from ._loops import max_norm
+        if nu > 0:
+            out["viscous"] = state.dt_coefficient("viscous") * state.radius**2 / nu
+        from ._loops import max_norm
 
-            amax = float(max_norm(state.particles["dv"], state.free.start, state.free.stop))
-            if amax > 0:
-                out["force"] = c["force"] * np.sqrt(state.radius / amax)
+        amax = float(max_norm(state.particles["dv"], state.free.start, state.free.stop))
+        if amax > 0:
+            out["force"] = state.dt_coefficient("force") * np.sqrt(state.radius / amax)
         return out
 
 

@@ -24,7 +24,8 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from ..config import AdaptiveTimeStep, FixedTimeStep, load_config
-from ..interfaces import Boundary, Equation, Integrator, Kernel, NeighbourSearch, Scene
+from ..interfaces import (Boundary, Equation, EquationOfState, Integrator, Kernel,
+                          NeighbourSearch, Scene)
 from .observers import Observer, StabilityGuard
 from .state import RATE_OF, SolverState
 from .timestep import TimeStepPolicy
@@ -88,8 +89,8 @@ class Simulation:
         self.equations = sorted(equations, key=lambda e: e.stage)  # stable: keeps config order
         self.boundaries = list(boundaries)
         self.integrator = integrator
-        self.time_step = TimeStepPolicy(time_step or FixedTimeStep(), self.equations,
-                                        integrator.implicit)
+        self.time_step = TimeStepPolicy(time_step or FixedTimeStep(),
+                                        [*self.equations, *self.boundaries], integrator.implicit)
         self.observers: list[Observer] = [StabilityGuard(), *observers]
         self.config = config
         self.t_end = scene.t_end
@@ -167,7 +168,7 @@ class Simulation:
         st.compute_rates = self.compute_rates
         st.moves = moves
         for comp in self.components:
-            if getattr(comp, "is_equation_of_state", False):
+            if isinstance(comp, EquationOfState):
                 st.eos = comp
         self._build_neighbours()
         for comp in self.components:

@@ -74,6 +74,16 @@ class SolverState:
     def __getitem__(self, name: str) -> np.ndarray:
         return self.particles[name]
 
+    def dt_coefficient(self, criterion: str) -> float:
+        """The coefficient of the named time-step criterion (``acoustic``, ``viscous``, ...),
+        from the adaptive policy, or the default for a fixed step (so that limits can still be
+        computed and checked)."""
+        try:
+            return self.dt_coefficients[criterion]
+        except KeyError:
+            raise KeyError(f"no coefficient for the time-step criterion {criterion!r}: declare "
+                           "it in the equation's dt_criteria") from None
+
     def constant(self, name: str) -> Any:
         try:
             return self.constants[name]

@@ -1,23 +1,27 @@
 """Time-step policy: fixed, or adaptive as the minimum of the composed stability limits.
 
-Each equation reports its own limits (``Equation.dt_limits``) written in terms of the kernel's
-support radius R = kappa h, so the Lucy kernel (support h) and the cubic spline (support 2h) are
-treated alike; the policy takes the smallest, caps it by ``dt_max`` and by the time left, and
-records which limit was active.
+Each equation names its own criteria and their default coefficients
+(``Equation.dt_criteria``) and reports their limits (``Equation.dt_limits``), written in terms
+of the kernel's support radius R = kappa h, so the Lucy kernel (support h) and the cubic spline
+(support 2h) are treated alike. The policy takes the smallest, caps it by ``dt_max`` and by the
+time left, and records which limit was active. There is no closed list of criteria: the
+adaptive config's ``cfl``, ``viscous``, ``force`` and ``diffusion`` set the first-party
+criteria's coefficients, and ``criteria = {name = value}`` any other.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Iterable
 
+from ..config import AdaptiveTimeStep
 from .state import SolverState
 
 
 class TimeStepPolicy:
-    def __init__(self, config: Any, equations: list, implicit: bool):
+    def __init__(self, config: Any, components: Iterable[Any], implicit: bool):
         self.config = config
-        self.equations = equations
+        self.components = list(components)
         self.implicit = implicit
 
     @property
@@ -25,16 +29,28 @@ class TimeStepPolicy:
         return self.config.kind == "adaptive"
 
     def coefficients(self) -> dict[str, float]:
-        c = self.config
+        """Coefficient of every criterion the composed components declare: the configured one
+        for an adaptive policy, else the adaptive policy's default (so that the limits of a
+        fixed-step run can be computed and checked against)."""
+        source = self.config if self.adaptive else AdaptiveTimeStep()
+        out: dict[str, float] = {}
+        for comp in self.components:
+            for name, default in getattr(comp, "dt_criteria", {}).items():
+                out[name] = source.coefficient(name, float(default))
+        return out
+
+    def unknown_criteria(self) -> list[str]:
+        """Criteria configured by name that no composed component declares."""
         if not self.adaptive:
-            return {}
-        return {"cfl": c.cfl, "viscous": c.viscous, "force": c.force, "diffusion": c.diffusion}
+            return []
+        declared = {n for c in self.components for n in getattr(c, "dt_criteria", {})}
+        return sorted(set(self.config.criteria) - declared)
 
     def limits(self, state: SolverState) -> dict[str, float]:
-        """Every active limit by name (adaptive policy only)."""
+        """Every stability limit by name, whatever the policy."""
         out: dict[str, float] = {}
-        for eq in self.equations:
-            for name, value in eq.dt_limits(state).items():
+        for comp in self.components:
+            for name, value in comp.dt_limits(state).items():
                 if math.isfinite(value) and value > 0:
                     out[name] = min(value, out.get(name, math.inf))
         return out
