@@ -17,21 +17,26 @@ Rules common to all plugins
 from __future__ import annotations
 
 import abc
-from typing import TYPE_CHECKING, Any, Callable, ClassVar
+import enum
+from typing import TYPE_CHECKING, Any, Callable, ClassVar, Sequence
 
 import numpy as np
 from pydantic import Field
 
+from .fields import FieldSpec
 from .plugin import PluginSpec
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .fusion import PairTerm
     from .kernel_eval import CompiledKernel
     from .neighbours import NeighbourList
     from .particles import ParticleSet
     from .solver.state import SolverState
 
 __all__ = ["Kernel", "NeighbourSearch", "Equation", "EquationOfState", "Boundary", "Integrator",
-           "Scene"]
+           "Scene", "Stage"]
+
+_PRESSURE = FieldSpec("p", unit="Pa", description="pressure")
 
 
 # --------------------------------------------------------------------------------------------
@@ -206,48 +211,87 @@ class NeighbourSearch(PluginSpec, abc.ABC):
 
 
 # --------------------------------------------------------------------------------------------
-class Equation(PluginSpec, abc.ABC):
-    """One term of the discretised equations: writes fields or rates from neighbour sums.
+class Stage(enum.IntEnum):
+    """When a component runs within one rate evaluation (a stable order: within a stage the
+    configured order is kept)."""
 
-    Contract
-    --------
-    Must provide
-        * ``reads`` / ``writes`` (class variables): names of particle fields used and produced.
-          Rates are named ``"d" + field`` (``dv``, ``drho``, ``dT``) and are *accumulated into*
-          (zeroed by the solver before each evaluation). The solver allocates only the fields that
-          the composed equations, boundaries and scene name, and rejects a composition in which a
-          field is read that nothing provides.
-        * :meth:`evaluate`, doing the work in compiled loops (no Python call per particle pair).
-    May provide
-        :meth:`setup` (called once, to bind constants and compile), and :meth:`dt_limits`
-        (stability limits on the time step, by name).
-    May assume
-        the neighbour list holds all pairs within the kernel support; state fields are up to date.
-    Must not
-        write a field it does not declare; keep per-run state in pydantic fields.
+    DENSITY = 0  #: fields from positions alone (summation density)
+    STATE = 1  #: closures of the state (equations of state)
+    BOUNDARY = 2  #: boundary values from the fluid (wall pressure, Dirichlet values)
+    RATES = 3  #: the rates of the integrated fields
 
-    ``stage`` orders evaluation: 0 density fields (summation density), 1 equation of state,
-    2 rates. Within a stage the configured order is kept.
-    """
 
-    group: ClassVar[str] = "equations"
+class _Component(PluginSpec, abc.ABC):
+    """What equations and boundaries share: declared fields, pair terms, time-step limits."""
+
     reads: ClassVar[tuple[str, ...]] = ()
     writes: ClassVar[tuple[str, ...]] = ()
-    stage: ClassVar[int] = 2
+    #: fields this component introduces (:class:`~sphframe.fields.FieldSpec`): allocated by the
+    #: solver, and integrated when they name a rate some component writes
+    fields: ClassVar[tuple["FieldSpec", ...]] = ()
+    #: fields read when present, each with the field read in its place when absent
+    #: (``{"vw": "v"}``: the wall velocity if a wall boundary provides one, else the velocity)
+    optional_reads: ClassVar[dict[str, str]] = {}
+    stage: ClassVar[int] = Stage.RATES
     #: the time-step criteria :meth:`dt_limits` reports, with their default coefficients
     #: (overridden by the adaptive policy's config; read them with ``state.dt_coefficient``)
     dt_criteria: ClassVar[dict[str, float]] = {}
 
     def setup(self, state: "SolverState") -> None:
-        """Bind constants and compile; called once before the first step."""
+        """Bind constants, allocate private data; called once before the first step."""
 
-    @abc.abstractmethod
-    def evaluate(self, state: "SolverState") -> None:
-        """Compute ``writes`` (accumulate into rates) for the current state."""
+    def pair_terms(self, state: "SolverState") -> "Sequence[PairTerm]":
+        """The pair terms (:class:`~sphframe.fusion.PairTerm`) of this component, fused by the
+        framework with the other components' terms into generated loops. Called once, after
+        :meth:`setup`."""
+        return ()
+
+    def own_evaluation(self) -> "Callable[[SolverState], None] | None":
+        """The component's own work per rate evaluation besides its pair terms (its overridden
+        ``evaluate``/``apply``), or None."""
+        return None
 
     def dt_limits(self, state: "SolverState") -> dict[str, float]:
-        """Named upper bounds on the time step that this term imposes (empty if none)."""
+        """Named upper bounds on the time step that this component imposes (empty if none);
+        the names are those of :attr:`dt_criteria`."""
         return {}
+
+
+class Equation(_Component):
+    """One term of the discretised equations: writes fields or rates from neighbour sums.
+
+    Contract
+    --------
+    Must provide
+        * ``reads`` / ``writes`` (class variables): names of the particle fields used and
+          produced. Rates are accumulated into (the solver zeroes them before each evaluation).
+        * ``fields``: a :class:`~sphframe.fields.FieldSpec` for each field it introduces
+          (components, unit, initial value and, for an evolved field, its rate), unless the
+          scene or another component provides it. The solver allocates what is declared and
+          integrates every declared field whose rate is written; it refuses a composition in
+          which a field is read that nothing provides, or declared twice incompatibly.
+        * its work, as :meth:`pair_terms` (sums over neighbours, fused by the framework into
+          one generated loop with the other components' terms) and/or :meth:`evaluate` (a
+          compiled loop of its own, such as an equation of state; no Python call per particle).
+    May provide
+        :meth:`setup`; :meth:`dt_limits` with :attr:`dt_criteria`; ``stage`` (a :class:`Stage`,
+        default ``RATES``); ``optional_reads``.
+    May assume
+        the neighbour list holds all pairs within the kernel support; state fields are up to
+        date; its pair terms see the fields it declares.
+    Must not
+        write a field it does not declare (its pair terms cannot: they only see read-only
+        arrays); refer to another equation by kind or class; keep per-run state in pydantic
+        fields.
+    """
+
+    group: ClassVar[str] = "equations"
+
+    def evaluate(self, state: "SolverState") -> None:
+        """Work of the equation's own (not fused), after its pair terms. Default: nothing."""
+
+    def own_evaluation(self):
+        return self.evaluate if type(self).evaluate is not Equation.evaluate else None
 
 
 # --------------------------------------------------------------------------------------------
@@ -274,7 +318,8 @@ class EquationOfState(Equation):
 
     reads: ClassVar[tuple[str, ...]] = ("rho",)
     writes: ClassVar[tuple[str, ...]] = ("p",)
-    stage: ClassVar[int] = 1
+    fields: ClassVar[tuple["FieldSpec", ...]] = (_PRESSURE,)
+    stage: ClassVar[int] = Stage.STATE
 
     @abc.abstractmethod
     def pressure(self, rho: Any, rho0: float, c0: float) -> np.ndarray:
@@ -300,38 +345,37 @@ class EquationOfState(Equation):
 
 
 # --------------------------------------------------------------------------------------------
-class Boundary(PluginSpec, abc.ABC):
+class Boundary(_Component):
     """A boundary condition: sets the fields of boundary particles or constrains the motion.
 
     Contract
     --------
     Must provide
-        * ``reads`` / ``writes`` like :class:`Equation`;
-        * :meth:`apply`, called before the equations at every rate evaluation (e.g. extrapolate
-          the wall pressure from the fluid, impose a Dirichlet value).
+        * ``reads`` / ``writes`` / ``fields`` like :class:`Equation`;
+        * its work as :meth:`pair_terms` (e.g. extrapolating the wall pressure from the fluid
+          over the rows of the wall group) and/or :meth:`apply` (e.g. imposing a Dirichlet
+          value), run at stage ``BOUNDARY`` of every rate evaluation: after the density and the
+          equation of state, before the rates.
     May provide
-        :meth:`setup`; ``fixed_groups`` — particle groups whose state the integrator must leave
-        unchanged (walls, Dirichlet particles); ``periodic_axes`` — directions made periodic.
+        :meth:`setup`; :meth:`fixed_groups` — particle groups whose state this boundary imposes
+        (the solver refuses a composition in which one of them is the group the scene
+        integrates); :meth:`periodic_axes` — directions made periodic;
+        :meth:`before_neighbours`.
     Must not
         move fluid particles (the integrator does).
     """
 
     group: ClassVar[str] = "boundaries"
-    reads: ClassVar[tuple[str, ...]] = ()
-    writes: ClassVar[tuple[str, ...]] = ()
+    stage: ClassVar[int] = Stage.BOUNDARY
 
-    def setup(self, state: "SolverState") -> None:
-        """Bind constants and compile; called once before the first step."""
+    def apply(self, state: "SolverState") -> None:
+        """The boundary's own work per rate evaluation, after its pair terms. Default: none."""
 
-    #: as :attr:`Equation.dt_criteria`
-    dt_criteria: ClassVar[dict[str, float]] = {}
-
-    def dt_limits(self, state: "SolverState") -> dict[str, float]:
-        """Named upper bounds on the time step that this boundary imposes (empty if none)."""
-        return {}
+    def own_evaluation(self):
+        return self.apply if type(self).apply is not Boundary.apply else None
 
     def fixed_groups(self) -> tuple[str, ...]:
-        """Groups whose state variables are held fixed by this boundary."""
+        """Groups whose state this boundary imposes (walls, Dirichlet particles)."""
         return ()
 
     def periodic_axes(self) -> tuple[int, ...]:
@@ -342,9 +386,6 @@ class Boundary(PluginSpec, abc.ABC):
         """Called before the neighbour list is checked, for moving particles (e.g. wrap
         positions back into a periodic box)."""
 
-    @abc.abstractmethod
-    def apply(self, state: "SolverState") -> None:
-        """Impose the condition on the current state."""
 
 
 # --------------------------------------------------------------------------------------------

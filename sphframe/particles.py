@@ -1,21 +1,21 @@
 """ParticleSet: structure-of-arrays particle storage with named, contiguous groups.
 
 Only the fields that the composed equations, boundaries and scene need are allocated (the
-diffusion scene has no velocity). Groups (``fluid``, ``wall``, ``dirichlet`` ...) are contiguous
-index ranges, so a loop over one group is a loop over a slice.
+diffusion scene has no velocity): the components declare their fields
+(:class:`~sphframe.fields.FieldSpec`) and the solver allocates them with :meth:`allocate`.
+Groups (``fluid``, ``wall``, ``dirichlet`` ...) are contiguous index ranges, so a loop over one
+group is a loop over a slice.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-#: field name -> components per particle (None: one per spatial dimension)
-KNOWN_FIELDS: dict[str, int | None] = {
-    "x": None, "v": None, "dv": None, "m": 1, "rho": 1, "drho": 1, "p": 1, "T": 1, "dT": 1,
-    "V": 1,
-}
+if TYPE_CHECKING:  # pragma: no cover
+    from .fields import FieldSpec
 
 
 @dataclass
@@ -40,13 +40,17 @@ class ParticleSet:
     def __contains__(self, name: str) -> bool:
         return name in self.fields
 
-    def ensure(self, name: str, fill: float = 0.0) -> np.ndarray:
-        """Allocate field ``name`` if it does not exist yet."""
-        if name not in self.fields:
-            comps = KNOWN_FIELDS.get(name, 1)
-            shape = (self.n, self.dim) if comps is None else (self.n,)
-            self.fields[name] = np.full(shape, fill, dtype=np.float64)
-        return self.fields[name]
+    def allocate(self, spec: "FieldSpec") -> np.ndarray:
+        """The field declared by ``spec``: allocated with its initial value if absent; if the
+        scene provided it, checked to have the declared shape."""
+        shape = spec.shape(self.n, self.dim)
+        have = self.fields.get(spec.name)
+        if have is None:
+            self.fields[spec.name] = np.full(shape, spec.initial, dtype=np.float64)
+        elif have.shape != shape:
+            kind = f"a vector ({self.dim} components)" if spec.vector else "a scalar"
+            raise ValueError(f"declared {kind}, but the scene gives it shape {have.shape}")
+        return self.fields[spec.name]
 
     def group(self, name: str) -> slice:
         return self.groups.get(name, slice(0, 0))

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, Literal
+from typing import ClassVar, Literal
 
-import numpy as np
-from pydantic import Field, PrivateAttr
+from pydantic import Field
 
+from sphframe.fields import FieldSpec
+from sphframe.fusion import PairTerm
 from sphframe.interfaces import Boundary
 
 
@@ -37,6 +38,12 @@ class AdamiWall(Boundary):
     kind: Literal["adami_wall"] = "adami_wall"
     reads: ClassVar[tuple[str, ...]] = ("x", "v", "rho", "p")
     writes: ClassVar[tuple[str, ...]] = ("p", "rho", "vw", "m")
+    fields: ClassVar[tuple[FieldSpec, ...]] = (
+        FieldSpec("vw", vector=True, unit="m/s",
+                  description="velocity a wall particle presents to the viscous terms"),
+        FieldSpec("wall_volume", unit="m^d", description="volume V_w a wall particle stands "
+                  "for (its lattice cell; m_w = rho_w V_w)"),
+    )
 
     no_slip: bool = Field(True, description="no-slip (True) or free-slip (False) walls")
     negative_pressure: bool = Field(
@@ -46,9 +53,6 @@ class AdamiWall(Boundary):
 
     model_config = {"populate_by_name": True}
 
-    _volume: Any = PrivateAttr(None)
-    _gravity: Any = PrivateAttr(None)
-
     def fixed_groups(self):
         return (self.group_name,)
 
@@ -56,33 +60,20 @@ class AdamiWall(Boundary):
         s = state.particles.group(self.group_name)
         if state.eos is None:
             raise ValueError("boundaries: adami_wall needs an equation of state "
-                             "(tait or linear_eos) among the equations")
+                             "(an EquationOfState plugin such as tait) among the equations")
         if s.start < state.free.stop:
             raise ValueError("boundaries: adami_wall expects wall particles after the fluid")
-        # the wall velocity is a vector field: ParticleSet.ensure() gives unknown fields one
-        # component, so (re)allocate it with one per dimension
         p = state.particles
-        if p.fields.get("vw") is None or p.fields["vw"].shape != (p.n, state.dim):
-            p.fields["vw"] = np.zeros((p.n, state.dim))
-        self._volume = p["m"][s] / p["rho"][s]
+        p["wall_volume"][s] = p["m"][s] / p["rho"][s]
+
+    def pair_terms(self, state):
+        from sphframe.ops import terms
         from sphframe_plugins.equations.momentum import gravity_vector
 
-        self._gravity = gravity_vector(state)
-
-    def apply(self, state):
-        from sphframe_plugins.equations._loops import adami_wall
-
-        p, ck, nl = state.particles, state.ck, state.nl
-        s = p.group(self.group_name)
-        if s.stop <= s.start:
-            return
-        vwall = np.zeros(state.dim)
-        adami_wall(ck.w, ck.h, ck.norm, p["x"], p["v"], p["rho"], p["p"], state.period,
-                   nl.offsets, nl.indices, s.start, s.stop, state.free.stop,
-                   self._gravity, vwall, self.no_slip, p["vw"])
-        if not self.negative_pressure:
-            np.maximum(p["p"][s], 0.0, out=p["p"][s])
-        rho_w = state.eos.density(p["p"][s], float(state.constant("rho0")),
-                                  float(state.constant("c0")))
-        p["rho"][s] = rho_w
-        p["m"][s] = rho_w * self._volume
+        rho_of_p, k = state.eos.density_function()
+        consts = {"grav": gravity_vector(state, pad=3), "no_slip": self.no_slip,
+                  "clamp": not self.negative_pressure, "rho0": float(state.constant("rho0")),
+                  "c0": float(state.constant("c0")), "eos_k": float(k), "rho_of_p": rho_of_p}
+        return [PairTerm(terms.adami_wall_pair, into=("sw", "sp", "sg", "sv"), vectors=("sv",),
+                         finish=terms.adami_wall_finish, rows=self.group_name,
+                         constants=consts)]

@@ -11,16 +11,14 @@ import numba
 def tait_density(p, rho0, c0, gamma):
     r""":math:`\rho_0 (1 + p/B)^{1/\gamma}`, :math:`B = \rho_0 c_0^2/\gamma`. For
     :math:`|p/B| < 10^{-2}` (always, in weakly compressible flow) the binomial series to the
-    fourth power is used: exact to a relative 1e-8 and several times cheaper than ``pow``;
-    0 where :math:`1 + p/B \le 0`."""
+    fourth power is used: exact to a relative 1e-8 and several times cheaper than ``pow``."""
     u = p * gamma / (rho0 * c0 * c0)
     if u > -1e-2 and u < 1e-2:
         s = 1.0 / gamma
         return rho0 * (1.0 + s * u * (1.0 + (s - 1.0) * u / 2.0 * (1.0 + (s - 2.0) * u / 3.0 * (
             1.0 + (s - 3.0) * u / 4.0))))
-    if u <= -1.0:
-        return 0.0
-    return rho0 * (1.0 + u) ** (1.0 / gamma)
+    # below p = -B the inverse does not exist (tension beyond the law): clamp as Tait.density
+    return rho0 * max(1.0 + u, 1e-6) ** (1.0 / gamma)
 
 
 @numba.njit(cache=True)

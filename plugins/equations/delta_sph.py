@@ -4,9 +4,13 @@ from __future__ import annotations
 
 from typing import ClassVar, Literal
 
-from pydantic import Field, PrivateAttr
+from pydantic import Field
 
+from sphframe.fields import FieldSpec
+from sphframe.fusion import PairTerm
 from sphframe.interfaces import Equation
+
+from .continuity import EVOLVED_DENSITY
 
 
 class DeltaSPH(Equation):
@@ -19,41 +23,36 @@ class DeltaSPH(Equation):
     with :math:`\psi_{ij} = \rho_j - \rho_i`, or, with ``hydrostatic_correction``, the
     difference less its hydrostatic part (Fourtakas, Dominguez, Vacondio & Rogers 2019,
     Comput. Fluids 190, 346), so that a fluid at rest is not diffused out of equilibrium:
-    :math:`\psi_{ij} = (\rho_j - \rho_i) - \rho_0[(1 + \rho_0\mathbf g\cdot\mathbf x_{ji}/B)
-    ^{1/\gamma} - 1]`.
+    :math:`\psi_{ij} = (\rho_j - \rho_i) - [\rho(\rho_0\mathbf g\cdot\mathbf x_{ji}) - \rho_0]`
+    with the composed equation of state's inverse :math:`\rho(p)` (for Tait's,
+    :math:`\rho_0[(1 + \rho_0\mathbf g\cdot\mathbf x_{ji}/B)^{1/\gamma} - 1]`).
     """
 
     kind: Literal["delta_sph"] = "delta_sph"
     reads: ClassVar[tuple[str, ...]] = ("x", "m", "rho")
     writes: ClassVar[tuple[str, ...]] = ("drho",)
+    fields: ClassVar[tuple[FieldSpec, ...]] = (EVOLVED_DENSITY,)
 
     delta: float = Field(0.1, ge=0, le=1, description="diffusion coefficient delta [-]")
     hydrostatic_correction: bool = Field(
         True, description="subtract the hydrostatic density difference (Fourtakas et al. 2019)")
 
-    #: set by ``momentum`` when it evaluates this term in its own pair loop
-    _fused_into: str | None = PrivateAttr(None)
+    def constants(self, state) -> dict:
+        from sphframe_plugins.equations._eos_kernels import linear_density
 
-    def coefficients(self, state) -> tuple:
-        """``(2 delta h c0, rho0, g, B, gamma)`` for the pair loop (B = 0: no correction)."""
         from .momentum import gravity_vector
 
         c0 = float(state.constant("c0"))
-        rho0 = float(state.constant("rho0"))
-        g = gravity_vector(state)
-        b_eos, gamma = 0.0, 1.0
-        if self.hydrostatic_correction and state.eos is not None and g.any():
-            rho0_, c0_ = float(state.constant("rho0")), float(state.constant("c0"))
-            gamma = float(getattr(state.eos, "gamma", 1.0))
-            b_eos = rho0_ * c0_ * c0_ / gamma
-        return 2.0 * self.delta * state.ck.h * c0, rho0, g, b_eos, gamma
+        g = gravity_vector(state, pad=3)
+        correct = bool(self.hydrostatic_correction and state.eos is not None and g.any())
+        rho_of_p, k = state.eos.density_function() if correct else (linear_density, 0.0)
+        return {"coeff": 2.0 * self.delta * state.ck.h * c0, "correct": correct, "grav": g,
+                "rho0": float(state.constant("rho0")), "c0": c0, "eos_k": float(k),
+                "rho_of_p": rho_of_p}
 
-    def evaluate(self, state):
-        if self._fused_into:
-            return
-        from ._loops import delta_sph
+    def pair_terms(self, state):
+        from sphframe.ops import terms
 
-        p, ck, nl, f = state.particles, state.ck, state.nl, state.free
-        coeff, rho0, g, b_eos, gamma = self.coefficients(state)
-        delta_sph(ck.dwdq, ck.h, ck.norm, p["x"], p["m"], p["rho"], state.period, nl.offsets,
-                  nl.indices, f.start, f.stop, coeff, rho0, g, b_eos, gamma, p["drho"])
+        if self.delta == 0:
+            return []
+        return [PairTerm(terms.delta_sph_pair, into=("drho",), constants=self.constants)]

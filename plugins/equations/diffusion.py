@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import ClassVar, Literal
 
+from sphframe.fields import FieldSpec
+from sphframe.fusion import PairTerm
 from sphframe.interfaces import Equation
 
 
@@ -16,21 +18,22 @@ class Diffusion(Equation):
 
     (Brookshaw 1985, Proc. ASA 6, 207; the lecture's form after Filho). The diffusivity D is the
     scene's constant ``D``. Linear in T: it provides ``linear_operator`` for implicit
-    integrators. Explicit stability: :math:`\Delta t \le C_D R^2 / D`.
+    integrators, assembled from the same pair weight. Explicit stability:
+    :math:`\Delta t \le C_D R^2 / D`.
     """
 
     kind: Literal["diffusion"] = "diffusion"
     reads: ClassVar[tuple[str, ...]] = ("x", "m", "rho", "T")
     writes: ClassVar[tuple[str, ...]] = ("dT",)
+    fields: ClassVar[tuple[FieldSpec, ...]] = (
+        FieldSpec("T", unit="K", rate="dT", description="temperature"),)
     dt_criteria: ClassVar[dict[str, float]] = {"diffusion": 0.03}
 
-    def evaluate(self, state):
-        from ._loops import diffusion_brookshaw
+    def pair_terms(self, state):
+        from sphframe.ops import terms
 
-        p, ck, nl, f = state.particles, state.ck, state.nl, state.free
-        diffusion_brookshaw(ck.dwdq, ck.h, ck.norm, p["x"], p["m"], p["rho"], p["T"],
-                            state.period, nl.offsets, nl.indices, f.start, f.stop,
-                            float(state.constant("D")), p["dT"])
+        return [PairTerm(terms.brookshaw_pair, into=("dT",),
+                         constants={"D": float(state.constant("D"))})]
 
     def linear_operator(self, state):
         """(A, b) with dT/dt = A T + b over all particles (b = 0)."""

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from typing import ClassVar, Literal
 
-import numpy as np
 from pydantic import Field
 
+from sphframe.fields import FieldSpec
+from sphframe.fusion import PairTerm
 from sphframe.interfaces import Equation
 
 
@@ -48,12 +49,16 @@ class ParticleShifting(Equation):
     density the density follows from the positions anyway). Meant for flows without a free
     surface: the shift is not limited near one.
 
-    Cost: two passes over the pairs (the shifting velocity, then the advection correction).
+    Cost: two pair terms; the second reads the first's result, so the framework runs it in a
+    second pass over the pairs.
     """
 
     kind: Literal["particle_shifting"] = "particle_shifting"
     reads: ClassVar[tuple[str, ...]] = ("x", "v", "m", "rho")
     writes: ClassVar[tuple[str, ...]] = ("vs", "dv")
+    #: the transport velocity: explicit integrators drift positions with v + vs
+    fields: ClassVar[tuple[FieldSpec, ...]] = (
+        FieldSpec("vs", vector=True, unit="m/s", description="shifting (transport) velocity"),)
 
     coefficient: float = Field(4.0, ge=0, le=100, description="shifting coefficient C of "
                                "dv = -C U h sum_j [...] V_j grad W_ij [-]")
@@ -64,22 +69,21 @@ class ParticleShifting(Equation):
     advection_correction: bool = Field(True, description="add the ALE term (dv . grad) v to "
                                        "the momentum equation")
 
-    def setup(self, state):
-        p = state.particles
-        if p.fields.get("vs") is None or p.fields["vs"].shape != (p.n, state.dim):
-            p.fields["vs"] = np.zeros((p.n, state.dim))  # a vector field (ensure() gives scalars)
+    def constants(self, state) -> dict:
+        """The shifting law's constants; U, the largest particle speed, changes every step."""
+        from ._loops import max_norm
 
-    def evaluate(self, state):
-        from ._shifting_loops import shifting_advection, shifting_velocity
+        ck = state.ck
+        U = float(max_norm(state.particles["v"], state.free.start, state.free.stop))
+        return {"coeff": self.coefficient * U * ck.h, "vmax": self.max_fraction * U,
+                "w_dx": ck.norm * float(ck.w(state.dx / ck.h)), "big_r": self.R,
+                "n_exp": int(self.n)}
 
-        p, ck, nl, f = state.particles, state.ck, state.nl, state.free
-        v = p["v"][f]
-        U = float(np.sqrt((v * v).sum(axis=1).max())) if v.size else 0.0
-        w_dx = ck.norm * float(ck.w(state.dx / ck.h))
-        shifting_velocity(ck.w, ck.dwdq, ck.h, ck.norm, p["x"], p["m"], p["rho"], state.period,
-                          nl.offsets, nl.indices, f.start, f.stop, self.coefficient * U * ck.h,
-                          w_dx, self.R, int(self.n), self.max_fraction * U, p["vs"])
-        if self.advection_correction:
-            shifting_advection(ck.dwdq, ck.h, ck.norm, p["x"], p["v"], p["m"], p["rho"],
-                               p["vs"], state.period, nl.offsets, nl.indices, f.start, f.stop,
-                               p["dv"])
+    def pair_terms(self, state):
+        from sphframe.ops import terms
+
+        out = [PairTerm(terms.shifting_pair, into=("acc",), vectors=("acc",),
+                        finish=terms.shifting_finish, constants=self.constants)]
+        if self.advection_correction:  # reads vs: the framework runs it as a second pass
+            out.append(PairTerm(terms.shifting_advection_pair, into=("dv",)))
+        return out

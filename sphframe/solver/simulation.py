@@ -18,16 +18,18 @@ from __future__ import annotations
 import math
 import time
 from collections import Counter
-from dataclasses import dataclass, field
-from typing import Any, Iterable, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
 from ..config import AdaptiveTimeStep, FixedTimeStep, load_config
 from ..interfaces import (Boundary, Equation, EquationOfState, Integrator, Kernel,
                           NeighbourSearch, Scene)
+from ..fields import merge_fields
+from ..fusion import FusedLoop, PairTerm, owner_name, plan_groups
 from .observers import Observer, StabilityGuard
-from .state import RATE_OF, SolverState
+from .state import SolverState
 from .timestep import TimeStepPolicy
 
 
@@ -68,6 +70,11 @@ class RunResult:
         }
 
 
+class CompositionError(ValueError):
+    """Components that cannot run together (a field nobody provides, two incompatible
+    declarations, a pair term that does not compile); found before the first step."""
+
+
 class Simulation:
     """A composed simulation. Build it from a config or from plugin objects::
 
@@ -87,6 +94,7 @@ class Simulation:
         self.kernel = kernel
         self.neighbour_search = neighbour_search
         self.equations = sorted(equations, key=lambda e: e.stage)  # stable: keeps config order
+        self._plan: list[Callable[[SolverState], None]] = []
         self.boundaries = list(boundaries)
         self.integrator = integrator
         self.time_step = TimeStepPolicy(time_step or FixedTimeStep(),
@@ -114,10 +122,60 @@ class Simulation:
     def components(self) -> list[Any]:
         return [*self.equations, *self.boundaries]
 
-    def _needed_fields(self) -> tuple[set[str], set[str]]:
+    def _allocate_fields(self, particles) -> list[tuple[str, str]]:
+        """Allocate the declared fields, drop the scene's fields nobody uses, and return the
+        integrated ``(field, rate)`` pairs (positions last). Refuses, naming the plugin and the
+        field, a field read that nothing provides, a field written that nothing declares and
+        two incompatible declarations of one field."""
+        specs, _ = merge_fields(self.components)
         reads = {f for c in self.components for f in c.reads}
         writes = {f for c in self.components for f in c.writes}
-        return reads, writes
+        optional = {f for c in self.components for f in getattr(c, "optional_reads", {})}
+        declared = {s.name for c in self.components for s in getattr(c, "fields", ())}
+        scene_fields = set(particles.fields)
+        provided = scene_fields | declared | {"x", "m"}
+        for comp in self.components:
+            who = owner_name(comp)
+            missing = [f for f in comp.reads if f not in provided]
+            if missing:
+                raise CompositionError(
+                    f"{who} reads {', '.join(map(repr, missing))}, which neither the scene "
+                    f"{self.scene.kind!r} nor any composed component provides")
+            undeclared = [f for f in comp.writes if f not in provided
+                          and not any(s.rate == f for s in specs.values())]
+            if undeclared:
+                raise CompositionError(
+                    f"{who} writes {', '.join(map(repr, undeclared))}, which no component "
+                    "declares in its `fields` (and the scene does not provide)")
+        used = reads | writes | declared | optional | {"x", "m"}
+        for name in list(particles.fields):  # leave out what nobody uses
+            if name not in used:
+                del particles.fields[name]
+        needed = declared | writes | {s.rate for s in specs.values()
+                                      if s.rate and s.rate in writes}
+        for name in sorted(needed):
+            spec = specs.get(name)
+            if spec is None:  # a scene field written by a component (its shape is the scene's)
+                continue
+            try:
+                particles.allocate(spec)
+            except ValueError as exc:
+                raise CompositionError(f"field {name!r}: {exc}") from None
+        integrated = [(s.name, s.rate) for s in specs.values()
+                      if s.rate and s.rate in writes and s.name in particles.fields
+                      and s.name != "x"]
+        if any(f == "v" for f, _ in integrated):
+            integrated.append(("x", "v"))
+        return integrated
+
+    def _check_groups(self, particles) -> None:
+        free = self.scene.free_group()
+        for b in self.boundaries:
+            for g in b.fixed_groups():
+                if g == free:
+                    raise CompositionError(
+                        f"{owner_name(b)} holds group {g!r} fixed, but it is the group the "
+                        f"scene {self.scene.kind!r} integrates")
 
     def setup(self) -> SolverState:
         """Build the particles, allocate what the composition needs, compile, first rates."""
@@ -127,25 +185,9 @@ class Simulation:
         kernel.check_dimension(scene.dim)
         dx = scene.spacing()
         particles = scene.build(kernel)
-        reads, writes = self._needed_fields()
-        provided = set(particles.fields) | writes
-        for comp in self.components:
-            missing = [f for f in comp.reads if f not in provided]
-            if missing:
-                raise ValueError(
-                    f"{comp.group[:-1] if comp.group.endswith('s') else comp.group} "
-                    f"{comp.kind!r} reads {', '.join(map(repr, missing))}, which neither the "
-                    f"scene {scene.kind!r} nor any composed equation provides")
-        for name in list(particles.fields):  # leave out what nobody uses
-            if name not in reads | writes | {"x", "m"}:
-                del particles.fields[name]
-        for name in sorted(writes):
-            particles.ensure(name)
-        moves = "dv" in writes
-        integrated = [(f, r) for f, r in RATE_OF.items()
-                      if f != "x" and r in writes and f in particles.fields]
-        if moves:
-            integrated.append(("x", "v"))
+        integrated = self._allocate_fields(particles)
+        moves = any(f == "x" for f, _ in integrated)
+        self._check_groups(particles)
         dim = scene.dim
         period = np.zeros(dim)
         lo = np.zeros(dim)
@@ -173,7 +215,30 @@ class Simulation:
         self._build_neighbours()
         for comp in self.components:
             comp.setup(st)
+        self._plan = self._make_plan(st)
+        self.compute_rates()  # compiles every loop now: a pair term that fails is refused here
         return st
+
+    def _make_plan(self, st: SolverState) -> list[Callable[[SolverState], None]]:
+        """The rate evaluation as a list of steps: fused pair loops and the components' own
+        ``evaluate``/``apply``, in stage order (a stable sort: configured order within one)."""
+        plan: list[Callable[[SolverState], None]] = []
+        pending: list[tuple[int, PairTerm]] = []
+
+        def flush() -> None:
+            for group in plan_groups(pending):
+                plan.append(FusedLoop(group, st))
+            pending.clear()
+
+        for comp in sorted(self.components, key=lambda c: c.stage):
+            for term in comp.pair_terms(st):
+                pending.append((comp.stage, replace(term, owner=comp)))
+            own = comp.own_evaluation()
+            if own is not None:
+                flush()
+                plan.append(own)
+        flush()
+        return plan
 
     # ---- the right-hand side --------------------------------------------------------------
     def _build_neighbours(self) -> None:
@@ -196,7 +261,8 @@ class Simulation:
                                  self.state.period) > half_skin * half_skin
 
     def compute_rates(self) -> None:
-        """Boundaries, then the equations in stage order; rates are zeroed first."""
+        """The plan of :meth:`_make_plan` (density, state, boundaries, rates); the rates are
+        zeroed first."""
         st = self.state
         if st.moves:
             for b in self.boundaries:
@@ -206,16 +272,8 @@ class Simulation:
         for f, r in st.integrated:
             if r != "v":
                 st.particles[r].fill(0.0)
-        applied = False
-        for eq in self.equations:
-            if eq.stage >= 2 and not applied:
-                for b in self.boundaries:
-                    b.apply(st)
-                applied = True
-            eq.evaluate(st)
-        if not applied:
-            for b in self.boundaries:
-                b.apply(st)
+        for step in self._plan:
+            step(st)
         st.rate_evaluations += 1
         st.rates_valid = True
 

@@ -17,10 +17,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..interfaces import Kernel
     from ..kernel_eval import CompiledKernel
     from ..neighbours import NeighbourList
+    from ..interfaces import EquationOfState
     from ..particles import ParticleSet
-
-#: state field -> its rate. Positions move with the velocity; the rest have "d" + name.
-RATE_OF = {"x": "v", "v": "dv", "rho": "drho", "T": "dT"}
 
 
 @dataclass
@@ -41,8 +39,8 @@ class SolverState:
     t: float = 0.0
     step: int = 0
     dt: float = 0.0
-    #: the equation of state, when one is composed (boundaries use its inverse)
-    eos: Any = None
+    #: the equation of state, when one is composed (boundaries and delta-SPH use its inverse)
+    eos: "EquationOfState | None" = None
     #: time-step coefficients from the adaptive policy (names as in AdaptiveTimeStep)
     dt_coefficients: dict[str, float] = field(default_factory=dict)
     #: the composed equations, in evaluation order (implicit integrators assemble them)

@@ -99,13 +99,16 @@ def test_reference_data():
 
 
 def test_fused_rates_equal_the_separate_loops():
-    # momentum evaluates continuity and delta-SPH in its own pair loop when they are composed
-    # (one pass instead of three): the rates must equal those of the three separate loops.
-    from sphframe_plugins.equations import _loops
-    from sphframe_plugins.equations.momentum import body_force_vector
+    # the framework fuses continuity, delta-SPH, momentum and artificial viscosity into one
+    # generated pass over the pairs: the rates must equal those of one loop per term
+    from dataclasses import replace
+
+    from sphframe.fusion import FusedLoop
 
     sim = Simulation.from_config({"scene": {"kind": "dam_break", "n": 8}})
     st = sim.setup()
+    fused = [s for s in sim._plan if isinstance(s, FusedLoop) and s.rows is None]
+    assert len(fused) == 1 and len(fused[0].terms) == 4  # one pass for the four rate terms
     p, f = st.particles, st.free
     p["v"][f] = np.random.default_rng(0).normal(0.0, 0.1, p["v"][f].shape)
     sim.compute_rates()
@@ -113,16 +116,7 @@ def test_fused_rates_equal_the_separate_loops():
     assert np.abs(dv[f]).max() > 0 and np.abs(drho[f]).max() > 0
     p["dv"][:] = 0.0
     p["drho"][:] = 0.0
-    ck, nl = st.ck, st.nl
-    eqs = {e.kind: e for e in sim.equations}
-    _loops.continuity(ck.dwdq, ck.h, ck.norm, p["x"], p["v"], p["m"], p["rho"], st.period,
-                      nl.offsets, nl.indices, f.start, f.stop, 3, p["drho"])
-    _loops.delta_sph(ck.dwdq, ck.h, ck.norm, p["x"], p["m"], p["rho"], st.period, nl.offsets,
-                     nl.indices, f.start, f.stop, *eqs["delta_sph"].coefficients(st),
-                     p["drho"])
-    mom = eqs["momentum"]
-    _loops.momentum(ck.dwdq, ck.h, ck.norm, p["x"], p["v"], p["vw"], p["m"], p["rho"],
-                    p["p"], st.period, nl.offsets, nl.indices, f.start, f.stop, f.stop,
-                    mom.nu(st), body_force_vector(st), mom._alpha_c, mom.wall_suction, p["dv"])
+    for term in fused[0].terms:
+        FusedLoop([term], st)(st)
     assert np.allclose(dv, p["dv"], rtol=1e-12, atol=1e-12 * np.abs(dv).max())
     assert np.allclose(drho, p["drho"], rtol=1e-12, atol=1e-12 * np.abs(drho).max())

@@ -286,6 +286,10 @@ def test_every_interface_is_an_abc_of_plugin_specs() -> None:
                         ("integrators", "Integrator"), ("scenes", "Scene")):
         base = getattr(interfaces, name)
         assert base.group == group
+        if name in ("Equation", "Boundary"):
+            # concrete bases: a component does its work through pair_terms and/or evaluate
+            assert issubclass(base, interfaces.PluginSpec)
+            continue
         with pytest.raises(TypeError):
             base()  # abstract
     assert issubclass(Kernel, interfaces.PluginSpec)
