@@ -26,12 +26,16 @@ from .plugin import PluginSpec
 
 if TYPE_CHECKING:  # pragma: no cover
     from .kernel_eval import CompiledKernel
+    from .plotting import Figure
     from .neighbours import NeighbourList
     from .particles import ParticleSet
     from .solver.state import SolverState
 
+from .recorder import Recorder
+from .scene_context import BuildContext
+
 __all__ = ["Kernel", "NeighbourSearch", "Equation", "EquationOfState", "Boundary", "Integrator",
-           "Scene"]
+           "Scene", "BuildContext", "Recorder"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -377,6 +381,12 @@ class Integrator(PluginSpec, abc.ABC):
 class Scene(PluginSpec, abc.ABC):
     """A problem to simulate: geometry, initial state, default components and a reference.
 
+    A scene is a builder: its pydantic fields are its parameters and it holds no per-run state,
+    so one scene object can be built and run any number of times (the TUI and studies do). What
+    a run records lives in the :class:`~sphframe.recorder.Recorder` that :meth:`recorder` makes
+    for that run, and the figures are data (:class:`~sphframe.plotting.Figure`) that the output
+    layer draws.
+
     Contract
     --------
     Must provide
@@ -384,16 +394,24 @@ class Scene(PluginSpec, abc.ABC):
           ``kernel, neighbour_search, equations, boundaries, integrator, time_step``. A section
           not listed does not exist in the scene's config.
         * :meth:`defaults`: the default contents of those sections (a dict, as in TOML).
-        * :meth:`build`: the initial :class:`~sphframe.particles.ParticleSet`, given the kernel
-          (whose smoothing length follows from the scene's spacing).
-        * :meth:`errors`: named errors of the current state against the scene's reference
-          (analytic solution or experiment).
+        * :meth:`spacing`: the initial particle spacing.
+        * :meth:`build`: the initial :class:`~sphframe.particles.ParticleSet`, from a
+          :class:`~sphframe.scene_context.BuildContext` (spacing, h, dimension, kernel and the
+          composed equation of state; use ``ctx.eos.density(p, rho0, c0)`` for an initial
+          state at rest, never a formula of one particular equation of state).
+        * :meth:`errors`: named errors of the final state (and of what the run's record holds)
+          against the scene's reference (analytic solution or experiment).
     May provide
         :meth:`constants` (named physical constants equations may read, e.g. ``rho0``, ``c0``,
-        ``g``), :meth:`finished` (an end condition besides ``t_end``), :meth:`observe` (record
-        data during the run), :meth:`plot` (figures comparing with the reference).
+        ``g``); :meth:`recorder` (a fresh :class:`~sphframe.recorder.Recorder` that records
+        what ``errors`` or ``figures`` need while the run advances: probes, a front position,
+        errors at given times); :meth:`finished` (an end condition besides ``t_end``);
+        :meth:`figures` (figure data comparing with the reference: no matplotlib in a scene).
     Must not
-        hard-code its kernel, integrator or equations except as defaults.
+        hard-code its kernel, integrator or equations except as defaults; keep per-run state on
+        the scene (in fields or private attributes): it goes in the recorder; cache anything
+        from the composition while the config is validated (``validate_composition`` checks,
+        ``build`` receives the composition).
     """
 
     group: ClassVar[str] = "scenes"
@@ -413,12 +431,18 @@ class Scene(PluginSpec, abc.ABC):
         """Initial particle spacing dx [m]; the kernel's h is ``h_factor * dx``."""
 
     @abc.abstractmethod
-    def build(self, kernel: Kernel) -> "ParticleSet":
-        """The initial particles."""
+    def build(self, ctx: "BuildContext") -> "ParticleSet":
+        """The initial particles for the composition described by ``ctx``."""
 
     @abc.abstractmethod
-    def errors(self, state: "SolverState") -> dict[str, float]:
-        """Errors against the reference for the current state."""
+    def errors(self, state: "SolverState", record: "Recorder") -> dict[str, float]:
+        """Errors against the reference for the current state and this run's record."""
+
+    def recorder(self) -> "Recorder":
+        """A new, empty record for one run (the default records nothing)."""
+        from .recorder import Recorder
+
+        return Recorder()
 
     def box(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The domain box (lo, hi); needed when a boundary makes an axis periodic."""
@@ -430,19 +454,18 @@ class Scene(PluginSpec, abc.ABC):
 
     def validate_composition(self, config: Any) -> None:
         """Reject a composed config this scene cannot run (raise ``ValueError`` with the field
-        and the rule); called when the config is validated."""
+        and the rule); called when the config is validated. Checks only: it must not store
+        anything on the scene."""
 
     def constants(self) -> dict[str, float]:
         """Physical constants the composed equations may use (``rho0``, ``c0``, ``g`` ...)."""
         return {}
 
-    def finished(self, state: "SolverState") -> bool:
+    def finished(self, state: "SolverState", record: "Recorder") -> bool:
         """An end condition besides ``t >= t_end`` (e.g. steady state)."""
         return False
 
-    def observe(self, state: "SolverState") -> None:
-        """Called after every step; record what the errors or plots need."""
-
-    def plot(self, state: "SolverState", folder: Any) -> list[Any]:
-        """Write comparison figures into ``folder``; return their paths."""
+    def figures(self, state: "SolverState", record: "Recorder") -> list["Figure"]:
+        """Figures comparing the run with the reference, as data
+        (:class:`~sphframe.plotting.Figure`); the output layer draws them."""
         return []

@@ -12,7 +12,8 @@ Folder layout (see docs/user_guide.md)::
     snapshots/snapshot_0000.npz ...   one file per snapshot: every particle field, t, step
     vtk/snapshot_0000.vtu ...         the same as VTK unstructured grids (vertex cells)
     snapshots.pvd        ParaView collection: the .vtu files with their times
-    plots/*.png          the scene's reference comparison and a final-state scatter
+    plots/*.png          the scene's figures (drawn from its figure data) and a final-state
+                         scatter
 
 Snapshots: ``output.snapshots = N`` files at evenly spaced simulated times including the
 initial and the final state (``t_end * k / (N - 1)``, k = 0..N-1; N = 1: the final state only).
@@ -339,17 +340,26 @@ class OutputWriter(Observer):
 
     # ---- the end --------------------------------------------------------------------------
     def _figures(self, sim: "Simulation") -> None:
-        from .plotting import main_field, scatter_field
+        """Draw the scene's figure data (``scene.figures(state, record)``) and the generic
+        final-state scatter; a figure that fails is a warning, not a lost run."""
+        from .plotting import draw, main_field, scatter_field
 
         st = sim.state
         folder = self.tmp / "plots"
         folder.mkdir(exist_ok=True)
         try:
-            for p in sim.scene.plot(st, folder) or []:
-                self.figures.append(self._relative(p))
+            figures = list(sim.scene.figures(st, sim.recorder) or [])
         except Exception as exc:  # noqa: BLE001 - a figure must not cost the run's data
-            self.warnings.append(f"scene {sim.scene.kind!r} plot failed: "
+            figures = []
+            self.warnings.append(f"scene {sim.scene.kind!r} figures failed: "
                                  f"{type(exc).__name__}: {exc}")
+        for fig in figures:
+            try:
+                self.figures.append(self._relative(draw(fig, folder)))
+            except Exception as exc:  # noqa: BLE001
+                self.warnings.append(f"scene {sim.scene.kind!r} figure "
+                                     f"{getattr(fig, 'name', fig)!r} failed: "
+                                     f"{type(exc).__name__}: {exc}")
         try:
             name, values, label = main_field(st.particles)
             p = scatter_field(st.particles["x"], values, folder / f"final_{name}.png",

@@ -1,11 +1,12 @@
-"""Lattice helpers shared by the Taylor–Green and Poiseuille scenes (numpy only)."""
+"""Lattice helpers shared by the scenes (numpy only); they take a scene's
+:class:`~sphframe.scene_context.BuildContext`."""
 
 from __future__ import annotations
 
 import numpy as np
 
 
-def lattice_volume(kernel, dx: float, dim: int = 2) -> float:
+def lattice_volume(ctx, dim: int = 2) -> float:
     r"""The particle volume :math:`V = 1/\sum_j W_{ij}` on an infinite square lattice of
     spacing dx, so that summation density :math:`\sum_j m_j W_{ij}` over the lattice returns
     :math:`m/V` exactly.
@@ -15,7 +16,7 @@ def lattice_volume(kernel, dx: float, dim: int = 2) -> float:
     h = dx): with a linear equation of state that error would be a spurious uniform pressure
     :math:`c_0^2\rho_0\epsilon`. The shape function is called as a scalar, a few hundred times.
     """
-    h = kernel.h_factor * dx
+    kernel, dx, h = ctx.kernel, ctx.dx, ctx.h
     w, _ = kernel.shape_functions()
     k = int(np.ceil(kernel.support * kernel.h_factor)) + 1
     idx = np.arange(-k, k + 1, dtype=float)
@@ -25,7 +26,7 @@ def lattice_volume(kernel, dx: float, dim: int = 2) -> float:
     return 1.0 / (kernel.norm(h, dim) * total)
 
 
-def wall_layers(kernel, dx: float) -> int:
+def wall_layers(ctx) -> int:
     """Wall layers that fill the kernel support of a fluid particle next to a wall:
-    :math:`\\lceil \\kappa h / \\Delta x\\rceil`."""
-    return int(np.ceil(kernel.radius(kernel.h_factor * dx) / dx - 1e-9))
+    :math:`\\lceil \\kappa h / \\Delta x\\rceil` (3 for the cubic spline with h = 1.3 dx)."""
+    return int(np.ceil(ctx.radius / ctx.dx - 1e-9))

@@ -9,12 +9,6 @@ from __future__ import annotations
 import numpy as np
 
 
-def wall_layers(kernel, dx: float) -> int:
-    """Wall layers that fill the kernel support of a fluid particle next to the wall:
-    :math:`\\lceil \\kappa h / \\Delta x\\rceil` (3 for the cubic spline with h = 1.3 dx)."""
-    return int(np.ceil(kernel.radius(kernel.h_factor * dx) / dx - 1e-9))
-
-
 def tank_walls(dx: float, nx: int, ny: int, layers: int,
                side_y: np.ndarray | None = None) -> np.ndarray:
     r"""Wall particles of an open rectangular tank whose inside is :math:`[0, n_x\Delta x]
@@ -48,7 +42,9 @@ def hydrostatic_rows(ny: int, dx: float, rho0: float, g: float, inverse_eos) -> 
     thicknesses, so every particle's volume :math:`m/\rho` is the space it fills and the column
     (height :math:`H = \sum_k \Delta x\,\rho_0/\rho_k \le H_0 = n_y\Delta x`) starts at rest.
 
-    ``inverse_eos(p) -> rho``. Returns ``(y, rho, p, H)`` with the rows ordered bottom to top.
+    ``inverse_eos(p) -> rho``: the composed equation of state's inverse, e.g.
+    ``lambda p: eos.density(p, rho0, c0)``. Returns ``(y, rho, p, H)`` with the rows ordered
+    bottom to top.
     """
     k = np.arange(ny)[::-1]  # bottom row first: it has ny - 1 rows above it
     p = rho0 * g * dx * (k + 0.5)
@@ -59,20 +55,31 @@ def hydrostatic_rows(ny: int, dx: float, rho0: float, g: float, inverse_eos) -> 
     return y, rho, p, float(top[-1])
 
 
-def tait_inverse(rho0: float, c0: float, gamma: float = 7.0):
-    """:math:`\\rho(p) = \\rho_0 (1 + p/B)^{1/\\gamma}`, :math:`B = \\rho_0 c_0^2/\\gamma`."""
-    b = rho0 * c0 * c0 / gamma
-    return lambda p: rho0 * (1.0 + np.asarray(p) / b) ** (1.0 / gamma)
+def hydrostatic_pressure(depth, density, g: float, p_scale: float,
+                         points: int = 4001) -> np.ndarray:
+    r"""The pressure at ``depth`` below the free surface of a barotropic fluid at rest,
+    :math:`dp/dd = \rho(p)\,g`, :math:`p(0) = 0`, for any equation of state ``density(p)``.
 
-
-def eos_inverse(config_equations, rho0: float, c0: float):
-    """The inverse of the composed equation of state (Tait's by default)."""
-    for eq in config_equations or ():
-        if getattr(eq, "kind", None) == "linear_eos":
-            return lambda p: rho0 + np.asarray(p) / (c0 * c0)
-        if getattr(eq, "kind", None) == "tait":
-            return tait_inverse(rho0, c0, eq.gamma)
-    return tait_inverse(rho0, c0)
+    The depth at which the pressure reaches p is the quadrature
+    :math:`d(p) = \int_0^p dq / (g\,\rho(q))`, monotonic in p; it is tabulated on ``points``
+    pressures from 0 to a bound that reaches the deepest point (starting at 1.1 ``p_scale``,
+    doubled until it does) by the trapezoidal rule, and inverted by linear interpolation.
+    Both errors are :math:`O(\Delta p^2\,\rho'/\rho)`: below :math:`10^{-9}` of
+    :math:`\rho_0 g H` for water-like equations of state with the default table (the tests
+    compare it with the closed forms for Tait's and the linear equation).
+    """
+    depth = np.asarray(depth, dtype=float)
+    deepest = float(depth.max(initial=0.0))
+    p_max = 1.1 * max(float(p_scale), 1e-300)
+    for _ in range(64):
+        p = np.linspace(0.0, p_max, points)
+        inv = 1.0 / (g * np.asarray(density(p), dtype=float))
+        d = np.concatenate([[0.0], np.cumsum(0.5 * (inv[1:] + inv[:-1]) * np.diff(p))])
+        if d[-1] >= deepest:
+            return np.interp(depth, d, p)
+        p_max *= 2.0
+    raise ValueError("hydrostatic_pressure: the equation of state's density grows so fast "
+                     "that no pressure reaches the requested depth")
 
 
 def kernel_weights(state, points: np.ndarray, src: np.ndarray) -> np.ndarray:

@@ -6,10 +6,50 @@ import math
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field, PrivateAttr, model_validator
+from pydantic import Field, model_validator
 
-from sphframe.interfaces import Scene
+from sphframe.interfaces import EquationOfState, Scene
 from sphframe.particles import ParticleSet
+from sphframe.recorder import Recorder
+
+
+def volume_change(state, rho0: float) -> float:
+    """:math:`\\sum_i m_i/\\rho_i` of the free particles over their incompressible volume
+    :math:`M/\\rho_0`, minus 1."""
+    p, f = state.particles, state.free
+    vol = float((p["m"][f] / p["rho"][f]).sum()) / (float(p["m"][f].sum()) / rho0)
+    return vol - 1.0
+
+
+class DamBreakRecord(Recorder):
+    """One dam-break run's record: the front :math:`z` and the column height :math:`\\eta` at
+    the back wall after every step, the volume change every 20 steps, and which fluid particles
+    ever left the tank :math:`[0, L]\\times[0, \\infty)`."""
+
+    def __init__(self, length: float, rho0: float):
+        self.length, self.rho0 = float(length), float(rho0)
+        self.t: list[float] = []
+        self.front: list[float] = []
+        self.height: list[float] = []
+        self.volume: list[float] = []
+        self.left: np.ndarray | None = None
+
+    def start(self, state) -> None:
+        self.left = np.zeros(state.n_free, dtype=bool)
+
+    def record(self, state) -> None:
+        from ._probes import front_probe
+
+        x = state.particles["x"][state.free]
+        dx = state.dx
+        if self.left is None or self.left.shape[0] != x.shape[0]:
+            self.left = np.zeros(x.shape[0], dtype=bool)
+        xmax, ymax = front_probe(x, 2.0 * dx, self.length, self.left)
+        self.t.append(state.t)
+        self.front.append(xmax + 0.5 * dx)
+        self.height.append(ymax + 0.5 * dx if ymax > -np.inf else 0.0)
+        if state.step % 20 == 0:
+            self.volume.append(volume_change(state, self.rho0))
 
 
 class DamBreak(Scene):
@@ -94,14 +134,6 @@ class DamBreak(Scene):
                              "c0 = c0_factor sqrt(2 g 2a) (the free-fall speed) [-]")
     nu: float = Field(1e-6, ge=0, description="kinematic viscosity nu [m^2/s] (water: 1e-6)")
 
-    _inverse: Any = PrivateAttr(None)
-    _t: list = PrivateAttr(default_factory=list)
-    _front: list = PrivateAttr(default_factory=list)
-    _height: list = PrivateAttr(default_factory=list)
-    _vol: list = PrivateAttr(default_factory=list)
-    _left: Any = PrivateAttr(None)
-    _L: float = PrivateAttr(math.nan)
-
     @model_validator(mode="after")
     def _end_time(self):
         if "t_end" not in self.model_fields_set or self.t_end is None:
@@ -136,17 +168,14 @@ class DamBreak(Scene):
         kinds = [e.kind for e in config.equations]
         if "momentum" not in kinds:
             raise ValueError("equations: the dam break needs 'momentum'")
-        if not ({"tait", "linear_eos"} & set(kinds)):
+        if not any(isinstance(e, EquationOfState) for e in config.equations):
             raise ValueError("equations: the dam break needs an equation of state "
-                             "('tait' or 'linear_eos')")
+                             "(e.g. 'tait' or 'linear_eos')")
         if not ({"continuity", "summation_density"} & set(kinds)):
             raise ValueError("equations: the dam break needs 'continuity' or "
                              "'summation_density'")
         if not any(b.kind == "adami_wall" for b in config.boundaries):
             raise ValueError("boundaries: the dam break needs 'adami_wall' walls")
-        from ._tank import eos_inverse
-
-        self._inverse = eos_inverse(config.equations, self.rho0, self.c0)
 
     @property
     def c0(self) -> float:
@@ -173,57 +202,42 @@ class DamBreak(Scene):
     def constants(self) -> dict[str, Any]:
         return {"rho0": self.rho0, "c0": self.c0, "g": [0.0, -self.g], "nu": self.nu}
 
-    def build(self, kernel) -> ParticleSet:
-        from ._tank import hydrostatic_rows, tait_inverse, tank_walls, wall_layers
+    def build(self, ctx) -> ParticleSet:
+        from ._lattice import wall_layers
+        from ._tank import hydrostatic_rows, tank_walls
 
-        dx = self.spacing()
-        inverse = self._inverse or tait_inverse(self.rho0, self.c0)
-        y, rho, p, _ = hydrostatic_rows(2 * self.n, dx, self.rho0, self.g, inverse)
+        eos = ctx.require_eos("the dam break")
+        dx = ctx.dx
+        y, rho, p, _ = hydrostatic_rows(2 * self.n, dx, self.rho0, self.g,
+                                        lambda q: eos.density(q, self.rho0, self.c0))
         X, Y = np.meshgrid((np.arange(self.n) + 0.5) * dx, y, indexing="ij")
         fluid = {"x": np.column_stack([X.ravel(), Y.ravel()]),
                  "rho": np.broadcast_to(rho, X.shape).ravel().copy(),
                  "p": np.broadcast_to(p, X.shape).ravel().copy()}
         nx, ny = self.tank()
-        xw = tank_walls(dx, nx, ny, wall_layers(kernel, dx))
+        xw = tank_walls(dx, nx, ny, wall_layers(ctx))
         wall = {"x": xw, "rho": np.full(len(xw), self.rho0), "p": np.zeros(len(xw))}
         for part in (fluid, wall):
             k = part["x"].shape[0]
             part["m"] = np.full(k, self.rho0 * dx * dx)
             part["v"] = np.zeros((k, 2))
-        self._t, self._front, self._height, self._vol = [], [], [], []
-        self._left = np.zeros(len(fluid["x"]), dtype=bool)
-        self._L = nx * dx
         return ParticleSet.from_groups(2, {"fluid": fluid, "wall": wall})
 
     # ---- measurements -------------------------------------------------------------------------
-    def observe(self, state) -> None:
-        from ._probes import front_probe
+    def recorder(self) -> DamBreakRecord:
+        return DamBreakRecord(length=self.box()[1][0], rho0=self.rho0)
 
-        x = state.particles["x"][state.free]
-        dx = state.dx
-        if self._left is None or self._left.shape[0] != x.shape[0]:
-            self._left = np.zeros(x.shape[0], dtype=bool)
-        xmax, ymax = front_probe(x, 2.0 * dx, self._L, self._left)
-        self._t.append(state.t)
-        self._front.append(xmax + 0.5 * dx)
-        self._height.append(ymax + 0.5 * dx if ymax > -np.inf else 0.0)
-        if state.step % 20 == 0:
-            p = state.particles
-            f = state.free
-            vol = float((p["m"][f] / p["rho"][f]).sum()) / (float(p["m"][f].sum()) / self.rho0)
-            self._vol.append(vol - 1.0)
-
-    def history(self) -> dict[str, np.ndarray]:
-        """The recorded curves in the experiment's units: T, Z, tau, H*."""
-        t = np.asarray(self._t)
-        return {"T": t / self.time_unit, "Z": np.asarray(self._front) / self.a,
+    def history(self, record: DamBreakRecord) -> dict[str, np.ndarray]:
+        """A run's recorded curves in the experiment's units: T, Z, tau, H*."""
+        t = np.asarray(record.t)
+        return {"T": t / self.time_unit, "Z": np.asarray(record.front) / self.a,
                 "tau": t * math.sqrt(self.g / self.a),
-                "Hstar": np.asarray(self._height) / (2.0 * self.a)}
+                "Hstar": np.asarray(record.height) / (2.0 * self.a)}
 
-    def errors(self, state) -> dict[str, float]:
+    def errors(self, state, record: DamBreakRecord) -> dict[str, float]:
         from sphframe.reference import dam_break as ref
 
-        h = self.history()
+        h = self.history(record)
         out: dict[str, float] = {}
         Tr, Zr = ref.front(ref.DEFAULT_DATASET)
         out["front_rms"], used = ref.relative_rms(h["T"], h["Z"], Tr, Zr, T_max=3.0)
@@ -242,57 +256,42 @@ class DamBreak(Scene):
         tr, hr = ref.column_height()
         out["height_rms"], _ = ref.relative_rms(h["tau"], h["Hstar"], tr, hr)
         p, f = state.particles, state.free
-        vol = float((p["m"][f] / p["rho"][f]).sum()) / (float(p["m"][f].sum()) / self.rho0)
-        out["volume_change"] = vol - 1.0
-        out["volume_change_max"] = float(np.abs(np.asarray(self._vol + [vol - 1.0])).max())
+        dvol = volume_change(state, self.rho0)
+        out["volume_change"] = dvol
+        out["volume_change_max"] = float(np.abs(np.asarray(record.volume + [dvol])).max())
         out["density_mean"] = float(p["rho"][f].mean()) / self.rho0 - 1.0
-        out["wall_crossings"] = float(self._left.sum()) if self._left is not None else 0.0
+        out["wall_crossings"] = float(record.left.sum()) if record.left is not None else 0.0
         return out
 
     # ---- figures ------------------------------------------------------------------------------
-    def plot(self, state, folder) -> list:
+    def figures(self, state, record: DamBreakRecord) -> list:
         """Front Z(T) and column height H*(tau) against the experiments; the final particles."""
-        from pathlib import Path
-
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-
-        from sphframe.plotting import scatter_field
+        from sphframe.plotting import Curve, FieldPanel, Figure, LinePanel
         from sphframe.reference import dam_break as ref
 
-        folder = Path(folder)
-        folder.mkdir(parents=True, exist_ok=True)
-        h = self.history()
-        fig = Figure(figsize=(11, 4.5), dpi=110, layout="constrained")
-        FigureCanvasAgg(fig)
-        ax, bx = fig.subplots(1, 2)
-        for name, mk in zip(ref.FRONT_DATASETS, ("o", "s", "^")):
-            T, Z = ref.front(name)
-            ax.plot(T, Z, mk, mfc="none", label=name)
+        h = self.history(record)
+        front = [Curve(*ref.front(name), label=name, style=mk, hollow=True, reference=True)
+                 for name, mk in zip(ref.FRONT_DATASETS, ("o", "s", "^"))]
         T = np.linspace(0, max(3.5, float(h["T"].max()) if h["T"].size else 3.5), 50)
-        ax.plot(T, ref.ritter_front(T), "k:", label="Ritter 1 + 2T")
-        ax.plot(h["T"], h["Z"], "C3-", lw=2, label=f"SPH, a/dx = {self.n}")
-        ax.set_xlim(0, T.max())
-        ax.set_ylim(0, self.tank_length * 1.05)
-        ax.set_xlabel(r"$T = t\sqrt{2g/a}$")
-        ax.set_ylabel(r"$Z = z/a$")
-        ax.legend(fontsize=8)
-        ax.set_title("surge front")
+        front.append(Curve(T, ref.ritter_front(T), label="Ritter 1 + 2T", style="k:",
+                           reference=True))
+        front.append(Curve(h["T"], h["Z"], label=f"SPH, a/dx = {self.n}", style="C3-", width=2))
         tr, hr = ref.column_height()
-        bx.plot(tr, hr, "o", mfc="none", label="Martin & Moyce (1952)")
-        bx.plot(h["tau"], h["Hstar"], "C3-", lw=2, label="SPH")
-        bx.set_xlim(0, max(float(h["tau"].max()) if h["tau"].size else 1.0, 0.1) * 1.05)
-        bx.set_ylim(0, 1.05)
-        bx.set_xlabel(r"$\tau = t\sqrt{g/a}$")
-        bx.set_ylabel(r"$H^* = \eta / 2a$")
-        bx.legend(fontsize=8)
-        bx.set_title("residual column height at the back wall")
-        paths = [folder / "dam_break_front.png"]
-        fig.savefig(paths[0])
+        height = [Curve(tr, hr, label="Martin & Moyce (1952)", style="o", hollow=True,
+                        reference=True),
+                  Curve(h["tau"], h["Hstar"], label="SPH", style="C3-", width=2)]
+        tau_max = max(float(h["tau"].max()) if h["tau"].size else 1.0, 0.1) * 1.05
         p, f = state.particles, state.free
-        paths.append(scatter_field(
-            p["x"][f], p["p"][f] / (self.rho0 * self.g * 2 * self.a),
-            folder / "dam_break_particles.png",
-            title=f"dam break at T = {state.t / self.time_unit:.2f} (a = {self.a:g} m)",
-            label="p / (rho0 g 2a)"))
-        return paths
+        return [
+            Figure("dam_break_front", size=(11, 4.5), panels=[
+                LinePanel(front, title="surge front", xlabel=r"$T = t\sqrt{2g/a}$",
+                          ylabel=r"$Z = z/a$", xlim=(0, T.max()),
+                          ylim=(0, self.tank_length * 1.05), legend_size=8),
+                LinePanel(height, title="residual column height at the back wall",
+                          xlabel=r"$\tau = t\sqrt{g/a}$", ylabel=r"$H^* = \eta / 2a$",
+                          xlim=(0, tau_max), ylim=(0, 1.05), legend_size=8)]),
+            Figure("dam_break_particles", [FieldPanel(
+                p["x"][f], p["p"][f] / (self.rho0 * self.g * 2 * self.a),
+                label="p / (rho0 g 2a)",
+                title=f"dam break at T = {state.t / self.time_unit:.2f} (a = {self.a:g} m)")]),
+        ]

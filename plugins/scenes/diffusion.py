@@ -5,10 +5,30 @@ from __future__ import annotations
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field, PrivateAttr
+from pydantic import Field
 
 from sphframe.interfaces import Scene
 from sphframe.particles import ParticleSet
+from sphframe.recorder import Recorder, TimeSamples
+
+
+class DiffusionRecord(Recorder):
+    """One run's record: the largest change of T over the last step (the lecture's stop
+    criterion) and the errors at the report times."""
+
+    def __init__(self, at_times: TimeSamples):
+        self.prev: np.ndarray | None = None
+        self.change = np.inf
+        self.at_times = at_times
+
+    def record(self, state) -> None:
+        T = state.particles["T"]
+        if self.prev is not None:
+            self.change = float(np.abs(T - self.prev).max())
+            self.prev[:] = T
+        else:
+            self.prev = T.copy()
+        self.at_times.update(state)
 
 
 class Diffusion(Scene):
@@ -43,10 +63,6 @@ class Diffusion(Scene):
     report_times: list[float] = Field([0.01, 0.05, 0.1], description="times at which errors are "
                                                                      "also recorded [s]")
 
-    _prev: Any = PrivateAttr(None)
-    _change: float = PrivateAttr(np.inf)
-    _at_times: dict = PrivateAttr(default_factory=dict)
-
     def defaults(self) -> dict[str, Any]:
         return {
             "kernel": {"kind": "cubic_spline", "h_factor": 1.25},  # support 2.5 dx
@@ -69,11 +85,11 @@ class Diffusion(Scene):
     def constants(self) -> dict[str, float]:
         return {"D": self.D}
 
-    def build(self, kernel) -> ParticleSet:
-        dx = self.spacing()
+    def build(self, ctx) -> ParticleSet:
+        dx = ctx.dx
         # lattice i*dx: the edges lie on particle lines, which carry the exact boundary value;
         # the layers beyond them fill the kernel support of the particles next to the edge
-        layers = int(np.ceil(kernel.radius(kernel.h_factor * dx) / dx))
+        layers = int(np.ceil(ctx.radius / dx))
         idx = np.arange(-layers, self.n + layers + 1)
         X, Y = np.meshgrid(idx * dx, idx * dx, indexing="ij")
         x, y = X.ravel(), Y.ravel()
@@ -89,7 +105,6 @@ class Diffusion(Scene):
             k = g["x"].shape[0]
             g["m"] = np.full(k, dx * dx)  # rho = 1, so m / rho = dx^2
             g["rho"] = np.ones(k)
-        self._prev, self._change, self._at_times = None, np.inf, {}
         return ParticleSet.from_groups(2, parts)
 
     # ---- reference ------------------------------------------------------------------------
@@ -113,23 +128,16 @@ class Diffusion(Scene):
         err = (state.particles["T"][f] - self.reference(x, t))[mask] / self.T_bottom
         return {"L2": float(np.sqrt(np.mean(err**2))), "Linf": float(np.abs(err).max())}
 
-    def observe(self, state) -> None:
-        T = state.particles["T"]
-        if self._prev is not None:
-            self._change = float(np.abs(T - self._prev).max())
-            self._prev[:] = T
-        else:
-            self._prev = T.copy()
-        for tr in self.report_times:
-            if tr not in self._at_times and state.t >= tr * (1 - 1e-9):
-                self._at_times[tr] = self._errors_at(state, state.t)
+    def recorder(self) -> DiffusionRecord:
+        return DiffusionRecord(TimeSamples(self.report_times,
+                                           lambda state: self._errors_at(state, state.t)))
 
-    def finished(self, state) -> bool:
-        return self.steady_tol > 0 and self._change < self.steady_tol
+    def finished(self, state, record: DiffusionRecord) -> bool:
+        return self.steady_tol > 0 and record.change < self.steady_tol
 
-    def errors(self, state) -> dict[str, float]:
+    def errors(self, state, record: DiffusionRecord) -> dict[str, float]:
         out = {}
-        for tr, e in sorted(self._at_times.items()):
+        for tr, e in record.at_times.items():
             out.update({f"{k}@t={tr:g}": v for k, v in e.items()})
         now = self._errors_at(state, state.t)
         out.update({f"{k}@t={state.t:.4g}": v for k, v in now.items()})
@@ -137,7 +145,37 @@ class Diffusion(Scene):
         out.update({f"{k}_vs_steady": v for k, v in steady.items()})
         return out
 
-    def plot(self, state, folder) -> list:
-        from sphframe.plotting import diffusion_figures
+    # ---- figures ------------------------------------------------------------------------------
+    def figures(self, state, record: DiffusionRecord) -> list:
+        r"""Against the analytic solution at the final time: ``diffusion_field`` (SPH
+        temperature, the analytic field and their difference over the free particles) and
+        ``diffusion_profile`` (:math:`T(y)` along the particle column nearest to x = 0.5, SPH
+        markers against the analytic curve on a fine grid)."""
+        from sphframe.plotting import FieldPanel, Figure, comparison
 
-        return diffusion_figures(self, state, folder)
+        f = state.free
+        x = np.asarray(state.particles["x"][f], float)
+        T = np.asarray(state.particles["T"][f], float)
+        t = float(state.t)
+        T_ref = np.asarray(self.reference(x, t), float)
+        diff = T - T_ref
+        lo = float(min(T.min(), T_ref.min()))
+        hi = float(max(T.max(), T_ref.max()))
+        amp = float(np.abs(diff).max()) or 1.0
+        cells = {"marker": "s", "panel_width": 3.6}
+        field = Figure("diffusion_field", size=(13.0, 4.2), panels=[
+            FieldPanel(x, T, "T [K]", f"SPH, t = {t:.4g} s", vmin=lo, vmax=hi, **cells),
+            FieldPanel(x, T_ref, "T [K]", "analytic (Fourier series)", vmin=lo, vmax=hi,
+                       **cells),
+            FieldPanel(x, diff, "T_SPH - T_ref [K]", f"difference (max |.| = {amp:.3g} K)",
+                       cmap="RdBu_r", vmin=-amp, vmax=amp, **cells)])
+        # the particle column nearest to x = 0.5
+        xc = x[np.argmin(np.abs(x[:, 0] - 0.5)), 0]
+        col = np.abs(x[:, 0] - xc) < 0.25 * float(state.dx)
+        y_fine = np.linspace(0.0, 1.0, 201)
+        pts = np.column_stack([np.full_like(y_fine, xc), y_fine])
+        profile = Figure("diffusion_profile", size=(5.5, 4.0), panels=[comparison(
+            x[col, 1], T[col], self.reference(pts, t), xlabel="y [m]", ylabel="T [K]",
+            title=f"T(y) at x = {xc:.3g} m, t = {t:.4g} s", labels=("SPH", "analytic"),
+            xs_ref=y_fine)])
+        return [field, profile]

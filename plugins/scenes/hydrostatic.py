@@ -6,10 +6,21 @@ import math
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field, PrivateAttr
+from pydantic import Field
 
-from sphframe.interfaces import Scene
+from sphframe.interfaces import EquationOfState, Scene
 from sphframe.particles import ParticleSet
+from sphframe.recorder import Recorder
+
+
+class HydrostaticRecord(Recorder):
+    """One run's record: the fluid particles' initial positions (for their drift)."""
+
+    def __init__(self) -> None:
+        self.x0: np.ndarray | None = None
+
+    def start(self, state) -> None:
+        self.x0 = state.particles["x"][state.free].copy()
 
 
 class Hydrostatic(Scene):
@@ -98,11 +109,6 @@ class Hydrostatic(Scene):
     wall_height: float = Field(1.2, ge=1, le=10, description="side-wall height in units of H0 [-]")
     probes: int = Field(40, ge=2, le=10000, description="probe points on the centre line [-]")
 
-    _x0: Any = PrivateAttr(None)
-    _H: float = PrivateAttr(math.nan)
-    _inverse: Any = PrivateAttr(None)
-    _eos: tuple = PrivateAttr(("tait", 7.0))
-
     # ---- composition ------------------------------------------------------------------------
     def defaults(self) -> dict[str, Any]:
         return {
@@ -124,18 +130,11 @@ class Hydrostatic(Scene):
         kinds = [e.kind for e in config.equations]
         if "momentum" not in kinds:
             raise ValueError("equations: the hydrostatic scene needs 'momentum'")
-        if not ({"tait", "linear_eos"} & set(kinds)):
+        if not any(isinstance(e, EquationOfState) for e in config.equations):
             raise ValueError("equations: the hydrostatic scene needs an equation of state "
-                             "('tait' or 'linear_eos')")
+                             "(e.g. 'tait' or 'linear_eos')")
         if not any(b.kind == "adami_wall" for b in config.boundaries):
             raise ValueError("boundaries: the hydrostatic scene needs 'adami_wall' walls")
-        from ._tank import eos_inverse
-
-        self._inverse = eos_inverse(config.equations, self.rho0, self.c0)
-        for eq in config.equations:
-            if eq.kind in ("tait", "linear_eos"):
-                self._eos = (eq.kind, float(getattr(eq, "gamma", 1.0)))
-                break
 
     @property
     def c0(self) -> float:
@@ -147,13 +146,21 @@ class Hydrostatic(Scene):
     def constants(self) -> dict[str, Any]:
         return {"rho0": self.rho0, "c0": self.c0, "g": [0.0, -self.g], "nu": self.nu}
 
-    def build(self, kernel) -> ParticleSet:
-        from ._tank import hydrostatic_rows, tait_inverse, tank_walls, wall_layers
+    def rows(self, eos: EquationOfState) -> tuple:
+        """The compressed fluid rows ``(y, rho, p, H)`` under ``eos``
+        (:func:`._tank.hydrostatic_rows`)."""
+        from ._tank import hydrostatic_rows
 
-        dx = self.spacing()
+        return hydrostatic_rows(self.n, self.spacing(), self.rho0, self.g,
+                                lambda q: eos.density(q, self.rho0, self.c0))
+
+    def build(self, ctx) -> ParticleSet:
+        from ._lattice import wall_layers
+        from ._tank import tank_walls
+
+        dx = ctx.dx
         nx = max(1, int(round(self.width / dx)))
-        inverse = self._inverse or tait_inverse(self.rho0, self.c0)
-        y, rho, p, self._H = hydrostatic_rows(self.n, dx, self.rho0, self.g, inverse)
+        y, rho, p, H = self.rows(ctx.require_eos("the hydrostatic scene"))
         X, Y = np.meshgrid((np.arange(nx) + 0.5) * dx, y, indexing="ij")
         R = np.broadcast_to(rho, X.shape)
         P = np.broadcast_to(p, X.shape)
@@ -162,10 +169,10 @@ class Hydrostatic(Scene):
         # side walls follow the compressed fluid rows, then continue at dx above the surface:
         # a wall lattice offset from the rows leaves a small net vertical force on the fluid
         # next to the wall, which slides along a free-slip wall with nothing to stop it
-        above = self._H + (np.arange(max(0, math.ceil(self.wall_height * self.n) - self.n))
+        above = H + (np.arange(max(0, math.ceil(self.wall_height * self.n) - self.n))
                            + 0.5) * dx
         side_y = np.concatenate([y, above])
-        layers = wall_layers(kernel, dx)
+        layers = wall_layers(ctx)
         xw = tank_walls(dx, nx, len(side_y), layers, side_y)
         # wall particles stand for the volume of their lattice cell (the Adami boundary keeps
         # V = m / rho fixed): the side walls beside row k for dx by the row's thickness
@@ -178,7 +185,6 @@ class Hydrostatic(Scene):
             k = part["x"].shape[0]
             part["m"] = np.full(k, self.rho0 * dx * dx)
             part["v"] = np.zeros((k, 2))
-        self._x0 = fluid["x"].copy()
         return ParticleSet.from_groups(2, {"fluid": fluid, "wall": wall})
 
     def box(self):
@@ -191,19 +197,22 @@ class Hydrostatic(Scene):
         """Hydrostatic pressure :math:`\\rho_0 g (H_0 - y)` [Pa]."""
         return self.rho0 * self.g * (self.H0 - np.asarray(y, dtype=float))
 
-    def reference_wc(self, y: np.ndarray) -> np.ndarray:
-        r"""The exact hydrostatic pressure of the weakly compressible column (same mass, height
-        :math:`H`), from :math:`dp/dy = -\rho(p) g`, :math:`p(H) = 0`: for Tait's equation
+    def reference_wc(self, y: np.ndarray, eos: EquationOfState) -> np.ndarray:
+        r"""The exact hydrostatic pressure of the weakly compressible column under ``eos``
+        (same mass, height :math:`H` from :meth:`rows`), from :math:`dp/dy = -\rho(p) g`,
+        :math:`p(H) = 0`, integrated with the equation of state's inverse
+        (:func:`._tank.hydrostatic_pressure`) [Pa]. For Tait's equation this is
         :math:`p = B[(1 + \frac{\gamma - 1}{\gamma}\frac{\rho_0 g (H - y)}{B})^{\gamma/(\gamma-1)}
-        - 1]`, for the linear one :math:`p = \rho_0 c_0^2(e^{g(H - y)/c_0^2} - 1)` [Pa]."""
-        depth = np.maximum(self._H - np.asarray(y, dtype=float), 0.0)
-        kind, gamma = self._eos
-        c2 = self.c0**2
-        if kind == "linear_eos":
-            return self.rho0 * c2 * np.expm1(self.g * depth / c2)
-        b = self.rho0 * c2 / gamma
-        return b * ((1 + (gamma - 1) / gamma * self.rho0 * self.g * depth / b)
-                    ** (gamma / (gamma - 1)) - 1)
+        - 1]`, for the linear one :math:`p = \rho_0 c_0^2(e^{g(H - y)/c_0^2} - 1)`."""
+        from ._tank import hydrostatic_pressure
+
+        H = self.rows(eos)[3]
+        depth = np.maximum(H - np.asarray(y, dtype=float), 0.0)
+        return hydrostatic_pressure(depth, lambda q: eos.density(q, self.rho0, self.c0),
+                                    self.g, self.rho0 * self.g * self.H0)
+
+    def recorder(self) -> HydrostaticRecord:
+        return HydrostaticRecord()
 
     def centre_x(self) -> float:
         return 0.5 * self.box()[1][0]
@@ -215,7 +224,7 @@ class Hydrostatic(Scene):
         pts = np.column_stack([np.full(len(y), self.centre_x()), y])
         return shepard(state, pts, "p", state.free)
 
-    def errors(self, state) -> dict[str, float]:
+    def errors(self, state, record: HydrostaticRecord) -> dict[str, float]:
         from ._tank import linear_fit, shepard
 
         dx, R = state.dx, state.radius
@@ -229,7 +238,7 @@ class Hydrostatic(Scene):
         yf = np.linspace(0.5 * dx, self.H0 - 0.5 * dx, self.probes)
         ef = (self.profile(state, yf) - self.reference(yf)) / scale
         out["p_profile_max_full"] = float(np.nanmax(np.abs(ef)))
-        ewc = (self.profile(state, yi) - self.reference_wc(yi)) / scale
+        ewc = (self.profile(state, yi) - self.reference_wc(yi, state.eos)) / scale
         out["p_profile_max_wc"] = float(np.nanmax(np.abs(ewc)))
         bottom = np.array([self.centre_x(), 0.0])
         out["p_bottom"] = linear_fit(state, bottom, "p", f) / scale - 1.0
@@ -240,31 +249,28 @@ class Hydrostatic(Scene):
         out["kinetic_energy"] = ke / (scale * self.H0 * self.width)
         out["kinetic_energy_J"] = ke
         out["max_speed"] = float(np.sqrt((v * v).sum(axis=1).max()) / math.sqrt(self.g * self.H0))
-        if self._x0 is not None and self._x0.shape == p["x"][f].shape:
-            d = p["x"][f] - self._x0
+        if record.x0 is not None and record.x0.shape == p["x"][f].shape:
+            d = p["x"][f] - record.x0
             out["max_drift"] = float(np.sqrt((d * d).sum(axis=1).max()) / dx)
         return out
 
     # ---- figures ------------------------------------------------------------------------------
-    def plot(self, state, folder) -> list:
+    def figures(self, state, record: HydrostaticRecord) -> list:
         """The centre-line pressure against the reference; the particles coloured by pressure."""
-        from pathlib import Path
+        from sphframe.plotting import FieldPanel, Figure, comparison
 
-        from sphframe.plotting import line_compare, scatter_field
-
-        folder = Path(folder)
         dx = state.dx
         y = np.linspace(0.5 * dx, self.H0 - 0.5 * dx, max(self.probes, 2 * self.n))
         scale = self.rho0 * self.g * self.H0
         yr = np.linspace(0.0, self.H0, 200)
         p = state.particles
         return [
-            line_compare(y / self.H0, self.profile(state, y) / scale, self.reference(yr) / scale,
-                         folder / "hydrostatic_profile.png", xlabel="y / H0",
-                         ylabel="p / (rho0 g H0)", xs_ref=yr / self.H0,
-                         title=f"centre-line pressure at t = {state.t:.3g} s",
-                         labels=("SPH (Shepard, fluid)", "rho0 g (H0 - y)")),
-            scatter_field(p["x"], p["p"] / scale, folder / "hydrostatic_particles.png",
-                          title=f"fluid and walls at t = {state.t:.3g} s",
-                          label="p / (rho0 g H0)"),
+            Figure("hydrostatic_profile", size=(5.5, 4.0), panels=[comparison(
+                y / self.H0, self.profile(state, y) / scale, self.reference(yr) / scale,
+                xlabel="y / H0", ylabel="p / (rho0 g H0)", xs_ref=yr / self.H0,
+                title=f"centre-line pressure at t = {state.t:.3g} s",
+                labels=("SPH (Shepard, fluid)", "rho0 g (H0 - y)"))]),
+            Figure("hydrostatic_particles", [FieldPanel(
+                p["x"], p["p"] / scale, label="p / (rho0 g H0)",
+                title=f"fluid and walls at t = {state.t:.3g} s")]),
         ]

@@ -5,12 +5,30 @@ from __future__ import annotations
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field, PrivateAttr
+from pydantic import Field
 
 from sphframe.interfaces import Scene
 from sphframe.particles import ParticleSet
+from sphframe.recorder import Recorder, TimeSamples
 
 from ._lattice import lattice_volume, wall_layers
+
+
+class PoiseuilleRecord(Recorder):
+    """One run's record: the errors and the velocity profile (t, y_i, u_i of every fluid
+    particle) at each report time."""
+
+    def __init__(self, at_times: TimeSamples):
+        self.at_times = at_times
+
+    def record(self, state) -> None:
+        self.at_times.update(state)
+
+    def errors_at(self) -> list[tuple[float, dict[str, float]]]:
+        return [(tr, e) for tr, (e, _) in self.at_times.items()]
+
+    def profiles(self) -> list[tuple[float, tuple]]:
+        return [(tr, prof) for tr, (_, prof) in self.at_times.items()]
 
 
 class Poiseuille(Scene):
@@ -74,9 +92,6 @@ class Poiseuille(Scene):
     report_times: list[float] = Field([0.0225, 0.045, 0.1125, 0.225, 0.5],
                                       description="times at which errors are also recorded [s]")
 
-    _at_times: dict = PrivateAttr(default_factory=dict)
-    _profiles: dict = PrivateAttr(default_factory=dict)
-
     @property
     def u_max(self) -> float:
         return self.F * self.L**2 / (8.0 * self.nu)
@@ -120,10 +135,10 @@ class Poiseuille(Scene):
         return {"rho0": self.rho0, "c0": self.c0, "nu": self.nu, "g": np.zeros(2),
                 "body_force": np.array([self.F, 0.0])}
 
-    def build(self, kernel) -> ParticleSet:
-        dx = self.spacing()
-        layers = wall_layers(kernel, dx)
-        radius = kernel.radius(kernel.h_factor * dx)
+    def build(self, ctx) -> ParticleSet:
+        dx = ctx.dx
+        layers = wall_layers(ctx)
+        radius = ctx.radius
         if self.columns * dx < 2.5 * radius:
             raise ValueError(f"scene.columns: the periodic length {self.columns} dx must be at "
                              f"least 2.5 kernel radii ({2.5 * radius / dx:.1f} dx)")
@@ -131,7 +146,7 @@ class Poiseuille(Scene):
         yf = (np.arange(self.n) + 0.5) * dx
         yw = np.concatenate([-(np.arange(layers) + 0.5) * dx,
                              self.L + (np.arange(layers) + 0.5) * dx])
-        vol = lattice_volume(kernel, dx)
+        vol = lattice_volume(ctx)
         parts = {}
         for name, ys in (("fluid", yf), ("wall", yw)):
             X, Y = np.meshgrid(xs, ys, indexing="ij")
@@ -139,7 +154,6 @@ class Poiseuille(Scene):
             k = len(x)
             parts[name] = {"x": x, "v": np.zeros((k, 2)), "m": np.full(k, self.rho0 * vol),
                            "rho": np.full(k, self.rho0), "p": np.zeros(k)}
-        self._at_times, self._profiles = {}, {}
         return ParticleSet.from_groups(2, parts)
 
     # ---- reference ------------------------------------------------------------------------
@@ -155,49 +169,39 @@ class Poiseuille(Scene):
         return {"Linf": float(np.abs(err).max()), "L2": float(np.sqrt(np.mean(err**2))),
                 "Linf_vy": float(np.abs(v[:, 1]).max() / self.u_max)}
 
-    def observe(self, state) -> None:
-        for tr in self.report_times:
-            if tr not in self._at_times and state.t >= tr * (1 - 1e-9):
-                self._at_times[tr] = self._errors_at(state, state.t)
-                f = state.free
-                self._profiles[tr] = (state.t, state.particles["x"][f, 1].copy(),
-                                      state.particles["v"][f, 0].copy())
+    def _sample(self, state) -> tuple[dict[str, float], tuple]:
+        f = state.free
+        return self._errors_at(state, state.t), (state.t, state.particles["x"][f, 1].copy(),
+                                                 state.particles["v"][f, 0].copy())
 
-    def errors(self, state) -> dict[str, float]:
+    def recorder(self) -> PoiseuilleRecord:
+        return PoiseuilleRecord(TimeSamples(self.report_times, self._sample))
+
+    def errors(self, state, record: PoiseuilleRecord) -> dict[str, float]:
         out = {}
-        for tr, e in sorted(self._at_times.items()):
+        for tr, e in record.errors_at():
             out.update({f"{k}@t={tr:g}": val for k, val in e.items() if k != "Linf_vy"})
         out.update(self._errors_at(state, state.t))
         steady = self._errors_at(state, np.inf)
         out.update({f"{k}_vs_steady": val for k, val in steady.items() if k != "Linf_vy"})
         return out
 
-    def plot(self, state, folder) -> list:
-        """``poiseuille_profiles.png``: u(y) of every fluid particle at the report times and
-        at the end (markers) against the series solution (lines), in units of u_max."""
-        from pathlib import Path
-
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
+    def figures(self, state, record: PoiseuilleRecord) -> list:
+        """``poiseuille_profiles``: u(y) of every fluid particle at the report times and at the
+        end (markers) against the series solution (lines), in units of u_max."""
+        from sphframe.plotting import Curve, Figure, LinePanel
 
         f = state.free
-        profiles = dict(self._profiles)
+        profiles = dict(record.profiles())
         profiles[state.t] = (state.t, state.particles["x"][f, 1], state.particles["v"][f, 0])
-        fig = Figure(figsize=(6.0, 4.5), dpi=110, layout="constrained")
-        FigureCanvasAgg(fig)
-        ax = fig.add_subplot()
         yy = np.linspace(0.0, self.L, 201)
+        curves = []
         for k, (_, (t, y, u)) in enumerate(sorted(profiles.items())):
             c = f"C{k % 10}"
-            ax.plot(yy / self.L, self.reference(yy, t) / self.u_max, "-", color=c, lw=1)
-            ax.plot(y / self.L, u / self.u_max, "o", ms=3, mfc="none", color=c,
-                    label=f"t = {t:.4g} s")
-        ax.set_xlabel("y / L")
-        ax.set_ylabel("u / u_max")
-        ax.set_title(f"Poiseuille flow, {self.n} particles across (lines: series solution)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        path = Path(folder) / "poiseuille_profiles.png"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path)
-        return [path]
+            curves.append(Curve(yy / self.L, self.reference(yy, t) / self.u_max, style="-",
+                                color=c, width=1, reference=True))
+            curves.append(Curve(y / self.L, u / self.u_max, label=f"t = {t:.4g} s", style="o",
+                                color=c, marker_size=3, hollow=True))
+        return [Figure("poiseuille_profiles", size=(6.0, 4.5), panels=[LinePanel(
+            curves, xlabel="y / L", ylabel="u / u_max", grid=True, legend_size=8,
+            title=f"Poiseuille flow, {self.n} particles across (lines: series solution)")])]

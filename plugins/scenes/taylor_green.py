@@ -5,12 +5,32 @@ from __future__ import annotations
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field, PrivateAttr
+from pydantic import Field
 
 from sphframe.interfaces import Scene
 from sphframe.particles import ParticleSet
+from sphframe.recorder import Recorder, TimeSamples
 
 from ._lattice import lattice_volume
+
+
+class TaylorGreenRecord(Recorder):
+    """One run's record: (t, mode amplitude, max speed) after every step, and the errors at
+    the report times."""
+
+    def __init__(self, L: float, at_times: TimeSamples):
+        self.L = L
+        self.history: list[tuple[float, float, float]] = []
+        self.at_times = at_times
+
+    def record(self, state) -> None:
+        from sphframe.reference import taylor_green as ref
+
+        f = state.free
+        x, v = state.particles["x"][f], state.particles["v"][f]
+        self.history.append((state.t, ref.amplitude(x, v, self.L),
+                             float(np.sqrt((v * v).sum(axis=1)).max())))
+        self.at_times.update(state)
 
 
 class TaylorGreen(Scene):
@@ -88,9 +108,6 @@ class TaylorGreen(Scene):
     report_times: list[float] = Field([0.1, 0.25], description="times at which errors are "
                                       "also recorded [s]")
 
-    _at_times: dict = PrivateAttr(default_factory=dict)
-    _history: list = PrivateAttr(default_factory=list)
-
     # ---- physics --------------------------------------------------------------------------
     @property
     def nu(self) -> float:
@@ -134,10 +151,10 @@ class TaylorGreen(Scene):
     def constants(self) -> dict[str, Any]:
         return {"rho0": self.rho0, "c0": self.c0, "nu": self.nu, "g": np.zeros(2)}
 
-    def build(self, kernel) -> ParticleSet:
+    def build(self, ctx) -> ParticleSet:
         from sphframe.reference import taylor_green as ref
 
-        dx = self.spacing()
+        dx = ctx.dx
         s = (np.arange(self.n) + 0.5) * dx
         X, Y = np.meshgrid(s, s, indexing="ij")
         x = np.column_stack([X.ravel(), Y.ravel()])
@@ -148,9 +165,8 @@ class TaylorGreen(Scene):
         rho = np.full(len(x), self.rho0)
         if self.initial_pressure:
             rho = rho + ref.pressure(x, 0.0, self.U, self.L, self.nu, self.rho0) / self.c0**2
-        fields = {"x": x, "v": v, "m": rho * lattice_volume(kernel, dx), "rho": rho,
+        fields = {"x": x, "v": v, "m": rho * lattice_volume(ctx), "rho": rho,
                   "p": (rho - self.rho0) * self.c0**2}
-        self._at_times, self._history = {}, []
         return ParticleSet.from_groups(2, {"fluid": fields})
 
     # ---- reference ------------------------------------------------------------------------
@@ -168,26 +184,18 @@ class TaylorGreen(Scene):
             "L1": float(np.sqrt(((v - ve) ** 2).sum(axis=1)).mean() / umax),
         }
 
-    def observe(self, state) -> None:
-        from sphframe.reference import taylor_green as ref
+    def recorder(self) -> TaylorGreenRecord:
+        return TaylorGreenRecord(self.L, TimeSamples(self.report_times, self._errors_at))
 
-        f = state.free
-        x, v = state.particles["x"][f], state.particles["v"][f]
-        self._history.append((state.t, ref.amplitude(x, v, self.L),
-                              float(np.sqrt((v * v).sum(axis=1)).max())))
-        for tr in self.report_times:
-            if tr not in self._at_times and state.t >= tr * (1 - 1e-9):
-                self._at_times[tr] = self._errors_at(state)
-
-    def errors(self, state) -> dict[str, float]:
+    def errors(self, state, record: TaylorGreenRecord) -> dict[str, float]:
         from sphframe.reference import taylor_green as ref
 
         out = {}
-        for tr, e in sorted(self._at_times.items()):
+        for tr, e in record.at_times.items():
             out.update({f"{k}@t={tr:g}": val for k, val in e.items()})
         out.update(self._errors_at(state))
-        if len(self._history) >= 2:
-            t, a, _ = np.array(self._history).T
+        if len(record.history) >= 2:
+            t, a, _ = np.array(record.history).T
             ok = a > 0
             if ok.sum() >= 2:
                 b_fit = float(np.polyfit(t[ok], np.log(a[ok]), 1)[0])
@@ -195,51 +203,34 @@ class TaylorGreen(Scene):
                 out["decay_rate_error"] = float(abs(b_fit / ref.decay_rate(self.L, self.nu) - 1))
         return out
 
-    def plot(self, state, folder) -> list:
-        """``taylor_green_decay.png``: the mode amplitude and the peak particle speed against
-        :math:`Ue^{bt}`, and their relative errors; ``taylor_green_speed_error.png``: the
-        velocity error of every particle at the end."""
-        from pathlib import Path
-
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-
-        from sphframe.plotting import scatter_field
+    def figures(self, state, record: TaylorGreenRecord) -> list:
+        """``taylor_green_decay``: the mode amplitude and the peak particle speed against
+        :math:`Ue^{bt}`, and their relative errors; ``taylor_green_speed_error``: the velocity
+        error of every particle at the end."""
+        from sphframe.plotting import Curve, FieldPanel, Figure, LinePanel
         from sphframe.reference import taylor_green as ref
 
-        folder = Path(folder)
-        folder.mkdir(parents=True, exist_ok=True)
         out = []
-        if self._history:
-            t, a, vmax = np.array(self._history).T
+        if record.history:
+            t, a, vmax = np.array(record.history).T
             exact = self.U * np.exp(ref.decay_rate(self.L, self.nu) * t)
-            fig = Figure(figsize=(10.0, 4.0), dpi=110, layout="constrained")
-            FigureCanvasAgg(fig)
-            ax, ax2 = fig.subplots(1, 2)
-            ax.plot(t, exact / self.U, "k-", lw=1.2, label="U exp(bt)")
-            ax.plot(t, a / self.U, "-", color="C0", label="mode amplitude (SPH)")
-            ax.plot(t, vmax / self.U, "--", color="C1", label="max |v| (SPH)")
-            ax.set_xlabel("t [s]")
-            ax.set_ylabel("speed / U")
-            ax.set_title(f"Taylor-Green decay, Re = {self.Re:g}, {self.n} x {self.n}")
-            ax.grid(alpha=0.3)
-            ax.legend()
-            ax2.plot(t, a / exact - 1, "-", color="C0", label="amplitude")
-            ax2.plot(t, vmax / exact - 1, "--", color="C1", label="max |v|")
-            ax2.axhline(0.0, color="k", lw=0.8)
-            ax2.set_xlabel("t [s]")
-            ax2.set_ylabel("relative error")
-            ax2.grid(alpha=0.3)
-            ax2.legend()
-            path = folder / "taylor_green_decay.png"
-            fig.savefig(path)
-            out.append(path)
+            out.append(Figure("taylor_green_decay", size=(10.0, 4.0), panels=[
+                LinePanel([Curve(t, exact / self.U, "U exp(bt)", "k-", width=1.2,
+                                 reference=True),
+                           Curve(t, a / self.U, "mode amplitude (SPH)", "-", color="C0"),
+                           Curve(t, vmax / self.U, "max |v| (SPH)", "--", color="C1")],
+                          title=f"Taylor-Green decay, Re = {self.Re:g}, {self.n} x {self.n}",
+                          xlabel="t [s]", ylabel="speed / U", grid=True),
+                LinePanel([Curve(t, a / exact - 1, "amplitude", "-", color="C0"),
+                           Curve(t, vmax / exact - 1, "max |v|", "--", color="C1")],
+                          xlabel="t [s]", ylabel="relative error", grid=True, hlines=(0.0,)),
+            ]))
         f = state.free
         x, v = state.particles["x"][f], state.particles["v"][f]
         ve = ref.velocity(x, state.t, self.U, self.L, self.nu)
         err = np.sqrt(((v - ve) ** 2).sum(axis=1)) / ref.max_speed(state.t, self.U, self.L,
                                                                    self.nu)
-        out.append(scatter_field(x, err, folder / "taylor_green_speed_error.png",
-                                 title=f"|v - u_exact| / (U e^(bt)) at t = {state.t:.3g} s",
-                                 label="relative error"))
+        out.append(Figure("taylor_green_speed_error", [FieldPanel(
+            x, err, label="relative error",
+            title=f"|v - u_exact| / (U e^(bt)) at t = {state.t:.3g} s")]))
         return out

@@ -35,7 +35,7 @@ def particles_for(n: int) -> int:
     from ..solver.simulation import Simulation
 
     sim = Simulation.from_config(_config(n))
-    return sim.scene.build(sim.kernel).n
+    return sim.scene.build(sim.build_context()).n
 
 
 def resolution_for(target: int) -> int:

@@ -26,6 +26,8 @@ import numpy as np
 from ..config import AdaptiveTimeStep, FixedTimeStep, load_config
 from ..interfaces import (Boundary, Equation, EquationOfState, Integrator, Kernel,
                           NeighbourSearch, Scene)
+from ..recorder import Recorder
+from ..scene_context import BuildContext
 from .observers import Observer, StabilityGuard
 from .state import RATE_OF, SolverState
 from .timestep import TimeStepPolicy
@@ -95,6 +97,8 @@ class Simulation:
         self.config = config
         self.t_end = scene.t_end
         self.state: SolverState | None = None
+        #: this run's record of the scene (made by ``scene.recorder()`` in ``setup``)
+        self.recorder: Recorder | None = None
         self.dt_limit = ""
         self._dt_history: list[float] = []
         self._limit_counts: Counter[str] = Counter()
@@ -119,6 +123,11 @@ class Simulation:
         writes = {f for c in self.components for f in c.writes}
         return reads, writes
 
+    def build_context(self) -> BuildContext:
+        """What the scene builds from: spacing, h, dimension, kernel, the composed EOS."""
+        eos = next((e for e in self.equations if isinstance(e, EquationOfState)), None)
+        return BuildContext.for_scene(self.scene, self.kernel, eos)
+
     def setup(self) -> SolverState:
         """Build the particles, allocate what the composition needs, compile, first rates."""
         if self.state is not None:
@@ -126,7 +135,7 @@ class Simulation:
         scene, kernel = self.scene, self.kernel
         kernel.check_dimension(scene.dim)
         dx = scene.spacing()
-        particles = scene.build(kernel)
+        particles = scene.build(self.build_context())
         reads, writes = self._needed_fields()
         provided = set(particles.fields) | writes
         for comp in self.components:
@@ -173,6 +182,8 @@ class Simulation:
         self._build_neighbours()
         for comp in self.components:
             comp.setup(st)
+        self.recorder = scene.recorder()  # a fresh record for this run
+        self.recorder.on_start(self)
         return st
 
     # ---- the right-hand side --------------------------------------------------------------
@@ -231,14 +242,14 @@ class Simulation:
         st.step += 1
         self._dt_history.append(dt)
         self._limit_counts[self.dt_limit] += 1
-        self.scene.observe(st)
+        self.recorder.on_step(self)
         for ob in self.observers:
             ob.on_step(self)
         return dt
 
     def done(self) -> bool:
         st = self.state
-        return st.t >= self.t_end * (1 - 1e-12) or self.scene.finished(st)
+        return st.t >= self.t_end * (1 - 1e-12) or self.scene.finished(st, self.recorder)
 
     def run(self, observers: Iterable[Observer] = (), max_steps: int | None = None) -> RunResult:
         """Run to ``t_end`` (or the scene's end condition) and return the result."""
@@ -257,7 +268,7 @@ class Simulation:
                 self.step()
             t2 = time.perf_counter()
             result = self.result(wall_time=t2 - t1, startup_time=t1 - t0)
-            for ob in self.observers:
+            for ob in [self.recorder, *self.observers]:
                 ob.on_end(self, result)
         finally:
             for ob in extra:
@@ -271,7 +282,7 @@ class Simulation:
         st = self.state
         dts = np.asarray(self._dt_history)
         return RunResult(
-            scene=self.scene.kind, errors=self.scene.errors(st), wall_time=wall_time,
+            scene=self.scene.kind, errors=self.scene.errors(st, self.recorder), wall_time=wall_time,
             startup_time=startup_time, steps=st.step, t=st.t, n_particles=st.particles.n,
             n_free=st.n_free, rate_evaluations=st.rate_evaluations,
             neighbour_builds=st.neighbour_builds,
