@@ -36,7 +36,7 @@ def test_front_stays_below_ritter(coarse):
     # the simulated one must not cross it at any step (measured margin >= 0.003).
     sim, r = coarse
     assert r.errors["ritter_violations"] == 0, r.errors
-    h = sim.scene.history()
+    h = sim.scene.history(sim.recorder)
     assert np.all(h["Z"] <= ref.ritter_front(h["T"]) + 1e-12)
     # and it moves: at T = 3 the front has run 3.74 a (mm_a2.25in, interpolated: 3.64 a)
     assert 3.0 < h["Z"][-1] < 4.5, h["Z"][-1]
@@ -44,7 +44,7 @@ def test_front_stays_below_ritter(coarse):
 
 def test_no_particle_crosses_a_wall(coarse):
     # The Adami walls must keep every fluid particle inside the tank (x in [0, L], y >= 0) at
-    # every step; the count is accumulated in observe().
+    # every step; the count is accumulated by the run's recorder.
     _, r = coarse
     assert r.errors["wall_crossings"] == 0, r.errors
 

@@ -76,7 +76,7 @@ def test_explicit_euler_beyond_its_limit_is_caught():
 def test_lecture_stop_criterion_ends_the_run():
     sim, r = run(10, "euler", dt=1e-4, t_end=5.0, steady_tol=1e-6)
     assert r.t < 5.0  # stopped by max|T^{k+1} - T^k| < tol, not by t_end
-    assert sim.scene._change < 1e-6
+    assert sim.recorder.change < 1e-6
 
 
 def test_only_what_diffusion_needs_is_allocated():

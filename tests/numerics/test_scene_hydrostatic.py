@@ -70,10 +70,11 @@ def test_wrong_wall_gravity_sign_is_detected():
 def test_initial_rows_weigh_the_column():
     # The compressed lattice: exact pressures rho0 g dx (k + 1/2) from the top, the column's
     # weight rho0 g H0 per unit width, volumes m / rho that tile the height H < H0.
-    from sphframe_plugins.scenes._tank import hydrostatic_rows, tait_inverse
+    from sphframe_plugins.equations.eos import Tait
+    from sphframe_plugins.scenes._tank import hydrostatic_rows
 
     rho0, c0, g, n, dx = 1000.0, 30.0, 9.81, 50, 0.02
-    y, rho, p, H = hydrostatic_rows(n, dx, rho0, g, tait_inverse(rho0, c0))
+    y, rho, p, H = hydrostatic_rows(n, dx, rho0, g, lambda q: Tait().density(q, rho0, c0))
     assert np.allclose(p, rho0 * g * (n * dx - (np.arange(n) + 0.5) * dx))
     assert math.isclose((rho0 * dx * dx * n) * g / dx, rho0 * g * n * dx)
     assert math.isclose(float((dx * rho0 / rho).sum()), H)

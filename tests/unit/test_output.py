@@ -128,16 +128,31 @@ def test_a_failing_scene_figure_is_a_warning_not_a_lost_run(tmp_path, monkeypatc
     cfg = _cfg()
     sim = _sim(cfg)
 
-    def broken_plot(state, folder):
+    def broken_figures(self, state, record):
         raise RuntimeError("no figure today")
 
-    monkeypatch.setattr(type(sim.scene), "plot", lambda self, state, folder: broken_plot(
-        state, folder))
+    monkeypatch.setattr(type(sim.scene), "figures", broken_figures)
     writer = OutputWriter(tmp_path / "run", config=cfg, snapshots=1, vtk=False)
     sim.run([writer])
     m = json.loads((tmp_path / "run" / "manifest.json").read_text())
     assert any("no figure today" in w for w in m["warnings"])
     assert m["plots"] == ["plots/final_T.png"]
+
+
+def test_a_figure_that_fails_to_draw_costs_only_itself(tmp_path, monkeypatch):
+    from sphframe.plotting import Curve, Figure, LinePanel
+
+    cfg = _cfg()
+    sim = _sim(cfg)
+    good = Figure("good", [LinePanel([Curve([0.0, 1.0], [0.0, 1.0], label="SPH")])])
+    bad = Figure("../outside", [LinePanel([Curve([0.0, 1.0], [0.0, 1.0])])])
+    monkeypatch.setattr(type(sim.scene), "figures", lambda self, state, record: [bad, good])
+    writer = OutputWriter(tmp_path / "run", config=cfg, snapshots=1, vtk=False)
+    sim.run([writer])
+    m = json.loads((tmp_path / "run" / "manifest.json").read_text())
+    assert m["plots"] == ["plots/good.png", "plots/final_T.png"]
+    assert any("'../outside'" in w and "plain file name" in w for w in m["warnings"])
+    assert not (tmp_path / "outside.png").exists()
 
 
 # ---- folder names and the schedule --------------------------------------------------------
