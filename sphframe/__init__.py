@@ -4,6 +4,8 @@ Public API (what scripts, the TUI and third-party plugins use)::
 
     from sphframe import registry, load_config, Simulation
     from sphframe.interfaces import Kernel, NeighbourSearch, Equation, Boundary, Integrator, Scene
+    from sphframe.interfaces import BuildContext, Recorder   # what a scene builds from / records in
+    from sphframe.plotting import Figure, LinePanel, FieldPanel, Curve, draw   # figure data
 """
 
 from __future__ import annotations

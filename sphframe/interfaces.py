@@ -11,7 +11,8 @@ Rules common to all plugins
   plugins, validating configs and drawing the TUI import every plugin module. Compile or import
   heavy code in ``setup``/``build``/first use.
 * **Must not** keep simulation state in pydantic fields (those are parameters); use private
-  attributes (``pydantic.PrivateAttr``) or the solver's state.
+  attributes (``pydantic.PrivateAttr``) or the solver's state. A scene keeps none at all: what a
+  run records goes in the :class:`~sphframe.recorder.Recorder` it makes for that run.
 """
 
 from __future__ import annotations

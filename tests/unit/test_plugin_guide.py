@@ -53,3 +53,33 @@ def test_guide_kernel_runs_a_simulation_and_rejects_1d(guide_package):
     assert registry.get("kernels", "wendland_c4") is guide_package
     with pytest.raises(ValueError, match="no form in 1D"):
         guide_package().check_dimension(1)
+
+
+def test_guide_scene_runs_twice_and_draws_its_figure(tmp_path, monkeypatch):
+    # the guide's scene: built from the context, recorded by its Recorder, figures as data
+    text = DOC.read_text()
+    (code,) = re.findall(r"`sph_heatmode/scene\.py`:\n\n```python\n(.*?)```", text, re.S)
+    pkg = tmp_path / "sph_heatmode"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "scene.py").write_text(code)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    from sph_heatmode.scene import HeatMode  # noqa: E402
+
+    from sphframe import Simulation
+    from sphframe.plotting import draw
+
+    registry.register("scenes", HeatMode)
+    try:
+        cfg = {"scene": {"kind": "heat_mode", "n": 20}}
+        sims = [Simulation.from_config(cfg) for _ in range(2)]
+        errors = [sim.run().errors for sim in sims]
+        # the amplitude decays as exp(-4 pi^2 D t) (measured error 0.08 % at n = 20; with D
+        # off by 10 % in the run it would be 4 %)
+        assert errors[0] == errors[1] and errors[0]["amplitude"] < 0.005, errors
+        (fig,) = sims[0].scene.figures(sims[0].state, sims[0].recorder)
+        assert draw(fig, tmp_path).name == "heat_mode_decay.png"
+    finally:
+        registry.unregister("scenes", "heat_mode")
+        for mod in [m for m in sys.modules if m.startswith("sph_heatmode")]:
+            del sys.modules[mod]
