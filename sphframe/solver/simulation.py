@@ -28,6 +28,8 @@ from ..interfaces import (Boundary, Equation, EquationOfState, Integrator, Kerne
                           NeighbourSearch, Scene)
 from ..fields import merge_fields
 from ..fusion import FusedLoop, PairTerm, owner_name, plan_groups
+from ..recorder import Recorder
+from ..scene_context import BuildContext
 from .observers import Observer, StabilityGuard
 from .state import SolverState
 from .timestep import TimeStepPolicy
@@ -103,6 +105,8 @@ class Simulation:
         self.config = config
         self.t_end = scene.t_end
         self.state: SolverState | None = None
+        #: this run's record of the scene (made by ``scene.recorder()`` in ``setup``)
+        self.recorder: Recorder | None = None
         self.dt_limit = ""
         self._dt_history: list[float] = []
         self._limit_counts: Counter[str] = Counter()
@@ -177,6 +181,14 @@ class Simulation:
                         f"{owner_name(b)} holds group {g!r} fixed, but it is the group the "
                         f"scene {self.scene.kind!r} integrates")
 
+    def build_context(self) -> BuildContext:
+        """What the scene builds from: spacing, h, dimension, kernel, the composed EOS."""
+        eos = [e for e in self.equations if isinstance(e, EquationOfState)]
+        if len(eos) > 1:
+            raise CompositionError("equations: " + " and ".join(repr(e.kind) for e in eos)
+                                   + " are both equations of state; compose one")
+        return BuildContext.for_scene(self.scene, self.kernel, eos[0] if eos else None)
+
     def setup(self) -> SolverState:
         """Build the particles, allocate what the composition needs, compile, first rates."""
         if self.state is not None:
@@ -184,7 +196,7 @@ class Simulation:
         scene, kernel = self.scene, self.kernel
         kernel.check_dimension(scene.dim)
         dx = scene.spacing()
-        particles = scene.build(kernel)
+        particles = scene.build(self.build_context())
         integrated = self._allocate_fields(particles)
         moves = any(f == "x" for f, _ in integrated)
         self._check_groups(particles)
@@ -209,14 +221,14 @@ class Simulation:
             equations=list(self.equations))
         st.compute_rates = self.compute_rates
         st.moves = moves
-        for comp in self.components:
-            if isinstance(comp, EquationOfState):
-                st.eos = comp
+        st.eos = self.build_context().eos
         self._build_neighbours()
         for comp in self.components:
             comp.setup(st)
         self._plan = self._make_plan(st)
         self.compute_rates()  # compiles every loop now: a pair term that fails is refused here
+        self.recorder = scene.recorder()  # a fresh record for this run
+        self.recorder.on_start(self)
         return st
 
     def _make_plan(self, st: SolverState) -> list[Callable[[SolverState], None]]:
@@ -289,14 +301,14 @@ class Simulation:
         st.step += 1
         self._dt_history.append(dt)
         self._limit_counts[self.dt_limit] += 1
-        self.scene.observe(st)
+        self.recorder.on_step(self)
         for ob in self.observers:
             ob.on_step(self)
         return dt
 
     def done(self) -> bool:
         st = self.state
-        return st.t >= self.t_end * (1 - 1e-12) or self.scene.finished(st)
+        return st.t >= self.t_end * (1 - 1e-12) or self.scene.finished(st, self.recorder)
 
     def run(self, observers: Iterable[Observer] = (), max_steps: int | None = None) -> RunResult:
         """Run to ``t_end`` (or the scene's end condition) and return the result."""
@@ -315,7 +327,7 @@ class Simulation:
                 self.step()
             t2 = time.perf_counter()
             result = self.result(wall_time=t2 - t1, startup_time=t1 - t0)
-            for ob in self.observers:
+            for ob in [self.recorder, *self.observers]:
                 ob.on_end(self, result)
         finally:
             for ob in extra:
@@ -329,7 +341,7 @@ class Simulation:
         st = self.state
         dts = np.asarray(self._dt_history)
         return RunResult(
-            scene=self.scene.kind, errors=self.scene.errors(st), wall_time=wall_time,
+            scene=self.scene.kind, errors=self.scene.errors(st, self.recorder), wall_time=wall_time,
             startup_time=startup_time, steps=st.step, t=st.t, n_particles=st.particles.n,
             n_free=st.n_free, rate_evaluations=st.rate_evaluations,
             neighbour_builds=st.neighbour_builds,
