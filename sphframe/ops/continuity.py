@@ -34,8 +34,7 @@ import numpy as np
 
 from ..kernel_eval import CompiledKernel
 from ..neighbours import NeighbourList
-from . import _common
-from .divergence import _div
+from . import _common, terms
 
 __all__ = ["continuity", "continuity_direct", "continuity_difference", "continuity_monaghan",
            "CONTINUITY_FORMS"]
@@ -51,22 +50,23 @@ def continuity(kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList, period=N
     2 / ``"difference"`` :math:`\rho_i\sum_j V_j\mathbf{v}_{ij}\cdot\nabla_i W_{ij}`,
     3 / ``"monaghan"`` (default) :math:`\sum_j m_j\mathbf{v}_{ij}\cdot\nabla_i W_{ij}`.
     """
+    from sphframe.fusion import PairTerm
+
+    from .run import run_terms
+
     name = _common.pick_form(form, CONTINUITY_FORMS, "continuity")
-
-    def mass(n):
-        return _common.per_particle(m, n, "m")
-
-    if name == "monaghan":  # sum_j m_j (v_i - v_j).grad W = -sum_j m_j (v_j - v_i).grad W
-        return -_div(kernel, x, v, mass, nl, period, True)
-
-    rho_i = _common.per_particle(rho, np.shape(x)[0], "rho")
-
-    def vol(n):
-        return mass(n) / rho_i
-
-    if name == "direct":
-        return -rho_i * _div(kernel, x, v, vol, nl, period, False)
-    return -rho_i * _div(kernel, x, v, vol, nl, period, True)
+    x, per, _, _ = _common.positions(kernel, x, nl, period)
+    n, dim = x.shape
+    fields = {"x": x, "v": _common.vector_field(v, n, dim), "m": _common.per_particle(m, n, "m")}
+    if name == "monaghan":
+        term = PairTerm(terms.continuity_monaghan_pair, into=("drho",))
+    else:
+        fields["rho"] = _common.per_particle(rho, n, "rho")
+        pair = (terms.continuity_direct_pair if name == "direct"
+                else terms.continuity_difference_pair)
+        term = PairTerm(pair, into=("acc",), finish=terms.times_rho_finish)
+    return run_terms(kernel, nl, fields, [term], out={"drho": 1}, period=per,
+                     name=f"continuity ({name})")["drho"]
 
 
 def continuity_direct(kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList,

@@ -20,40 +20,23 @@ Randles, P.W. & Libersky, L.D. (1996), Comput. Methods Appl. Mech. Engrg. 139, 3
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
 from ..kernel_eval import CompiledKernel
 from ..neighbours import NeighbourList
-from . import _common
-from .pairs import min_image
-from sphframe.jit import kernel_loop
+from . import _common, terms
 
 __all__ = ["summation_density", "shepard_density"]
 
 
-@kernel_loop(parallel=True, fastmath=True)
-def _density_loop(w, h, norm, x, m, rho, offsets, indices, period, shepard, out):
-    """out_i = sum_j m_j W_ij, divided by sum_j (m_j/rho_j) W_ij when ``shepard``."""
-    n, dim = x.shape
-    inv_h = 1.0 / h
-    for i in numba.prange(n):
-        num = 0.0
-        den = 0.0
-        for p in range(offsets[i], offsets[i + 1]):
-            j = indices[p]
-            r2 = 0.0
-            for k in range(dim):
-                d = min_image(x[i, k] - x[j, k], period[k])
-                r2 += d * d
-            wij = w(np.sqrt(r2) * inv_h)
-            num += m[j] * wij
-            if shepard:
-                den += m[j] / rho[j] * wij
-        out[i] = norm * num
-        if shepard:
-            out[i] = num / den  # the norm cancels
-    return out
+def _run(kernel, x, fields, term, nl, period):
+    from sphframe.fusion import PairTerm
+
+    from .run import run_terms
+
+    x, per, _, _ = _common.positions(kernel, x, nl, period)
+    return run_terms(kernel, nl, {"x": x, **fields}, [PairTerm(**term)], out={"rho": 1},
+                     period=per, name="density")["rho"]
 
 
 def summation_density(kernel: CompiledKernel, x, m, nl: NeighbourList,
@@ -70,11 +53,10 @@ def summation_density(kernel: CompiledKernel, x, m, nl: NeighbourList,
 
     Monaghan (1992), ARA&A 30, 543.
     """
-    x, per, off, idx = _common.positions(kernel, x, nl, period)
-    n = x.shape[0]
+    n = np.shape(x)[0]
     m = _common.per_particle(m, n, "m")
-    out = np.empty(n)
-    return _density_loop(kernel.w, kernel.h, kernel.norm, x, m, m, off, idx, per, False, out)
+    return _run(kernel, x, {"m": m}, dict(pair=terms.summation_pair, into=("rho",), assign=True,
+                                           include_self=True), nl, period)
 
 
 def shepard_density(kernel: CompiledKernel, x, m, rho, nl: NeighbourList,
@@ -90,9 +72,10 @@ def shepard_density(kernel: CompiledKernel, x, m, rho, nl: NeighbourList,
 
     Randles & Libersky (1996), CMAME 139, 375; Liu & Liu (2003).
     """
-    x, per, off, idx = _common.positions(kernel, x, nl, period)
-    n = x.shape[0]
+    n = np.shape(x)[0]
     m = _common.per_particle(m, n, "m")
     rho = _common.per_particle(rho, n, "rho")
-    out = np.empty(n)
-    return _density_loop(kernel.w, kernel.h, kernel.norm, x, m, rho, off, idx, per, True, out)
+    # in place is exact: the volumes V_j = m_j / rho_j are taken before any row is written
+    return _run(kernel, x, {"m": m, "rho": rho},
+                dict(pair=terms.shepard_pair, into=("mass", "volume"),
+                     finish=terms.shepard_finish, include_self=True), nl, period)

@@ -54,7 +54,7 @@ import numpy as np
 from ..kernel_eval import Q_TINY, CompiledKernel
 from ..neighbours import NeighbourList
 from . import _common
-from .pairs import grad_factor, separation
+from .pairs import separation
 from sphframe.jit import kernel_loop
 
 __all__ = ["laplacian", "laplacian_brookshaw", "laplacian_w2", "resolve_second_derivative",
@@ -64,28 +64,6 @@ LAPLACIAN_FORMS = {"a": "w2", "b": "brookshaw", 1: "w2", 2: "brookshaw", "filho"
 
 #: Brookshaw's regulariser in units of h.
 ETA_DEFAULT = 0.01
-
-
-@kernel_loop(parallel=True)
-def _brookshaw_loop(dwdq, h, norm, x, f, vol, offsets, indices, period, eta2, out):
-    """out[i, c] = 2 sum_j vol_j (f_ic - f_jc) F_ij r_ij^2 / (r_ij^2 + eta^2)."""
-    n, dim = x.shape
-    nc = f.shape[1]
-    sep = np.empty((n, dim))
-    for i in numba.prange(n):
-        xij = sep[i]
-        for c in range(nc):
-            out[i, c] = 0.0
-        for p in range(offsets[i], offsets[i + 1]):
-            j = indices[p]
-            if j == i:
-                continue
-            r2 = separation(x, i, j, period, xij)
-            # x_ij . grad_i W_ij = F r^2
-            s = 2.0 * vol[j] * grad_factor(dwdq, np.sqrt(r2), h, norm) * r2 / (r2 + eta2)
-            for c in range(nc):
-                out[i, c] += s * (f[i, c] - f[j, c])
-    return out
 
 
 @kernel_loop(parallel=True)
@@ -169,10 +147,22 @@ def laplacian_brookshaw(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList,
     """
     if not eta >= 0:
         raise ValueError(f"eta must be >= 0 (in units of h), got {eta}")
-    x, per, off, idx, f2, scalar, vol = _prepare(kernel, x, f, m, rho, nl, period)
+    from sphframe.fusion import PairTerm
+
+    from . import terms
+    from .run import run_terms
+
+    x, per, _, _ = _common.positions(kernel, x, nl, period)
+    n = x.shape[0]
+    f2, scalar = _common.field(f, n)
+    base = {"x": x, "m": _common.per_particle(m, n, "m"), "rho": _common.per_particle(rho, n, "rho")}
+    # the same pair function as the diffusion equation, one component at a time
+    term = PairTerm(terms.laplacian_brookshaw_pair, into=("lap",),
+                    constants={"eta2": (eta * kernel.h) ** 2})
     out = np.empty_like(f2)
-    eta2 = (eta * kernel.h) ** 2
-    _brookshaw_loop(kernel.dwdq, kernel.h, kernel.norm, x, f2, vol, off, idx, per, eta2, out)
+    for c in range(f2.shape[1]):
+        out[:, c] = run_terms(kernel, nl, {**base, "f": f2[:, c]}, [term], out={"lap": 1},
+                              period=per, name="laplacian (brookshaw)")["lap"]
     return out[:, 0] if scalar else out
 
 

@@ -77,10 +77,17 @@ def continuity_monaghan_pair(F, xij, vij, m_j):
 
 # ---- diffusion ------------------------------------------------------------------------------
 @numba.njit(cache=True)
+def laplacian_brookshaw_pair(F, r2, eta2, vol_j, f_i, f_j):
+    r"""Brookshaw's (1985) Laplacian of f, :math:`2\sum_j V_j(f_i - f_j)\frac{\mathbf x_{ij}
+    \cdot\nabla_i W_{ij}}{r_{ij}^2 + \eta^2}` (F < 0, so this approximates
+    :math:`+\nabla^2 f`)."""
+    return 2.0 * vol_j * (f_i - f_j) * brookshaw_weight(F, r2, eta2)
+
+
+@numba.njit(cache=True)
 def brookshaw_pair(F, r2, eta2, vol_j, T_i, T_j, D):
-    r"""Brookshaw's Laplacian, :math:`2D\sum_j V_j(T_i - T_j)\frac{\mathbf x_{ij}\cdot
-    \nabla_i W_{ij}}{r_{ij}^2 + \eta^2}`; the sign makes it :math:`D\nabla^2 T` (F < 0)."""
-    return 2.0 * D * vol_j * (T_i - T_j) * brookshaw_weight(F, r2, eta2)
+    r"""Diffusion :math:`D\nabla^2 T` with Brookshaw's Laplacian (the lecture's, after Filho)."""
+    return D * laplacian_brookshaw_pair(F, r2, eta2, vol_j, T_i, T_j)
 
 
 # ---- momentum -------------------------------------------------------------------------------

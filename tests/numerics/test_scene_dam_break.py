@@ -101,7 +101,6 @@ def test_reference_data():
 def test_fused_rates_equal_the_separate_loops():
     # the framework fuses continuity, delta-SPH, momentum and artificial viscosity into one
     # generated pass over the pairs: the rates must equal those of one loop per term
-    from dataclasses import replace
 
     from sphframe.fusion import FusedLoop
 
