@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import ClassVar, Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, PrivateAttr
 
 from sphframe.fields import FieldSpec
 from sphframe.fusion import PairTerm
@@ -50,6 +50,17 @@ class Momentum(Equation):
     framework with whatever else the composition sums over the same pairs (continuity,
     artificial viscosity, delta-SPH, a third-party term).
 
+    With ``modified_pressure`` (Filho 2019, *Smoothed Particle Hydrodynamics: Fundamentals
+    and Basic Applications in Continuum Mechanics*, Springer; the lecture's reservoir at rest)
+    the pressure gradient acts on :math:`p_\mathrm{mod} = p - p_0 - \rho_0 g(H - y)` and the
+    hydrostatic part is applied exactly,
+
+    .. math:: -\frac{\nabla p}{\rho} + \mathbf g = -\frac{\nabla p_\mathrm{mod}}{\rho}
+              + \Big(1 - \frac{\rho_0}{\rho}\Big)\mathbf g,
+
+    so :math:`\nabla p_\mathrm{mod} = 0` at rest (for :math:`\rho = \rho_0`) and the discrete
+    gradient no longer has to balance gravity to the kernel's accuracy.
+
     Time-step limits: viscous :math:`C_\nu R^2/\nu`, force :math:`C_f\sqrt{R/|\mathbf a|_{max}}`.
     """
 
@@ -68,20 +79,49 @@ class Momentum(Equation):
         True, description="let a negative pressure pull fluid towards wall particles (False: "
                           "the fluid-wall pressure term only repels, so free-surface particles "
                           "with a slightly negative pressure are not drawn into a wall)")
+    modified_pressure: bool = Field(
+        False, description="Filho's modified pressure p - p0 - rho0 g (H - y) in the pressure "
+                           "gradient, with the hydrostatic part applied exactly (for liquid at "
+                           "rest under gravity; H from the initial state)")
+
+    _p_level: float = PrivateAttr(0.0)
 
     def nu(self, state) -> float:
         return float(state.constants.get("nu", 0.0)) if self.viscosity else 0.0
 
+    def setup(self, state):
+        r"""With the modified pressure: the level :math:`p_0 + \rho_0 g H` from the initial
+        state, the mean over the free particles of :math:`p - \rho_0\mathbf g\cdot\mathbf x`
+        (the same everywhere in a column at rest: the piezometric head, times
+        :math:`\rho_0 g`)."""
+        if not self.modified_pressure:
+            return
+        g = gravity_vector(state)
+        if not self.gravity or not g.any():
+            raise ValueError("equations: momentum.modified_pressure needs gravity (the scene "
+                             "gives no g, or momentum.gravity is false)")
+        p, f = state.particles, state.free
+        rho0 = float(state.constant("rho0"))
+        self._p_level = float(np.mean(p["p"][f] - rho0 * (p["x"][f] @ g)))
+
     def constants(self, state) -> dict:
         g = body_force_vector(state, pad=3) if self.gravity else np.zeros(3)
-        return {"nu": self.nu(state), "wall_suction": self.wall_suction, "grav": g}
+        out = {"nu": self.nu(state), "wall_suction": self.wall_suction, "grav": g}
+        if self.modified_pressure:
+            out.update(grav_h=gravity_vector(state, pad=3), p_level=self._p_level,
+                       rho0=float(state.constant("rho0")))
+        return out
 
     def pair_terms(self, state):
         from sphframe.ops import terms
 
-        return [PairTerm(terms.momentum_pair, into=("acc",), vectors=("acc",),
-                         finish=terms.add_body_force_finish, constants=self.constants(state),
-                         prepare=terms.momentum_prepare, prepared=("pr", "inv_rho"))]
+        if self.modified_pressure:
+            prepare, finish = terms.modified_pressure_prepare, terms.add_body_force_modified_finish
+        else:
+            prepare, finish = terms.momentum_prepare, terms.add_body_force_finish
+        return [PairTerm(terms.momentum_pair, into=("acc",), vectors=("acc",), finish=finish,
+                         constants=self.constants(state), prepare=prepare,
+                         prepared=("pr", "inv_rho"))]
 
     def dt_limits(self, state):
         out = {}

@@ -108,6 +108,26 @@ def momentum_prepare(p, rho):
 
 
 @numba.njit(cache=True)
+def modified_pressure_prepare(p, rho, x, rho0, grav_h, p_level):
+    r"""Per particle, once: :math:`p_\mathrm{mod}/\rho^2` and :math:`1/\rho` with Filho's
+    (2019) modified pressure :math:`p_\mathrm{mod} = p - \rho_0\mathbf g\cdot\mathbf x -
+    p_\mathrm{level}`, i.e. :math:`p - p_0 - \rho_0 g (H - y)` for gravity along -y."""
+    inv = 1.0 / rho
+    p_mod = p - rho0 * dot3(grav_h, x) - p_level
+    return p_mod * inv * inv, inv
+
+
+@numba.njit(cache=True)
+def add_body_force_modified_finish(i, acc, dv, rho_i, grav, grav_h, rho0):
+    r"""dv_i += acc + b - (rho0 / rho_i) g: with the modified pressure, the hydrostatic part
+    of the pressure gradient, :math:`\nabla p_h/\rho = \rho_0\mathbf g/\rho`, is taken out of
+    the discrete sum and applied exactly (b: the whole body force, gravity included)."""
+    f = rho0 / rho_i
+    for k in range(dv.shape[1]):
+        dv[i, k] += acc[k] + grav[k] - f * grav_h[k]
+
+
+@numba.njit(cache=True)
 def momentum_pair(j_free, xij, r2, F, eta2, m_j, pr_i, pr_j, inv_rho_i, inv_rho_j, vij, v_i,
                   vw_j, nu, wall_suction):
     r"""Symmetric pressure gradient and Morris viscosity, one pair:

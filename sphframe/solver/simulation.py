@@ -222,11 +222,15 @@ class Simulation:
         st.compute_rates = self.compute_rates
         st.moves = moves
         st.eos = self.build_context().eos
-        self._build_neighbours()
-        for comp in self.components:
-            comp.setup(st)
-        self._plan = self._make_plan(st)
-        self.compute_rates()  # compiles every loop now: a pair term that fails is refused here
+        try:
+            self._build_neighbours()
+            for comp in self.components:
+                comp.setup(st)
+            self._plan = self._make_plan(st)
+            self.compute_rates()  # compiles every loop now: a pair term that fails is refused
+        except Exception:
+            self.state = None  # not set up: a later setup() starts again
+            raise
         self.recorder = scene.recorder()  # a fresh record for this run
         self.recorder.on_start(self)
         return st

@@ -84,3 +84,36 @@ def test_initial_rows_weigh_the_column():
     assert math.isclose(float((dx * rho0 / rho).sum()), H)
     assert 0.99 * n * dx < H < n * dx
     assert np.all(np.diff(y) > 0) and y[0] > 0 and y[-1] < H
+
+
+def _with_modified_pressure(**momentum):
+    from sphframe.config import defaults_for
+
+    eqs = defaults_for("hydrostatic")["equations"]
+    for e in eqs:
+        if e["kind"] == "momentum":
+            e.update(momentum)
+    return eqs
+
+
+@pytest.fixture(scope="module")
+def modified():
+    return run(equations=_with_modified_pressure(modified_pressure=True))
+
+
+def test_modified_pressure_keeps_the_column_at_rest(modified, coarse):
+    # Filho's modified pressure p - rho0 g (H - y): the discrete gradient no longer balances
+    # gravity, the hydrostatic part is applied exactly. Measured at n = 20, 1 s: bottom
+    # pressure +0.24 %, drift 0.00022 dx (0.012 dx without), largest speed 5.7e-5. With the
+    # exact part of the wrong sign (+rho0 g / rho instead of -) the bottom pressure is +120 %.
+    _, r = modified
+    assert abs(r.errors["p_bottom"]) < 0.01, r.errors
+    assert r.errors["p_profile_max"] < 0.01, r.errors
+    assert r.errors["max_drift"] < 0.1, r.errors
+    assert r.errors["max_speed"] < 2e-3, r.errors
+    assert r.errors["max_drift"] < coarse[1].errors["max_drift"], (r.errors, coarse[1].errors)
+
+
+def test_modified_pressure_needs_gravity():
+    with pytest.raises(ValueError, match="modified_pressure needs gravity"):
+        run(t_end=0.01, equations=_with_modified_pressure(modified_pressure=True, gravity=False))
