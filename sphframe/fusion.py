@@ -55,11 +55,9 @@ passive scalar each give their own term, and the framework fuses them into one p
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 import inspect
 import os
 import re
-import sys
 import types
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Callable, Iterable, Mapping, Sequence
@@ -186,7 +184,8 @@ def bind(term: PairTerm, index: int, particles: Any, constants: Mapping[str, Any
             if name not in writes:
                 raise PairTermError(
                     f"{who}: pair term {fname}() writes field {name!r}, which the component "
-                    f"does not declare in `writes` (it writes: {', '.join(sorted(writes)) or 'nothing'})")
+                    "does not declare in `writes` (it writes: "
+                    f"{', '.join(sorted(writes)) or 'nothing'})")
             vector[name] = particles.fields[name].ndim == 2
         elif term.finish is None:
             raise PairTermError(
@@ -375,9 +374,9 @@ class FusedLoop:
         for gname, f in globals_needed.items():
             path = jit._import_path(f)
             src_name = f"_{gname}" if gname in inlined else gname
-            if path is None:
+            if path is None:  # defined in __main__ or a notebook: bound at exec, not cached
                 cacheable = False
-                lines_import.append(f"{src_name} = None  # bound at import (not importable)")
+                lines_import.append(f"{src_name} = _bound[{gname!r}]")
             else:
                 lines_import.append(f"from {path[0]} import {path[1]} as {src_name}")
             if gname in inlined:
@@ -523,40 +522,16 @@ class FusedLoop:
     def _load(self) -> tuple[Callable, Callable]:
         import numba
 
-        src = self.source
         if not self.cacheable:
             mod = types.ModuleType(f"{jit._PACKAGE}.uncached_fused")
-            import numba as _nb
-
-            glob = {(f"_{k}" if k in self._inlined else k): v for k, v in self._globals.items()}
-            head, _, rest = src.partition("\n\n@numba.njit")
-            mod.__dict__.update(glob)
-            exec(compile("import numba\nimport numpy as np\n"
-                         "from sphframe.ops.pairs import min_image, grad_factor\n", "<sphframe.fusion>",
-                         "exec"), mod.__dict__)
-            for k in self._inlined:
-                mod.__dict__[k] = _nb.njit(inline="always")(self._globals[k].py_func)
-            exec(compile("@numba.njit" + rest, "<sphframe.fusion>", "exec"), mod.__dict__)
+            mod.__dict__["_bound"] = self._globals
+            exec(compile(self.source, "<sphframe.fusion>", "exec"), mod.__dict__)
             return mod.fused, mod.fused__serial
         modules = sorted({jit._import_path(f)[0] for f in self._globals.values()})
         digest = hashlib.sha1("\n".join(
-            [src, numba.__version__, jit._module_source_hash("sphframe.ops.pairs"),
+            [self.source, numba.__version__, jit._module_source_hash("sphframe.ops.pairs"),
              *[m + jit._module_source_hash(m) for m in modules]]).encode()).hexdigest()[:16]
-        name = f"fused_{self.dim}d_{digest}"
-        root = jit.cache_dir()
-        path = root / f"{name}.py"
-        if not path.exists():  # never rewrite: numba's cache is keyed to the file's mtime
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
-            tmp.write_text(src)
-            os.replace(tmp, path)
-        jit._ensure_package(root)
-        full = f"{jit._PACKAGE}.{name}"
-        mod = sys.modules.get(full)
-        if mod is None:
-            spec = importlib.util.spec_from_file_location(full, path)
-            mod = importlib.util.module_from_spec(spec)
-            sys.modules[full] = mod
-            spec.loader.exec_module(mod)
+        mod = jit.import_generated(f"fused_{self.dim}d_{digest}", self.source)
         return mod.fused, mod.fused__serial
 
     # -- calling --------------------------------------------------------------------------

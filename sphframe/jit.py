@@ -103,6 +103,26 @@ def _ensure_package(root: Path) -> None:
         sys.modules[_PACKAGE] = pkg
 
 
+def import_generated(name: str, src: str) -> types.ModuleType:
+    """Write the generated module ``name`` into :func:`cache_dir` (once: numba's cache is
+    keyed to the file's mtime, so it is never rewritten) and import it."""
+    root = cache_dir()
+    path = root / f"{name}.py"
+    if not path.exists():
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(src)
+        os.replace(tmp, path)
+    _ensure_package(root)
+    full = f"{_PACKAGE}.{name}"
+    mod = sys.modules.get(full)
+    if mod is None:
+        spec = importlib.util.spec_from_file_location(full, path)
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[full] = mod
+        spec.loader.exec_module(mod)
+    return mod
+
+
 class KernelLoop:
     """A generic loop; calling it runs the version specialised for the kernel passed in."""
 
@@ -186,21 +206,7 @@ class KernelLoop:
             *[_module_source_hash(p[0]) for p in paths], numba.__version__,
             _module_source_hash("sphframe.ops.pairs")]).encode()).hexdigest()[:12]
         name = f"{self.py_func.__module__.replace('.', '_')}__{self.py_func.__name__}__{tag}_{digest}"
-        root = cache_dir()
-        path = root / f"{name}.py"
-        if not path.exists():  # never rewrite: numba's cache is keyed to the file's mtime
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
-            tmp.write_text(src)
-            os.replace(tmp, path)
-        _ensure_package(root)
-        full = f"{_PACKAGE}.{name}"
-        mod = sys.modules.get(full)
-        if mod is None:
-            spec = importlib.util.spec_from_file_location(full, path)
-            mod = importlib.util.module_from_spec(spec)
-            sys.modules[full] = mod
-            spec.loader.exec_module(mod)
-        return self._pair(mod)
+        return self._pair(import_generated(name, src))
 
     def _pair(self, mod) -> tuple[Any, Any]:
         """(parallel function, serial twin or None) of a generated module."""

@@ -155,7 +155,8 @@ def laplacian_brookshaw(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList,
     x, per, _, _ = _common.positions(kernel, x, nl, period)
     n = x.shape[0]
     f2, scalar = _common.field(f, n)
-    base = {"x": x, "m": _common.per_particle(m, n, "m"), "rho": _common.per_particle(rho, n, "rho")}
+    base = {"x": x, "m": _common.per_particle(m, n, "m"),
+            "rho": _common.per_particle(rho, n, "rho")}
     # the same pair function as the diffusion equation, one component at a time
     term = PairTerm(terms.laplacian_brookshaw_pair, into=("lap",),
                     constants={"eta2": (eta * kernel.h) ** 2})
