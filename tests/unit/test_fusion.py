@@ -1,0 +1,51 @@
+"""The fused-loop generator on its own: terms defined where they cannot be imported by name
+still run (compiled per process, not cached), and the generated loop is specialised per
+dimension."""
+
+import numba
+import numpy as np
+import pytest
+
+from sphframe.fusion import PairTerm, PairTermError
+from sphframe.neighbours import NeighbourList
+from sphframe.ops.run import run_terms
+from sphframe_plugins.kernels.cubic_spline import CubicSpline
+
+
+def _all_pairs(x, radius):
+    n = x.shape[0]
+    d = np.sqrt(((x[:, None, :] - x[None, :, :]) ** 2).sum(-1))
+    rows = [np.flatnonzero(d[i] <= radius) for i in range(n)]
+    offsets = np.concatenate([[0], np.cumsum([len(r) for r in rows])]).astype(np.int64)
+    return NeighbourList(offsets=offsets, indices=np.concatenate(rows).astype(np.int64),
+                         radius=radius, period=np.zeros(x.shape[1]))
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_a_term_defined_in_a_function_runs_uncached(dim):
+    @numba.njit
+    def count_pair(W):  # local: not importable by name, so the loop is compiled per process
+        return 1.0 if W > 0.0 else 0.0
+
+    rng = np.random.default_rng(dim)
+    x = rng.uniform(0, 1, (40, dim))
+    h = 0.3
+    ck = CubicSpline().compiled(h, dim)
+    nl = _all_pairs(x, ck.radius)
+    out = run_terms(ck, nl, {"x": x}, [PairTerm(count_pair, into=("n",), include_self=True)],
+                    out={"n": 1})["n"]
+    d = np.sqrt(((x[:, None, :] - x[None, :, :]) ** 2).sum(-1))
+    assert np.array_equal(out, (d < ck.radius).sum(1).astype(float))
+
+
+def test_a_pair_function_that_asks_for_an_unknown_name_is_refused():
+    @numba.njit
+    def bad_pair(W, nonsense):
+        return W
+
+    x = np.zeros((3, 2))
+    x[:, 0] = [0.0, 0.1, 0.2]
+    ck = CubicSpline().compiled(0.1, 2)
+    with pytest.raises(PairTermError, match="asks for 'nonsense'"):
+        run_terms(ck, _all_pairs(x, ck.radius), {"x": x}, [PairTerm(bad_pair, into=("n",))],
+                  out={"n": 1})
