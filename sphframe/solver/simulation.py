@@ -280,16 +280,22 @@ class Simulation:
         """The plan of :meth:`_make_plan` (density, state, boundaries, rates); the rates are
         zeroed first."""
         st = self.state
+        clock, timings = time.perf_counter, st.timings
+        t0 = clock()
         if st.moves:
             for b in self.boundaries:
                 b.before_neighbours(st)
             if self._neighbours_stale():
                 self._build_neighbours()
+        t1 = clock()
         for f, r in st.integrated:
             if r != "v":
                 st.particles[r].fill(0.0)
         for step in self._plan:
             step(st)
+        t2 = clock()
+        timings["neighbours"] += t1 - t0
+        timings["rates"] += t2 - t1
         st.rate_evaluations += 1
         st.rates_valid = True
 
@@ -299,15 +305,28 @@ class Simulation:
         st = self.setup()
         if not st.rates_valid and not self.integrator.implicit:
             self.compute_rates()  # rates of the current state (adaptive limits, FSAL)
+        clock, timings = time.perf_counter, st.timings
+        t0 = clock()
         dt, self.dt_limit = self.time_step.choose(st, self.t_end)
         st.dt = dt
+        t1 = clock()
+        inside = timings["neighbours"] + timings["rates"]
         self.integrator.step(st, dt)
+        t2 = clock()
         st.step += 1
         self._dt_history.append(dt)
         self._limit_counts[self.dt_limit] += 1
         self.recorder.on_step(self)
+        t3 = clock()
         for ob in self.observers:
             ob.on_step(self)
+            t4 = clock()
+            timings[type(ob).__name__] += t4 - t3
+            t3 = t4
+        # the integrator's own work: its time less the rate evaluations it made
+        timings["time step"] += t1 - t0
+        timings["integrator"] += (t2 - t1) - (timings["neighbours"] + timings["rates"] - inside)
+        timings["recorder"] += t3 - t2 if not self.observers else 0.0
         return dt
 
     def done(self) -> bool:

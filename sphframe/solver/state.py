@@ -8,6 +8,7 @@ which an integrator evaluates the right-hand side.
 
 from __future__ import annotations
 
+from collections import defaultdict
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Callable
 
@@ -50,6 +51,9 @@ class SolverState:
     #: True while the rates in the particle arrays belong to the current state
     rates_valid: bool = False
     rate_evaluations: int = 0
+    #: wall seconds spent per part of the step (neighbours, rates, integrator, time step,
+    #: each observer by class name), accumulated over the run: the bench's breakdown
+    timings: dict[str, float] = field(default_factory=lambda: defaultdict(float))
     neighbour_builds: int = 0
 
     @property
