@@ -11,7 +11,8 @@ from __future__ import annotations
 from importlib.metadata import PackageNotFoundError, version
 
 from . import registry
-from .config import ConfigError, defaults_for, json_schema, load_config, load_toml, save_toml
+from .config import ConfigError, json_schema
+from .configapi import defaults_for, load_config, load_toml, save_toml
 
 try:
     __version__ = version("sphframe")

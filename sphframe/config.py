@@ -6,19 +6,16 @@ plugin section is a discriminated union (tag ``kind``) over the registered plugi
 so a third-party plugin's parameters validate and appear in the JSON schema with no edit here.
 Sections a scene does not use do not exist in its config ("leave out what a scene does not need").
 
-Loading merges the scene's defaults under what the user wrote: a section whose ``kind`` the user
-changed is replaced, not merged, so parameters of the default plugin do not leak into another.
+Reading, overriding, filling in defaults and validating a config (what the CLI and the TUI
+share) live in :mod:`sphframe.configapi`; its functions are still importable from here.
 """
 
 from __future__ import annotations
 
-import copy
 import functools
-import tomllib
-from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, TypeAdapter, ValidationError
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, TypeAdapter
 from pydantic import create_model, model_validator
 
 from . import registry
@@ -149,147 +146,14 @@ def json_schema(scene: str | None = None) -> dict[str, Any]:
     return _union_adapter().json_schema()
 
 
-def _merge(defaults: dict[str, Any], user: dict[str, Any]) -> dict[str, Any]:
-    out = copy.deepcopy(defaults)
-    for key, value in user.items():
-        base = out.get(key)
-        if isinstance(value, dict) and isinstance(base, dict):
-            if "kind" in value and value.get("kind") != base.get("kind"):
-                out[key] = copy.deepcopy(value)  # another plugin: do not inherit parameters
-            else:
-                out[key] = _merge(base, value)
-        else:
-            out[key] = copy.deepcopy(value)
-    return out
+#: moved to :mod:`sphframe.configapi` (the one config API); still importable from here
+_MOVED = ("_merge", "_format_errors", "defaults_for", "load_config", "load_toml", "to_dict",
+          "_drop_none", "to_toml", "save_toml", "set_value")
 
 
-def _format_errors(exc: ValidationError, data: Any) -> list[str]:
-    lines = []
-    for err in exc.errors():
-        path, node = [], data
-        for item in err["loc"]:
-            # discriminated unions add the tag to the location: drop it when it is the kind
-            if isinstance(node, dict) and node.get("kind") == item and item not in node:
-                continue
-            if isinstance(node, dict) and isinstance(item, str) and item.startswith("function-"):
-                continue
-            path.append(f"[{item}]" if isinstance(item, int) else str(item))
-            if isinstance(node, dict):
-                node = node.get(item)
-            elif isinstance(node, list) and isinstance(item, int) and item < len(node):
-                node = node[item]
-            else:
-                node = None
-        where = ".".join(path).replace(".[", "[") or "(config)"
-        msg = err["msg"]
-        if msg.startswith("Value error, "):
-            msg = msg[len("Value error, "):]
-        if err["type"] == "union_tag_invalid" or err["type"] == "union_tag_not_found":
-            msg = msg.replace("Input tag", "kind")
-        lines.append(f"{where}: {msg}")
-    return lines
+def __getattr__(name: str) -> Any:
+    if name in _MOVED:
+        from . import configapi
 
-
-def defaults_for(scene: str, scene_params: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The full default config (as a dict) of a scene."""
-    scene_cls = registry.get("scenes", scene)
-    try:
-        sc = scene_cls(**(scene_params or {}))
-    except ValidationError as exc:
-        raise ConfigError([f"scene.{line}" for line in _format_errors(exc, scene_params or {})]) from None
-    d = {"scene": sc.parameters(), **copy.deepcopy(sc.defaults())}
-    d.setdefault("output", OutputConfig().model_dump())
-    return d
-
-
-def load_config(data: dict[str, Any] | BaseModel) -> BaseModel:
-    """Validate a config dict (scene defaults filled in) into the scene's config model."""
-    if isinstance(data, BaseModel):
-        return data
-    scene = data.get("scene") if isinstance(data, dict) else None
-    if isinstance(scene, str):
-        data = {**data, "scene": {"kind": scene}}
-        scene = data["scene"]
-    if not isinstance(scene, dict) or "kind" not in scene:
-        raise ConfigError(["scene.kind: Field required (one of: "
-                           f"{', '.join(registry.available('scenes'))})"])
-    kind = scene["kind"]
-    if kind not in registry.available("scenes"):
-        raise ConfigError([f"scene.kind: unknown scene {kind!r}; available: "
-                           f"{', '.join(registry.available('scenes'))}"])
-    scene_params = {k: v for k, v in scene.items()}
-    defaults = defaults_for(kind, scene_params)
-    merged = _merge(defaults, data)
-    try:
-        return config_model(kind).model_validate(merged)
-    except ValidationError as exc:
-        raise ConfigError(_format_errors(exc, merged)) from None
-
-
-def load_toml(path: str | Path) -> BaseModel:
-    """Read and validate a TOML config file."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError([f"{path}: no such file"]) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError([f"{path}: not valid TOML ({exc})"]) from None
-    return load_config(data)
-
-
-def to_dict(cfg: BaseModel) -> dict[str, Any]:
-    """A config as plain data (TOML-ready: no None values)."""
-    data = cfg.model_dump(mode="json", by_alias=True)
-    if "scene" in data:  # a scene may leave derived values out (dam_break's t_end from T_end)
-        data["scene"] = cfg.scene.parameters()
-    return _drop_none(data)
-
-
-def _drop_none(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {k: _drop_none(v) for k, v in obj.items() if v is not None}
-    if isinstance(obj, list):
-        return [_drop_none(v) for v in obj]
-    return obj
-
-
-def to_toml(cfg: BaseModel) -> str:
-    import tomli_w
-
-    return tomli_w.dumps(to_dict(cfg))
-
-
-def save_toml(cfg: BaseModel, path: str | Path) -> Path:
-    """Write a config as TOML atomically (a temporary file renamed into place)."""
-    path = Path(path)
-    text = to_toml(cfg)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
-    return path
-
-
-def set_value(data: dict[str, Any], dotted: str, raw: str) -> None:
-    """Apply one ``--set path=value`` override (value parsed as TOML, else taken as a string)."""
-    try:
-        value = tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = raw
-    keys = dotted.split(".")
-    node: Any = data
-    for i, key in enumerate(keys[:-1]):
-        if isinstance(node, list):
-            node = node[int(key)]
-            continue
-        node = node.setdefault(key, {})
-        if not isinstance(node, (dict, list)):
-            raise ConfigError([f"{'.'.join(keys[:i + 1])}: is a value, cannot set {dotted}"])
-    last = keys[-1]
-    if isinstance(node, list):
-        node[int(last)] = value
-    elif last == "kind" and isinstance(node, dict) and node.get("kind") != value:
-        node.clear()  # another plugin: start from its own defaults
-        node["kind"] = value
-    else:
-        node[last] = value
+        return getattr(configapi, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -14,17 +14,14 @@ unstable; 130 interrupted (Ctrl-C). In the last two cases no output folder is le
 
 from __future__ import annotations
 
-import copy
-import difflib
 import math
 import shlex
 import sys
-import tomllib
 from pathlib import Path
 from typing import Any
 
-from . import registry
-from .config import ConfigError, defaults_for, load_config, save_toml, set_value, to_toml
+from .config import ConfigError
+from .configapi import save_toml, to_toml
 
 EXIT_OK = 0
 EXIT_USAGE = 2
@@ -33,158 +30,11 @@ EXIT_INTERRUPTED = 130
 
 
 # ---- resolving the config -------------------------------------------------------------------
-def _looks_like_file(target: str) -> bool:
-    p = Path(target)
-    return p.suffix.lower() == ".toml" or "/" in target or "\\" in target or (
-        p.is_file() and target not in registry.discover("scenes"))
-
-
-def _read_toml(path: Path) -> dict[str, Any]:
-    try:
-        return tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError([f"{path}: no such file"]) from None
-    except IsADirectoryError:
-        raise ConfigError([f"{path}: is a folder, not a TOML file"]) from None
-    except (PermissionError, UnicodeDecodeError) as exc:
-        raise ConfigError([f"{path}: cannot read ({exc})"]) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError([f"{path}: not valid TOML ({exc})"]) from None
-
-
-def check_scene(name: str, target: bool = False) -> None:
-    """Raise ``ConfigError`` naming the problem when ``name`` is not a usable scene."""
-    found = registry.discover("scenes")
-    ok = registry.available("scenes")
-    if name in ok:
-        return
-    if name in found:
-        pi = found[name]
-        why = pi.error or f"also claimed by {', '.join(pi.clash_with)}"
-        raise ConfigError([f"scene: {name!r} ({pi.distribution}) cannot be used: {why}"])
-    close = difflib.get_close_matches(name, list(found), n=1, cutoff=0.6)
-    hint = f"did you mean {close[0]!r}? " if close else ""
-    tail = " (a TOML file needs the .toml suffix or a path)" if target else ""
-    raise ConfigError([f"scene: unknown scene {name!r}; {hint}available: "
-                       f"{', '.join(ok) or 'none'}{tail}"])
-
-
-def _check_scene_params(scene: dict[str, Any]) -> None:
-    """Validate the scene's own parameters first, so that their errors read ``scene.n: ...``
-    (the scene's defaults depend on them)."""
-    from pydantic import ValidationError
-
-    from .config import _format_errors
-
-    cls = registry.get("scenes", scene["kind"])
-    try:
-        cls.model_validate(scene)
-    except ValidationError as exc:
-        lines = _format_errors(exc, scene)
-        raise ConfigError([ln if ln.startswith("(config)") else f"scene.{ln}"
-                           for ln in lines]) from None
-
-
-def _prefill_lists(data: dict[str, Any], keys: list[str]) -> None:
-    """An override that reaches into a list the user has not written (``equations.0.alpha``)
-    starts from the scene's default list, so that index 0 means the default's first item."""
-    node: Any = data
-    defaults: Any = None
-    path: list[str] = []
-    for key in keys[:-1]:
-        if isinstance(node, list):
-            try:
-                node = node[int(key)]
-            except (ValueError, IndexError):
-                return
-            path.append(key)
-            continue
-        if not isinstance(node, dict):
-            return
-        if key not in node:
-            if defaults is None:
-                scene = data.get("scene")
-                if not isinstance(scene, dict) or "kind" not in scene:
-                    return
-                check_scene(scene["kind"])
-                _check_scene_params(scene)
-                defaults = defaults_for(scene["kind"],
-                                        {k: v for k, v in scene.items()})
-            d: Any = defaults
-            for k in [*path, key]:
-                if isinstance(d, dict):
-                    d = d.get(k)
-                elif isinstance(d, list):
-                    try:
-                        d = d[int(k)]
-                    except (ValueError, IndexError):
-                        d = None
-                else:
-                    d = None
-            if not isinstance(d, list):
-                return
-            node[key] = copy.deepcopy(d)
-        node = node[key]
-        path.append(key)
-
-
-def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
-    """Apply ``--set PATH=VALUE`` items to a (sparse) config dict, in place.
-
-    Items that change a plugin's ``kind`` are applied first, so ``--set kernel.h_factor=1.5
-    --set kernel.kind=quintic_spline`` keeps ``h_factor`` whatever the order on the line.
-    """
-    parsed = []
-    for item in overrides:
-        if "=" not in item:
-            raise ConfigError([f"--set {item}: expected PATH=VALUE (e.g. --set scene.n=20)"])
-        path, raw = item.split("=", 1)
-        path, raw = path.strip(), raw.strip()
-        keys = path.split(".")
-        if not path or any(not k for k in keys):
-            raise ConfigError([f"--set {item}: PATH must be dotted names, e.g. kernel.h_factor"])
-        parsed.append((keys, path, raw))
-    parsed.sort(key=lambda p: (p[0][-1] != "kind", len(p[0]) if p[0][-1] == "kind" else 0))
-    for keys, path, raw in parsed:
-        _prefill_lists(data, keys)
-        try:
-            set_value(data, path, raw)
-        except ConfigError:
-            raise
-        except IndexError:
-            raise ConfigError([f"{path}: no such list item (items are numbered from 0)"]
-                              ) from None
-        except (ValueError, TypeError, AttributeError, KeyError) as exc:
-            raise ConfigError([f"{path}: cannot set this path ({type(exc).__name__}: {exc})"]
-                              ) from None
-    return data
-
-
-def resolve_config(target: str, overrides: list[str] = (), out: str | None = None):
-    """The validated config of ``sphframe run TARGET [--set ...] [--out DIR]``."""
-    if _looks_like_file(target):
-        data = _read_toml(Path(target))
-        if not isinstance(data.get("scene"), (dict, str)):
-            raise ConfigError([f"{target}: scene: missing; a config needs a [scene] table with "
-                               f"kind = one of {', '.join(registry.available('scenes'))}"])
-        if isinstance(data["scene"], str):
-            data["scene"] = {"kind": data["scene"]}
-        if isinstance(data["scene"].get("kind"), str):
-            check_scene(data["scene"]["kind"])
-    else:
-        check_scene(target, target=True)
-        data = {"scene": {"kind": target}}
-    apply_overrides(data, list(overrides))
-    scene = data.get("scene")
-    if isinstance(scene, dict) and isinstance(scene.get("kind"), str):
-        check_scene(scene["kind"])  # --set scene.kind=... may have changed it
-        _check_scene_params(scene)
-    if out is not None:
-        data.setdefault("output", {})
-        if not isinstance(data["output"], dict):
-            raise ConfigError(["output: must be a table"])
-        data["output"]["folder"] = str(out)
-    return load_config(data)
+# moved to sphframe.configapi (the one config API of the CLI and the TUI); re-exported here
+from .configapi import (  # noqa: E402,F401,I001
+    _check_scene_params, _looks_like_file, _prefill_lists, _read_toml, apply_overrides,
+    check_scene, resolve_config,
+)
 
 
 def command_line(args: Any) -> str:

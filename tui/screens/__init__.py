@@ -1,0 +1,1 @@
+"""Screens of the TUI: config editing, run monitor, results."""

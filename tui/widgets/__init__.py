@@ -1,0 +1,1 @@
+"""Widgets of the TUI: plugin picker, generated forms, progress panel, plots."""
