@@ -1,6 +1,6 @@
 """The ``sphframe`` command line.
 
-Subcommands: ``run``, ``plugins``, ``schema``, ``check``, ``bench``. Every error that is the
+Subcommands: ``run``, ``tui``, ``plugins``, ``schema``, ``check``, ``bench``. Every error that is the
 user's (a bad config, an unknown plugin) is printed as a message naming the field and the rule,
 with exit status 2; a traceback means a bug in sphframe.
 """
@@ -77,12 +77,22 @@ def cmd_run(args: argparse.Namespace) -> int:
     return run_command(args)
 
 
+def cmd_tui(args: argparse.Namespace) -> int:
+    from .config import ConfigError
+
+    try:
+        from sphframe_tui import main as tui_main
+    except ImportError as exc:  # pragma: no cover - an install without the tui package
+        raise ConfigError([f"tui: the terminal UI cannot be imported ({exc})"]) from None
+    return tui_main(args.target, write_output=not args.no_output)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="sphframe",
         description="Smoothed Particle Hydrodynamics in which every ingredient is a plugin.",
         epilog="Examples:\n  sphframe run dam_break\n  sphframe run diffusion --set scene.n=20\n"
-               "  sphframe plugins\n  sphframe check kernel cubic_spline\n"
+               "  sphframe tui dam_break\n  sphframe plugins\n  sphframe check kernel cubic_spline\n"
                "  sphframe bench neighbours",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -119,6 +129,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="no progress bar and no start line (the end table is still printed); "
                         "the bar is also left out when stdout is not a terminal")
     r.set_defaults(func=cmd_run)
+
+    t = sub.add_parser("tui", help="edit, run and compare configs in a terminal UI",
+                       description="The terminal UI: pick a scene and its plugins, edit their "
+                                   "parameters (validated as you type), run and watch, compare "
+                                   "runs; saves the TOML that `sphframe run` takes.",
+                       epilog="Keys: ctrl+r run, ctrl+k cancel, ctrl+s save, ctrl+o open, "
+                              "F1/F2/F3 tabs, ctrl+p commands, ctrl+q quit.")
+    t.add_argument("target", nargs="?", default=None, metavar="SCENE | CONFIG.toml",
+                   help="a scene name or a TOML config to open (default: dam_break)")
+    t.add_argument("--no-output", action="store_true", help="runs write no output folder")
+    t.set_defaults(func=cmd_tui)
 
     pl = sub.add_parser("plugins", help="list installed plugins (broken ones marked)")
     pl.add_argument("--group", choices=list(registry.GROUPS), help="only this group")

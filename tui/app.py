@@ -1,0 +1,352 @@
+"""The sphframe terminal UI: edit a config, run it, watch it, compare the results.
+
+Three tabs: **Config** (sections of the scene's config, each with a plugin picker and a form
+generated from the plugin's pydantic model), **Run** (progress, live plot, log) and
+**Results** (the session's runs, the end table, the comparison plot). Every action has a key
+shown in the footer and an entry in the command palette (ctrl+p); the mouse works too.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any, Iterable
+
+from rich.markup import escape
+from textual import on
+from textual.app import App, ComposeResult, SystemCommand
+from textual.binding import Binding
+from textual.screen import Screen
+from textual.widgets import Button, Footer, Header, TabbedContent, TabPane
+from textual.worker import Worker, WorkerState
+from textual_plot import PlotWidget
+
+from sphframe.config import ConfigError
+
+from .draft import Draft
+from .screens.config import ConfigPane
+from .screens.dialogs import CompareScreen, ImageScreen, OpenDialog, QuitDialog, SaveDialog
+from .screens.results import ResultsPane
+from .screens.run import RunPane
+from .widgets.plot import draw
+from .workers import RunJob, RunRecord
+
+
+class SphApp(App[None]):
+    """``sphframe tui``. ``draft``: the config to start from; ``write_output``: False runs
+    without an output folder (as ``--no-output``)."""
+
+    CSS_PATH = "app.tcss"
+    TITLE = "sphframe"
+    BINDINGS = [
+        Binding("ctrl+r", "run", "Run", priority=True),
+        Binding("ctrl+k", "cancel", "Cancel", priority=True),
+        Binding("ctrl+s", "save", "Save", priority=True),
+        Binding("ctrl+o", "open", "Open", priority=True),
+        Binding("f1", "tab('tab-config')", "Config"),
+        Binding("f2", "tab('tab-run')", "Run tab"),
+        Binding("f3", "tab('tab-results')", "Results"),
+        Binding("ctrl+q", "quit", "Quit", priority=True),
+    ]
+    #: how often the run monitor redraws [s]
+    TICK = 0.25
+
+    def __init__(self, draft: Draft | None = None, write_output: bool = True):
+        super().__init__()
+        self.draft = draft or Draft.for_scene("dam_break")
+        self.write_output = write_output
+        self.job: RunJob | None = None
+        self.runs: list[RunRecord] = []
+        self.marked: int | None = None
+        self._timer: Any = None
+
+    @property
+    def running(self) -> bool:
+        return self.job is not None
+
+    # ---- layout -------------------------------------------------------------------------
+    def compose(self) -> ComposeResult:
+        yield Header()
+        with TabbedContent(initial="tab-config", id="tabs"):
+            with TabPane("Config (F1)", id="tab-config"):
+                yield ConfigPane(id="config")
+            with TabPane("Run (F2)", id="tab-run"):
+                yield RunPane(id="run")
+            with TabPane("Results (F3)", id="tab-results"):
+                yield ResultsPane(id="results")
+        yield Footer()
+
+    def on_mount(self) -> None:
+        self._update_title()
+        self.query_one("#sections").focus()
+
+    def _update_title(self) -> None:
+        d = self.draft
+        where = str(d.path) if d.path is not None else "not saved"
+        self.sub_title = f"{d.scene} — {where}{' *' if d.dirty else ''}"
+
+    @on(ConfigPane.Changed)
+    def _config_changed(self) -> None:
+        self._update_title()
+        self.refresh_bindings()
+
+    def action_tab(self, tab: str) -> None:
+        self.query_one("#tabs", TabbedContent).active = tab
+
+    # ---- the command palette ------------------------------------------------------------
+    def get_system_commands(self, screen: Screen) -> Iterable[SystemCommand]:
+        yield from super().get_system_commands(screen)
+        yield SystemCommand("Run", "Run the config (ctrl+r)", self.action_run)
+        yield SystemCommand("Cancel run", "Stop the run; nothing is written (ctrl+k)",
+                            self.action_cancel)
+        yield SystemCommand("Save config", "Save as TOML, with preview and diff (ctrl+s)",
+                            self.action_save)
+        yield SystemCommand("Open config", "Open a TOML config (ctrl+o)", self.action_open)
+        yield SystemCommand("Config tab", "Edit the config (F1)",
+                            lambda: self.action_tab("tab-config"))
+        yield SystemCommand("Run tab", "Progress, live plot and log (F2)",
+                            lambda: self.action_tab("tab-run"))
+        yield SystemCommand("Results tab", "Runs of this session (F3)",
+                            lambda: self.action_tab("tab-results"))
+        yield SystemCommand("Mark run", "Mark the highlighted run for comparison (space)",
+                            self.action_mark_run)
+        yield SystemCommand("Compare runs", "Marked run vs highlighted run (c)",
+                            self.action_compare_runs)
+        yield SystemCommand("View figure", "The run's saved PNG comparison figure (v)",
+                            self.action_view_figure)
+        for scene in self._scenes():
+            yield SystemCommand(f"New {scene} config", f"Start from the {scene} defaults",
+                                lambda s=scene: self.run_worker(self.new_scene(s)))
+
+    @staticmethod
+    def _scenes() -> list[str]:
+        from sphframe import registry
+
+        return registry.available("scenes")
+
+    def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
+        if action == "run":
+            return True if self.draft.valid and not self.running else None
+        if action == "cancel":
+            return True if self.running else None
+        return True
+
+    # ---- config -------------------------------------------------------------------------
+    async def new_scene(self, scene: str) -> None:
+        """Start from another scene's defaults (``sphframe run SCENE``)."""
+        self.draft = Draft.for_scene(scene)
+        await self.query_one(ConfigPane).reload("scene")
+        self._config_changed()
+
+    async def open_target(self, target: str) -> bool:
+        try:
+            self.draft = Draft.open(target)
+        except ConfigError as exc:
+            self.notify("\n".join(exc.problems), title="cannot open", severity="error")
+            return False
+        await self.query_one(ConfigPane).reload()
+        self._config_changed()
+        if not self.draft.valid:
+            self.notify(f"{len(self.draft.problems)} problem(s); marked at their fields",
+                        title="opened an invalid config", severity="warning")
+        return True
+
+    def action_open(self) -> None:
+        async def done(target: str | None) -> None:
+            if target:
+                await self.open_target(target)
+
+        self.push_screen(OpenDialog("."), done)
+
+    def action_save(self, then_quit: bool = False) -> None:
+        d = self.draft
+        if not d.valid:
+            self.notify("fix the problems first:\n" + "\n".join(d.problems[:5]),
+                        title="cannot save an invalid config", severity="error")
+            return
+        path = str(d.path) if d.path is not None else f"{d.scene}.toml"
+
+        def done(target: Path | None) -> None:
+            if target is None:
+                return
+            try:
+                d.save(target)
+            except (ConfigError, OSError) as exc:
+                msg = "\n".join(exc.problems) if isinstance(exc, ConfigError) else str(exc)
+                self.notify(msg, title="not saved", severity="error")
+                return
+            self.notify(f"saved {target}; run it with: sphframe run {target}")
+            self._update_title()
+            if then_quit:
+                self.exit()
+
+        self.push_screen(SaveDialog(path, d.toml(), d.diff()), done)
+
+    async def action_quit(self) -> None:
+        if self.running:
+            self.action_cancel()
+        if not self.draft.dirty:
+            self.exit()
+            return
+
+        def done(choice: str | None) -> None:
+            if choice == "save":
+                self.action_save(then_quit=True)
+            elif choice == "quit":
+                self.exit()
+
+        self.push_screen(QuitDialog("[b]Unsaved changes[/] to the config. Save them as TOML "
+                                    "before quitting?"), done)
+
+    # ---- running ------------------------------------------------------------------------
+    @on(Button.Pressed, "#run-button")
+    def _run_button(self) -> None:
+        self.action_run()
+
+    @on(Button.Pressed, "#cancel-button")
+    def _cancel_button(self) -> None:
+        self.action_cancel()
+
+    def action_run(self) -> None:
+        if self.running:
+            self.notify("a run is going on; ctrl+k cancels it", severity="warning")
+            return
+        d = self.draft
+        if not d.valid:
+            self.notify("\n".join(d.problems[:5]), title="the config is invalid",
+                        severity="error")
+            return
+        folder = None
+        if self.write_output:
+            from sphframe.output import resolve_folder
+
+            try:
+                folder = resolve_folder(d.cfg.output.folder, d.scene)
+            except ConfigError as exc:
+                self.notify("\n".join(exc.problems), title="output folder", severity="error")
+                return
+        number = len(self.runs) + 1
+        self.job = job = RunJob(number, d.cfg, folder, command=d.command_line(),
+                                log=self._log_from_thread)
+        pane = self.query_one(RunPane)
+        pane.query_one("#log").clear()
+        draw(pane.query_one("#live-plot", PlotWidget), None)
+        pane.set_running(True, f"run #{number} going; ctrl+k cancels")
+        self.action_tab("tab-run")
+        self._started = time.perf_counter()
+        self._timer = self.set_interval(self.TICK, self._tick)
+        self.query_one(ConfigPane).refresh_validation()
+        self.refresh_bindings()
+        self.run_worker(job.execute, thread=True, group="run", exit_on_error=False,
+                        name=f"run #{number}")
+
+    def action_cancel(self) -> None:
+        if self.job is None:
+            return
+        self.job.cancel()
+        self.query_one(RunPane).set_running(False, "cancelling ...")
+        self.query_one(RunPane).log_line("[yellow]cancel requested[/]")
+
+    def _log_from_thread(self, msg: str) -> None:
+        try:
+            self.call_from_thread(self.query_one(RunPane).log_line, msg)
+        except Exception:  # noqa: BLE001 - the app is closing: the log no longer matters
+            pass
+
+    def _tick(self) -> None:
+        job = self.job
+        if job is None:
+            return
+        last = job.tracked.last()
+        tracked = f"{job.tracked.name}: {last[1]:.4g} at {last[0]:.4g}" if last else ""
+        self.query_one(RunPane).show(job.progress, f"run #{job.record.number} "
+                                     f"{job.record.scene}", tracked)
+        draw(self.query_one("#live-plot", PlotWidget), job.tracked.figure())
+
+    @on(Worker.StateChanged)
+    def _worker_changed(self, event: Worker.StateChanged) -> None:
+        if event.worker.group != "run" or event.state not in (
+                WorkerState.SUCCESS, WorkerState.ERROR, WorkerState.CANCELLED):
+            return
+        job = self.job
+        if job is None:
+            return
+        rec = event.worker.result if event.state == WorkerState.SUCCESS else job.record
+        if event.state == WorkerState.ERROR:
+            rec.status, rec.message = "failed", str(event.worker.error)
+        self._tick()
+        if self._timer is not None:
+            self._timer.stop()
+            self._timer = None
+        self.job = None
+        self.runs.append(rec)
+        pane = self.query_one(RunPane)
+        pane.set_running(False, f"run #{rec.number}: {rec.status}")
+        results = self.query_one(ResultsPane)
+        results.add_run(rec, marked=False)
+        results.show(rec)
+        self.query_one(ConfigPane).refresh_validation()
+        self.refresh_bindings()
+        if rec.status == "done":
+            self.action_tab("tab-results")
+            self.notify(f"run #{rec.number} done in {rec.result.wall_time:.3g} s"
+                        + (f"; output: {rec.folder}" if rec.folder else ""))
+        elif rec.status == "unstable":
+            self.notify(escape(rec.message), title="stability guard stopped the run",
+                        severity="error", timeout=15)
+        else:
+            self.notify(escape(rec.message), title=f"run #{rec.number} {rec.status}",
+                        severity="warning")
+
+    # ---- results ------------------------------------------------------------------------
+    def _highlighted_run(self) -> RunRecord | None:
+        t = self.query_one("#runs")
+        if not self.runs or t.cursor_row is None or t.cursor_row >= len(self.runs):
+            return None
+        return self.runs[t.cursor_row]
+
+    @on(TabbedContent.TabActivated)
+    def _tab(self, event: TabbedContent.TabActivated) -> None:
+        if event.pane.id == "tab-results" and self.runs:
+            self.query_one("#runs").focus()
+
+    def on_data_table_row_highlighted(self, event: Any) -> None:
+        if event.data_table.id == "runs":
+            rec = self._highlighted_run()
+            if rec is not None:
+                self.query_one(ResultsPane).show(rec)
+
+    def action_mark_run(self) -> None:
+        rec = self._highlighted_run()
+        if rec is None:
+            self.notify("no runs yet", severity="warning")
+            return
+        self.marked = None if self.marked == rec.number else rec.number
+        self.query_one(ResultsPane).set_mark(self.marked)
+
+    def action_compare_runs(self) -> None:
+        rec = self._highlighted_run()
+        if len(self.runs) < 2 or rec is None:
+            self.notify("compare needs two runs: mark one (space), highlight another, press c",
+                        severity="warning")
+            return
+        other = next((r for r in self.runs if r.number == self.marked), None)
+        if other is None or other is rec:
+            other = self.runs[-2] if rec is self.runs[-1] else self.runs[-1]
+        a, b = sorted((other, rec), key=lambda r: r.number)
+        self.push_screen(CompareScreen(a, b))
+
+    def action_view_figure(self) -> None:
+        rec = self._highlighted_run() or (self.runs[-1] if self.runs else None)
+        pngs = [p for p in (rec.figures if rec else []) if p.suffix == ".png" and p.exists()]
+        if not pngs:
+            self.notify("no saved figure for this run (output off, or not finished)",
+                        severity="warning")
+            return
+        try:
+            import textual_image.widget  # noqa: F401
+        except ImportError:
+            self.notify(f"the figure is {pngs[0]}; install sphframe[images] to see it here",
+                        severity="warning")
+            return
+        self.push_screen(ImageScreen(pngs[0]))

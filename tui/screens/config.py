@@ -1,0 +1,268 @@
+"""Config editing: the scene's sections on the left, the selected section's form on the right.
+
+Only the sections the chosen scene uses are listed (the diffusion scene has no equation of
+state, gravity or velocity). A section with a plugin has a picker (its ``kind``) above the
+form generated from that plugin's model; list sections (equations, boundaries) have one block
+per item with buttons to move it up or down or remove it, and an *add* button. Every change
+is validated at once; problems appear at their field and in the status line, and Run is
+disabled while there are any.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from textual import on
+from textual.app import ComposeResult
+from textual.containers import Horizontal, Vertical, VerticalScroll
+from textual.message import Message
+from textual.widget import Widget
+from textual.widgets import Button, Label, ListItem, ListView, Static
+
+from sphframe import registry
+from sphframe.config import SECTION_GROUPS
+
+from ..draft import Draft, raw_name
+from ..widgets.form import FieldEdited, FieldRow, model_rows, widget_id
+from ..widgets.picker import Entry, PluginPicker, group_entries, time_step_entries
+
+LIST_SECTIONS = ("equations", "boundaries")
+
+
+class OpButton(Button):
+    """A button that carries what it does: ``(op, section, index)``."""
+
+    def __init__(self, label: str, op: str, section: str, index: int = -1, **kw: Any):
+        super().__init__(label, compact=True, **kw)
+        self.op, self.section, self.index = op, section, index
+
+
+def model_for(section: str, kind: str) -> type | None:
+    """The pydantic model of one section's plugin (``None`` when ``kind`` is not usable)."""
+    from sphframe.config import AdaptiveTimeStep, FixedTimeStep, OutputConfig
+
+    if section == "output":
+        return OutputConfig
+    if section == "time_step":
+        return {"fixed": FixedTimeStep, "adaptive": AdaptiveTimeStep}.get(kind)
+    group = "scenes" if section == "scene" else SECTION_GROUPS.get(section)
+    if group is None or kind not in registry.available(group):
+        return None
+    return registry.get(group, kind)
+
+
+def entries_for(section: str) -> list[Entry]:
+    if section == "time_step":
+        return time_step_entries()
+    return group_entries("scenes" if section == "scene" else SECTION_GROUPS[section])
+
+
+def _info_line(section: str, kind: str) -> str:
+    for e in entries_for(section):
+        if e.name == kind:
+            where = f"  [{e.distribution} {e.version}]".rstrip() if e.distribution else ""
+            return (e.problem or e.summary) + where
+    return f"{kind!r} is not installed"
+
+
+class KindRow(Vertical):
+    """The plugin picker of one section or list item: a button showing the kind."""
+
+    DEFAULT_CSS = """
+    KindRow { height: auto; margin: 0 0 1 0; }
+    KindRow > Horizontal { height: auto; }
+    KindRow .name { width: 18; text-style: bold; }
+    KindRow .info { color: $text-muted; padding-left: 18; }
+    """
+
+    def __init__(self, path: str, section: str, kind: str, extra: list[Widget] | None = None,
+                 label: str = "kind"):
+        super().__init__(id=widget_id("kindrow", path))
+        self.path, self.section, self.kind, self.extra, self.label = (
+            path, section, kind, extra or [], label)
+
+    def compose(self) -> ComposeResult:
+        with Horizontal():
+            yield Label(self.label, classes="name")
+            yield OpButton(f"{self.kind} ▾", "kind", self.path, id=widget_id("kind", self.path),
+                           tooltip="pick another plugin (enter)")
+            yield from self.extra
+        yield Static(_info_line(self.section, self.kind), classes="info", markup=False)
+
+
+class ConfigPane(Vertical):
+    """The editor of one :class:`~sphframe_tui.draft.Draft` (``app.draft``)."""
+
+    class Changed(Message):
+        """The draft changed (an edit, a new scene, a file)."""
+
+    def __init__(self, **kw: Any):
+        super().__init__(**kw)
+        self.section = "scene"
+
+    @property
+    def draft(self) -> Draft:
+        return self.app.draft  # type: ignore[attr-defined]
+
+    def compose(self) -> ComposeResult:
+        with Horizontal(id="cfg-body"):
+            yield ListView(id="sections")
+            yield VerticalScroll(id="form")
+        with Horizontal(id="cfg-status"):
+            yield Static("", id="validity", markup=False)
+            yield Button("Run ▶", id="run-button", variant="success", compact=True,
+                         tooltip="run this config (ctrl+r)")
+
+    async def on_mount(self) -> None:
+        await self.reload()
+
+    # ---- building -----------------------------------------------------------------------
+    async def reload(self, section: str | None = None) -> None:
+        """Rebuild the section list and the form (after a new draft or a structural edit)."""
+        sections = self.draft.sections()
+        if section is not None:
+            self.section = section
+        if self.section not in sections:
+            self.section = "scene"
+        lv = self.query_one("#sections", ListView)
+        await lv.clear()
+        await lv.extend(ListItem(Label(s, markup=False), id=f"sec-{s}") for s in sections)
+        lv.index = sections.index(self.section)
+        await self.build_form()
+
+    async def build_form(self, focus: str | None = None) -> None:
+        form = self.query_one("#form", VerticalScroll)
+        with self.app.batch_update():
+            await form.remove_children()
+            await form.mount_all(self._section_widgets(self.section))
+        self.refresh_validation()
+        if focus:
+            for w in form.query(f"#{focus}"):
+                w.focus()
+                break
+
+    def _section_widgets(self, section: str) -> list[Widget]:
+        eff = self.draft.effective()
+        out: list[Widget] = [Static("", id="section-problems", markup=False)]
+        if section in LIST_SECTIONS:
+            items = eff.get(section) or []
+            group = SECTION_GROUPS[section]
+            out.append(Static(f"{section}: {len(items)} item(s), applied in this order "
+                              f"(equations by stage); plugins: "
+                              f"{', '.join(registry.available(group))}", classes="hint",
+                              markup=False))
+            for i, item in enumerate(items):
+                kind = str(item.get("kind", ""))
+                path = f"{section}.{i}"
+                extra = [OpButton("↑", "up", section, i, tooltip="move up"),
+                         OpButton("↓", "down", section, i, tooltip="move down"),
+                         OpButton("✕", "remove", section, i, tooltip="remove", variant="error")]
+                out.append(KindRow(path, section, kind, extra, label=f"[{i}]"))
+                model = model_for(section, kind)
+                if model is not None:
+                    out.extend(model_rows(model, item, path))
+            out.append(OpButton(f"+ add to {section}", "add", section, id=f"add-{section}",
+                                variant="primary"))
+            return out
+        values = eff.get(section) or {}
+        kind = str(values.get("kind", ""))
+        if section != "output":
+            out.append(KindRow(section, section, kind, label="scene" if section == "scene"
+                               else "kind"))
+        model = model_for(section, kind)
+        if model is not None:
+            out.extend(model_rows(model, values, section))
+        return out
+
+    # ---- validation ---------------------------------------------------------------------
+    def refresh_validation(self) -> None:
+        d = self.draft
+        shown: set[str] = set()
+        for row in self.query(FieldRow):
+            lines = d.problems_at(row.path)
+            shown.update(lines)
+            row.show_problems(lines)
+        rest = [ln for ln in d.problems_in(self.section) if ln not in shown]
+        for sp in self.query("#section-problems"):
+            sp.update("\n".join(rest))
+            sp.display = bool(rest)
+        for s in d.sections():
+            for item in self.query(f"#sec-{s}"):
+                item.set_class(bool(d.problems_in(s)), "-invalid")
+                lab = item.query_one(Label)
+                lab.update(("✗ " if d.problems_in(s) else "  ") + s)
+        v = self.query_one("#validity", Static)
+        running = bool(getattr(self.app, "running", False))
+        if d.valid:
+            v.update("✓ valid" + ("  (a run is going on)" if running else "  ctrl+r: run"))
+            v.set_class(False, "-invalid")
+        else:
+            more = f"  (+{len(d.problems) - 1} more)" if len(d.problems) > 1 else ""
+            v.update(f"✗ {d.problems[0]}{more}")
+            v.set_class(True, "-invalid")
+        self.query_one("#run-button", Button).disabled = not d.valid or running
+
+    # ---- events -------------------------------------------------------------------------
+    @on(ListView.Highlighted, "#sections")
+    async def _section_picked(self, event: ListView.Highlighted) -> None:
+        if event.item is None or event.item.id is None:
+            return
+        section = event.item.id.removeprefix("sec-")
+        if section != self.section:
+            self.section = section
+            await self.build_form()
+
+    @on(FieldEdited)
+    def _edited(self, event: FieldEdited) -> None:
+        event.stop()
+        if event.raw is None:
+            self.draft.unset(event.path)
+        else:
+            self.draft.set(event.path, event.raw)
+        self.refresh_validation()
+        self.post_message(self.Changed())
+
+    @on(OpButton.Pressed)
+    async def _op(self, event: Button.Pressed) -> None:
+        b = event.button
+        if not isinstance(b, OpButton):
+            return
+        event.stop()
+        d = self.draft
+        if b.op == "kind":
+            self.pick_kind(b.section)
+        elif b.op == "add":
+            self.pick_kind(b.section, add=True)
+        elif b.op == "remove":
+            d.remove_item(b.section, b.index)
+            await self._structural(f"add-{b.section}")
+        elif b.op in ("up", "down"):
+            j = d.move_item(b.section, b.index, -1 if b.op == "up" else 1)
+            await self._structural(widget_id("kind", f"{b.section}.{j}"))
+
+    async def _structural(self, focus: str | None) -> None:
+        await self.build_form(focus=focus)
+        self.post_message(self.Changed())
+
+    def pick_kind(self, path: str, add: bool = False) -> None:
+        """Open the plugin picker for ``path`` (a section or ``equations.2``)."""
+        section = path.split(".")[0]
+        current = None if add else self.draft.value(f"{path}.kind")
+        title = (f"add to {section}" if add else
+                 "scene" if section == "scene" else f"{path}: plugin")
+
+        async def done(kind: str | None) -> None:
+            if kind is None:
+                return
+            if add:
+                self.draft.add_item(section, kind)
+                n = len(self.draft.list_items(section)) - 1
+                await self._structural(widget_id("kind", f"{section}.{n}"))
+            elif section == "scene":
+                if kind != self.draft.scene:
+                    await self.app.new_scene(kind)  # type: ignore[attr-defined]
+            elif kind != current:
+                self.draft.set(f"{path}.kind", raw_name(kind))
+                await self._structural(widget_id("kind", path))
+
+        self.app.push_screen(PluginPicker(title, entries_for(section), current), done)

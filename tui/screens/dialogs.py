@@ -1,0 +1,233 @@
+"""Modal dialogs: save (with a TOML preview and the diff against the scene's defaults), open,
+the unsaved-changes prompt on quit, the side-by-side comparison of two runs, a PNG viewer."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Iterable
+
+from rich.syntax import Syntax
+from rich.table import Table
+from textual import on
+from textual.app import ComposeResult
+from textual.binding import Binding
+from textual.containers import Horizontal, Vertical, VerticalScroll
+from textual.screen import ModalScreen
+from textual.widgets import Button, DirectoryTree, Input, Label, Static, TabbedContent, TabPane
+
+from sphframe.configapi import diff_toml
+
+from ..workers import RunRecord
+
+_BOX = """
+    align: center middle;
+    & > Vertical { width: 94%; max-width: 110; height: 90%; border: thick $accent;
+                   background: $surface; padding: 0 1; }
+    Label { width: 1fr; }
+    Input { width: 1fr; }
+    .buttons { height: auto; align-horizontal: right; }
+    .buttons Button { margin-left: 1; }
+    TabbedContent { height: 1fr; }
+    .error { color: $error; }
+"""
+
+
+class SaveDialog(ModalScreen[Path | None]):
+    """Where to save; the TOML that will be written and its difference from the defaults."""
+
+    BINDINGS = [Binding("escape", "dismiss_none", "Cancel")]
+    DEFAULT_CSS = "SaveDialog {" + _BOX + "}"
+
+    def __init__(self, path: str, toml_text: str, diff_text: str):
+        super().__init__()
+        self.path, self.toml_text, self.diff_text = path, toml_text, diff_text
+
+    def compose(self) -> ComposeResult:
+        with Vertical():
+            yield Label("[b]Save config as TOML[/] (the file `sphframe run FILE` takes; "
+                        "written atomically)")
+            yield Input(self.path, id="save-path", placeholder="path/to/config.toml")
+            with TabbedContent(initial="tab-diff"):
+                with TabPane("Diff vs scene defaults", id="tab-diff"):
+                    with VerticalScroll():
+                        yield Static(Syntax(self.diff_text or "(same as the scene's defaults)",
+                                            "diff", theme="ansi_dark"), id="save-diff")
+                with TabPane("TOML preview", id="tab-toml"):
+                    with VerticalScroll():
+                        yield Static(Syntax(self.toml_text, "toml", theme="ansi_dark"),
+                                     id="save-toml")
+            with Horizontal(classes="buttons"):
+                yield Button("Save", id="save-ok", variant="primary", compact=True)
+                yield Button("Cancel", id="save-cancel", compact=True)
+
+    def on_mount(self) -> None:
+        self.query_one("#save-path", Input).focus()
+
+    @on(Input.Submitted, "#save-path")
+    @on(Button.Pressed, "#save-ok")
+    def _ok(self) -> None:
+        text = self.query_one("#save-path", Input).value.strip()
+        if text:
+            self.dismiss(Path(text).expanduser())
+
+    @on(Button.Pressed, "#save-cancel")
+    def action_dismiss_none(self) -> None:
+        self.dismiss(None)
+
+
+class _TomlTree(DirectoryTree):
+    def filter_paths(self, paths: Iterable[Path]) -> Iterable[Path]:
+        return [p for p in paths if not p.name.startswith(".")
+                and (p.is_dir() or p.suffix.lower() == ".toml")]
+
+
+class OpenDialog(ModalScreen[str | None]):
+    """A TOML file (type a path, or pick one in the tree) or a scene name."""
+
+    BINDINGS = [Binding("escape", "dismiss_none", "Cancel")]
+    DEFAULT_CSS = "OpenDialog {" + _BOX + "} OpenDialog DirectoryTree { height: 1fr; }"
+
+    def __init__(self, start: str = "."):
+        super().__init__()
+        self.start = start
+
+    def compose(self) -> ComposeResult:
+        with Vertical():
+            yield Label("[b]Open a TOML config[/] (or type a scene name); enter opens")
+            yield Input("", id="open-path", placeholder="path/to/config.toml")
+            yield _TomlTree(self.start, id="open-tree")
+            with Horizontal(classes="buttons"):
+                yield Button("Open", id="open-ok", variant="primary", compact=True)
+                yield Button("Cancel", id="open-cancel", compact=True)
+
+    def on_mount(self) -> None:
+        self.query_one("#open-path", Input).focus()
+
+    @on(DirectoryTree.FileSelected)
+    def _file(self, event: DirectoryTree.FileSelected) -> None:
+        self.dismiss(str(event.path))
+
+    @on(Input.Submitted, "#open-path")
+    @on(Button.Pressed, "#open-ok")
+    def _ok(self) -> None:
+        text = self.query_one("#open-path", Input).value.strip()
+        if text:
+            self.dismiss(text)
+
+    @on(Button.Pressed, "#open-cancel")
+    def action_dismiss_none(self) -> None:
+        self.dismiss(None)
+
+
+class QuitDialog(ModalScreen[str]):
+    """Unsaved changes: save, discard, or stay. Returns ``save``, ``quit`` or ``stay``."""
+
+    BINDINGS = [Binding("escape", "stay", "Stay"), Binding("s", "save", "Save"),
+                Binding("d", "discard", "Discard")]
+    DEFAULT_CSS = """
+    QuitDialog { align: center middle; }
+    QuitDialog > Vertical { width: 60; height: auto; border: thick $warning;
+                            background: $surface; padding: 1 2; }
+    QuitDialog .buttons { height: auto; margin-top: 1; }
+    QuitDialog .buttons Button { margin-right: 1; }
+    """
+
+    def __init__(self, message: str):
+        super().__init__()
+        self.message = message
+
+    def compose(self) -> ComposeResult:
+        with Vertical():
+            yield Static(self.message)
+            with Horizontal(classes="buttons"):
+                yield Button("Save (s)", id="q-save", variant="primary", compact=True)
+                yield Button("Discard and quit (d)", id="q-quit", variant="error", compact=True)
+                yield Button("Stay (esc)", id="q-stay", compact=True)
+
+    @on(Button.Pressed, "#q-save")
+    def action_save(self) -> None:
+        self.dismiss("save")
+
+    @on(Button.Pressed, "#q-quit")
+    def action_discard(self) -> None:
+        self.dismiss("quit")
+
+    @on(Button.Pressed, "#q-stay")
+    def action_stay(self) -> None:
+        self.dismiss("stay")
+
+
+def _num(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, (int, float)) and math.isfinite(v):
+        return f"{v:,}" if float(v).is_integer() and abs(v) < 1e9 else f"{v:.4g}"
+    return str(v)
+
+
+def compare_table(a: RunRecord, b: RunRecord) -> Table:
+    """Errors and costs of two runs side by side (ratio b/a where both are numbers)."""
+    t = Table(title=f"run #{a.number} vs run #{b.number}", title_justify="left",
+              header_style="bold")
+    t.add_column("quantity")
+    t.add_column(f"#{a.number}", justify="right")
+    t.add_column(f"#{b.number}", justify="right")
+    t.add_column(f"#{b.number}/#{a.number}", justify="right", style="dim")
+
+    def row(name: str, va: Any, vb: Any) -> None:
+        ratio = ""
+        if isinstance(va, (int, float)) and isinstance(vb, (int, float)) and va and \
+                math.isfinite(va) and math.isfinite(vb):
+            ratio = f"{vb / va:.3g}"
+        t.add_row(name, _num(va), _num(vb), ratio)
+
+    row("status", a.status, b.status)
+    ea = a.result.errors if a.result is not None else {}
+    eb = b.result.errors if b.result is not None else {}
+    for name in list(dict.fromkeys([*ea, *eb])):
+        row(f"error {name}", ea.get(name), eb.get(name))
+    for label, attr in (("wall time [s]", "wall_time"), ("startup [s]", "startup_time"),
+                        ("steps", "steps"), ("particles", "n_particles"),
+                        ("particle-steps/s", "particle_steps_per_second")):
+        row(label, getattr(a.result, attr, None), getattr(b.result, attr, None))
+    return t
+
+
+class CompareScreen(ModalScreen[None]):
+    """Two runs side by side: errors and times, and the difference of their configs."""
+
+    BINDINGS = [Binding("escape", "dismiss", "Close")]
+    DEFAULT_CSS = "CompareScreen {" + _BOX + "}"
+
+    def __init__(self, a: RunRecord, b: RunRecord):
+        super().__init__()
+        self.a, self.b = a, b
+
+    def compose(self) -> ComposeResult:
+        a, b = self.a, self.b
+        diff = diff_toml(a.config_toml, b.config_toml, f"run #{a.number}", f"run #{b.number}")
+        with Vertical():
+            yield Label(f"[b]Compare[/] {a.label}  |  {b.label}   (escape: close)")
+            with VerticalScroll():
+                yield Static(compare_table(a, b), id="compare-table")
+                yield Static(Syntax(diff or "(identical configs)", "diff", theme="ansi_dark"),
+                             id="compare-diff")
+
+
+class ImageScreen(ModalScreen[None]):
+    """The saved PNG, through textual-image (Kitty / Sixel graphics, or coloured half cells)."""
+
+    BINDINGS = [Binding("escape", "dismiss", "Close")]
+    DEFAULT_CSS = "ImageScreen {" + _BOX + "} ImageScreen .img { height: 1fr; width: 1fr; }"
+
+    def __init__(self, path: Path):
+        super().__init__()
+        self.path = path
+
+    def compose(self) -> ComposeResult:
+        from textual_image.widget import Image
+
+        with Vertical():
+            yield Label(f"[b]{self.path.name}[/]  {self.path.parent}  (escape: close)")
+            yield Image(self.path, classes="img")
