@@ -206,11 +206,13 @@ class CompareScreen(ModalScreen[None]):
 
     def compose(self) -> ComposeResult:
         a, b = self.a, self.b
-        diff = diff_toml(a.config_toml, b.config_toml, f"run #{a.number}", f"run #{b.number}")
+        self.diff_text = diff = diff_toml(a.config_toml, b.config_toml, f"run #{a.number}",
+                                          f"run #{b.number}")
+        self.table = compare_table(a, b)
         with Vertical():
             yield Label(f"[b]Compare[/] {a.label}  |  {b.label}   (escape: close)")
             with VerticalScroll():
-                yield Static(compare_table(a, b), id="compare-table")
+                yield Static(self.table, id="compare-table")
                 yield Static(Syntax(diff or "(identical configs)", "diff", theme="ansi_dark"),
                              id="compare-diff")
 
