@@ -44,7 +44,7 @@ class SphApp(App[None]):
         Binding("ctrl+s", "save", "Save", priority=True),
         Binding("ctrl+o", "open", "Open", priority=True),
         Binding("f1", "tab('tab-config')", "Config"),
-        Binding("f2", "tab('tab-run')", "Run tab"),
+        Binding("f2", "tab('tab-run')", "Monitor"),
         Binding("f3", "tab('tab-results')", "Results"),
         Binding("ctrl+q", "quit", "Quit", priority=True),
     ]
@@ -70,11 +70,11 @@ class SphApp(App[None]):
         with TabbedContent(initial="tab-config", id="tabs"):
             with TabPane("Config (F1)", id="tab-config"):
                 yield ConfigPane(id="config")
-            with TabPane("Run (F2)", id="tab-run"):
+            with TabPane("Monitor (F2)", id="tab-run"):
                 yield RunPane(id="run")
             with TabPane("Results (F3)", id="tab-results"):
                 yield ResultsPane(id="results")
-        yield Footer()
+        yield Footer(compact=True)
 
     def on_mount(self) -> None:
         self._update_title()
@@ -104,7 +104,7 @@ class SphApp(App[None]):
         yield SystemCommand("Open config", "Open a TOML config (ctrl+o)", self.action_open)
         yield SystemCommand("Config tab", "Edit the config (F1)",
                             lambda: self.action_tab("tab-config"))
-        yield SystemCommand("Run tab", "Progress, live plot and log (F2)",
+        yield SystemCommand("Monitor tab", "Progress, live plot and log of the run (F2)",
                             lambda: self.action_tab("tab-run"))
         yield SystemCommand("Results tab", "Runs of this session (F3)",
                             lambda: self.action_tab("tab-results"))
@@ -125,10 +125,11 @@ class SphApp(App[None]):
         return registry.available("scenes")
 
     def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
+        # Run is shown dimmed while the config is invalid; only one of Run / Cancel is shown
         if action == "run":
-            return True if self.draft.valid and not self.running else None
+            return False if self.running else True if self.draft.valid else None
         if action == "cancel":
-            return True if self.running else None
+            return self.running
         return True
 
     # ---- config -------------------------------------------------------------------------

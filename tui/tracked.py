@@ -50,6 +50,7 @@ class Figure:
     curves: list[Curve]
     xlim: tuple[float, float] | None = None
     ylim: tuple[float, float] | None = None
+    legend: str = "topleft"  # the corner the curves leave free
 
 
 class TrackedQuantity:
@@ -123,7 +124,8 @@ class TrackedQuantity:
                 np.array([xc]), np.array([yc]), t, D, Tb)[0])
             self._ref_curve = Curve("Fourier series", style="line", colour="cyan")
             self._figure = Figure("diffusion: centre temperature", "t [s]", "T [K]",
-                                  [self._ref_curve, self._sim_curve], (0.0, sim.t_end), None)
+                                  [self._ref_curve, self._sim_curve], (0.0, sim.t_end), None,
+                                  "bottomright")
         elif "v" in p:
             free = st.free
 
@@ -184,7 +186,7 @@ class TrackedQuantity:
             f = self._figure
             return Figure(f.title, f.xlabel, f.ylabel,
                           [Curve(c.label, list(c.x), list(c.y), c.style, c.colour)
-                           for c in f.curves], f.xlim, f.ylim)
+                           for c in f.curves], f.xlim, f.ylim, f.legend)
 
     def last(self) -> tuple[float, float] | None:
         with self._lock:

@@ -107,7 +107,9 @@ class ConfigPane(Vertical):
     def compose(self) -> ComposeResult:
         with Horizontal(id="cfg-body"):
             yield ListView(id="sections")
-            yield VerticalScroll(id="form")
+            form = VerticalScroll(id="form")
+            form.can_focus = False  # tab goes from the section list to the first field
+            yield form
         with Horizontal(id="cfg-status"):
             yield Static("", id="validity", markup=False)
             yield Button("Run ▶", id="run-button", variant="success", compact=True,
@@ -190,7 +192,8 @@ class ConfigPane(Vertical):
             for item in self.query(f"#sec-{s}"):
                 item.set_class(bool(d.problems_in(s)), "-invalid")
                 lab = item.query_one(Label)
-                lab.update(("✗ " if d.problems_in(s) else "  ") + s)
+                mark = "✗" if d.problems_in(s) else " "
+                lab.update(("▸" if s == self.section else " ") + mark + " " + s)
         v = self.query_one("#validity", Static)
         running = bool(getattr(self.app, "running", False))
         if d.valid:
@@ -210,7 +213,7 @@ class ConfigPane(Vertical):
         section = event.item.id.removeprefix("sec-")
         if section != self.section:
             self.section = section
-            await self.build_form()
+            await self.build_form()  # also marks the section in the list
 
     @on(FieldEdited)
     def _edited(self, event: FieldEdited) -> None:

@@ -11,7 +11,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from rich import box
 from rich.console import Group
+from rich.table import Table
 from rich.markup import escape
 from rich.text import Text
 from textual.app import ComposeResult
@@ -44,8 +46,16 @@ def end_table(rec: RunRecord) -> Any:
         return Text.from_markup(f"[{style}]run #{rec.number}: {rec.status}[/]\n"
                                 f"{escape(rec.message)}")
     stopped = rec.result.t < rec.t_end * (1 - 1e-9) if math.isfinite(rec.t_end) else False
-    table = result_table(rec.result, rec.t_end, stopped)
-    table.title = f"run #{rec.number}: {rec.scene}"
+    full = result_table(rec.result, rec.t_end, stopped)
+    # the CLI's rows, without its notes column, so that a plot fits beside it at 80 columns
+    table = Table(title=f"run #{rec.number}: {rec.scene}", title_justify="left",
+                  box=box.SIMPLE_HEAD, header_style="bold", pad_edge=False)
+    table.add_column("quantity", no_wrap=True)
+    table.add_column("value", justify="right", no_wrap=True)
+    names, values = full.columns[0]._cells, full.columns[1]._cells
+    for i, (name, value) in enumerate(zip(names, values)):
+        style = full.rows[i].style if i < len(full.rows) else None
+        table.add_row(name, value, style=style)
     return table
 
 

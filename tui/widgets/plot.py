@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from textual_plot import HiResMode, PlotWidget
+from textual_plot import HiResMode, LegendLocation, PlotWidget
 
 from ..tracked import Figure
 
@@ -39,4 +39,4 @@ def draw(plot: PlotWidget, fig: Figure | None) -> None:
             lo, hi = min(ys), max(ys)
             pad = 0.05 * (hi - lo) if hi > lo else (abs(hi) * 0.1 or 1.0)
             plot.set_ylimits(lo - pad, hi + pad)
-    plot.show_legend()
+    plot.show_legend(LegendLocation[fig.legend.upper()])
