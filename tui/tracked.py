@@ -124,7 +124,7 @@ class TrackedQuantity:
                 np.array([xc]), np.array([yc]), t, D, Tb)[0])
             self._ref_curve = Curve("Fourier series", style="line", colour="cyan")
             self._figure = Figure("diffusion: centre temperature", "t [s]", "T [K]",
-                                  [self._ref_curve, self._sim_curve], (0.0, sim.t_end), None,
+                                  [self._ref_curve, self._sim_curve], None, None,
                                   "bottomright")
         elif "v" in p:
             free = st.free
@@ -137,7 +137,7 @@ class TrackedQuantity:
             self._measure = kinetic
             self.name = "kinetic energy E_k [J/m]"
             self._figure = Figure(f"{kind}: kinetic energy", "t [s]", "E_k",
-                                  [self._sim_curve], (0.0, sim.t_end), None)
+                                  [self._sim_curve], None, None, "topright")
         else:
             self._measure = None
             self.name = "(nothing to track)"

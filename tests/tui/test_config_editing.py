@@ -131,7 +131,7 @@ def test_save_with_preview_and_diff_then_reload(tmp_path) -> None:
             assert isinstance(dlg, SaveDialog)
             assert "+n = 32" in dlg.diff_text and "-n = 25" in dlg.diff_text
             assert dlg.toml_text == app.draft.toml()
-            await type_into(pilot, "save-path", str(path))
+            dlg.query_one("#save-path").value = str(path)
             await pilot.press("enter")
             await pilot.pause()
             assert not app.draft.dirty and app.draft.path == path

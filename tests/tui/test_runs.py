@@ -114,3 +114,24 @@ def test_cancel_stops_within_a_second_and_writes_nothing(tmp_path) -> None:
     assert waited < 5.0  # a step is ~0.1 ms; generous for a loaded CI machine
     # nothing was left: neither the folder, nor its temporary sibling, nor its parent
     assert not (tmp_path / "out").exists(), list((tmp_path).rglob("*"))
+
+
+def test_unstable_run_shows_the_stability_guards_diagnosis(tmp_path) -> None:
+    # forward Euler at D dt / dx^2 = 1 (the explicit limit is about 0.1): T grows geometrically
+    draft = tiny_diffusion(tmp_path / "unstable", n=10, t_end=1.0)
+    draft.set("time_step.dt", "0.01")
+
+    async def body():
+        app = SphApp(draft)
+        async with app.run_test(size=SIZE) as pilot:
+            await pilot.press("ctrl+r")
+            await wait_run(pilot)
+            [rec] = app.runs
+            shown = str(app.query_one("#res-output").render())
+            return rec, shown
+
+    rec, shown = run(body)
+    assert rec.status == "unstable"
+    assert "field 'T'" in rec.message and "reduce the time step" in rec.message
+    assert shown.startswith("stability guard: the run became unstable: field 'T'")
+    assert not (tmp_path / "unstable").exists()

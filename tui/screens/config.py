@@ -149,9 +149,10 @@ class ConfigPane(Vertical):
         if section in LIST_SECTIONS:
             items = eff.get(section) or []
             group = SECTION_GROUPS[section]
-            out.append(Static(f"{section}: {len(items)} item(s), applied in this order "
-                              f"(equations by stage); plugins: "
-                              f"{', '.join(registry.available(group))}", classes="hint",
+            out.append(Static(f"{len(items)} {section} ({len(registry.available(group))} "
+                              "installed: + add at the end); "
+                              + ("evaluated by stage, then in this order" if section ==
+                                 "equations" else "applied in this order"), classes="hint",
                               markup=False))
             for i, item in enumerate(items):
                 kind = str(item.get("kind", ""))

@@ -26,7 +26,7 @@ def _secs(v: float) -> str:
     return f"{int(v // 60)} min {int(v % 60):02d} s"
 
 
-def progress_text(p: Progress, title: str, tracked: str = "", width: int = 24) -> Text:
+def progress_text(p: Progress, title: str, tracked: str = "", width: int = 16) -> Text:
     """Two or three lines: time bar; step, dt and its limit, ETA, throughput; tracked value."""
     frac = min(max(p.t / p.t_end, 0.0), 1.0) if p.t_end > 0 else 0.0
     filled = int(round(frac * width))
@@ -35,11 +35,13 @@ def progress_text(p: Progress, title: str, tracked: str = "", width: int = 24) -
     t.append(f"t = {p.t:.4g} / {p.t_end:.4g} s  ")
     t.append("█" * filled, style="green")
     t.append("░" * (width - filled), style="dim")
-    t.append(f" {100 * frac:3.0f}%   {p.phase}\n")
+    t.append(f" {100 * frac:3.0f}%  ETA {_secs(p.eta)}")
+    if p.phase != "running":
+        t.append(f"  {p.phase}", style="dim")
     dt = f"{p.dt:.3g} s" if math.isfinite(p.dt) else "?"
     pss = f"{p.particle_steps_per_s:.3g}" if math.isfinite(p.particle_steps_per_s) else "?"
-    t.append(f"step {p.step:,}   dt {dt}" + (f" ({p.limit})" if p.limit else "")
-             + f"   ETA {_secs(p.eta)}   {pss} particle-steps/s   {p.n:,} particles")
+    t.append(f"\nstep {p.step:,}  dt {dt}" + (f" ({p.limit})" if p.limit else "")
+             + f"  {pss} particle-steps/s  {p.n:,} particles")
     if tracked:
         t.append(f"\n{tracked}", style="cyan")
     return t

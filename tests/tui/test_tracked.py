@@ -1,0 +1,69 @@
+"""The tracked quantity of the live plot, computed from the particles and the scene's
+parameters (no Textual involved)."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from sphframe import Simulation
+from sphframe.reference import dam_break as ref
+from sphframe.reference import heat_square
+from sphframe_plugins.kernels.cubic_spline import CubicSpline
+from sphframe_plugins.scenes.dam_break import DamBreak
+from sphframe_tui.tracked import TrackedQuantity
+
+
+def _fake_sim(scene, particles, t=0.0):
+    state = SimpleNamespace(particles=particles, t=t, dx=scene.spacing(),
+                            free=particles.group(scene.free_group()), step=0)
+    return SimpleNamespace(scene=scene, state=state, t_end=scene.t_end)
+
+
+def test_dam_break_front_starts_at_one_column_width_and_moves_with_the_particles() -> None:
+    scene = DamBreak(n=8)
+    particles = scene.build(CubicSpline())
+    sim = _fake_sim(scene, particles)
+    tq = TrackedQuantity()
+    tq.on_start(sim)
+    # the column [0, a]: the last particle sits dx/2 inside, the water ends dx/2 beyond it
+    T0, Z0 = tq.last()
+    assert T0 == 0.0 and Z0 == pytest.approx(1.0, abs=1e-12)
+    # move the front particle by a; at t the front is at Z = 2, T = t sqrt(2g/a)
+    fluid = particles.group("fluid")
+    x = particles["x"][fluid]
+    x[np.argmax(x[:, 0]), 0] += scene.a
+    sim.state.t = 0.05
+    tq.on_end(sim, None)
+    T1, Z1 = tq.last()
+    assert Z1 == pytest.approx(2.0, abs=1e-12)
+    assert T1 == pytest.approx(0.05 * math.sqrt(2 * scene.g / scene.a), rel=1e-12)
+    fig = tq.figure()
+    Tr, Zr = ref.front(ref.DEFAULT_DATASET)
+    [mm] = [c for c in fig.curves if c.label.startswith("Martin & Moyce")]
+    assert mm.x == list(Tr) and mm.y == list(Zr) and mm.style == "points"
+
+
+def test_diffusion_centre_temperature_against_the_series_and_sampling_is_sparse() -> None:
+    sim = Simulation.from_config({"scene": {"kind": "diffusion", "n": 10, "t_end": 0.05,
+                                            "steady_tol": 0}})
+    tq = TrackedQuantity(every=10.0, marks=20)  # wall-clock sampling off: only the marks
+    result = sim.run([tq])
+    fig = tq.figure()
+    series, sph = fig.curves
+    assert tq.name.startswith("centre temperature T(0.5, 0.5)")
+    p = sim.state.particles
+    centre = int(np.argmin(((p["x"] - 0.5) ** 2).sum(axis=1)))
+    assert sph.x[-1] == result.t and sph.y[-1] == p["T"][centre]
+    # a sample per mark (plus start and end), not one per step
+    assert result.steps == 5000 and len(sph.x) <= 20 + 3
+    # the reference curve is the Fourier series at the same point and times
+    assert series.y[-1] == pytest.approx(
+        heat_square.transient(np.array([0.5]), np.array([0.5]), result.t, 1.0, 100.0)[0])
+    # the centre is an interior particle: its error is within the largest one the scene
+    # itself reports against the same series at that time (L-infinity, in units of T_b)
+    assert abs(sph.y[-1] - series.y[-1]) <= result.errors["Linf@t=0.05"] * 100.0
+    assert series.y[-1] > 5.0  # the heat has reached the centre: the comparison means something
