@@ -1,7 +1,7 @@
 """The ``sphframe`` command line.
 
-Subcommands: ``run``, ``tui``, ``plugins``, ``schema``, ``check``, ``bench``. Every error that is the
-user's (a bad config, an unknown plugin) is printed as a message naming the field and the rule,
+Subcommands: ``run``, ``tui``, ``plugins``, ``schema``, ``check``, ``bench``. Every error that is
+the user's (a bad config, an unknown plugin) is printed as a message naming the field and the rule,
 with exit status 2; a traceback means a bug in sphframe.
 """
 
@@ -92,7 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog="sphframe",
         description="Smoothed Particle Hydrodynamics in which every ingredient is a plugin.",
         epilog="Examples:\n  sphframe run dam_break\n  sphframe run diffusion --set scene.n=20\n"
-               "  sphframe tui dam_break\n  sphframe plugins\n  sphframe check kernel cubic_spline\n"
+               "  sphframe tui dam_break\n"
+               "  sphframe plugins\n  sphframe check kernel cubic_spline\n"
                "  sphframe bench neighbours",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -95,12 +95,12 @@ class TrackedQuantity:
             Tr, Zr = ref.front(ref.DEFAULT_DATASET)
             T_end = sim.t_end * T_unit
             ritter_T = np.linspace(0.0, T_end, 30)
-            curves = [Curve(f"Martin & Moyce ({ref.DEFAULT_DATASET})", list(map(float, Tr)),
+            curves = [Curve("Martin & Moyce", list(map(float, Tr)),
                             list(map(float, Zr)), "points", "cyan"),
-                      Curve("Ritter 1 + 2T", list(map(float, ritter_T)),
+                      Curve("Ritter", list(map(float, ritter_T)),
                             list(map(float, ref.ritter_front(ritter_T))), "line", "grey50"),
                       self._sim_curve]
-            self._sim_curve.label = f"SPH, a/dx = {getattr(scene, 'n', '?')}"
+            self._sim_curve.label = f"SPH n={getattr(scene, 'n', '?')}"
             ylim = (0.0, float(getattr(scene, "tank_length", 6.0)) * 1.05)
             self._figure = Figure("dam break: surge front", "T = t sqrt(2g/a)", "Z = z/a",
                                   curves, (0.0, max(T_end, 1e-12)), ylim)
@@ -122,7 +122,7 @@ class TrackedQuantity:
 
             self._ref_fn = lambda t: float(heat_square.transient(
                 np.array([xc]), np.array([yc]), t, D, Tb)[0])
-            self._ref_curve = Curve("Fourier series", style="line", colour="cyan")
+            self._ref_curve = Curve("series", style="line", colour="cyan")
             self._figure = Figure("diffusion: centre temperature", "t [s]", "T [K]",
                                   [self._ref_curve, self._sim_curve], None, None,
                                   "bottomright")

@@ -50,12 +50,13 @@ def end_table(rec: RunRecord) -> Any:
     # the CLI's rows, without its notes column, so that a plot fits beside it at 80 columns
     table = Table(title=f"run #{rec.number}: {rec.scene}", title_justify="left",
                   box=box.SIMPLE_HEAD, header_style="bold", pad_edge=False)
-    table.add_column("quantity", no_wrap=True)
+    table.add_column("error vs reference / cost", no_wrap=True)
     table.add_column("value", justify="right", no_wrap=True)
     names, values = full.columns[0]._cells, full.columns[1]._cells
-    for i, (name, value) in enumerate(zip(names, values)):
+    for i, (name, value) in enumerate(zip(names, values, strict=True)):
         style = full.rows[i].style if i < len(full.rows) else None
-        table.add_row(name, value, style=style)
+        name = name.removeprefix("error ") if isinstance(name, str) else name
+        table.add_row(name, value, style=style, end_section=name == "simulated time")
     return table
 
 

@@ -80,8 +80,8 @@ class PluginPicker(ModalScreen[str | None]):
     BINDINGS = [Binding("escape", "dismiss_none", "Close")]
     DEFAULT_CSS = """
     PluginPicker { align: center middle; }
-    PluginPicker > Vertical { width: 90%; max-width: 100; height: auto; max-height: 90%; border: thick $accent;
-                              background: $surface; padding: 0 1; }
+    PluginPicker > Vertical { width: 90%; max-width: 100; height: auto; max-height: 90%;
+                              border: thick $accent; background: $surface; padding: 0 1; }
     PluginPicker Label { width: 1fr; padding: 0 0 1 0; }
     PluginPicker OptionList { height: auto; max-height: 100%; }
     """
