@@ -207,3 +207,19 @@ def test_third_party_kernel_from_an_entry_point_shows_with_its_parameters(fake_p
             assert app.query_one("#row-kernel-sharpness").has_class("-invalid")
 
     run(body)
+
+
+def test_every_bound_action_is_in_the_command_palette() -> None:
+    async def body():
+        app = SphApp(Draft.for_scene("diffusion"), write_output=False)
+        async with app.run_test(size=SIZE) as pilot:
+            await pilot.pause()
+            titles = {c.title for c in app.get_system_commands(app.screen)}
+            footer_keys = {b.key for b in app.BINDINGS}
+            return titles, footer_keys
+
+    titles, keys = run(body)
+    assert {"Run", "Cancel run", "Save config", "Open config", "Config tab", "Monitor tab",
+            "Results tab", "Mark run", "Compare runs", "View figure", "Quit"} <= titles
+    assert {"ctrl+r", "ctrl+k", "ctrl+s", "ctrl+o", "f1", "f2", "f3", "ctrl+q"} <= keys
+    assert {"New dam_break config", "New diffusion config"} <= titles

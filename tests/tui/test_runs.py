@@ -39,7 +39,7 @@ def test_short_diffusion_runs_in_a_row_and_compare(tmp_path) -> None:
     async def body():
         app = SphApp(tiny_diffusion(tmp_path / "a"))
         async with app.run_test(size=SIZE) as pilot:
-            await pilot.press("ctrl+r")
+            await pilot.click("#run-button")  # the mouse works too
             assert app.running
             await wait_run(pilot)
             [rec] = app.runs

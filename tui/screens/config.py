@@ -72,7 +72,7 @@ class KindRow(Vertical):
     KindRow { height: auto; margin: 0 0 1 0; }
     KindRow > Horizontal { height: auto; }
     KindRow .name { width: 18; text-style: bold; }
-    KindRow .info { color: $text-muted; padding-left: 18; }
+    KindRow .info { color: $text-muted; padding-left: 2; }
     """
 
     def __init__(self, path: str, section: str, kind: str, extra: list[Widget] | None = None,

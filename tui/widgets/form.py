@@ -143,8 +143,8 @@ class FieldRow(Vertical):
     FieldRow { height: auto; margin: 0 0 1 0; }
     FieldRow > Horizontal { height: auto; }
     FieldRow .name { width: 18; padding: 0 1 0 0; text-style: bold; }
-    FieldRow .help { color: $text-muted; padding-left: 18; }
-    FieldRow .error { color: $error; padding-left: 18; display: none; }
+    FieldRow .help { color: $text-muted; padding-left: 2; }
+    FieldRow .error { color: $error; padding-left: 2; display: none; }
     FieldRow.-invalid .error { display: block; }
     FieldRow Input { width: 1fr; }
     FieldRow Select { width: 1fr; }
