@@ -11,26 +11,37 @@ Rules common to all plugins
   plugins, validating configs and drawing the TUI import every plugin module. Compile or import
   heavy code in ``setup``/``build``/first use.
 * **Must not** keep simulation state in pydantic fields (those are parameters); use private
-  attributes (``pydantic.PrivateAttr``) or the solver's state.
+  attributes (``pydantic.PrivateAttr``) or the solver's state. A scene keeps none at all: what a
+  run records goes in the :class:`~sphframe.recorder.Recorder` it makes for that run.
 """
 
 from __future__ import annotations
 
 import abc
-from typing import TYPE_CHECKING, Any, Callable, ClassVar
+import enum
+from typing import TYPE_CHECKING, Any, Callable, ClassVar, Sequence
 
 import numpy as np
 from pydantic import Field
 
+from .fields import FieldSpec
 from .plugin import PluginSpec
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .fusion import PairTerm
     from .kernel_eval import CompiledKernel
+    from .plotting import Figure
     from .neighbours import NeighbourList
     from .particles import ParticleSet
     from .solver.state import SolverState
 
-__all__ = ["Kernel", "NeighbourSearch", "Equation", "Boundary", "Integrator", "Scene"]
+from .recorder import Recorder
+from .scene_context import BuildContext
+
+__all__ = ["Kernel", "NeighbourSearch", "Equation", "EquationOfState", "Boundary", "Integrator",
+           "Scene", "Stage", "BuildContext", "Recorder"]
+
+_PRESSURE = FieldSpec("p", unit="Pa", description="pressure")
 
 
 # --------------------------------------------------------------------------------------------
@@ -205,73 +216,171 @@ class NeighbourSearch(PluginSpec, abc.ABC):
 
 
 # --------------------------------------------------------------------------------------------
-class Equation(PluginSpec, abc.ABC):
+class Stage(enum.IntEnum):
+    """When a component runs within one rate evaluation (a stable order: within a stage the
+    configured order is kept)."""
+
+    DENSITY = 0  #: fields from positions alone (summation density)
+    STATE = 1  #: closures of the state (equations of state)
+    BOUNDARY = 2  #: boundary values from the fluid (wall pressure, Dirichlet values)
+    RATES = 3  #: the rates of the integrated fields
+
+
+class _Component(PluginSpec, abc.ABC):
+    """What equations and boundaries share: declared fields, pair terms, time-step limits."""
+
+    reads: ClassVar[tuple[str, ...]] = ()
+    writes: ClassVar[tuple[str, ...]] = ()
+    #: fields this component introduces (:class:`~sphframe.fields.FieldSpec`): allocated by the
+    #: solver, and integrated when they name a rate some component writes
+    fields: ClassVar[tuple["FieldSpec", ...]] = ()
+    #: fields read when present, each with the field read in its place when absent
+    #: (``{"vw": "v"}``: the wall velocity if a wall boundary provides one, else the velocity)
+    optional_reads: ClassVar[dict[str, str]] = {}
+    stage: ClassVar[int] = Stage.RATES
+    #: the time-step criteria :meth:`dt_limits` reports, with their default coefficients
+    #: (overridden by the adaptive policy's config; read them with ``state.dt_coefficient``)
+    dt_criteria: ClassVar[dict[str, float]] = {}
+
+    def setup(self, state: "SolverState") -> None:
+        """Bind constants, allocate private data; called once before the first step."""
+
+    def pair_terms(self, state: "SolverState") -> "Sequence[PairTerm]":
+        """The pair terms (:class:`~sphframe.fusion.PairTerm`) of this component, fused by the
+        framework with the other components' terms into generated loops. Called once, after
+        :meth:`setup`."""
+        return ()
+
+    def own_evaluation(self) -> "Callable[[SolverState], None] | None":
+        """The component's own work per rate evaluation besides its pair terms (its overridden
+        ``evaluate``/``apply``), or None."""
+        return None
+
+    def dt_limits(self, state: "SolverState") -> dict[str, float]:
+        """Named upper bounds on the time step that this component imposes (empty if none);
+        the names are those of :attr:`dt_criteria`."""
+        return {}
+
+
+class Equation(_Component):
     """One term of the discretised equations: writes fields or rates from neighbour sums.
 
     Contract
     --------
     Must provide
-        * ``reads`` / ``writes`` (class variables): names of particle fields used and produced.
-          Rates are named ``"d" + field`` (``dv``, ``drho``, ``dT``) and are *accumulated into*
-          (zeroed by the solver before each evaluation). The solver allocates only the fields that
-          the composed equations, boundaries and scene name, and rejects a composition in which a
-          field is read that nothing provides.
-        * :meth:`evaluate`, doing the work in compiled loops (no Python call per particle pair).
+        * ``reads`` / ``writes`` (class variables): names of the particle fields used and
+          produced. Rates are accumulated into (the solver zeroes them before each evaluation).
+        * ``fields``: a :class:`~sphframe.fields.FieldSpec` for each field it introduces
+          (components, unit, initial value and, for an evolved field, its rate), unless the
+          scene or another component provides it. The solver allocates what is declared and
+          integrates every declared field whose rate is written; it refuses a composition in
+          which a field is read that nothing provides, or declared twice incompatibly.
+        * its work, as :meth:`pair_terms` (sums over neighbours, fused by the framework into
+          one generated loop with the other components' terms) and/or :meth:`evaluate` (a
+          compiled loop of its own, such as an equation of state; no Python call per particle).
     May provide
-        :meth:`setup` (called once, to bind constants and compile), and :meth:`dt_limits`
-        (stability limits on the time step, by name).
+        :meth:`setup`; :meth:`dt_limits` with :attr:`dt_criteria`; ``stage`` (a :class:`Stage`,
+        default ``RATES``); ``optional_reads``.
     May assume
-        the neighbour list holds all pairs within the kernel support; state fields are up to date.
+        the neighbour list holds all pairs within the kernel support; state fields are up to
+        date; its pair terms see the fields it declares.
     Must not
-        write a field it does not declare; keep per-run state in pydantic fields.
-
-    ``stage`` orders evaluation: 0 density fields (summation density), 1 equation of state,
-    2 rates. Within a stage the configured order is kept.
+        write a field it does not declare (its pair terms cannot: they only see read-only
+        arrays); refer to another equation by kind or class; keep per-run state in pydantic
+        fields.
     """
 
     group: ClassVar[str] = "equations"
-    reads: ClassVar[tuple[str, ...]] = ()
-    writes: ClassVar[tuple[str, ...]] = ()
-    stage: ClassVar[int] = 2
 
-    def setup(self, state: "SolverState") -> None:
-        """Bind constants and compile; called once before the first step."""
-
-    @abc.abstractmethod
     def evaluate(self, state: "SolverState") -> None:
-        """Compute ``writes`` (accumulate into rates) for the current state."""
+        """Work of the equation's own (not fused), after its pair terms. Default: nothing."""
 
-    def dt_limits(self, state: "SolverState") -> dict[str, float]:
-        """Named upper bounds on the time step that this term imposes (empty if none)."""
-        return {}
+    def own_evaluation(self):
+        return self.evaluate if type(self).evaluate is not Equation.evaluate else None
 
 
 # --------------------------------------------------------------------------------------------
-class Boundary(PluginSpec, abc.ABC):
+class EquationOfState(Equation):
+    r"""A barotropic closure :math:`p = p(\rho)` of weakly compressible SPH (stage 1: after the
+    density, before the rates), with its inverse and its sound speed.
+
+    Contract
+    --------
+    Must provide
+        :meth:`pressure`, :meth:`density` (its inverse) and :meth:`sound_speed`, vectorised over
+        numpy arrays and taking the reference density :math:`\rho_0` and the (artificial)
+        sound speed :math:`c_0` at :math:`\rho_0` explicitly, so that a scene can build its
+        initial state and a boundary its wall density without a solver state.
+        :meth:`density_function`: a numba ``@njit`` scalar ``rho(p, rho0, c0, k)`` with one
+        extra constant ``k`` (for pair loops that need the inverse, such as the hydrostatic
+        correction of delta-SPH), and the value of ``k``.
+    May provide
+        a faster :meth:`evaluate` (the default applies :meth:`pressure` to the free particles).
+    Must
+        satisfy :math:`p(\rho_0) = 0` and :math:`\rho(p(\rho)) = \rho`, with
+        :math:`dp/d\rho = c_0^2` at :math:`\rho_0` (the conformance tests check these).
+    """
+
+    reads: ClassVar[tuple[str, ...]] = ("rho",)
+    writes: ClassVar[tuple[str, ...]] = ("p",)
+    fields: ClassVar[tuple["FieldSpec", ...]] = (_PRESSURE,)
+    stage: ClassVar[int] = Stage.STATE
+
+    @abc.abstractmethod
+    def pressure(self, rho: Any, rho0: float, c0: float) -> np.ndarray:
+        """:math:`p(\rho)`."""
+
+    @abc.abstractmethod
+    def density(self, p: Any, rho0: float, c0: float) -> np.ndarray:
+        """:math:`\rho(p)`, the inverse of :meth:`pressure`."""
+
+    @abc.abstractmethod
+    def sound_speed(self, rho: Any, rho0: float, c0: float) -> np.ndarray:
+        r""":math:`c(\rho) = \sqrt{dp/d\rho}`."""
+
+    @abc.abstractmethod
+    def density_function(self) -> tuple[Callable[..., float], float]:
+        """``(rho_of_p, k)``: an njit scalar function ``rho_of_p(p, rho0, c0, k)`` and its
+        constant ``k``."""
+
+    def evaluate(self, state: "SolverState") -> None:
+        p, f = state.particles, state.free
+        rho0, c0 = float(state.constant("rho0")), float(state.constant("c0"))
+        p["p"][f] = self.pressure(p["rho"][f], rho0, c0)
+
+
+# --------------------------------------------------------------------------------------------
+class Boundary(_Component):
     """A boundary condition: sets the fields of boundary particles or constrains the motion.
 
     Contract
     --------
     Must provide
-        * ``reads`` / ``writes`` like :class:`Equation`;
-        * :meth:`apply`, called before the equations at every rate evaluation (e.g. extrapolate
-          the wall pressure from the fluid, impose a Dirichlet value).
+        * ``reads`` / ``writes`` / ``fields`` like :class:`Equation`;
+        * its work as :meth:`pair_terms` (e.g. extrapolating the wall pressure from the fluid
+          over the rows of the wall group) and/or :meth:`apply` (e.g. imposing a Dirichlet
+          value), run at stage ``BOUNDARY`` of every rate evaluation: after the density and the
+          equation of state, before the rates.
     May provide
-        :meth:`setup`; ``fixed_groups`` — particle groups whose state the integrator must leave
-        unchanged (walls, Dirichlet particles); ``periodic_axes`` — directions made periodic.
+        :meth:`setup`; :meth:`fixed_groups` — particle groups whose state this boundary imposes
+        (the solver refuses a composition in which one of them is the group the scene
+        integrates); :meth:`periodic_axes` — directions made periodic;
+        :meth:`before_neighbours`.
     Must not
         move fluid particles (the integrator does).
     """
 
     group: ClassVar[str] = "boundaries"
-    reads: ClassVar[tuple[str, ...]] = ()
-    writes: ClassVar[tuple[str, ...]] = ()
+    stage: ClassVar[int] = Stage.BOUNDARY
 
-    def setup(self, state: "SolverState") -> None:
-        """Bind constants and compile; called once before the first step."""
+    def apply(self, state: "SolverState") -> None:
+        """The boundary's own work per rate evaluation, after its pair terms. Default: none."""
+
+    def own_evaluation(self):
+        return self.apply if type(self).apply is not Boundary.apply else None
 
     def fixed_groups(self) -> tuple[str, ...]:
-        """Groups whose state variables are held fixed by this boundary."""
+        """Groups whose state this boundary imposes (walls, Dirichlet particles)."""
         return ()
 
     def periodic_axes(self) -> tuple[int, ...]:
@@ -282,9 +391,6 @@ class Boundary(PluginSpec, abc.ABC):
         """Called before the neighbour list is checked, for moving particles (e.g. wrap
         positions back into a periodic box)."""
 
-    @abc.abstractmethod
-    def apply(self, state: "SolverState") -> None:
-        """Impose the condition on the current state."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -317,6 +423,12 @@ class Integrator(PluginSpec, abc.ABC):
 class Scene(PluginSpec, abc.ABC):
     """A problem to simulate: geometry, initial state, default components and a reference.
 
+    A scene is a builder: its pydantic fields are its parameters and it holds no per-run state,
+    so one scene object can be built and run any number of times (the TUI and studies do). What
+    a run records lives in the :class:`~sphframe.recorder.Recorder` that :meth:`recorder` makes
+    for that run, and the figures are data (:class:`~sphframe.plotting.Figure`) that the output
+    layer draws.
+
     Contract
     --------
     Must provide
@@ -324,16 +436,24 @@ class Scene(PluginSpec, abc.ABC):
           ``kernel, neighbour_search, equations, boundaries, integrator, time_step``. A section
           not listed does not exist in the scene's config.
         * :meth:`defaults`: the default contents of those sections (a dict, as in TOML).
-        * :meth:`build`: the initial :class:`~sphframe.particles.ParticleSet`, given the kernel
-          (whose smoothing length follows from the scene's spacing).
-        * :meth:`errors`: named errors of the current state against the scene's reference
-          (analytic solution or experiment).
+        * :meth:`spacing`: the initial particle spacing.
+        * :meth:`build`: the initial :class:`~sphframe.particles.ParticleSet`, from a
+          :class:`~sphframe.scene_context.BuildContext` (spacing, h, dimension, kernel and the
+          composed equation of state; use ``ctx.eos.density(p, rho0, c0)`` for an initial
+          state at rest, never a formula of one particular equation of state).
+        * :meth:`errors`: named errors of the final state (and of what the run's record holds)
+          against the scene's reference (analytic solution or experiment).
     May provide
         :meth:`constants` (named physical constants equations may read, e.g. ``rho0``, ``c0``,
-        ``g``), :meth:`finished` (an end condition besides ``t_end``), :meth:`observe` (record
-        data during the run), :meth:`plot` (figures comparing with the reference).
+        ``g``); :meth:`recorder` (a fresh :class:`~sphframe.recorder.Recorder` that records
+        what ``errors`` or ``figures`` need while the run advances: probes, a front position,
+        errors at given times); :meth:`finished` (an end condition besides ``t_end``);
+        :meth:`figures` (figure data comparing with the reference: no matplotlib in a scene).
     Must not
-        hard-code its kernel, integrator or equations except as defaults.
+        hard-code its kernel, integrator or equations except as defaults; keep per-run state on
+        the scene (in fields or private attributes): it goes in the recorder; cache anything
+        from the composition while the config is validated (``validate_composition`` checks,
+        ``build`` receives the composition).
     """
 
     group: ClassVar[str] = "scenes"
@@ -353,12 +473,18 @@ class Scene(PluginSpec, abc.ABC):
         """Initial particle spacing dx [m]; the kernel's h is ``h_factor * dx``."""
 
     @abc.abstractmethod
-    def build(self, kernel: Kernel) -> "ParticleSet":
-        """The initial particles."""
+    def build(self, ctx: "BuildContext") -> "ParticleSet":
+        """The initial particles for the composition described by ``ctx``."""
 
     @abc.abstractmethod
-    def errors(self, state: "SolverState") -> dict[str, float]:
-        """Errors against the reference for the current state."""
+    def errors(self, state: "SolverState", record: "Recorder") -> dict[str, float]:
+        """Errors against the reference for the current state and this run's record."""
+
+    def recorder(self) -> "Recorder":
+        """A new, empty record for one run (the default records nothing)."""
+        from .recorder import Recorder
+
+        return Recorder()
 
     def box(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The domain box (lo, hi); needed when a boundary makes an axis periodic."""
@@ -370,19 +496,18 @@ class Scene(PluginSpec, abc.ABC):
 
     def validate_composition(self, config: Any) -> None:
         """Reject a composed config this scene cannot run (raise ``ValueError`` with the field
-        and the rule); called when the config is validated."""
+        and the rule); called when the config is validated. Checks only: it must not store
+        anything on the scene."""
 
     def constants(self) -> dict[str, float]:
         """Physical constants the composed equations may use (``rho0``, ``c0``, ``g`` ...)."""
         return {}
 
-    def finished(self, state: "SolverState") -> bool:
+    def finished(self, state: "SolverState", record: "Recorder") -> bool:
         """An end condition besides ``t >= t_end`` (e.g. steady state)."""
         return False
 
-    def observe(self, state: "SolverState") -> None:
-        """Called after every step; record what the errors or plots need."""
-
-    def plot(self, state: "SolverState", folder: Any) -> list[Any]:
-        """Write comparison figures into ``folder``; return their paths."""
+    def figures(self, state: "SolverState", record: "Recorder") -> list["Figure"]:
+        """Figures comparing the run with the reference, as data
+        (:class:`~sphframe.plotting.Figure`); the output layer draws them."""
         return []

@@ -60,9 +60,13 @@ def test_wrong_wall_gravity_sign_is_detected():
     # The same bounds fail when the physics is wrong: with the wall pressure extrapolated
     # against gravity (p_w = p_f - rho g.(x_f - x_w)), the bottom walls carry too little.
     sim = Simulation.from_config({"scene": {"kind": "hydrostatic", "n": 20, "t_end": 0.5}})
+    from sphframe.fusion import FusedLoop
+
     sim.setup()
-    for b in sim.boundaries:
-        b._gravity = -b._gravity
+    walls = [s for s in sim._plan if isinstance(s, FusedLoop) and s.rows == "wall"]
+    assert len(walls) == 1
+    walls[0].terms[0].constants["grav"] *= -1.0  # the wall term's own copy of g
+    sim.state.rates_valid = False
     r = sim.run()
     assert abs(r.errors["p_bottom"]) > 0.01 or r.errors["max_drift"] > 0.1, r.errors
 
@@ -70,12 +74,46 @@ def test_wrong_wall_gravity_sign_is_detected():
 def test_initial_rows_weigh_the_column():
     # The compressed lattice: exact pressures rho0 g dx (k + 1/2) from the top, the column's
     # weight rho0 g H0 per unit width, volumes m / rho that tile the height H < H0.
-    from sphframe_plugins.scenes._tank import hydrostatic_rows, tait_inverse
+    from sphframe_plugins.equations.eos import Tait
+    from sphframe_plugins.scenes._tank import hydrostatic_rows
 
     rho0, c0, g, n, dx = 1000.0, 30.0, 9.81, 50, 0.02
-    y, rho, p, H = hydrostatic_rows(n, dx, rho0, g, tait_inverse(rho0, c0))
+    y, rho, p, H = hydrostatic_rows(n, dx, rho0, g, lambda q: Tait().density(q, rho0, c0))
     assert np.allclose(p, rho0 * g * (n * dx - (np.arange(n) + 0.5) * dx))
     assert math.isclose((rho0 * dx * dx * n) * g / dx, rho0 * g * n * dx)
     assert math.isclose(float((dx * rho0 / rho).sum()), H)
     assert 0.99 * n * dx < H < n * dx
     assert np.all(np.diff(y) > 0) and y[0] > 0 and y[-1] < H
+
+
+def _with_modified_pressure(**momentum):
+    from sphframe.config import defaults_for
+
+    eqs = defaults_for("hydrostatic")["equations"]
+    for e in eqs:
+        if e["kind"] == "momentum":
+            e.update(momentum)
+    return eqs
+
+
+@pytest.fixture(scope="module")
+def modified():
+    return run(equations=_with_modified_pressure(modified_pressure=True))
+
+
+def test_modified_pressure_keeps_the_column_at_rest(modified, coarse):
+    # Filho's modified pressure p - rho0 g (H - y): the discrete gradient no longer balances
+    # gravity, the hydrostatic part is applied exactly. Measured at n = 20, 1 s: bottom
+    # pressure +0.24 %, drift 0.00022 dx (0.012 dx without), largest speed 5.7e-5. With the
+    # exact part of the wrong sign (+rho0 g / rho instead of -) the bottom pressure is +120 %.
+    _, r = modified
+    assert abs(r.errors["p_bottom"]) < 0.01, r.errors
+    assert r.errors["p_profile_max"] < 0.01, r.errors
+    assert r.errors["max_drift"] < 0.1, r.errors
+    assert r.errors["max_speed"] < 2e-3, r.errors
+    assert r.errors["max_drift"] < coarse[1].errors["max_drift"], (r.errors, coarse[1].errors)
+
+
+def test_modified_pressure_needs_gravity():
+    with pytest.raises(ValueError, match="modified_pressure needs gravity"):
+        run(t_end=0.01, equations=_with_modified_pressure(modified_pressure=True, gravity=False))

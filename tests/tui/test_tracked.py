@@ -4,29 +4,19 @@ parameters (no Textual involved)."""
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
-
 import numpy as np
 import pytest
 
 from sphframe import Simulation
 from sphframe.reference import dam_break as ref
 from sphframe.reference import heat_square
-from sphframe_plugins.kernels.cubic_spline import CubicSpline
-from sphframe_plugins.scenes.dam_break import DamBreak
 from sphframe_tui.tracked import TrackedQuantity
 
 
-def _fake_sim(scene, particles, t=0.0):
-    state = SimpleNamespace(particles=particles, t=t, dx=scene.spacing(),
-                            free=particles.group(scene.free_group()), step=0)
-    return SimpleNamespace(scene=scene, state=state, t_end=scene.t_end)
-
-
 def test_dam_break_front_starts_at_one_column_width_and_moves_with_the_particles() -> None:
-    scene = DamBreak(n=8)
-    particles = scene.build(CubicSpline())
-    sim = _fake_sim(scene, particles)
+    sim = Simulation.from_config({"scene": {"kind": "dam_break", "n": 8}})
+    sim.setup()  # the initial particles, no step taken
+    scene, particles = sim.scene, sim.state.particles
     tq = TrackedQuantity()
     tq.on_start(sim)
     # the column [0, a]: the last particle sits dx/2 inside, the water ends dx/2 beyond it
