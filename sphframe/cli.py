@@ -77,6 +77,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     return run_command(args)
 
 
+def cmd_study(args: argparse.Namespace) -> int:
+    from .study.cli import study_command
+
+    return study_command(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="sphframe",
@@ -136,6 +142,17 @@ def build_parser() -> argparse.ArgumentParser:
     ck.add_argument("--dim", type=int, action="append", choices=[1, 2, 3], default=None,
                     help="only this dimension (repeatable; default: every one the kernel has)")
     ck.set_defaults(func=cmd_check)
+
+    st = sub.add_parser("study", help="error against run time over a grid of settings",
+                        description="Run a scene over a grid of settings and compare them by "
+                                    "error against wall time (work-precision diagram, "
+                                    "convergence plot with fitted orders).",
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    from .study.cli import EPILOG, add_arguments
+
+    st.epilog = EPILOG
+    add_arguments(st)
+    st.set_defaults(func=cmd_study)
 
     b = sub.add_parser("bench", help="benchmarks that print a table")
     from .bench import add_bench_arguments

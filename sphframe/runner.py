@@ -174,6 +174,13 @@ def resolve_config(target: str, overrides: list[str] = (), out: str | None = Non
     else:
         check_scene(target, target=True)
         data = {"scene": {"kind": target}}
+    return resolve_data(data, overrides, out)
+
+
+def resolve_data(data: dict[str, Any], overrides: list[str] = (), out: str | None = None):
+    """The validated config of a (sparse) config dict with ``--set`` overrides applied to it
+    (in place); ``resolve_config`` after it has read its target (``sphframe study`` calls it
+    with a script's dict)."""
     apply_overrides(data, list(overrides))
     scene = data.get("scene")
     if isinstance(scene, dict) and isinstance(scene.get("kind"), str):

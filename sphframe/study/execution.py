@@ -1,0 +1,241 @@
+"""Where a study's runs execute, and what one run measures.
+
+:func:`execute` runs one configuration in a worker and returns its record (a plain dict, so
+it crosses process and network boundaries): a warm-up of ``warmup_steps`` steps (numba
+compiles or loads its cached loops; its start-up time is reported as ``startup_s``), then
+``repeat`` full runs, each on a freshly built simulation; the wall time is the minimum of
+theirs (DiffEqDevTools' protocol: the minimum is the least disturbed by other load), each
+itself without its first step. Errors come from the first full run (runs are deterministic).
+A run that cannot be built, becomes unstable or fails is a record with that outcome.
+
+Backends, none of them written here:
+
+* ``jobs = N`` (default): a :class:`concurrent.futures.ProcessPoolExecutor` with a *spawn*
+  context, one numba thread per worker (``NUMBA_NUM_THREADS=1`` set in the worker before numba
+  is imported), so that timings are comparable between runs however many run at once;
+* ``scheduler = ADDRESS``: an existing dask.distributed cluster (``Client.map`` and
+  ``as_completed``); ``scheduler = "local"``: a ``LocalCluster`` of ``jobs`` single-threaded
+  worker processes started for the study;
+* ``jobs = 0``: in this process, one run after another (debugging; numba threads as set).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+import signal
+import sys
+import time
+from typing import Any, Callable, Iterable
+
+#: steps of the warm-up run (enough to compile every loop of a step)
+WARMUP_STEPS = 3
+#: seconds to wait for a dask scheduler before the study is refused
+CONNECT_TIMEOUT = 10.0
+
+
+# ---- in the worker --------------------------------------------------------------------------
+def one_numba_thread() -> None:
+    """Run numba's parallel loops on one thread in this process (before or after import)."""
+    if "numba" not in sys.modules:
+        os.environ["NUMBA_NUM_THREADS"] = "1"
+    else:  # already imported (a dask worker that ran something else): limit this thread
+        import numba
+
+        numba.set_num_threads(1)
+
+
+def _pool_initializer() -> None:
+    one_numba_thread()
+    # Ctrl-C goes to the whole process group: the parent stops the study and ends the
+    # workers; a worker must not die on its own with a traceback in the middle of a run
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def mean_neighbours(state: Any) -> float:
+    """Mean number of other particles within the support radius R of each free particle."""
+    import numpy as np
+
+    nl = state.nl
+    if nl is None or state.n_free == 0:
+        return math.nan
+    f = state.free
+    x = state.particles["x"]
+    lo, hi = int(nl.offsets[f.start]), int(nl.offsets[f.stop])
+    counts = np.diff(nl.offsets[f.start:f.stop + 1])
+    i = np.repeat(np.arange(f.start, f.stop), counts)
+    j = nl.indices[lo:hi]
+    d = x[j] - x[i]
+    period = np.asarray(state.period, dtype=float)
+    if period.size and (period > 0).any():  # minimum image along periodic axes
+        p = np.where(period > 0, period, 1.0)
+        d = np.where(period > 0, d - p * np.round(d / p), d)
+    r2 = (d * d).sum(axis=1)
+    inside = (r2 <= state.radius**2) & (i != j)
+    return float(inside.sum() / state.n_free)
+
+
+def execute(task: dict[str, Any]) -> dict[str, Any]:
+    """Run one configuration (``task["config"]``: a config dict) and return its record."""
+    one_numba_thread()
+    from ..config import ConfigError, load_config
+    from ..solver.observers import SimulationUnstable
+    from ..solver.simulation import Simulation
+    from .errors import with_end_aliases
+
+    rec: dict[str, Any] = {"outcome": "ok", "reason": "", "errors": {},
+                           "pid": os.getpid(), "host": _host()}
+    sim = None
+    walls: list[float] = []
+    try:
+        cfg = load_config(copy.deepcopy(task["config"]))
+        sim = Simulation.from_config(cfg)
+        t0 = time.perf_counter()
+        warm = sim.run(max_steps=task.get("warmup_steps", WARMUP_STEPS))
+        rec["startup_s"] = warm.startup_time
+        rec["warmup_s"] = time.perf_counter() - t0
+        first = None
+        for _ in range(max(1, int(task.get("repeat", 1)))):
+            # a new simulation from the config each time: nothing carries over between runs
+            sim = Simulation.from_config(load_config(copy.deepcopy(task["config"])))
+            res = sim.run()
+            walls.append(res.wall_time)
+            if first is None:
+                first = res
+                rec["mean_neighbours"] = mean_neighbours(sim.state)
+        rec.update(_figures(first, walls))
+        rec["errors"] = with_end_aliases(first.errors, first.t)
+    except SimulationUnstable as exc:
+        rec.update(outcome="unstable", reason=str(exc))
+    except ConfigError as exc:
+        rec.update(outcome="refused", reason="; ".join(exc.problems))
+    except ValueError as exc:
+        built = sim is not None and sim.state is not None
+        rec.update(outcome="refused" if not built else "error",
+                   reason=str(exc) if not built else f"ValueError: {exc}")
+    except KeyboardInterrupt:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a failed run is a row, never a crashed study
+        rec.update(outcome="error", reason=f"{type(exc).__name__}: {exc}")
+    if rec["outcome"] != "ok" and sim is not None and sim.state is not None:
+        rec.update(steps=sim.state.step, t=sim.state.t, particles=sim.state.particles.n,
+                   free_particles=sim.state.n_free)
+    rec["numba_threads"] = _numba_threads()
+    return rec
+
+
+def _figures(res: Any, walls: list[float]) -> dict[str, Any]:
+    wall = min(walls)
+    steps = max(res.steps - 1, 0)  # the first step is not in the wall time
+    total = sum(res.dt_limits.values()) or 1
+    return {
+        "wall_s": wall, "wall_all_s": walls, "steps": res.steps, "t": res.t,
+        "particles": res.n_particles, "free_particles": res.n_free,
+        "particle_steps_per_s": res.n_particles * steps / wall if wall > 0 else math.nan,
+        "rate_evaluations": res.rate_evaluations, "neighbour_builds": res.neighbour_builds,
+        "dt_min": res.dt_min, "dt_max": res.dt_max,
+        "dt_limits": {k: v / total for k, v in sorted(res.dt_limits.items(),
+                                                      key=lambda kv: -kv[1])},
+    }
+
+
+def _numba_threads() -> int | None:
+    if "numba" not in sys.modules:
+        return None
+    import numba
+
+    return int(numba.get_num_threads())
+
+
+def _host() -> str:
+    import platform
+
+    return platform.node()
+
+
+# ---- in the parent --------------------------------------------------------------------------
+Done = Callable[[int, dict[str, Any]], None]
+
+
+def connect(scheduler: str, jobs: int, timeout: float = CONNECT_TIMEOUT):
+    """A dask ``Client`` (and the ``LocalCluster`` it owns, or None); ``ConfigError`` when the
+    scheduler cannot be reached within ``timeout`` seconds."""
+    from ..config import ConfigError
+
+    try:
+        import distributed
+    except ImportError:
+        raise ConfigError([f"--scheduler {scheduler}: needs dask.distributed; install "
+                           f"sphframe[dask]"]) from None
+    if scheduler == "local":
+        import logging
+
+        cluster = distributed.LocalCluster(
+            n_workers=max(1, jobs), threads_per_worker=1, processes=True,
+            dashboard_address=None, silence_logs=logging.ERROR,
+            env={"NUMBA_NUM_THREADS": "1"})
+        return distributed.Client(cluster), cluster
+    try:
+        client = distributed.Client(scheduler, timeout=timeout)
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        raise ConfigError([f"--scheduler {scheduler}: cannot reach a dask scheduler there "
+                           f"within {timeout:g} s ({type(exc).__name__}: {exc})"]) from None
+    return client, None
+
+
+def run_pool(tasks: list[dict[str, Any]], jobs: int, done: Done) -> None:
+    """Run ``tasks`` in a spawn process pool; ``done(i, record)`` as each finishes."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    ex = ProcessPoolExecutor(max_workers=max(1, min(jobs, len(tasks))),
+                             mp_context=mp.get_context("spawn"), initializer=_pool_initializer)
+    try:
+        futures = {ex.submit(execute, t): i for i, t in enumerate(tasks)}
+        for fut in as_completed(futures):
+            done(futures[fut], _record_of(fut))
+    except BaseException:
+        _kill_pool(ex)
+        raise
+    ex.shutdown(wait=True)
+
+
+def _kill_pool(ex: Any) -> None:
+    """Cancel what has not started and end the workers now (a run can take minutes)."""
+    ex.shutdown(wait=False, cancel_futures=True)
+    for p in list(getattr(ex, "_processes", {}).values()):  # no public way before 3.14
+        try:
+            p.terminate()
+        except Exception:  # noqa: BLE001 - already gone
+            pass
+
+
+def run_dask(tasks: list[dict[str, Any]], client: Any, done: Done) -> None:
+    """Run ``tasks`` on a dask cluster; ``done(i, record)`` as each finishes."""
+    from distributed import as_completed
+
+    futures = client.map(execute, tasks, pure=False)
+    index = {f.key: i for i, f in enumerate(futures)}
+    try:
+        for fut in as_completed(futures):
+            done(index[fut.key], _record_of(fut))
+    except BaseException:
+        client.cancel(futures)
+        raise
+
+
+def run_inline(tasks: Iterable[dict[str, Any]], done: Done) -> None:
+    for i, t in enumerate(tasks):
+        done(i, execute(t))
+
+
+def _record_of(fut: Any) -> dict[str, Any]:
+    """The record of a finished future; a worker that died is a failed row, not a crash."""
+    try:
+        return fut.result()
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:  # noqa: BLE001 - BrokenProcessPool, a killed dask worker
+        return {"outcome": "error", "reason": f"worker failed: {type(exc).__name__}: {exc}",
+                "errors": {}}
