@@ -158,11 +158,12 @@ def _host() -> str:
 Done = Callable[[int, dict[str, Any]], None]
 
 
-def connect(scheduler: str, jobs: int, timeout: float = CONNECT_TIMEOUT):
+def connect(scheduler: str, jobs: int, timeout: float | None = None):
     """A dask ``Client`` (and the ``LocalCluster`` it owns, or None); ``ConfigError`` when the
     scheduler cannot be reached within ``timeout`` seconds."""
     from ..config import ConfigError
 
+    timeout = CONNECT_TIMEOUT if timeout is None else timeout
     try:
         import distributed
     except ImportError:

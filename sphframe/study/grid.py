@@ -219,7 +219,8 @@ def _refuse_bad_values(sweeps: list[Sweep], points: list[Point]) -> None:
         for v in s.values:
             mine = [p for p in points if p.settings[s.path] == v]
             if mine and all(p.refused for p in mine):
-                bad.append((s, v, mine[0].refused))
+                why = [p.refused for p in mine]
+                bad.append((s, v, next((w for w in why if _mentions(w, s.path)), why[0])))
     if not bad:
         return
     # when every point fails, each sweep's values "always fail": keep the sweeps whose path
