@@ -92,12 +92,17 @@ def _footer(fig: Any, table: StudyTable, lines: list[str]) -> int:
         return 0
     shown = lines[:LIST_LEFT_OUT]
     text = [f"left out ({len(lines)} of {len(table.records)} runs):"]
+    width = int(fig.get_figwidth() * 72 / (7 * 0.62))  # characters of 7-pt monospace
     for ln in shown:
-        text += textwrap.wrap(ln, 150, subsequent_indent="    ")[:2]
+        text += textwrap.wrap(ln, width, subsequent_indent="    ")[:2]
     if len(lines) > len(shown):
         text.append(f"... and {len(lines) - len(shown)} more (see study.csv)")
     fig.text(0.01, 0.005, "\n".join(text), fontsize=7, va="bottom", ha="left", family="monospace")
     return len(text)
+
+
+def _footer_lines(lines: list[str]) -> int:
+    return 2 * len(lines[:LIST_LEFT_OUT]) + 2 if lines else 0
 
 
 def _figure(nplots: int, footer_lines: int):
@@ -129,7 +134,7 @@ def work_precision(table: StudyTable, path: str | Path, title: str | None = None
     path = Path(path)
     along = _along(table)
     lines = left_out(table)
-    fig, (ax,) = _figure(1, len(lines[:LIST_LEFT_OUT]) + 2 if lines else 0)
+    fig, (ax,) = _figure(1, _footer_lines(lines))
     _footer(fig, table, lines)
     fams = families(table, along)
     for k, (name, runs) in enumerate(fams.items()):
@@ -168,7 +173,7 @@ def convergence(table: StudyTable, path: str | Path, title: str | None = None) -
                           if all(math.isfinite(number(r["settings"][p])) for r in table.records)),
                          table.sweeps[0])]
     lines = left_out(table)
-    fig, axes = _figure(len(axes_for), len(lines[:LIST_LEFT_OUT]) + 2 if lines else 0)
+    fig, axes = _figure(len(axes_for), _footer_lines(lines))
     _footer(fig, table, lines)
     for ax, along in zip(axes, axes_for):
         is_step = along == table.dt_path or along.split(".")[-1] in ("dt", "dx", "spacing")
