@@ -2,7 +2,7 @@
 
 ::
 
-    sphframe study diffusion --sweep scene.n=10,20,40 --sweep kernel.kind=cubic_spline,quintic_spline
+    sphframe study diffusion --sweep scene.n=10,20,40 --sweep kernel.kind=cubic_spline,wendland_c2
     sphframe study my.toml --sweep time_step.dt=1e-4,5e-5 --repeat 3 --out studies/dt
     sphframe study diffusion --sweep scene.n=10,20 --scheduler local       # a dask LocalCluster
     sphframe study diffusion --sweep scene.n=10,20 --scheduler tcp://host:8786
@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import shlex
-import sys
 from typing import Any
 
 EPILOG = """\
@@ -129,6 +128,3 @@ def study_command(args: Any) -> int:
     console.print("wrote " + escape(", ".join(str(f) for f in files)), soft_wrap=True)
     return 0
 
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(1)

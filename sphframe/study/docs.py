@@ -38,6 +38,7 @@ class DocStudy:
     sweeps: dict[str, list[Any]]
     shortened: str  # what the page says about the sizes and end time
     kernels: bool = True  # sweep the kernels (filled in from the registry)
+    remark: str = ""  # what explains the numbers (no numbers: those come from the runs)
     extra: dict[str, Any] = field(default_factory=dict)
 
 
@@ -60,7 +61,11 @@ def studies() -> list[DocStudy]:
                  {"integrator.kind": ["euler", "backward_euler", "crank_nicolson"],
                   "time_step.dt": [1e-5, 1e-4, 5e-4, 1e-3, 2.5e-3, 5e-3, 1e-2]},
                  "n = 20, t_end = 0.1 s, cubic spline; the time step swept from 1e-5 to 1e-2 s",
-                 kernels=False),
+                 kernels=False,
+                 remark="at n = 20 the spatial error is the floor that every small enough time "
+                        "step reaches, so the orders fitted in dt over the whole range are near "
+                        "zero; the time-step error shows at the largest steps only, and forward "
+                        "Euler is unstable past its stability limit (the unstable rows below)"),
         DocStudy("taylor_green", "taylor_green", ["scene.t_end=0.25"],
                  {"scene.n": [16, 24, 32, 48]},
                  "t_end = 0.25 s instead of 0.5 s; 16 x 16 to 48 x 48 particles (the "
@@ -76,7 +81,10 @@ def studies() -> list[DocStudy]:
         DocStudy("dam_break", "dam_break", ["scene.T_end=3"],
                  {"scene.n": [10, 15, 25]},
                  "T_end = 3 instead of 3.5 (front_rms uses the measurements at T <= 3 either "
-                 "way); a/dx = 10 to 25 (the default is 25)"),
+                 "way); a/dx = 10 to 25 (the default is 25)",
+                 remark="the simulated front runs ahead of Martin & Moyce's, more so as dx "
+                        "falls: the SPH column starts moving at once, the experiment's was "
+                        "released by a gate (docs/validation.md)"),
     ]
 
 
@@ -151,11 +159,12 @@ def run_table(table: StudyTable) -> list[str]:
 
 # ---- the page -------------------------------------------------------------------------------
 def page(results: list[tuple[DocStudy, StudyTable]], command: str, elapsed: float,
-         figdir: str) -> str:
+         figdir: str, jobs: int = 2) -> str:
     env = results[0][1].meta if results else {}
     m = env.get("machine", {})
     total = sum(len(t) for _, t in results)
     cached = sum(1 for _, t in results for r in t if r.get("cached"))
+    work = sum(r.get("elapsed_s") or 0.0 for _, t in results for r in t)
     v = env.get("versions", {})
     out = [
         "# Studies: error against run time",
@@ -170,9 +179,11 @@ def page(results: list[tuple[DocStudy, StudyTable]], command: str, elapsed: floa
         "worker process with one numba thread). The plotted error is each scene's primary "
         "error (`sphframe.study.errors`).",
         "",
-        f"**Reproduce** (the invocation that wrote this page took {elapsed / 60:.1f} minutes "
-        f"on the machine below, {cached} of {total} runs read from the run cache; a second "
-        "invocation reads the cache and only redraws):",
+        f"**Reproduce.** The {total} runs took {work / 60:.1f} minutes of worker time in all "
+        f"(warm-ups and repeats included), so about {work / 60 / jobs:.0f} minutes from "
+        f"scratch with {jobs} workers on the machine below; the run cache makes a second "
+        f"invocation redraw only (this one read {cached} of {total} runs from it and took "
+        f"{elapsed / 60:.1f} minutes):",
         "",
         "```",
         command,
@@ -229,6 +240,13 @@ def section(st: DocStudy, t: StudyTable, figdir: str) -> list[str]:
                    + ", ".join(f"{k} **{p:.2f}**" if math.isfinite(p) else f"{k} –"
                                for k, p in od.items()) + ".")
         out.append("")
+    if any(math.isfinite(p) and p < 0 for p in od.values()):
+        out.append("A negative order means that the error against the reference grows as the "
+                   "spacing falls: what is left is the model's error, not the discretisation's"
+                   + (f" ({st.remark})" if st.remark else "") + ".")
+        out.append("")
+    elif st.remark:
+        out += [st.remark[0].upper() + st.remark[1:] + ".", ""]
     if st.name == "diffusion_integrators":
         out += _equal_error(t)
     out += run_table(t)
@@ -245,8 +263,16 @@ def section(st: DocStudy, t: StudyTable, figdir: str) -> list[str]:
 def _sentence(st: DocStudy, t: StudyTable) -> str:
     best = fastest_below(t, TARGET)
     if best is not None:
+        close = [r for r in t.ok if r is not best and _finite(r.get("error"))
+                 and r["error"] <= TARGET and r["wall_s"] <= 2 * best["wall_s"]]
+        tail = ""
+        if close:  # on a shared machine a factor below 2 is within the timing noise
+            tail = (" Within a factor 2 of its time (closer than this machine's timing noise) "
+                    "also: " + "; ".join(f"{_composition(t, r)} ({_pct(r['error'])}, "
+                                         f"{_wall(r['wall_s'])})" for r in
+                                         sorted(close, key=lambda r: r["wall_s"])) + ".")
         return (f"**Fastest to 1 %:** {_composition(t, best)} reaches "
-                f"{_pct(best['error'])} in {_wall(best['wall_s'])} of stepping.")
+                f"{_pct(best['error'])} in {_wall(best['wall_s'])} of stepping.{tail}")
     s = smallest(t)
     if s is None:
         return "**No run finished.**"
@@ -313,7 +339,7 @@ def main(argv: list[str] | None = None) -> int:
                     title=f"convergence: {st.name}")
         results.append((st, table))
     elapsed = time.perf_counter() - t0
-    text = page(results, command, elapsed, "figures")
+    text = page(results, command, elapsed, "figures", jobs=max(1, args.jobs))
     dest = docs / "studies.md"
     tmp = dest.with_name(".studies.md.tmp")
     tmp.write_text(text)

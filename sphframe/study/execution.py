@@ -84,6 +84,7 @@ def execute(task: dict[str, Any]) -> dict[str, Any]:
     from ..solver.simulation import Simulation
     from .errors import with_end_aliases
 
+    started = time.perf_counter()
     rec: dict[str, Any] = {"outcome": "ok", "reason": "", "errors": {},
                            "pid": os.getpid(), "host": _host()}
     sim = None
@@ -122,6 +123,7 @@ def execute(task: dict[str, Any]) -> dict[str, Any]:
         rec.update(steps=sim.state.step, t=sim.state.t, particles=sim.state.particles.n,
                    free_particles=sim.state.n_free)
     rec["numba_threads"] = _numba_threads()
+    rec["elapsed_s"] = time.perf_counter() - started  # all of it: warm-up, repeats, errors
     return rec
 
 

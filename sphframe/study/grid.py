@@ -173,7 +173,7 @@ def combinations(sweeps: list[Sweep], zipped: bool) -> list[dict[str, str]]:
     if zipped:
         lengths = {len(s.values) for s in sweeps}
         if len(lengths) > 1:
-            raise ConfigError([f"--zip: the sweeps must have as many values each; "
+            raise ConfigError(["--zip: the sweeps must have as many values each; "
                                + "; ".join(f"{s.text} has {len(s.values)}" for s in sweeps)])
         return [dict(zip([s.path for s in sweeps], vals))
                 for vals in zip(*[s.values for s in sweeps])]

@@ -92,7 +92,7 @@ def _footer(fig: Any, table: StudyTable, lines: list[str]) -> int:
         return 0
     shown = lines[:LIST_LEFT_OUT]
     text = [f"left out ({len(lines)} of {len(table.records)} runs):"]
-    width = int(fig.get_figwidth() * 72 / (7 * 0.62))  # characters of 7-pt monospace
+    width = int(fig.get_figwidth() * 72 / (7 * 0.66))  # characters of 7-pt monospace
     for ln in shown:
         text += textwrap.wrap(ln, width, subsequent_indent="    ")[:2]
     if len(lines) > len(shown):

@@ -5,7 +5,8 @@ its outcome (``ok``, ``refused``, ``unstable``, ``error``) and reason, the chose
 (``error``, named by ``error_name``) and every error the scene reported (``errors.NAME``), the
 wall time without compilation (``wall_s``: the minimum over the repeats; ``wall_all_s`` each of
 them), the warm-up's start-up time (``startup_s``: setup, numba compilation or cache loading,
-first step), steps, particles, particle-steps per second, mean neighbours per particle, the
+first step), the run's whole time in its worker (``elapsed_s``: warm-up, repeats and error
+evaluation), steps, particles, particle-steps per second, mean neighbours per particle, the
 time-step range and the share of steps each dt limit was active, and whether it came from the
 cache.
 """
@@ -23,7 +24,7 @@ from typing import Any, Iterator
 #: the measured figures, in column order (after the settings, outcome and errors)
 FIGURES = ("wall_s", "startup_s", "steps", "t", "particles", "free_particles",
            "particle_steps_per_s", "mean_neighbours", "dt_min", "dt_max", "dt_limits",
-           "rate_evaluations", "neighbour_builds", "numba_threads", "cached", "key")
+           "rate_evaluations", "neighbour_builds", "numba_threads", "elapsed_s", "cached", "key")
 
 
 @dataclass

@@ -200,8 +200,14 @@ class _Progress:
 
     def __enter__(self):
         if self.on:
-            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                                       TimeElapsedColumn, TimeRemainingColumn)
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
 
             self._p = Progress(TextColumn("[bold]study {task.description}"), BarColumn(),
                                MofNCompleteColumn(), TextColumn("runs"),

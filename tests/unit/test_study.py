@@ -15,8 +15,7 @@ import pytest
 
 from sphframe.cli import main
 from sphframe.config import ConfigError
-from sphframe.study import StudyInterrupted, run_study
-from sphframe.study import execution
+from sphframe.study import StudyInterrupted, execution, run_study
 from sphframe.study.grid import Point, Sweep, _refuse_bad_values, combinations, split_values
 from sphframe.study.plots import fitted_order, left_out
 
