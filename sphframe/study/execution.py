@@ -206,8 +206,9 @@ def run_pool(tasks: list[dict[str, Any]], jobs: int, done: Done) -> None:
 
 def _kill_pool(ex: Any) -> None:
     """Cancel what has not started and end the workers now (a run can take minutes)."""
+    procs = list((getattr(ex, "_processes", None) or {}).values())  # no public way before 3.14
     ex.shutdown(wait=False, cancel_futures=True)
-    for p in list(getattr(ex, "_processes", {}).values()):  # no public way before 3.14
+    for p in procs:
         try:
             p.terminate()
         except Exception:  # noqa: BLE001 - already gone
