@@ -28,6 +28,9 @@ from .records import StudyTable
 from .run import run_study
 
 TARGET = 0.01  # "reaches 1 % error"
+TITLES = {"diffusion": "Diffusion", "taylor_green": "Taylor–Green vortex",
+          "poiseuille": "Poiseuille flow", "hydrostatic": "Hydrostatic column",
+          "dam_break": "Dam break"}
 
 
 @dataclass
@@ -226,7 +229,7 @@ def page(results: list[tuple[DocStudy, StudyTable]], command: str, elapsed: floa
 
 def section(st: DocStudy, t: StudyTable, figdir: str) -> list[str]:
     title = ("Diffusion: explicit and implicit integrators" if st.name == "diffusion_integrators"
-             else st.scene.replace("_", " ").capitalize())
+             else TITLES.get(st.scene, st.scene))
     sweeps = " ".join(f"--sweep {p}={','.join(map(str, v))}"
                       for p, v in t.meta["grid"]["sweeps"].items())
     sets = " ".join(f"--set {o}" for o in st.overrides)

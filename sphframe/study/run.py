@@ -146,6 +146,12 @@ def _run(pl: Plan, repeat: int, warmup_steps: int, jobs: int, client: Any, force
                           "cached": False, "key": key}
         bar.advance(rec["outcome"] != "ok")
 
+    res = next((p for p in RESOLUTION_PATHS if p in pl.points[0].settings), None)
+    if res is not None and res != "scene.dx":
+        # the finest runs first: the longest ones then do not finish alone at the end
+        from .plots import number
+
+        todo.sort(key=lambda t: -(number(pl.points[t[0]].settings[res]) or 0.0))
     tasks = [t for _, _, t in todo]
     try:
         with bar:

@@ -168,7 +168,8 @@ def test_interrupt_keeps_finished_runs_in_the_cache(monkeypatch, tmp_path):
     monkeypatch.undo()
     t = run_study("diffusion", SWEEP, overrides=TINY, out=tmp_path, jobs=0, progress=False,
                   figures=False)
-    assert [r["cached"] for r in t] == [True, False]
+    # the finest run is submitted first (so that long runs do not finish alone at the end)
+    assert [r["cached"] for r in t] == [False, True]
 
 
 # ---- bad input: exit 2 before any run, naming the sweep ---------------------------------------
