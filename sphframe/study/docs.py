@@ -192,6 +192,10 @@ def page(results: list[tuple[DocStudy, StudyTable]], command: str, elapsed: floa
         command,
         "```",
         "",
+        "The data behind each section (one row per run, every error the scene reports, the "
+        "resolved base config and versions) are in `studies/NAME/study.csv` and "
+        "`study.json` beside this page.",
+        "",
         f"Machine: {m.get('cpu_count', '?')} cores ({m.get('processor') or m.get('machine', '')}"
         f", {m.get('platform', '')}), shared with other jobs while this ran, so wall times "
         "vary by tens of percent between repeats; read them as ratios. Versions: "
