@@ -311,7 +311,13 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
 
 def resolve_config(target: str, overrides: list[str] = (), out: str | None = None):
     """The validated config of ``sphframe run TARGET [--set ...] [--out DIR]``."""
-    data = read_target(target)
+    return resolve_data(read_target(target), overrides, out)
+
+
+def resolve_data(data: dict[str, Any], overrides: list[str] = (), out: str | None = None):
+    """The validated config of a (sparse) config dict with ``--set`` overrides applied to it
+    (in place); :func:`resolve_config` after it has read its target (``sphframe study`` calls
+    it with a script's dict)."""
     apply_overrides(data, list(overrides))
     if out is not None:
         data.setdefault("output", {})

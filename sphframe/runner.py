@@ -33,7 +33,7 @@ EXIT_INTERRUPTED = 130
 # moved to sphframe.configapi (the one config API of the CLI and the TUI); re-exported here
 from .configapi import (  # noqa: E402,F401,I001
     _check_scene_params, _looks_like_file, _prefill_lists, _read_toml, apply_overrides,
-    check_scene, resolve_config,
+    check_scene, resolve_config, resolve_data,
 )
 
 
