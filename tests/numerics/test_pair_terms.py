@@ -100,7 +100,7 @@ class Cloud:
 
 @st.composite
 def clouds(draw, dims=(1, 2, 3), walls: bool = True, periodic: bool = True, min_n: int = 2,
-           max_n: int = 30) -> Cloud:
+           max_n: int = 30, min_walls: int = 0) -> Cloud:
     dim = draw(st.sampled_from(dims))
     dx = draw(sst.smoothing_lengths(1e-2, 10.0))
     R = 2.0 * H_FACTOR * dx
@@ -109,7 +109,7 @@ def clouds(draw, dims=(1, 2, 3), walls: bool = True, periodic: bool = True, min_
     extent = np.where(period > 0, period, 3.0 * R)
     x = draw(sst.point_clouds(dim, min_n=min_n, max_n=max_n, box=extent, coincident=True))
     n = x.shape[0]
-    nw = draw(st.integers(0, n // 3)) if walls else 0
+    nw = draw(st.integers(min(min_walls, n - 1), max(n // 3, min(min_walls, n - 1)))) if walls else 0
     seed = draw(st.integers(0, 2**32 - 1))
     return Cloud(dim, dx, period, x, n - nw, np.random.default_rng(seed))
 
@@ -183,3 +183,232 @@ def test_brookshaw_diffusion(cloud):
     want, scale = O.brookshaw(cloud.pairs(), f["m"], f["rho"], f["T"], D)
     nf = cloud.nf
     O.assert_close(p["dT"][:nf], want[:nf], scale[:nf], RTOL, "Brookshaw diffusion")
+
+
+# ---- momentum ----------------------------------------------------------------------------------
+def _gravity(cloud: Cloud) -> list[float]:
+    return list(cloud.rng.uniform(-10.0, 10.0, cloud.dim))
+
+
+@EXAMPLES
+@given(cloud=clouds(), viscosity=st.booleans(), gravity=st.booleans(),
+       wall_suction=st.booleans(), with_vw=st.booleans())
+def test_momentum_pressure_viscosity_gravity(cloud, viscosity, gravity, wall_suction, with_vw):
+    # pressures of both signs, so that the wall_suction switch matters at the walls; the walls
+    # carry their own velocity vw (a wall boundary's extrapolation) or, absent it, their v
+    f = cloud.base_fields()
+    B = RHO0 * 10.0**2 / 7.0
+    f["p"] = B * cloud.scalar(-0.3, 1.0)
+    if with_vw:
+        f["vw"] = cloud.vector(2.0)
+    nu = float(cloud.rng.uniform(1e-6, 1e-1))
+    g = _gravity(cloud)
+    eq = Momentum(viscosity=viscosity, gravity=gravity, wall_suction=wall_suction)
+    sim, p = run(cloud, f, [eq], constants={"nu": nu, "g": g})
+    want, scale = O.momentum(cloud.pairs(), f["m"], f["rho"], f["p"], f["v"], f.get("vw"),
+                             nu if viscosity else 0.0, g if gravity else np.zeros(cloud.dim),
+                             wall_suction)
+    nf, d = cloud.nf, cloud.dim
+    O.assert_close(p["dv"][:nf], want[:nf, :d], scale[:nf, :d], RTOL, "momentum")
+
+
+@EXAMPLES
+@given(cloud=clouds(), with_vw=st.booleans())
+def test_artificial_viscosity(cloud, with_vw):
+    f = cloud.base_fields()
+    if with_vw:
+        f["vw"] = cloud.vector(2.0)
+    alpha, c0 = float(cloud.rng.uniform(0.01, 1.0)), float(cloud.rng.uniform(1.0, 100.0))
+    sim, p = run(cloud, f, [ArtificialViscosity(alpha=alpha)], constants={"c0": c0})
+    want, scale = O.artificial_viscosity(cloud.pairs(), f["m"], f["rho"], f["v"], f.get("vw"),
+                                         alpha, c0)
+    nf, d = cloud.nf, cloud.dim
+    O.assert_close(p["dv"][:nf], want[:nf, :d], scale[:nf, :d], RTOL, "artificial viscosity")
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+@pytest.mark.parametrize("approach", [True, False])
+def test_artificial_viscosity_acts_on_approaching_pairs_only(dim, approach):
+    # two particles along a diagonal at 0.8 h, moving towards (or away from) each other
+    dx, h = 0.1, H_FACTOR * 0.1
+    e = np.ones(dim) / np.sqrt(dim)
+    x = np.array([0.5 * np.ones(dim), 0.5 * np.ones(dim) + 0.8 * h * e])
+    s = 1.0 if approach else -1.0
+    v = np.array([0.3 * s * e, -0.7 * s * e])
+    f = {"x": x, "m": np.array([1.0, 2.0]), "rho": np.array([1000.0, 1010.0]), "v": v}
+    cloud = Cloud(dim, dx, np.zeros(dim), x, 2, np.random.default_rng(0))
+    sim, p = run(cloud, f, [ArtificialViscosity(alpha=0.5)], constants={"c0": 20.0})
+    want, scale = O.artificial_viscosity(cloud.pairs(), f["m"], f["rho"], v, None, 0.5, 20.0)
+    O.assert_close(p["dv"], want[:, :dim], scale[:, :dim], RTOL, "artificial viscosity")
+    if approach:  # a repulsion along the line of centres, equal and opposite momenta
+        assert np.dot(p["dv"][0], e) < 0 < np.dot(p["dv"][1], e)
+        np.testing.assert_allclose(f["m"][0] * p["dv"][0], -f["m"][1] * p["dv"][1], rtol=1e-12)
+    else:
+        assert np.all(p["dv"] == 0.0)
+
+
+# ---- density diffusion -------------------------------------------------------------------------
+@EXAMPLES
+@given(cloud=clouds(), eos=st.sampled_from(["tait", "linear"]), correct=st.booleans(),
+       gravity=st.booleans())
+def test_delta_sph(cloud, eos, correct, gravity):
+    f = cloud.base_fields()
+    R = 2.0 * cloud.h
+    g = _gravity(cloud) if gravity else [0.0] * cloud.dim
+    # c0 ten times the free-fall speed over 20 supports, as the scenes choose it; then
+    # |p_h / B| <= 7 |g| R / c0^2 < 1e-2 and Tait's series is exact to round-off (see the top)
+    c0 = 10.0 * np.sqrt(2.0 * 10.0 * np.sqrt(cloud.dim) * 20.0 * R)
+    delta = float(cloud.rng.uniform(0.01, 0.5))
+    law = Tait(gamma=7.0) if eos == "tait" else LinearEOS()
+    sim, p = run(cloud, f, [law, DeltaSPH(delta=delta, hydrostatic_correction=correct)],
+                 constants={"rho0": RHO0, "c0": c0, "g": g})
+    inverse = None
+    if correct and gravity:
+        inverse = ((lambda q: O.tait_inverse(q, RHO0, c0, 7.0)) if eos == "tait"
+                   else (lambda q: O.linear_inverse(q, RHO0, c0)))
+    want, scale = O.delta_sph(cloud.pairs(), f["m"], f["rho"], delta, c0, RHO0, g, inverse)
+    nf = cloud.nf
+    O.assert_close(p["drho"][:nf], want[:nf], scale[:nf], RTOL, "delta-SPH")
+
+
+# ---- particle shifting -------------------------------------------------------------------------
+@EXAMPLES
+@given(cloud=clouds(), C=st.floats(0.5, 20.0), R=st.sampled_from([0.0, 0.2, 0.5]),
+       n=st.integers(1, 6), max_fraction=st.sampled_from([0.01, 0.5, 10.0]),
+       advection=st.booleans())
+def test_particle_shifting(cloud, C, R, n, max_fraction, advection):
+    # max_fraction 0.01 caps nearly every shift, 10 almost none; the scene provides dv (zero),
+    # so that what is there after one evaluation is the advection correction alone
+    f = cloud.base_fields()
+    f["dv"] = np.zeros_like(f["v"])
+    eq = ParticleShifting(coefficient=C, R=R, n=n, max_fraction=max_fraction,
+                          advection_correction=advection)
+    sim, p = run(cloud, f, [eq])
+    P = cloud.pairs()
+    vs, vs_scale = O.shifting(P, f["m"], f["rho"], f["v"], cloud.dx, C, R, n, max_fraction)
+    nf, d = cloud.nf, cloud.dim
+    O.assert_close(p["vs"][:nf], vs[:nf, :d], vs_scale[:nf, :d], RTOL, "shifting velocity")
+    U = np.sqrt((f["v"][:nf] ** 2).sum(axis=1)).max()
+    assert np.all(np.sqrt((p["vs"][:nf] ** 2).sum(axis=1)) <= max_fraction * U * (1 + 1e-12))
+    if advection:
+        # the correction with the shift of this evaluation (the oracle's)
+        want, scale = O.shifting_advection(P, f["m"], f["rho"], f["v"], vs[:, :d])
+        O.assert_close(p["dv"][:nf], want[:nf, :d], scale[:nf, :d], RTOL,
+                       "shifting advection correction")
+    else:
+        assert np.all(p["dv"] == 0.0)
+
+
+# ---- the generalised wall ----------------------------------------------------------------------
+@EXAMPLES
+@given(cloud=clouds(min_walls=1), eos=st.sampled_from(["tait", "linear"]),
+       no_slip=st.booleans(), negative_pressure=st.booleans(), gravity=st.booleans())
+def test_adami_wall_extrapolation(cloud, eos, no_slip, negative_pressure, gravity):
+    f = cloud.base_fields()
+    c0 = float(cloud.rng.uniform(5.0, 50.0))
+    g = _gravity(cloud) if gravity else [0.0] * cloud.dim
+    law = Tait(gamma=7.0) if eos == "tait" else LinearEOS()
+    wall = AdamiWall(no_slip=no_slip, negative_pressure=negative_pressure)
+    sim, p = run(cloud, f, [law], [wall], constants={"rho0": RHO0, "c0": c0, "g": g})
+    nf = cloud.nf
+    # the fluid's pressure from the equation of state (stage STATE, before the walls)
+    if eos == "tait":
+        B = RHO0 * c0 * c0 / 7.0
+        want_p = B * ((f["rho"] / RHO0) ** 7 - 1.0)
+        scale_p = B * ((f["rho"] / RHO0) ** 7 + 1.0)
+        inverse = lambda q: O.tait_inverse(q, RHO0, c0, 7.0)  # noqa: E731
+    else:
+        want_p = c0 * c0 * (f["rho"] - RHO0)
+        scale_p = c0 * c0 * (f["rho"] + RHO0)
+        inverse = lambda q: O.linear_inverse(q, RHO0, c0)  # noqa: E731
+    O.assert_close(p["p"][:nf], want_p[:nf], scale_p[:nf], RTOL, f"{eos} pressure")
+    fluid_p = np.where(np.arange(cloud.n) < nf, p["p"], 0.0)  # the walls' own p is not read
+    wall_volume = f["m"] / f["rho"]
+    want = O.adami_wall(cloud.pairs(), fluid_p, f["rho"], f["v"], wall_volume, g, no_slip,
+                        not negative_pressure, inverse)
+    for name in ("p", "rho", "m", "vw"):
+        value, scale = want[name]
+        O.assert_close(p[name][nf:], value, scale, RTOL, f"Adami wall {name}")
+    if not negative_pressure:
+        assert np.all(p["p"][nf:] >= 0.0)
+    np.testing.assert_array_equal(p["m"][:nf], f["m"][:nf])  # the fluid's masses stay
+
+
+# ---- several terms in one loop -----------------------------------------------------------------
+def _wcsph_oracle(P: O.Pairs, p, f_in, consts, form, delta, alpha, wall_suction, inverse,
+                  no_slip=False, clamp=True):
+    """The rates of the weakly compressible composition from the separate oracles, on the
+    loop's own fluid pressures and wall values ``p`` (each checked first against its oracle):
+    continuity + delta-SPH into drho, momentum + artificial viscosity into dv."""
+    nf, d = P.nfree, P.dim
+    rho0, c0, g, nu = consts["rho0"], consts["c0"], consts["g"], consts["nu"]
+    fluid_p = np.where(np.arange(P.n) < nf, p["p"], 0.0)
+    wall = O.adami_wall(P, fluid_p, f_in["rho"], f_in["v"], f_in["wall_volume"], g, no_slip,
+                        clamp, inverse)
+    for name in ("p", "rho", "m", "vw"):
+        value, scale = wall[name]
+        O.assert_close(p[name][nf:], value, scale, RTOL, f"wall {name}")
+    m, rho, v, pr, vw = p["m"], p["rho"], p["v"], p["p"], p["vw"]
+    c, c_s = O.continuity(P, form, m, rho, v)
+    dl, dl_s = O.delta_sph(P, m, rho, delta, c0, rho0, g, inverse)
+    mo, mo_s = O.momentum(P, m, rho, pr, v, vw, nu, g, wall_suction)
+    av, av_s = O.artificial_viscosity(P, m, rho, v, vw, alpha, c0)
+    O.assert_close(p["drho"][:nf], (c + dl)[:nf], (c_s + dl_s)[:nf], RTOL,
+                   "drho = continuity + delta-SPH")
+    O.assert_close(p["dv"][:nf], (mo + av)[:nf, :d], (mo_s + av_s)[:nf, :d], RTOL,
+                   "dv = momentum + artificial viscosity")
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(cloud=clouds(min_walls=1), form=st.sampled_from([1, 2, 3]), wall_suction=st.booleans())
+def test_fused_rates_equal_the_sum_of_the_separate_oracles(cloud, form, wall_suction):
+    f = cloud.base_fields()
+    R = 2.0 * cloud.h
+    consts = {"rho0": RHO0, "c0": 10.0 * np.sqrt(2.0 * 10.0 * np.sqrt(cloud.dim) * 20.0 * R),
+              "g": _gravity(cloud), "nu": float(cloud.rng.uniform(1e-6, 1e-1))}
+    eqs = [Continuity(form=form), DeltaSPH(delta=0.1), Tait(gamma=7.0),
+           Momentum(wall_suction=wall_suction), ArtificialViscosity(alpha=0.1)]
+    sim, p = run(cloud, f, eqs, [AdamiWall(no_slip=True, negative_pressure=False)], consts)
+    loops = fused_loops(sim)
+    assert [kinds(lp) for lp in loops] == [
+        ["adami_wall"], ["continuity", "delta_sph", "momentum", "artificial_viscosity"]]
+    B = RHO0 * consts["c0"] ** 2 / 7.0
+    O.assert_close(p["p"][: cloud.nf], (B * ((f["rho"] / RHO0) ** 7 - 1.0))[: cloud.nf],
+                   (B * ((f["rho"] / RHO0) ** 7 + 1.0))[: cloud.nf], RTOL, "Tait pressure")
+    f["wall_volume"] = f["m"] / f["rho"]
+    _wcsph_oracle(cloud.pairs(), p, f, consts, form, 0.1, 0.1, wall_suction,
+                  lambda q: O.tait_inverse(q, RHO0, consts["c0"], 7.0), no_slip=True,
+                  clamp=True)
+
+
+@settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**32 - 1), jitter=st.floats(0.0, 0.45))
+def test_dam_break_rates_equal_the_separate_oracles(seed, jitter):
+    """The dam break as configured (a/dx = 4, its default equations and walls), with the fluid
+    moved off its lattice and random densities and velocities, through ``compute_rates``."""
+    from sphframe import Simulation
+
+    sim = Simulation.from_config({"scene": {"kind": "dam_break", "n": 4}})
+    st_ = sim.setup()
+    p, fl = st_.particles, st_.free
+    rng = np.random.default_rng(seed)
+    nf = fl.stop
+    assert fl.start == 0 and p.group("wall").start == nf
+    dx = st_.dx
+    p["x"][fl] += rng.uniform(-jitter, jitter, p["x"][fl].shape) * dx
+    p["rho"][fl] = 1000.0 * (1.0 + 0.02 * rng.uniform(-1, 1, nf))
+    p["v"][fl] = rng.uniform(-1.0, 1.0, p["v"][fl].shape)
+    f_in = {"rho": p["rho"].copy(), "v": p["v"].copy(), "wall_volume": p["wall_volume"].copy()}
+    sim.compute_rates()
+    consts = st_.constants
+    eqs = {e.kind: e for e in sim.equations}
+    wall = sim.boundaries[0]
+    P = O.Pairs(p["x"].copy(), st_.h, np.zeros(2), nf)
+    B = consts["rho0"] * consts["c0"] ** 2 / 7.0
+    O.assert_close(p["p"][fl], B * ((f_in["rho"][fl] / 1000.0) ** 7 - 1.0),
+                   B * ((f_in["rho"][fl] / 1000.0) ** 7 + 1.0), RTOL, "Tait pressure")
+    _wcsph_oracle(P, p, f_in, {**consts, "g": np.asarray(consts["g"])}, eqs["continuity"].form,
+                  eqs["delta_sph"].delta, eqs["artificial_viscosity"].alpha,
+                  eqs["momentum"].wall_suction,
+                  lambda q: O.tait_inverse(q, consts["rho0"], consts["c0"], 7.0),
+                  no_slip=wall.no_slip, clamp=not wall.negative_pressure)
