@@ -360,8 +360,11 @@ def _wcsph_oracle(P: O.Pairs, p, f_in, consts, form, delta, alpha, wall_suction,
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(cloud=clouds(min_walls=1), form=st.sampled_from([1, 2, 3]), wall_suction=st.booleans())
-def test_fused_rates_equal_the_sum_of_the_separate_oracles(cloud, form, wall_suction):
+@given(cloud=clouds(min_walls=1), wall_suction=st.booleans())
+def test_fused_rates_equal_the_sum_of_the_separate_oracles(cloud, wall_suction):
+    # continuity form 3, the dam break's (each form is checked alone above; every other form
+    # here would only add a compiled loop per dimension)
+    form = 3
     f = cloud.base_fields()
     R = 2.0 * cloud.h
     consts = {"rho0": RHO0, "c0": 10.0 * np.sqrt(2.0 * 10.0 * np.sqrt(cloud.dim) * 20.0 * R),
