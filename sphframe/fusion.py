@@ -263,21 +263,46 @@ def bind(term: PairTerm, index: int, particles: Any, constants: Mapping[str, Any
     return _Bound(term, index, pair_args, finish_args, prepare_args, vector, reads, written)
 
 
+def term_reads(term: PairTerm) -> set[str]:
+    """The fields a term's functions read: ``<f>_i``/``<f>_j`` values, ``vij``, volumes, and
+    the arrays its finish function takes that its component does not write."""
+    names: set[str] = set()
+    for fn in (term.pair, term.prepare):
+        if fn is None:
+            continue
+        for p in _params(fn):
+            if p[-2:] in ("_i", "_j"):
+                names.add(p[:-2])
+            elif p == "vij":
+                names.add("v")
+            elif p in ("vol_i", "vol_j"):
+                names |= {"m", "rho"}
+            else:
+                names.add(p)  # a plain field name (prepare functions take them so)
+    if term.finish is not None:
+        names |= set(_params(term.finish)) - set(term.into) - set(term.owner.writes)
+    return names & (component_fields(term.owner) | {"m", "rho", "v"})
+
+
 def plan_groups(items: Sequence[tuple[int, Any]]) -> list[list[Any]]:
     """Split an ordered list of ``(stage, PairTerm)`` into fusable runs: consecutive terms of
-    the same stage and rows, none reading a field an earlier term of the run writes."""
+    the same stage and rows, none reading a field an earlier term of the run writes and none
+    writing a field an earlier term reads (in one loop, rows are written while others are
+    still being summed)."""
     groups: list[list[Any]] = []
     key = None
     written: set[str] = set()
+    read: set[str] = set()
     for stage, term in items:
-        reads = component_fields(term.owner) - set(term.owner.writes)
+        reads, writes = term_reads(term), set(term.owner.writes)
         k = (stage, term.rows)
-        if groups and k == key and not (reads & written):
+        if groups and k == key and not (reads & written) and not (writes & read):
             groups[-1].append(term)
         else:
             groups.append([term])
-            key, written = k, set()
-        written |= set(term.owner.writes)
+            key, written, read = k, set(), set()
+        written |= writes
+        read |= reads
     return groups
 
 
@@ -595,12 +620,17 @@ class FusedLoop:
                     file = inspect.getsourcefile(py)
                 except TypeError:
                     file = None
-                if file and file in text:
-                    m = re.findall(re.escape(file) + r'", line (\d+)', text)
-                    line = m[-1] if m else "?"
-                    own.append((b, py.__name__, file, line))
-        first = next((ln.strip() for ln in text.splitlines() if ln.strip()
-                      and not ln.startswith("-")), text[:200])
+                if not file:
+                    continue
+                # numba names files as given to the interpreter: relative or absolute
+                lines = [ln for f, ln in re.findall(r'File "([^"]+)", line (\d+)', text)
+                         if os.path.abspath(f) == os.path.abspath(file)]
+                if lines:
+                    own.append((b, py.__name__, file, lines[-1]))
+        sig = [ln.strip()[3:].strip() for ln in text.splitlines() if ln.strip().startswith(">>>")]
+        first = (f"no implementation of {sig[0]}" if sig else
+                 next((ln.strip() for ln in text.splitlines() if ln.strip()
+                       and not ln.startswith("-")), text[:200]))
         if "readonly" in text or "read-only" in text:
             names = ", ".join(sorted({a for b in self.bound for a, k in
                                       [*b.pair_args, *b.finish_args] if k == "field"}

@@ -93,7 +93,7 @@ def test_a_pair_term_that_does_not_compile_is_refused_with_the_plugins_line():
     assert "UniTuple" in msg or "(1.0, 2.0)" in msg, msg
     assert len(msg) < 400, f"{len(msg)} characters: {msg}"
     assert "Traceback" not in msg and "File \"" not in msg
-    assert sim.state.step == 0 and sim._dt_history == []  # before the first step
+    assert sim.state is None and sim._dt_history == []  # refused before any step: not set up
 
 
 def test_a_pair_term_summing_into_a_field_its_equation_does_not_write_is_refused():
