@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .solver.observers import Observer
+from .solver.observers import Observer, ensure_checked
 
 if TYPE_CHECKING:  # pragma: no cover
     from .solver.simulation import RunResult, Simulation
@@ -301,6 +301,7 @@ class OutputWriter(Observer):
         st = sim.state
         if st.step == self._last_step:
             return
+        ensure_checked(sim)  # never write a state the stability guard has not passed
         self._last_step = st.step
         t0 = time.perf_counter()
         k = len(self.snapshots)

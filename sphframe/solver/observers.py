@@ -26,77 +26,243 @@ class Observer:
 
 
 class SimulationUnstable(RuntimeError):
-    """The run blew up: non-finite values, a collapsed time step, or runaway density."""
+    """The run blew up. Besides the message (what broke, where, at which step, the active dt
+    criterion and the likely cause) it carries the details as attributes: ``what``,
+    ``particle`` (index or None), ``position``, ``step``, ``t``, ``dt``, ``criterion``,
+    ``cause``."""
+
+    def __init__(self, message: str, **details: Any):
+        super().__init__(message)
+        self.what = details.get("what", "")
+        self.particle = details.get("particle")
+        self.position = details.get("position")
+        self.step = details.get("step")
+        self.t = details.get("t")
+        self.dt = details.get("dt")
+        self.criterion = details.get("criterion", "")
+        self.cause = details.get("cause", "")
+
+
+class SimulationFinished(RuntimeError):
+    """``step()`` or ``run()`` on a simulation that has already reached its end."""
 
 
 class StabilityGuard(Observer):
-    """Stops the run with a clear message when the state stops making sense.
+    r"""Stops the run, with a diagnosis, as soon as the state leaves what the physics allows.
 
-    Checks, every ``every`` steps (10: a blow-up is caught within a few steps of starting, and
-    the checks, a pass over every integrated array, stay a small part of a step): every integrated field finite and not grown beyond
-    ``growth`` times its initial magnitude (an explicit scheme past its stability limit grows
-    geometrically long before it overflows); the time step not collapsed
-    below ``dt_floor`` times the first one; density (where integrated) within
-    [``rho_min``, ``rho_max``] times the reference density ``rho0`` when the scene has one.
+    It looks at the initial state (``on_start``), after **every** step and at the final state
+    (``on_end``), always before the output writer (it is the first observer), so no snapshot
+    of a state it has not passed is ever written. Each look is a few compiled passes over the
+    particle arrays (:mod:`._guard_loops`), a small part of a step. The criteria are relative
+    to the scene's own scales:
+
+    * every particle field finite (NaN or Inf anywhere: stop);
+    * density, where the scene has a reference density :math:`\rho_0`, within
+      [``rho_low`` :math:`\min(\rho_0, \rho_\mathrm{iso}, \rho^0_\mathrm{min})`,
+      ``rho_high`` :math:`\max(\rho_0, \rho^0_\mathrm{max})`] (0.5 and 1.5 by default;
+      :math:`\rho_\mathrm{iso} = m W(0)` is the summation density of an isolated particle).
+      Weakly compressible SPH keeps :math:`|\rho/\rho_0 - 1| \approx (U/c_0)^2 \approx 1\,\%`;
+      50 % means its assumption has failed;
+    * speeds at most :math:`c_0` (the artificial sound speed);
+    * free particles inside the domain: the scene's ``box()`` (or the box around the initial
+      particles), on a side bounded by wall particles no further than ``wall_tolerance``
+      (half a spacing) beyond the wall's face, i.e. not through the wall's first layer; on an
+      open side (no wall particles beyond it: the top of a tank) no further than the box's
+      own extent along that axis; periodic axes are not checked;
+    * the maximum principle for a diffused field: an integrated scalar field (other than the
+      density) whose rate is written only by linear equations (``linear_operator``) with
+      no source stays within [min, max] of its initial and boundary values, widened by
+      ``field_tolerance`` (1 %) of that range;
+    * (adaptive dt) the time step not collapsed below ``dt_floor`` times the first one.
     """
 
-    def __init__(self, every: int = 10, dt_floor: float = 1e-6, rho_min: float = 0.2,
-                 rho_max: float = 5.0, growth: float = 1e6):
-        self.every, self.dt_floor, self.rho_min, self.rho_max = every, dt_floor, rho_min, rho_max
-        self.growth = growth
-        self._dt0 = None
-        self._scale: dict[str, float] = {}
+    def __init__(self, dt_floor: float = 1e-6, rho_low: float = 0.5, rho_high: float = 1.5,
+                 wall_tolerance: float = 0.5, field_tolerance: float = 0.01,
+                 every: int | None = None):
+        self.dt_floor, self.rho_low, self.rho_high = dt_floor, rho_low, rho_high
+        self.wall_tolerance, self.field_tolerance = wall_tolerance, field_tolerance
+        self._dt0: float | None = None
+        self.checked_step = -1
+        self.checks = 0
+        self._rho: tuple[float, float] | None = None
+        self._box: tuple[np.ndarray, np.ndarray] | None = None
+        self._bounded: dict[str, tuple[float, float]] = {}
+        self._limit: Any = None
 
+    # ---- reference scales -----------------------------------------------------------------
     def on_start(self, sim: "Simulation") -> None:
-        st = sim.state
-        self._dt0 = None
-        self._scale = {}
-        for name, _ in st.integrated:
-            if name != "x":
-                arr = st.particles[name]
-                scale = float(np.abs(arr).max()) if arr.size else 0.0
-                if scale > 0:  # a field that starts at zero (velocity at rest) has no scale
-                    self._scale[name] = scale
+        from . import _guard_loops  # noqa: F401 - compile/load before the timed loop
 
-    def on_step(self, sim: "Simulation") -> None:
         st = sim.state
-        if st.step % self.every:
-            return
-        if self._dt0 is None:
-            self._dt0 = st.dt
-        where = f"at step {st.step}, t = {st.t:.6g} s"
-        for name in ["x", *[f for f, _ in st.integrated]]:
-            arr = st.particles[name][st.free]
-            if not np.isfinite(arr).all():
-                bad = int((~np.isfinite(arr)).reshape(arr.shape[0], -1).any(axis=1).sum())
-                raise SimulationUnstable(
-                    f"field {name!r} became non-finite {where} ({bad} particles); "
-                    f"reduce the time step or add artificial viscosity / delta-SPH")
-        for name, scale in self._scale.items():
-            big = float(np.abs(st.particles[name][st.free]).max()) if st.n_free else 0.0
-            if big > self.growth * scale:
-                raise SimulationUnstable(
-                    f"field {name!r} grew to {big:.3g} (from at most {scale:.3g}) {where}: "
-                    f"the integrator is past its stability limit; reduce the time step")
-        if st.dt < self.dt_floor * self._dt0 and sim.time_step.adaptive and st.t < sim.t_end:
-            raise SimulationUnstable(f"time step collapsed to {st.dt:.3g} s {where} "
-                                     f"(first step {self._dt0:.3g} s)")
-        c0 = st.constants.get("c0")
-        if c0 and st.moves:
-            v = st.particles["v"][st.free]
-            vmax = float(np.sqrt((v * v).sum(axis=1).max())) if v.size else 0.0
-            if vmax > c0:
-                raise SimulationUnstable(
-                    f"speed {vmax:.3g} m/s exceeded the artificial sound speed c0 = {c0:.3g} "
-                    f"m/s {where}: the weakly compressible model no longer holds")
+        p, f = st.particles, st.free
+        self._dt0 = None
+        self.checked_step = -1
+        self._rho = None
         rho0 = st.constants.get("rho0")
-        if rho0 and any(f == "rho" for f, _ in st.integrated):
-            rho = st.particles["rho"][st.free]
-            lo, hi = float(rho.min()), float(rho.max())
-            if lo < self.rho_min * rho0 or hi > self.rho_max * rho0:
-                raise SimulationUnstable(
-                    f"density left [{self.rho_min}, {self.rho_max}] x rho0 {where} "
-                    f"(min {lo:.4g}, max {hi:.4g}, rho0 {rho0:g})")
+        if rho0 and "rho" in p.fields and st.n_free:
+            rho = p["rho"][f]
+            iso = float(p["m"][f].min()) * st.ck.norm * float(st.ck.w(0.0))
+            lo = self.rho_low * min(float(rho0), iso, float(rho.min()))
+            hi = self.rho_high * max(float(rho0), float(rho.max()))
+            self._rho = (lo, hi)
+        self._box = self._domain(sim) if st.moves else None
+        self._bounded = {}
+        writers: dict[str, list[Any]] = {}
+        for comp in sim.components:
+            for w in comp.writes:
+                writers.setdefault(w, []).append(comp)
+        for name, rate in st.integrated:
+            if name in ("x", "v", "rho") or p[name].ndim != 1:
+                continue
+            ws = writers.get(rate, [])
+            if ws and all(hasattr(c, "linear_operator") for c in ws):
+                vals = p[name]
+                lo, hi = float(vals.min()), float(vals.max())
+                tol = self.field_tolerance * max(hi - lo, abs(hi), abs(lo), 1e-300)
+                self._bounded[name] = (lo - tol, hi + tol)
+        self._limit = getattr(sim, "explicit_limit_info", None)
+        if self._limit is None and sim.time_step.config.kind == "fixed" \
+                and not sim.integrator.implicit:
+            try:
+                from ..checks import explicit_limit
+
+                self._limit = explicit_limit(sim)
+            except Exception:  # noqa: BLE001 - only used to explain a failure
+                self._limit = None
+        self.check(sim, "the initial state")
+
+    def _domain(self, sim: "Simulation") -> tuple[np.ndarray, np.ndarray]:
+        st = sim.state
+        x = st.particles["x"]
+        f = st.free
+        fixed = np.ones(x.shape[0], dtype=bool)
+        fixed[f] = False
+        box = sim.scene.box()
+        if box is None:
+            lo, hi = x.min(axis=0).astype(float), x.max(axis=0).astype(float)
+        else:
+            lo, hi = np.array(box[0], dtype=float), np.array(box[1], dtype=float)
+        ext = np.maximum(hi - lo, st.dx)
+        tol = self.wall_tolerance * st.dx
+        xf = x[fixed]
+        out_lo, out_hi = lo.copy(), hi.copy()
+        for a in range(st.dim):
+            if st.period[a] > 0:
+                out_lo[a], out_hi[a] = -np.inf, np.inf
+                continue
+            walled_lo = xf.size and bool((xf[:, a] < lo[a]).any())
+            walled_hi = xf.size and bool((xf[:, a] > hi[a]).any())
+            out_lo[a] = lo[a] - (tol if walled_lo else ext[a])
+            out_hi[a] = hi[a] + (tol if walled_hi else ext[a])
+        return out_lo, out_hi
+
+    # ---- the checks -----------------------------------------------------------------------
+    def on_step(self, sim: "Simulation") -> None:
+        self.check(sim)
+
+    def on_end(self, sim: "Simulation", result: "RunResult") -> None:
+        self.check(sim, "the final state", force=True)
+
+    def check(self, sim: "Simulation", label: str = "", force: bool = False) -> None:
+        """Raise :class:`SimulationUnstable` if the current state breaks a criterion."""
+        from ._guard_loops import first_nonfinite, max_speed2, outside_box, outside_range
+
+        st = sim.state
+        if st.step == self.checked_step and not force:
+            return
+        self.checks += 1
+        p, f = st.particles, st.free
+        for name, arr in p.fields.items():
+            flat = arr.reshape(-1)
+            k = first_nonfinite(flat)
+            if k >= 0:
+                i = k // (flat.shape[0] // max(arr.shape[0], 1))
+                self._fail(sim, f"field {name!r} became non-finite ({flat[k]})", i, label)
+        if self._rho is not None:
+            lo, hi = self._rho
+            i = outside_range(p["rho"], f.start, f.stop, lo, hi)
+            if i >= 0:
+                self._fail(sim, f"density {p['rho'][i]:.4g} kg/m^3 left [{lo:.4g}, {hi:.4g}] "
+                                f"(rho0 = {st.constants['rho0']:g})", i, label)
+        for name, (lo, hi) in self._bounded.items():
+            i = outside_range(p[name], f.start, f.stop, lo, hi)
+            if i >= 0:
+                self._fail(sim, f"field {name!r} = {p[name][i]:.6g} left [{lo:.6g}, {hi:.6g}], "
+                                f"the range of its initial and boundary values (maximum "
+                                f"principle of diffusion)", i, label)
+        if st.moves:
+            c0 = st.constants.get("c0")
+            if c0 and "v" in p.fields:
+                s2, i = max_speed2(p["v"], f.start, f.stop)
+                if s2 > float(c0) ** 2:
+                    self._fail(sim, f"speed {np.sqrt(s2):.4g} m/s exceeded the artificial sound "
+                                    f"speed c0 = {float(c0):.4g} m/s", i, label)
+            if self._box is not None:
+                lo, hi = self._box
+                i = outside_box(p["x"], f.start, f.stop, lo, hi)
+                if i >= 0:
+                    self._fail(sim, f"particle left the domain [{_vec(lo)}, {_vec(hi)}] (or "
+                                    f"went through a wall)", i, label)
+        if sim.time_step.adaptive and st.step > 0:
+            if self._dt0 is None:
+                self._dt0 = st.dt
+            elif st.dt < self.dt_floor * self._dt0 and st.t < sim.t_end * (1 - 1e-9):
+                self._fail(sim, f"time step collapsed to {st.dt:.3g} s (first step "
+                                f"{self._dt0:.3g} s)", None, label)
+        self.checked_step = st.step
+
+    # ---- the diagnosis --------------------------------------------------------------------
+    def _fail(self, sim: "Simulation", what: str, i: int | None, label: str) -> None:
+        st = sim.state
+        p = st.particles
+        pos = None
+        where = ""
+        if i is not None and 0 <= i < p.n:
+            group = next((g for g, s in p.groups.items() if s.start <= i < s.stop), "?")
+            pos = np.asarray(p["x"][i], dtype=float).copy()
+            where = f" at particle {i} ({group}, x = ({_vec(pos)}))"
+        when = f" in {label}" if label else ""
+        criterion = sim.dt_limit or ("fixed" if sim.time_step.config.kind == "fixed" else "")
+        cause = self._cause(sim, what)
+        msg = (f"{what}{where}{when} at step {st.step}, t = {st.t:.6g} s; "
+               f"dt = {st.dt:.4g} s, set by the {criterion or 'n/a'} criterion. "
+               f"Likely cause: {cause}")
+        raise SimulationUnstable(msg, what=what, particle=i, position=pos, step=st.step,
+                                 t=st.t, dt=st.dt, criterion=criterion, cause=cause)
+
+    def _cause(self, sim: "Simulation", what: str) -> str:
+        st = sim.state
+        lim = self._limit
+        if sim.time_step.config.kind == "fixed" and lim is not None and st.dt > lim.dt * 1.0001:
+            return (f"the fixed dt = {st.dt:.4g} s is {st.dt / lim.dt:.3g} x the explicit "
+                    f"stability limit {lim.describe()}; use time_step.kind = 'adaptive' or a "
+                    f"smaller dt")
+        if sim.time_step.config.kind == "fixed" and lim is not None \
+                and lim.monotone is not None and st.dt > lim.monotone and "maximum" in what:
+            return (f"dt = {st.dt:.4g} s is above 1/max|A_ii| = {lim.monotone:.4g} s, where "
+                    f"explicit diffusion stops keeping the maximum principle")
+        if "sound speed" in what:
+            return ("the flow is faster than the weakly compressible model allows: raise the "
+                    "sound speed (c0 >= 10 x the largest speed)")
+        if "density" in what or "domain" in what:
+            return ("the particles lost their order (pressure waves or wall penetration): "
+                    "a smaller dt, artificial viscosity / delta-SPH, a larger sound speed, or "
+                    "more wall layers")
+        return ("an explicit integrator past its stability limit, or a composition that is "
+                "not well posed: reduce the time step or use the adaptive policy")
+
+
+def _vec(v: Any) -> str:
+    return ", ".join(f"{float(c):.4g}" for c in np.atleast_1d(v))
+
+
+def ensure_checked(sim: "Simulation") -> None:
+    """Run the simulation's stability guard on the current state if it has not seen it yet
+    (the output writer calls this before writing a snapshot)."""
+    for ob in getattr(sim, "observers", ()):
+        if isinstance(ob, StabilityGuard):
+            ob.check(sim)
+            return
 
 
 class ProgressBar(Observer):

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..config import AdaptiveTimeStep, FixedTimeStep, load_config
 from ..interfaces import Boundary, Equation, Integrator, Kernel, NeighbourSearch, Scene
-from .observers import Observer, StabilityGuard
+from .observers import Observer, SimulationFinished, StabilityGuard
 from .state import RATE_OF, SolverState
 from .timestep import TimeStepPolicy
 
@@ -220,8 +220,14 @@ class Simulation:
 
     # ---- stepping -------------------------------------------------------------------------
     def step(self) -> float:
-        """Advance one time step; returns the dt taken."""
+        """Advance one time step; returns the dt taken.
+
+        Raises :class:`~.observers.SimulationFinished` once the run has reached ``t_end`` or
+        the scene's end condition (a step would have zero length); raise ``t_end`` to go on.
+        """
         st = self.setup()
+        if self.done():
+            raise SimulationFinished(self._finished_message())
         if not st.rates_valid and not self.integrator.implicit:
             self.compute_rates()  # rates of the current state (adaptive limits, FSAL)
         dt, self.dt_limit = self.time_step.choose(st, self.t_end)
@@ -239,15 +245,49 @@ class Simulation:
         st = self.state
         return st.t >= self.t_end * (1 - 1e-12) or self.scene.finished(st)
 
-    def run(self, observers: Iterable[Observer] = (), max_steps: int | None = None) -> RunResult:
-        """Run to ``t_end`` (or the scene's end condition) and return the result."""
+    def _finished_message(self) -> str:
+        st = self.state
+        why = "t_end" if st.t >= self.t_end * (1 - 1e-12) else "the scene's end condition"
+        return (f"the simulation has already reached {why} (t = {st.t:.6g} s, step {st.step}); "
+                f"raise sim.t_end to continue it, or build a new Simulation to rerun")
+
+    def check(self) -> list:
+        """The pre-run checks (:mod:`sphframe.checks`) of this composition: a list of
+        findings; sets the simulation up (and computes the first rates) to evaluate them."""
+        from ..checks import run_checks
+
+        cfg = self.config
+        if cfg is None:  # composed from objects: check what there is
+            from types import SimpleNamespace
+
+            cfg = SimpleNamespace(scene=self.scene, kernel=self.kernel,
+                                  integrator=self.integrator, equations=self.equations,
+                                  model_dump=lambda: {"scene": self.scene.model_dump(),
+                                                      "kernel": self.kernel.model_dump()})
+        return run_checks(cfg, self)
+
+    def run(self, observers: Iterable[Observer] = (), max_steps: int | None = None,
+            check: bool = True) -> RunResult:
+        """Run to ``t_end`` (or the scene's end condition) and return the result.
+
+        ``check``: first run the pre-run checks and raise
+        :class:`~sphframe.checks.CheckFailed` if any refuses the run (nothing is started).
+        A run stopped by ``max_steps`` continues where it stopped when ``run()`` is called
+        again; a finished one raises :class:`~.observers.SimulationFinished`.
+        """
+        if check:
+            from ..checks import raise_on_errors
+
+            raise_on_errors(self.check())
+        if self.state is not None and self.done():
+            raise SimulationFinished(self._finished_message())
         extra = list(observers)
         self.observers.extend(extra)
         t0 = time.perf_counter()
-        self.setup()
-        for ob in self.observers:
-            ob.on_start(self)
         try:
+            self.setup()
+            for ob in self.observers:
+                ob.on_start(self)
             self.step()
             t1 = time.perf_counter()
             while not self.done():

@@ -1,0 +1,398 @@
+r"""Pre-run checks: refuse, before anything is computed or written, what cannot work.
+
+:func:`config_findings` looks at a validated config alone (cheap: no particles, no numba
+beyond evaluating the kernel on a small lattice); :func:`simulation_findings` also needs the
+set-up :class:`~sphframe.solver.simulation.Simulation` (its particles, constants and first
+rates). :func:`run_checks` does both. Each returns a list of :class:`Finding` (severity,
+field, message, suggestion) that the CLI prints and the terminal UI can show at the field.
+An ``error`` refuses the run (``sphframe run`` exits 2 with nothing written); a ``warning``
+is printed and the run goes on.
+
+The checks
+----------
+``non_finite``
+    Every number anywhere in the config must be finite (``t_end = inf`` would never end,
+    ``dt = inf`` silently becomes one step of length ``t_end``).
+``neighbours``
+    On the scene's lattice (spacing :math:`\Delta x`, dimension d) the kernel's support
+    :math:`R = \kappa h` must hold at least :data:`MIN_NEIGHBOURS` [d] particles besides the
+    particle itself (2 in 1D, 8 in 2D, 18 in 3D: the whole first ring of lattice neighbours,
+    diagonals included), and the discrete kernel must be consistent to
+    :data:`MAX_CONSISTENCY_ERROR` (10 %):
+
+    .. math:: \Big|\sum_j V_j W_{ij} - 1\Big| \le 0.1, \qquad
+              \Big|\sum_j V_j\, x_{ij}\,\partial_x W_{ij} + 1\Big| \le 0.1
+
+    (zeroth- and first-order consistency, Liu & Liu 2003, *Smoothed Particle Hydrodynamics*,
+    ch. 3). The cubic spline with ``h_factor = 0.5`` has its support equal to
+    :math:`\Delta x`, so no particle has a neighbour at all; with 0.8 it has its 8 neighbours
+    but its gradient is 15 % wrong.
+``integrator``
+    An implicit integrator (``implicit = True``) assembles the composed equations as a
+    linear operator: every equation must provide ``linear_operator(state)``.
+``dt``
+    A fixed dt with an explicit integrator must not exceed the explicit limit of the
+    composition: the limits the equations report (``Equation.dt_limits``) evaluated on the
+    set-up state (first rates computed) with the coefficients of the adaptive policy's
+    defaults (:class:`~sphframe.config.AdaptiveTimeStep`). Where every equation is linear
+    (provides ``linear_operator``), :math:`\dot T = A T + b`, the exact bound is known and used
+    instead: an explicit integrator whose stability region contains the real interval
+    :math:`[-\beta, 0]` (:math:`\beta` = 2 for forward Euler and every first-party explicit
+    integrator; an integrator may declare its own ``real_stability_bound``) is stable iff
+    :math:`\Delta t \le \beta/\rho(A_{ff})`, :math:`\rho` the spectral radius over the free
+    particles (computed with ARPACK; Gershgorin's :math:`\max_i\sum_j|A_{ij}|` where that
+    fails). Above :math:`1/\max_i |A_{ii}|` the scheme stays stable but no longer keeps the
+    maximum principle (a warning).
+``sound_speed``
+    Weakly compressible SPH needs :math:`c_0 \ge 10 U` (Monaghan 1994, J. Comput. Phys. 110,
+    399): a warning below. The expected speed U is the largest of the initial speeds and,
+    for an acceleration :math:`a` (gravity plus body force) over a fluid of depth H along it,
+    the long-wave speed :math:`\sqrt{a H}`, capped by the viscous channel speed
+    :math:`a H^2 / 8\nu`. A scene may give its own ``velocity_scale()``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Iterable
+
+import numpy as np
+
+from .config import AdaptiveTimeStep, ConfigError
+
+#: fewest neighbours (self excluded) in the kernel support on the scene's lattice, by dimension
+MIN_NEIGHBOURS = {1: 2, 2: 8, 3: 18}
+#: largest allowed zeroth/first-order consistency error of the kernel on the lattice
+MAX_CONSISTENCY_ERROR = 0.1
+#: warn when c0 is below this many times the expected speed
+SOUND_SPEED_FACTOR = 10.0
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One result of a pre-run check."""
+
+    severity: str  # "error" (refuses the run) or "warning"
+    field: str  # dotted config path, e.g. "time_step.dt"
+    message: str  # names the value and the bound
+    suggestion: str = ""
+    check: str = ""  # which check produced it
+
+    def line(self) -> str:
+        tail = f"; {self.suggestion}" if self.suggestion else ""
+        return f"{self.field}: {self.message}{tail}"
+
+
+class CheckFailed(ConfigError):
+    """The pre-run checks refused the run; ``findings`` holds every finding."""
+
+    def __init__(self, findings: list[Finding]):
+        self.findings = findings
+        super().__init__([f.line() for f in findings if f.severity == "error"])
+
+
+def errors(findings: Iterable[Finding]) -> list[Finding]:
+    return [f for f in findings if f.severity == "error"]
+
+
+def raise_on_errors(findings: list[Finding]) -> None:
+    if errors(findings):
+        raise CheckFailed(findings)
+
+
+# ---- config alone ---------------------------------------------------------------------------
+def _walk(obj: Any, path: str) -> Iterable[tuple[str, float]]:
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _walk(v, f"{path}.{k}" if path else str(k))
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            yield from _walk(v, f"{path}[{i}]")
+    elif isinstance(obj, np.ndarray):
+        for i, v in enumerate(obj.ravel().tolist()):
+            yield from _walk(v, f"{path}[{i}]")
+    elif isinstance(obj, (float, np.floating)) and not isinstance(obj, bool):
+        yield path, float(obj)
+
+
+def check_finite(cfg: Any) -> list[Finding]:
+    out = []
+    data = cfg.model_dump() if hasattr(cfg, "model_dump") else cfg
+    for path, value in _walk(data, ""):
+        if not math.isfinite(value):
+            out.append(Finding("error", path, f"{value!r} is not a finite number",
+                               "every number in a config must be finite", "non_finite"))
+    return out
+
+
+def lattice_neighbours(kernel: Any, dim: int) -> tuple[int, float, float]:
+    """(neighbours in the support, zeroth-order error, first-order error) of ``kernel`` on the
+    unit lattice of dimension ``dim`` (spacing 1, h = h_factor, volume 1 per particle)."""
+    h = float(kernel.h_factor)
+    radius = kernel.radius(h)
+    m = int(math.ceil(radius)) + 1
+    g = np.arange(-m, m + 1, dtype=float)
+    pts = np.stack(np.meshgrid(*([g] * dim), indexing="ij"), -1).reshape(-1, dim)
+    r = np.sqrt((pts * pts).sum(axis=1))
+    inside = r < radius * (1.0 - 1e-12)
+    count = int(inside.sum()) - 1
+    w = kernel.W(r, h, dim)
+    f = kernel.F(r, h, dim)  # dW/dr / r: grad_i W = F x_ij
+    zeroth = abs(float(w.sum()) - 1.0)
+    first = abs(float((f * pts[:, 0] * pts[:, 0]).sum()) + 1.0)
+    return count, zeroth, first
+
+
+def check_neighbours(cfg: Any) -> list[Finding]:
+    kernel = getattr(cfg, "kernel", None)
+    if kernel is None:
+        return []
+    dim = int(cfg.scene.dim)
+    try:
+        count, zeroth, first = lattice_neighbours(kernel, dim)
+    except ValueError:
+        return []  # no form in this dimension: config validation reports it
+    need = MIN_NEIGHBOURS.get(dim, 2 * dim)
+    hf = kernel.h_factor
+    where = (f"kernel {kernel.kind!r} with h_factor = {hf:g} (support R = "
+             f"{kernel.support * hf:g} dx)")
+    # the smallest h_factor that satisfies both rules, for the suggestion
+    fix = _smallest_h_factor(kernel, dim)
+    hint = f"use h_factor >= {fix:g}" if fix else "use a larger h_factor"
+    if count < need:
+        return [Finding("error", "kernel.h_factor",
+                        f"{where} has {count} neighbours per particle on the {dim}D lattice; "
+                        f"at least {need} are needed in {dim}D", hint, "neighbours")]
+    worst = max(zeroth, first)
+    if worst > MAX_CONSISTENCY_ERROR:
+        which = "sum V W = 1" if zeroth >= first else "sum V x dW/dx = -1"
+        return [Finding("error", "kernel.h_factor",
+                        f"{where}: with {count} neighbours the discrete kernel misses {which} "
+                        f"by {worst:.0%} (at most {MAX_CONSISTENCY_ERROR:.0%})", hint,
+                        "neighbours")]
+    return []
+
+
+def _smallest_h_factor(kernel: Any, dim: int) -> float | None:
+    need = MIN_NEIGHBOURS.get(dim, 2 * dim)
+    for k in range(1, 400):
+        hf = round(0.05 * k, 2)
+        if hf > 10:
+            return None
+        trial = kernel.model_copy(update={"h_factor": hf})
+        count, z, f = lattice_neighbours(trial, dim)
+        if count >= need and max(z, f) <= MAX_CONSISTENCY_ERROR:
+            return hf
+    return None
+
+
+def check_integrator(cfg: Any) -> list[Finding]:
+    integ = getattr(cfg, "integrator", None)
+    eqs = list(getattr(cfg, "equations", []) or [])
+    if integ is None or not getattr(integ, "implicit", False):
+        return []
+    nonlinear = [e.kind for e in eqs if not hasattr(e, "linear_operator")]
+    if not nonlinear and eqs:
+        return []
+    what = ", ".join(map(repr, nonlinear)) or "no equation"
+    return [Finding("error", "integrator.kind",
+                    f"{integ.kind!r} is implicit and solves linear equations only; "
+                    f"{what} {'is' if len(nonlinear) == 1 else 'are'} not linear "
+                    f"(no linear_operator)",
+                    "use an explicit integrator (kdk, symplectic_euler, predictor_corrector, "
+                    "euler)", "integrator")]
+
+
+def config_findings(cfg: Any) -> list[Finding]:
+    """The checks that need only the validated config."""
+    return [*check_finite(cfg), *check_neighbours(cfg), *check_integrator(cfg)]
+
+
+# ---- on a set-up simulation -----------------------------------------------------------------
+@dataclass
+class ExplicitLimit:
+    """The explicit time-step limit of a composition on its set-up state."""
+
+    dt: float  # the largest stable dt
+    criterion: str  # which limit sets it
+    limits: dict[str, float]  # every criterion limit (adaptive defaults' coefficients)
+    exact: float | None = None  # beta / rho(A) for linear compositions
+    monotone: float | None = None  # 1 / max|A_ii| (maximum principle kept below it)
+
+    def describe(self) -> str:
+        crit = ", ".join(f"{k} {v:.4g} s" for k, v in sorted(self.limits.items(),
+                                                              key=lambda kv: kv[1]))
+        if self.exact is not None:
+            return (f"{self.dt:.4g} s (exact bound 2/rho(A) of the linear operator; "
+                    f"the adaptive criteria give {crit or 'none'})")
+        return f"{self.dt:.4g} s ({self.criterion}; adaptive criteria: {crit})"
+
+
+def _criterion_limits(sim: Any) -> dict[str, float]:
+    st = sim.state
+    saved = st.dt_coefficients
+    d = AdaptiveTimeStep()
+    st.dt_coefficients = {"cfl": d.cfl, "viscous": d.viscous, "force": d.force,
+                          "diffusion": d.diffusion}
+    try:
+        out: dict[str, float] = {}
+        for eq in sim.equations:
+            for name, value in eq.dt_limits(st).items():
+                if math.isfinite(value) and value > 0:
+                    out[name] = min(value, out.get(name, math.inf))
+        return out
+    finally:
+        st.dt_coefficients = saved
+
+
+def _linear_bounds(sim: Any) -> tuple[float, float] | None:
+    """(spectral radius, max |A_ii|) of the free-particle operator of a linear composition."""
+    st = sim.state
+    eqs = sim.equations
+    if not eqs or not all(hasattr(e, "linear_operator") for e in eqs):
+        return None
+    import scipy.sparse as sp
+
+    A = None
+    for e in eqs:
+        part = sp.csr_matrix(e.linear_operator(st)[0])
+        A = part if A is None else A + part
+    free = np.zeros(st.particles.n, dtype=bool)
+    free[st.free] = True
+    Aff = A[free][:, free].tocsr()
+    if Aff.shape[0] == 0:
+        return None
+    diag = float(np.abs(Aff.diagonal()).max())
+    gersh = float(np.abs(Aff).sum(axis=1).max())
+    rho = gersh
+    if Aff.shape[0] > 2:
+        try:
+            from scipy.sparse.linalg import eigs
+
+            lam = eigs(Aff, k=1, which="LM", return_eigenvectors=False, tol=1e-8,
+                       maxiter=5000)
+            rho = float(np.abs(lam).max())
+        except Exception:  # noqa: BLE001 - ARPACK did not converge: Gershgorin bounds rho
+            rho = gersh
+    return rho, diag
+
+
+def explicit_limit(sim: Any) -> ExplicitLimit | None:
+    """The largest stable fixed dt of an explicit composition (None: no limit applies).
+
+    Computes the first rates if they are not there yet (the force limit needs them); the
+    first step then reuses them.
+    """
+    st = sim.setup()
+    if getattr(sim.integrator, "implicit", False):
+        return None
+    if not st.rates_valid:
+        sim.compute_rates()
+    limits = _criterion_limits(sim)
+    lin = _linear_bounds(sim)
+    if lin is not None:
+        rho, diag = lin
+        beta = float(getattr(sim.integrator, "real_stability_bound", 2.0))
+        if rho > 0:
+            return ExplicitLimit(dt=beta / rho, criterion="exact", limits=limits,
+                                 exact=beta / rho, monotone=1.0 / diag if diag > 0 else None)
+    if not limits:
+        return None
+    name = min(limits, key=limits.__getitem__)
+    return ExplicitLimit(dt=limits[name], criterion=name, limits=limits)
+
+
+def check_dt(sim: Any) -> list[Finding]:
+    ts = sim.time_step.config
+    if ts.kind != "fixed" or getattr(sim.integrator, "implicit", False):
+        return []
+    lim = explicit_limit(sim)
+    sim.explicit_limit_info = lim  # the guard explains a blow-up with it
+    if lim is None:
+        return []
+    dt = float(ts.dt)
+    alternatives = ["time_step.kind = 'adaptive'"]
+    if sim.equations and all(hasattr(e, "linear_operator") for e in sim.equations):
+        alternatives.append("an implicit integrator (integrator.kind = 'backward_euler' or "
+                            "'crank_nicolson'), stable at any dt")
+    alternatives.insert(0, f"time_step.dt <= {_round_down(lim.dt):.3g}")
+    if dt > lim.dt * (1.0 + 1e-9):
+        return [Finding("error", "time_step.dt",
+                        f"{dt:g} s is {dt / lim.dt:.3g} x the explicit stability limit of "
+                        f"this composition (integrator {sim.integrator.kind!r}): the largest "
+                        f"stable dt is {lim.describe()}",
+                        "use " + ", or ".join(alternatives), "dt")]
+    if lim.monotone is not None and dt > lim.monotone * (1.0 + 1e-9):
+        return [Finding("warning", "time_step.dt",
+                        f"{dt:g} s is stable (limit {lim.dt:.4g} s) but above "
+                        f"1/max|A_ii| = {lim.monotone:.4g} s, where the maximum principle "
+                        f"can fail (overshoots)",
+                        f"time_step.dt <= {_round_down(lim.monotone):.3g} keeps it", "dt")]
+    return []
+
+
+def _round_down(x: float) -> float:
+    """x rounded down to three significant digits (a dt the user can type and that is safe)."""
+    if x <= 0 or not math.isfinite(x):
+        return x
+    e = math.floor(math.log10(x)) - 2
+    return math.floor(x / 10**e) * 10**e
+
+
+def velocity_scale(sim: Any) -> float:
+    """The expected speed U of the flow (see the module docstring)."""
+    scene, st = sim.scene, sim.state
+    own = getattr(scene, "velocity_scale", None)
+    if callable(own):
+        return float(own())
+    p, f = st.particles, st.free
+    u = 0.0
+    if "v" in p.fields and st.n_free:
+        v = p["v"][f]
+        u = float(np.sqrt((v * v).sum(axis=1).max()))
+    acc = np.zeros(st.dim)
+    for key in ("g", "body_force"):
+        if key in st.constants:
+            acc = acc + np.asarray(st.constants[key], dtype=float).reshape(-1)[: st.dim]
+    a = float(np.linalg.norm(acc))
+    if a > 0 and st.n_free:
+        x = p["x"][f] @ (acc / a)
+        depth = float(x.max() - x.min()) + st.dx
+        ug = math.sqrt(a * depth)
+        nu = float(st.constants.get("nu", 0.0) or 0.0)
+        if nu > 0:
+            ug = min(ug, a * depth * depth / (8.0 * nu))
+        u = max(u, ug)
+    return u
+
+
+def check_sound_speed(sim: Any) -> list[Finding]:
+    st = sim.state
+    if st.eos is None or "c0" not in st.constants:
+        return []
+    c0 = float(st.constants["c0"])
+    u = velocity_scale(sim)
+    if u <= 0 or c0 >= SOUND_SPEED_FACTOR * u * (1 - 1e-9):
+        return []
+    field = "scene.c0_factor" if "c0_factor" in type(sim.scene).model_fields else "scene"
+    return [Finding("warning", field,
+                    f"sound speed c0 = {c0:.4g} m/s is {c0 / u:.3g} x the expected speed "
+                    f"{u:.4g} m/s (at least {SOUND_SPEED_FACTOR:g} x keeps density variations "
+                    f"near 1 %)", "raise the sound speed (dt shrinks in proportion)",
+                    "sound_speed")]
+
+
+def simulation_findings(sim: Any) -> list[Finding]:
+    """The checks that need the set-up simulation (calls ``sim.setup()``)."""
+    sim.setup()
+    return [*check_dt(sim), *check_sound_speed(sim)]
+
+
+def run_checks(cfg: Any, sim: Any | None = None) -> list[Finding]:
+    """Every pre-run check: the config's, then (if it passed and ``sim`` is given) the
+    set-up simulation's."""
+    found = config_findings(cfg) if cfg is not None else []
+    if sim is not None and not errors(found):
+        found += simulation_findings(sim)
+    return found
