@@ -100,11 +100,14 @@ def build_parser() -> argparse.ArgumentParser:
                               "Output folder (unless --no-output): manifest.json, config.toml, "
                               "snapshots/*.npz,\nvtk/*.vtu + snapshots.pvd (ParaView), "
                               "plots/*.png; see docs/user_guide.md.\n\n"
-                              "Exit status: 0 done, 2 bad config or arguments, 3 the run became "
-                              "unstable,\n130 interrupted; after 3 or 130 no output folder is "
-                              "left.",
+                              "Exit status: 0 done, 2 bad config or arguments (or refused by "
+                              "the pre-run checks),\n3 the run became unstable, 4 the output "
+                              "could not be written, 130/143/129\ninterrupted by "
+                              "SIGINT/SIGTERM/SIGHUP; after 3, 4 or an interrupt no output "
+                              "folder is\nleft (an interrupted run with checkpoints keeps "
+                              "its hidden folder for --resume).",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    r.add_argument("target", metavar="TARGET",
+    r.add_argument("target", metavar="TARGET", nargs="?", default=None,
                    help="a scene name (see `sphframe plugins --group scenes`) or a TOML file "
                         "(a path, or a name ending in .toml)")
     r.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
@@ -115,6 +118,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default=None, metavar="DIR", help="output folder (overrides "
                                                               "output.folder)")
     r.add_argument("--no-output", action="store_true", help="write no files, only report")
+    r.add_argument("--no-checks", action="store_true",
+                   help="skip the pre-run checks (time step, neighbours, finite values, "
+                        "integrator); the stability guard still watches the run")
+    r.add_argument("--resume", default=None, metavar="RUN_DIR",
+                   help="continue a killed or interrupted run from its last checkpoint "
+                        "(RUN_DIR: the output folder it was writing, or its hidden "
+                        ".NAME.tmp-PID folder); needs output.checkpoint_every")
     r.add_argument("--quiet", action="store_true",
                    help="no progress bar and no start line (the end table is still printed); "
                         "the bar is also left out when stdout is not a terminal")

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, TypeAdapter, ValidationError
-from pydantic import create_model, model_validator
+from pydantic import create_model, field_validator, model_validator
 
 from . import registry
 
@@ -80,6 +80,17 @@ class OutputConfig(_Strict):
     snapshots: int = Field(10, ge=0, le=100000, description="number of snapshots written over the run")
     vtk: bool = Field(True, description="also write VTK (.vtu) files that ParaView opens")
     plots: bool = Field(True, description="write PNG figures of the final state and the reference")
+    checkpoint_every: float | str | None = Field(
+        None, description="write a checkpoint every this many simulated seconds (0.05) or "
+                          "steps ('200 steps'); unset: none (see sphframe run --resume)")
+
+    @field_validator("checkpoint_every")
+    @classmethod
+    def _every(cls, v):
+        from .checkpoint import parse_every
+
+        parse_every(v)
+        return v
 
 
 def plugin_union(group: str) -> Any:
@@ -228,14 +239,9 @@ def load_config(data: dict[str, Any] | BaseModel) -> BaseModel:
 
 def load_toml(path: str | Path) -> BaseModel:
     """Read and validate a TOML config file."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError([f"{path}: no such file"]) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError([f"{path}: not valid TOML ({exc})"]) from None
-    return load_config(data)
+    from .safe_read import read_toml
+
+    return load_config(read_toml(path))
 
 
 def to_dict(cfg: BaseModel) -> dict[str, Any]:

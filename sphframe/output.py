@@ -25,6 +25,7 @@ import json
 import math
 import os
 import platform
+import re
 import shutil
 import sys
 import time
@@ -73,8 +74,10 @@ def resolve_folder(template: str, scene: str, explicit: bool = False,
     folder = expand_folder(template, scene, now)
     unique = "{time}" in template and not explicit
     out = template if explicit else None
+    where = "--out" if out is not None else "output.folder"
     if folder.exists() and not folder.is_dir():
-        raise ConfigError([f"output.folder: {folder} exists and is not a folder"])
+        raise ConfigError([f"{where}: {folder} exists and is not a folder"])
+    _check_writable(folder, where)
     if _nonempty_dir(folder):
         if not unique:
             where = "--out" if out is not None else "output.folder"
@@ -85,6 +88,68 @@ def resolve_folder(template: str, scene: str, explicit: bool = False,
             folder = base.with_name(f"{base.name}-{k}")
             k += 1
     return folder
+
+
+def _check_writable(folder: Path, where: str) -> None:
+    """Refuse, before the run, a folder that cannot be created: under a regular file, or
+    in a place this user may not write (a read-only file system included)."""
+    from .config import ConfigError
+
+    anc = folder.absolute().parent
+    while not anc.exists() and anc != anc.parent:
+        if anc.is_symlink():
+            raise ConfigError([f"{where}: {anc} is a broken symbolic link"])
+        anc = anc.parent
+    if not anc.is_dir():
+        raise ConfigError([f"{where}: cannot create {folder}: {anc} is a file, not a folder"])
+    if not os.access(anc, os.W_OK | os.X_OK):
+        raise ConfigError([f"{where}: cannot create {folder}: {anc} is not writable"])
+
+
+TMP_PATTERN = re.compile(r"^\.(?P<name>.+)\.tmp-(?P<pid>\d+)$")
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's live process
+        return True
+    except OverflowError:
+        return False
+    return True
+
+
+def stale_temporaries(parent: Path) -> list[Path]:
+    """The temporary run folders (``.NAME.tmp-PID``) in ``parent`` whose process is gone."""
+    out = []
+    try:
+        entries = list(Path(parent).iterdir())
+    except OSError:
+        return []
+    for p in entries:
+        m = TMP_PATTERN.match(p.name)
+        if m and p.is_dir() and not p.is_symlink() and not _pid_alive(int(m["pid"])):
+            out.append(p)
+    return sorted(out)
+
+
+def sweep_stale(parent: Path) -> tuple[list[Path], list[Path]]:
+    """Remove the stale temporary folders of dead runs in ``parent``; those that hold a
+    checkpoint are kept (``sphframe run --resume`` continues them). Returns (removed, kept)."""
+    from .checkpoint import has_checkpoint
+
+    removed, kept = [], []
+    for p in stale_temporaries(parent):
+        if has_checkpoint(p):
+            kept.append(p)
+            continue
+        shutil.rmtree(p, ignore_errors=True)
+        (kept if p.exists() else removed).append(p)
+    return removed, kept
 
 
 def _jsonable(obj: Any) -> Any:
@@ -235,6 +300,10 @@ class OutputWriter(Observer):
             import meshio  # noqa: F401 - imported here, not inside the timed loop
 
         self.tmp: Path | None = None
+        #: a temporary folder to continue (resume); ``restore()`` sets it
+        self.resume_from: Path | None = None
+        #: keep the temporary folder when the run does not finish (a checkpoint is in it)
+        self.keep_on_failure = False
         self.committed = False
         self.warnings: list[str] = []
         self.snapshots: list[dict[str, Any]] = []
@@ -260,6 +329,13 @@ class OutputWriter(Observer):
     def _open(self) -> None:
         self._make_parents()
         self.tmp = self.folder.with_name(f".{self.folder.name}.tmp-{os.getpid()}")
+        if self.resume_from is not None:  # adopt a killed run's folder (see checkpoint.py)
+            if Path(self.resume_from) != self.tmp:
+                if self.tmp.exists():
+                    shutil.rmtree(self.tmp)
+                os.replace(self.resume_from, self.tmp)
+            self.resume_from = None
+            return
         if self.tmp.exists():
             shutil.rmtree(self.tmp)
         self.tmp.mkdir()
@@ -277,9 +353,28 @@ class OutputWriter(Observer):
         self._created_parents = []
 
     def close(self) -> None:
-        """Called by ``Simulation.run`` whatever happened: discards an unfinished folder."""
-        if not self.committed:
+        """Called by ``Simulation.run`` whatever happened: discards an unfinished folder
+        (unless ``keep_on_failure``: an interrupted run with a checkpoint to resume)."""
+        if not self.committed and not self.keep_on_failure:
             self.discard()
+
+    # ---- checkpoint support ---------------------------------------------------------------
+    _STATE = ("snapshots", "figures", "output_time", "loop_time", "_times", "_next",
+              "_last_step", "warnings")
+
+    def state_dict(self) -> dict[str, Any]:
+        """What a checkpoint needs to continue this writer's folder."""
+        import copy
+
+        return {k: copy.deepcopy(getattr(self, k)) for k in self._STATE}
+
+    def restore(self, state: dict[str, Any], tmp: Path) -> None:
+        """Continue the folder ``tmp`` of a killed run from its checkpointed ``state``."""
+        for k, v in state.items():
+            if k in self._STATE:
+                setattr(self, k, v)
+        self.resume_from = Path(tmp)
+        self._restored = True
 
     def _commit(self) -> None:
         target = self.folder
@@ -319,6 +414,8 @@ class OutputWriter(Observer):
 
     def on_start(self, sim: "Simulation") -> None:
         self._open()
+        if getattr(self, "_restored", False):
+            return  # resumed: the snapshots so far are in the folder already
         self._times = snapshot_times(self.n_snapshots, sim.t_end)
         self._next = 0
         if len(self._times) > 1:  # the first is t = 0

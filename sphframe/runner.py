@@ -8,8 +8,12 @@
     sphframe run dam_break --dump-config dam.toml           # the full resolved config, no run
 
 Exit status: 0 done; 2 the user's error (a bad config or override, an unknown scene, an output
-folder in the way; printed as ``path: message`` lines, never a traceback); 3 the run became
-unstable; 130 interrupted (Ctrl-C). In the last two cases no output folder is left behind.
+folder in the way, a run refused by the pre-run checks of :mod:`sphframe.checks`; printed as
+``path: message`` lines, never a traceback); 3 the run became unstable (the stability guard);
+4 the output could not be written (a full disk); 130, 143, 129 interrupted by SIGINT (Ctrl-C),
+SIGTERM, SIGHUP (:mod:`sphframe.signals`). After 3, 4 or an interrupt no output folder is left
+behind, except that an interrupted run with checkpoints keeps its hidden temporary folder for
+``--resume`` (:mod:`sphframe.checkpoint`).
 """
 
 from __future__ import annotations
@@ -19,7 +23,6 @@ import difflib
 import math
 import shlex
 import sys
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +32,7 @@ from .config import ConfigError, defaults_for, load_config, save_toml, set_value
 EXIT_OK = 0
 EXIT_USAGE = 2
 EXIT_UNSTABLE = 3
+EXIT_OUTPUT = 4
 EXIT_INTERRUPTED = 130
 
 
@@ -40,16 +44,9 @@ def _looks_like_file(target: str) -> bool:
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
-    try:
-        return tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError([f"{path}: no such file"]) from None
-    except IsADirectoryError:
-        raise ConfigError([f"{path}: is a folder, not a TOML file"]) from None
-    except (PermissionError, UnicodeDecodeError) as exc:
-        raise ConfigError([f"{path}: cannot read ({exc})"]) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError([f"{path}: not valid TOML ({exc})"]) from None
+    from .safe_read import read_toml
+
+    return read_toml(path)
 
 
 def check_scene(name: str, target: bool = False) -> None:
@@ -157,6 +154,8 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
         except (ValueError, TypeError, AttributeError, KeyError) as exc:
             raise ConfigError([f"{path}: cannot set this path ({type(exc).__name__}: {exc})"]
                               ) from None
+        except RecursionError:
+            raise ConfigError([f"{path}: the value is nested too deeply"]) from None
     return data
 
 
@@ -189,7 +188,7 @@ def resolve_config(target: str, overrides: list[str] = (), out: str | None = Non
 
 def command_line(args: Any) -> str:
     """The effective command, rebuilt from the parsed arguments (for the manifest)."""
-    parts = ["sphframe", "run", args.target]
+    parts = ["sphframe", "run", *([args.target] if args.target else [])]
     for o in getattr(args, "overrides", None) or []:
         parts += ["--set", o]
     if getattr(args, "out", None):
@@ -304,20 +303,70 @@ def run_command(args: Any) -> int:
     """``sphframe run``; returns the exit status (``ConfigError`` propagates to ``cli.main``)."""
     from rich.console import Console
 
-    cfg = resolve_config(args.target, args.overrides or [], out=args.out)
+    resume = getattr(args, "resume", None)
+    ck_dir = ck_data = None
+    if resume is not None:
+        from . import checkpoint
+
+        ck_dir = checkpoint.locate(resume)
+        ck_data = checkpoint.load(ck_dir)
+        if args.target is not None:
+            cfg = resolve_config(args.target, args.overrides or [])
+        else:
+            if args.overrides:
+                raise ConfigError(["--resume: --set needs the TARGET it applies to; a resumed "
+                                   "run takes its config from the checkpoint"])
+            cfg = load_config(copy.deepcopy(ck_data["config"]))
+        checkpoint.verify(ck_data, cfg)
+    else:
+        if args.target is None:
+            raise ConfigError(["TARGET: give a scene name or a TOML file (or --resume DIR)"])
+        cfg = resolve_config(args.target, args.overrides or [], out=args.out)
     if args.dump_config is not None:
         return dump_config(cfg, args.dump_config)
 
-    from .output import OutputWriter, resolve_folder
+    from .output import OutputWriter, resolve_folder, sweep_stale
+    from .signals import Interrupted, StopOnSignal
     from .solver.observers import ProgressBar, SimulationUnstable
     from .solver.simulation import Simulation
 
     console = Console(highlight=False)
     err = Console(stderr=True, highlight=False)
+
+    sim = Simulation.from_config(cfg)
+    try:
+        findings = [] if (resume or getattr(args, "no_checks", False)) else sim.check()
+        if ck_data is not None:
+            sim.load_state_dict(ck_data["sim"])
+    except ConfigError:
+        raise
+    except ValueError as exc:
+        if sim.state is None:  # the composition cannot be built: the user's error
+            raise ConfigError([f"(composition): {exc}"]) from None
+        raise
+    for f in findings:
+        if f.severity == "warning":
+            err.print(f"[yellow]warning:[/] {_esc(f.line())}")
+    from .checks import raise_on_errors
+
+    raise_on_errors(findings)  # exit 2, nothing written
+
     folder = None
-    if not args.no_output:
+    if ck_data is not None:
+        folder = Path(ck_data["folder"]) if not args.no_output else None
+        if args.no_output:
+            raise ConfigError(["--resume: --no-output cannot continue a run's folder"])
+    elif not args.no_output:
         folder = resolve_folder(cfg.output.folder, cfg.scene.kind,
                                 explicit=args.out is not None)
+    if folder is not None:
+        removed, kept = sweep_stale(folder.absolute().parent)
+        for p in removed:
+            err.print(f"removed the temporary folder of a dead run: {_esc(p)}")
+        for p in kept:
+            if ck_dir is None or p.resolve() != Path(ck_dir).resolve():
+                err.print(f"[yellow]note:[/] {_esc(p)} holds the checkpoint of a killed run; "
+                          f"continue it with: sphframe run --resume {_esc(p)}")
 
     observers: list[Any] = []
     interactive = console.is_terminal and not args.quiet
@@ -325,29 +374,44 @@ def run_command(args: Any) -> int:
         observers.append(_Announce(console, folder))
     if interactive:
         observers.append(ProgressBar(console=console))
-    writer = None
+    writer = checkpointer = None
+    every = cfg.output.checkpoint_every
     if folder is not None:
-        writer = OutputWriter(folder, config=cfg, command=command_line(args))
+        command = ck_data["command"] if ck_data is not None else command_line(args)
+        writer = OutputWriter(folder, config=cfg, command=command)
         observers.append(writer)
+        if every is not None:
+            from .checkpoint import Checkpointer
 
-    sim = Simulation.from_config(cfg)
-    try:
-        result = sim.run(observers)
-    except SimulationUnstable as exc:
-        err.print(f"[bold red]sphframe: the run became unstable:[/] {_esc(exc)}")
-        err.print("no output written" if folder is not None else "")
-        return EXIT_UNSTABLE
-    except KeyboardInterrupt:
-        st = sim.state
-        where = f" at step {st.step}, t = {st.t:.6g} s" if st is not None else ""
-        err.print(f"sphframe: interrupted{where}; "
-                  + ("no output written" if folder is not None else "nothing written"))
-        return EXIT_INTERRUPTED
-    except ValueError as exc:
-        if sim.state is None:  # the composition cannot be built: the user's error
-            raise ConfigError([f"(composition): {exc}"]) from None
-        raise
+            checkpointer = Checkpointer(writer, every, cfg, command=command)
+            observers.append(checkpointer)
+            writer.keep_on_failure = True  # decided below: kept only with a final checkpoint
+        if ck_data is not None:
+            writer.restore(ck_data["writer"], tmp=Path(ck_dir))
+            if checkpointer is not None:
+                checkpointer._restore = {"guard": ck_data.get("guard")}
+    elif every is not None:
+        err.print("[yellow]warning:[/] output.checkpoint_every needs an output folder; "
+                  "no checkpoints are written with --no-output")
+    stop = StopOnSignal()
+    observers.append(stop)
 
+    with stop:
+        try:
+            result = sim.run(observers, check=False)
+        except SimulationUnstable as exc:
+            _discard(writer)
+            err.print(f"[bold red]sphframe: the run became unstable:[/] {_esc(exc)}")
+            err.print("no output written" if folder is not None else "")
+            return EXIT_UNSTABLE
+        except KeyboardInterrupt as exc:
+            return _interrupted(sim, exc, writer, checkpointer, stop, err)
+        except OSError as exc:
+            _discard(writer)
+            where = exc.filename or (writer.tmp if writer is not None else "")
+            err.print(f"sphframe: cannot write the output: {_esc(exc.strerror or exc)}"
+                      f"{': ' + _esc(where) if where else ''}; nothing written", soft_wrap=True)
+            return EXIT_OUTPUT
     stopped_early = result.t < sim.t_end * (1 - 1e-9)
     console.print(result_table(result, sim.t_end, stopped_early,
                                writing=writer.loop_time if writer is not None else 0.0))
@@ -358,6 +422,40 @@ def run_command(args: Any) -> int:
     else:
         console.print("output: none (--no-output)")
     return EXIT_OK
+
+
+def _interrupted(sim: Any, exc: BaseException, writer: Any, checkpointer: Any, stop: Any,
+                 err: Any) -> int:
+    """Ctrl-C, SIGTERM or SIGHUP: a message, a final checkpoint when checkpoints are on and
+    the state is whole (between steps), else no folder; exit 128 + the signal number."""
+    from .signals import Interrupted
+
+    code = exc.exit_code if isinstance(exc, Interrupted) else EXIT_INTERRUPTED
+    name = exc.name if isinstance(exc, Interrupted) else "SIGINT"
+    st = sim.state
+    where = f" at step {st.step}, t = {st.t:.6g} s" if st is not None else ""
+    tail = "no output written" if writer is not None else "nothing written"
+    between_steps = isinstance(exc, Interrupted) and st is not None and st.step > 0 \
+        and stop.pending is None
+    if checkpointer is not None and writer is not None and between_steps:
+        try:
+            path = checkpointer.write(sim) if writer.tmp is not None and writer.tmp.exists() \
+                else None
+        except OSError:
+            path = None
+        if path is not None:
+            tail = (f"checkpoint written; continue with: sphframe run --resume "
+                    f"{shlex.quote(str(writer.tmp))}")
+    err.print(f"sphframe: interrupted ({name}){where}; {_esc(tail)}", soft_wrap=True)
+    if "checkpoint written" not in tail:
+        _discard(writer)
+    return code
+
+
+def _discard(writer: Any) -> None:
+    if writer is not None and not writer.committed:
+        writer.keep_on_failure = False
+        writer.discard()
 
 
 def _esc(obj: Any) -> str:

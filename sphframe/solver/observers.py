@@ -211,6 +211,15 @@ class StabilityGuard(Observer):
                                 f"{self._dt0:.3g} s)", None, label)
         self.checked_step = st.step
 
+    def state_dict(self) -> dict[str, Any]:
+        """The reference scales taken at the start (a resumed run keeps them)."""
+        return {"dt0": self._dt0, "rho": self._rho, "box": self._box,
+                "bounded": dict(self._bounded)}
+
+    def load_state_dict(self, data: dict[str, Any]) -> None:
+        self._dt0, self._rho, self._box = data["dt0"], data["rho"], data["box"]
+        self._bounded = dict(data["bounded"])
+
     # ---- the diagnosis --------------------------------------------------------------------
     def _fail(self, sim: "Simulation", what: str, i: int | None, label: str) -> None:
         st = sim.state

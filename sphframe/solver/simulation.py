@@ -321,3 +321,69 @@ class Simulation:
     @property
     def particles(self):
         return self.setup().particles
+
+    # ---- checkpoints ----------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue this run bit for bit (see :mod:`sphframe.checkpoint`):
+        every particle array, t, step, the last dt and its criterion, the counters, the dt
+        history, the reference positions of the neighbour list (``x_at_build``), whether the
+        rates in the arrays are current (first-same-as-last integrators), and the picklable
+        private state of the scene (what it records) and of the integrator (its history)."""
+        st = self.setup()
+        return {
+            "fields": {k: np.array(v, copy=True) for k, v in st.particles.fields.items()},
+            "groups": {g: (s.start, s.stop) for g, s in st.particles.groups.items()},
+            "t": st.t, "step": st.step, "dt": st.dt, "rates_valid": st.rates_valid,
+            "rate_evaluations": st.rate_evaluations, "neighbour_builds": st.neighbour_builds,
+            "x_at_build": None if self._x_at_build is None else self._x_at_build.copy(),
+            "dt_history": list(self._dt_history), "limit_counts": dict(self._limit_counts),
+            "dt_limit": self.dt_limit,
+            "private": {"scene": _private_state(self.scene),
+                        "integrator": _private_state(self.integrator)},
+        }
+
+    def load_state_dict(self, data: dict[str, Any]) -> None:
+        """Continue from :meth:`state_dict` (on a simulation set up from the same config)."""
+        st = self.setup()
+        p = st.particles
+        groups = {g: (s.start, s.stop) for g, s in p.groups.items()}
+        if groups != {g: tuple(v) for g, v in data["groups"].items()}:
+            raise ValueError(f"checkpoint: particle groups {data['groups']} differ from this "
+                             f"composition's {groups}")
+        for name, arr in data["fields"].items():
+            if name in p.fields and p.fields[name].shape == arr.shape:
+                p.fields[name][...] = arr  # in place: plugins may hold the array
+            else:
+                p.fields[name] = np.array(arr, dtype=np.float64, copy=True)
+        st.t, st.step, st.dt = float(data["t"]), int(data["step"]), float(data["dt"])
+        st.rate_evaluations = int(data["rate_evaluations"])
+        st.rates_valid = bool(data["rates_valid"])
+        self._dt_history = list(data["dt_history"])
+        self._limit_counts = Counter(data["limit_counts"])
+        self.dt_limit = data["dt_limit"]
+        ref = data.get("x_at_build")
+        if st.moves and ref is not None:  # the same list as before the checkpoint
+            radius = st.radius * (1.0 + self.neighbour_search.skin)
+            st.nl = self.neighbour_search.build(ref, radius, st.period, st.lo)
+            self._x_at_build = np.array(ref, copy=True)
+        st.neighbour_builds = int(data["neighbour_builds"])
+        for obj, saved in ((self.scene, data["private"].get("scene", {})),
+                           (self.integrator, data["private"].get("integrator", {}))):
+            priv = getattr(obj, "__pydantic_private__", None)
+            if priv is not None:
+                priv.update(saved)
+
+
+def _private_state(obj: Any) -> dict[str, Any]:
+    """The picklable private attributes of a plugin (recorded history; caches that cannot be
+    pickled, such as a sparse factorisation, are rebuilt on first use)."""
+    import pickle
+
+    out = {}
+    for k, v in (getattr(obj, "__pydantic_private__", None) or {}).items():
+        try:
+            pickle.dumps(v)
+        except Exception:  # noqa: BLE001 - lambdas, factorisations: rebuilt, not saved
+            continue
+        out[k] = v
+    return out

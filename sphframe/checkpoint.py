@@ -1,0 +1,242 @@
+"""Checkpoints: the full state of a run, written atomically, and resuming from one.
+
+With ``output.checkpoint_every`` set (simulated seconds, e.g. ``0.05``, or a number of steps,
+``"200 steps"``) a run writes ``checkpoint/checkpoint.pkl`` into its output folder while it
+runs. Until the run ends, that folder is the hidden temporary sibling of the output folder,
+``.NAME.tmp-PID`` (see :mod:`sphframe.output`); a run that is killed (SIGKILL, a power cut)
+leaves it there, with its snapshots so far and the last checkpoint, and
+``sphframe run --resume NAME`` (the output folder it was going to write, or the temporary
+folder itself) continues it into the same output folder. A run stopped by Ctrl-C, SIGTERM or
+SIGHUP writes a final checkpoint and keeps its temporary folder for the same purpose. The next
+run into the same parent sweeps away the temporary folders of dead runs that hold no checkpoint
+and reports those that do. A finished run removes its checkpoint.
+
+A checkpoint holds (:meth:`Simulation.state_dict`): every particle array, t, step, the last dt
+and its criterion, the dt history, the reference positions of the neighbour list, whether the
+rates in the arrays are current (the kick-drift-kick integrator reuses the last rates), the
+recorded history of the scene and the integrator's picklable state; besides the output
+writer's and the stability guard's state, the resolved config, the command, and the
+distribution and version of every composed plugin. Resuming rebuilds the simulation from that
+config and continues bit for bit: the result equals that of an uninterrupted run to round-off
+(in practice exactly). A resume whose config differs from the checkpoint's, or whose plugins
+come from other distributions or versions, is refused with the differences.
+
+The file is a pickle: load only checkpoints your own runs wrote.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pickle
+import re
+from pathlib import Path
+from typing import Any
+
+from .config import ConfigError
+from .solver.observers import Observer
+
+FORMAT_VERSION = 1
+FOLDER = "checkpoint"
+FILE = "checkpoint.pkl"
+
+
+def has_checkpoint(folder: str | Path) -> bool:
+    return (Path(folder) / FOLDER / FILE).is_file()
+
+
+def parse_every(value: Any) -> tuple[float | None, int | None]:
+    """``checkpoint_every`` as (seconds, steps); (None, None) when off."""
+    if value is None or value == 0:
+        return None, None
+    if isinstance(value, bool):
+        raise ValueError("checkpoint_every must be a time in seconds or 'N steps'")
+    if isinstance(value, (int, float)):
+        if not math.isfinite(value) or value <= 0:
+            raise ValueError(f"checkpoint_every = {value!r} must be a positive time [s]")
+        return float(value), None
+    m = re.fullmatch(r"\s*(\d+)\s*steps?\s*", str(value))
+    if m and int(m[1]) > 0:
+        return None, int(m[1])
+    m = re.fullmatch(r"\s*([0-9.eE+-]+)\s*s\s*", str(value))
+    if m:
+        try:
+            t = float(m[1])
+        except ValueError:
+            t = math.nan
+        if math.isfinite(t) and t > 0:
+            return t, None
+    raise ValueError(f"checkpoint_every = {value!r}: give a time in seconds (0.05, "
+                     f"'0.05 s') or a number of steps ('200 steps')")
+
+
+def _guard(sim: Any) -> Any:
+    from .solver.observers import StabilityGuard
+
+    return next((ob for ob in sim.observers if isinstance(ob, StabilityGuard)), None)
+
+
+def _resolved(cfg: Any) -> dict[str, Any]:
+    """The config as compared on resume (the output folder aside)."""
+    from .config import to_dict
+
+    data = to_dict(cfg)
+    data.get("output", {}).pop("folder", None)
+    return data
+
+
+class Checkpointer(Observer):
+    """Writes a checkpoint into ``writer``'s (temporary) folder every ``every`` simulated
+    seconds or ``steps`` steps. Put it after the output writer, so that its record of the
+    snapshots includes this step's."""
+
+    def __init__(self, writer: Any, every: Any, config: Any, command: str = ""):
+        self.writer = writer
+        self.every_t, self.every_steps = parse_every(every)
+        self.config = config
+        self.command = command
+        self.written = 0
+        self.last_step = -1
+        self._next_t = math.inf
+        self._restore: dict[str, Any] | None = None
+
+    @property
+    def enabled(self) -> bool:
+        return self.every_t is not None or self.every_steps is not None
+
+    def on_start(self, sim: Any) -> None:
+        t = sim.state.t
+        if self.every_t is not None:
+            self._next_t = (math.floor(t / self.every_t * (1 + 1e-12)) + 1) * self.every_t
+        if self._restore is not None:
+            guard = _guard(sim)
+            if guard is not None and self._restore.get("guard"):
+                guard.load_state_dict(self._restore["guard"])
+            self._restore = None
+
+    def on_step(self, sim: Any) -> None:
+        st = sim.state
+        due = False
+        if self.every_steps is not None and st.step % self.every_steps == 0:
+            due = True
+        if self.every_t is not None and st.t >= self._next_t * (1 - 1e-9):
+            due = True
+            while self._next_t <= st.t * (1 + 1e-9):
+                self._next_t += self.every_t
+        if due:
+            self.write(sim)
+
+    def on_end(self, sim: Any, result: Any) -> None:
+        folder = self.writer.folder if self.writer.committed else self.writer.tmp
+        if folder is not None:
+            ck = Path(folder) / FOLDER
+            for f in (ck / FILE, ck / (FILE + ".part")):
+                if f.exists():
+                    f.unlink()
+            if ck.is_dir():
+                ck.rmdir()
+
+    def write(self, sim: Any) -> Path | None:
+        """Write the current state (atomically: a temporary file renamed over the last)."""
+        from . import __version__
+        from .output import plugin_info
+
+        if self.writer.tmp is None or sim.state is None:
+            return None
+        if sim.state.step == self.last_step:
+            return Path(self.writer.tmp) / FOLDER / FILE
+        guard = _guard(sim)
+        data = {
+            "format": FORMAT_VERSION, "sphframe": __version__,
+            "config": _resolved(self.config), "plugins": plugin_info(self.config),
+            "folder": str(self.writer.folder), "command": self.command,
+            "checkpoint_every": [self.every_t, self.every_steps],
+            "sim": sim.state_dict(), "writer": self.writer.state_dict(),
+            "guard": guard.state_dict() if guard is not None else None,
+        }
+        folder = Path(self.writer.tmp) / FOLDER
+        folder.mkdir(exist_ok=True)
+        part = folder / (FILE + ".part")
+        with open(part, "wb") as fh:
+            pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(part, folder / FILE)
+        self.written += 1
+        self.last_step = sim.state.step
+        return folder / FILE
+
+
+# ---- resuming -------------------------------------------------------------------------------
+def locate(run_dir: str | Path) -> Path:
+    """The temporary folder holding the checkpoint of ``run_dir``: the folder itself if it
+    has one, else the ``.NAME.tmp-PID`` sibling of a dead run that has one (the newest)."""
+    from .output import TMP_PATTERN, _pid_alive
+
+    p = Path(run_dir)
+    if has_checkpoint(p):
+        m = TMP_PATTERN.match(p.name)
+        if m and _pid_alive(int(m["pid"])):
+            raise ConfigError([f"--resume: {p} belongs to a run that is still going "
+                               f"(process {m['pid']})"])
+        return p
+    parent = p.parent if str(p.parent) else Path(".")
+    found = []
+    alive = []
+    if parent.is_dir():
+        for q in parent.iterdir():
+            m = TMP_PATTERN.match(q.name)
+            if m and m["name"] == p.name and has_checkpoint(q):
+                (alive if _pid_alive(int(m["pid"])) else found).append(q)
+    if found:
+        return max(found, key=lambda q: (q / FOLDER / FILE).stat().st_mtime)
+    if alive:
+        raise ConfigError([f"--resume: the run writing {p} is still going ({alive[0]})"])
+    if (p / "manifest.json").is_file():
+        raise ConfigError([f"--resume: {p} is a finished run; there is nothing to resume"])
+    raise ConfigError([f"--resume: no checkpoint for {p} (looked in {p}/{FOLDER} and in "
+                       f"{parent}/.{p.name}.tmp-*/{FOLDER}); a run writes checkpoints only "
+                       f"with output.checkpoint_every set"])
+
+
+def load(folder: str | Path) -> dict[str, Any]:
+    path = Path(folder) / FOLDER / FILE
+    try:
+        with open(path, "rb") as fh:
+            data = pickle.load(fh)
+    except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError) as exc:
+        raise ConfigError([f"--resume: cannot read {path} ({type(exc).__name__}: {exc})"]
+                          ) from None
+    if not isinstance(data, dict) or data.get("format") != FORMAT_VERSION:
+        raise ConfigError([f"--resume: {path} is not a checkpoint of format {FORMAT_VERSION}"])
+    return data
+
+
+def _diff(a: Any, b: Any, path: str = "") -> list[str]:
+    if isinstance(a, dict) and isinstance(b, dict):
+        out = []
+        for k in sorted(set(a) | set(b), key=str):
+            sub = f"{path}.{k}" if path else str(k)
+            if k not in a:
+                out.append(f"{sub}: not in the checkpoint, {b[k]!r} now")
+            elif k not in b:
+                out.append(f"{sub}: {a[k]!r} in the checkpoint, not set now")
+            else:
+                out += _diff(a[k], b[k], sub)
+        return out
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        return [d for i, (x, y) in enumerate(zip(a, b)) for d in _diff(x, y, f"{path}[{i}]")]
+    return [] if a == b else [f"{path}: {a!r} in the checkpoint, {b!r} now"]
+
+
+def verify(data: dict[str, Any], cfg: Any) -> None:
+    """Refuse (``ConfigError``) a resume whose config or plugins differ from the checkpoint's."""
+    from .output import plugin_info
+
+    problems = [f"--resume: config changed: {d}" for d in _diff(data["config"], _resolved(cfg))]
+    now = plugin_info(cfg)
+    for d in _diff(data["plugins"], now):
+        problems.append(f"--resume: plugin changed: {d}")
+    if problems:
+        raise ConfigError(problems + ["--resume: a checkpoint continues only the run that "
+                                      "wrote it; start a new run instead"])
