@@ -44,6 +44,11 @@ def cmd_plugins(args: argparse.Namespace) -> int:
             if pi.clash_with:
                 detail = f"also claimed by {', '.join(pi.clash_with)}"
             table.add_row(g, name, f"[{style}]{status}[/]", pi.distribution, pi.version, detail)
+            for other in pi.shadowed:
+                bad += 1
+                table.add_row(g, name, "[yellow]clash[/]", other.split(" ")[0], "",
+                              f"ignored: {name!r} is a built-in of {pi.distribution}, which "
+                              f"keeps the name; {other} must be renamed")
     _console().print(table)
     if bad:
         _console().print(f"[yellow]{bad} plugin(s) unusable; see status[/]")

@@ -6,6 +6,13 @@ listed with its error, as xarray's backend registry does), reports a name claime
 distributions as a clash instead of resolving it silently, and imports no numba or matplotlib
 (first-party plugin modules defer those imports; see :mod:`sphframe.interfaces`).
 
+Clash policy: a name claimed by two third-party distributions is unusable until one is
+uninstalled (neither has a better claim; :func:`get` names both). A third-party plugin that
+claims the name of a **built-in** (a plugin of sphframe itself) never disables it: the built-in
+keeps its name and the other entry point is not loaded; it is listed in the built-in's
+``shadowed`` (and by ``sphframe plugins`` as a clash naming both distributions), so that the
+default configs keep working and the author knows to rename theirs.
+
 Set ``SPHFRAME_DISABLE_PLUGIN_AUTOLOAD=1`` to load only the plugins that sphframe itself ships
 (third-party distributions are then skipped, as pytest's ``PYTEST_DISABLE_PLUGIN_AUTOLOAD``).
 """
@@ -49,6 +56,8 @@ class PluginInfo:
     error: str | None = None
     #: other distributions that claim the same name (a clash when non-empty)
     clash_with: list[str] = field(default_factory=list)
+    #: third-party entry points that claim the name of this built-in and are ignored
+    shadowed: list[str] = field(default_factory=list)
 
     @property
     def status(self) -> str:
@@ -131,6 +140,17 @@ def discover(group: str) -> dict[str, PluginInfo]:
             prev = found[ep.name]
             if prev.distribution == dist and prev.value == ep.value:
                 continue  # the same distribution seen twice on sys.path
+            # a built-in keeps its name: the other claimant is listed as shadowed, not loaded
+            if prev.distribution == OWN_DISTRIBUTION and dist != OWN_DISTRIBUTION:
+                prev.shadowed.append(f"{dist} {version} ({ep.value})".replace("  ", " "))
+                continue
+            if dist == OWN_DISTRIBUTION and prev.distribution != OWN_DISTRIBUTION:
+                own = _load(ep, group, dist, version)
+                own.shadowed.append(f"{prev.distribution} {prev.version} ({prev.value})"
+                                    .replace("  ", " "))
+                own.shadowed.extend(prev.clash_with)
+                found[ep.name] = own
+                continue
             prev.clash_with.append(f"{dist} ({ep.value})")
             continue
         found[ep.name] = _load(ep, group, dist, version)

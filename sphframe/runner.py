@@ -446,7 +446,7 @@ def _interrupted(sim: Any, exc: BaseException, writer: Any, checkpointer: Any, s
         if path is not None:
             tail = (f"checkpoint written; continue with: sphframe run --resume "
                     f"{shlex.quote(str(writer.tmp))}")
-    err.print(f"sphframe: interrupted ({name}){where}; {_esc(tail)}", soft_wrap=True)
+    err.print(f"sphframe: interrupted{where} ({name}); {_esc(tail)}", soft_wrap=True)
     if "checkpoint written" not in tail:
         _discard(writer)
     return code

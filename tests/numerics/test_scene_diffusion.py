@@ -6,14 +6,14 @@ import pytest
 from sphframe import Simulation
 
 
-def run(n, integrator="euler", dt=None, t_end=0.05, steady_tol=0.0, **scene):
+def run(n, integrator="euler", dt=None, t_end=0.05, steady_tol=0.0, check=True, **scene):
     cfg = {"scene": {"kind": "diffusion", "n": n, "t_end": t_end, "steady_tol": steady_tol,
                      "report_times": [], **scene},
            "integrator": {"kind": integrator}}
     if dt is not None:
         cfg["time_step"] = {"kind": "fixed", "dt": dt}
     sim = Simulation.from_config(cfg)
-    return sim, sim.run()
+    return sim, sim.run(check=check)
 
 
 def test_steady_state_at_lecture_resolution_within_one_percent():
@@ -67,10 +67,13 @@ def test_implicit_integrators_are_stable_far_beyond_the_explicit_limit(integrato
 
 
 def test_explicit_euler_beyond_its_limit_is_caught():
+    from sphframe.checks import CheckFailed
     from sphframe.solver.observers import SimulationUnstable
 
-    with pytest.raises(SimulationUnstable, match="non-finite|grew"):
+    with pytest.raises(CheckFailed, match="explicit stability limit"):  # refused before
         run(20, "euler", dt=0.01, t_end=1.0)
+    with pytest.raises(SimulationUnstable, match="maximum principle"):  # and if run anyway
+        run(20, "euler", dt=0.01, t_end=1.0, check=False)
 
 
 def test_lecture_stop_criterion_ends_the_run():

@@ -85,10 +85,11 @@ def test_the_temporary_folder_is_a_hidden_sibling_until_the_end(tmp_path):
 
 
 def test_cli_unstable_run_exits_3_and_leaves_no_folder(tmp_path):
-    # forward Euler at dt = 0.01 on an 8 x 8 lattice is far past its stability limit
+    # forward Euler at dt = 0.01 on an 8 x 8 lattice is far past its stability limit (the
+    # pre-run check refuses it: --no-checks lets it start so that the guard must stop it)
     out = tmp_path / "a" / "b"
     rc, stdout, err = _main(["run", "diffusion", "--set", "scene.n=8", "--set", "scene.t_end=1",
-                             "--set", "time_step.dt=0.01", "--out", str(out)])
+                             "--set", "time_step.dt=0.01", "--out", str(out), "--no-checks"])
     assert rc == 3
     assert "became unstable" in err and "field 'T'" in err and "no output written" in err
     assert "Traceback" not in err

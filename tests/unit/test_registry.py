@@ -104,14 +104,38 @@ def test_a_name_claimed_by_two_distributions_is_a_clash(fake_plugins) -> None:
     found = registry.discover("kernels")
     assert found["acme_cubic"].status == "clash"
     assert found["acme_cubic"].clash_with[0].startswith("other-sph")
-    assert found["cubic_spline"].status == "clash"
     assert "acme_cubic" not in registry.available("kernels")
-    assert "cubic_spline" not in registry.available("kernels")
     assert "wendland_c2" in registry.available("kernels")
     with pytest.raises(PluginError, match="claimed by acme-sph and by other-sph"):
         registry.get("kernels", "acme_cubic")
-    with pytest.raises(PluginError, match="claimed by sphframe and by copycat-sph"):
-        registry.get("kernels", "cubic_spline")
+    # a third-party plugin under a built-in's name never disables the built-in: the built-in
+    # keeps the name, and the clash is reported with both distributions
+    assert found["cubic_spline"].status == "ok"
+    assert found["cubic_spline"].distribution == "sphframe"
+    assert found["cubic_spline"].shadowed[0].startswith("copycat-sph 1.0")
+    assert registry.get("kernels", "cubic_spline") is CubicSpline
+
+
+@pytest.mark.parametrize("first", [True, False], ids=["built-in-first", "third-party-first"])
+def test_a_built_in_name_claimed_by_a_third_party_keeps_the_built_in(fake_plugins, first,
+                                                                      capsys) -> None:
+    class Copycat(CubicSpline):
+        """A copycat kernel."""
+
+    ep = fake_plugins.add("kernels", "cubic_spline", Copycat, dist="copycat-sph")
+    if not first:  # the third-party entry point is seen before the built-in one
+        fake_plugins.extra["kernels"].remove(ep)
+        installed = fake_plugins._installed
+        fake_plugins._installed = lambda g: ([ep] if g == "kernels" else []) + list(installed(g))
+        registry.refresh()
+    assert registry.get("kernels", "cubic_spline") is CubicSpline
+    assert registry.info("kernels", "cubic_spline").shadowed[0].startswith("copycat-sph")
+    from sphframe.config import load_config
+
+    assert load_config({"scene": "diffusion"}).kernel.kind == "cubic_spline"  # still works
+    assert cli.main(["plugins", "--group", "kernels"]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert "copycat-sph" in out and "sphframe" in out and "clash" in out
 
 
 def test_the_same_distribution_seen_twice_is_not_a_clash(fake_plugins) -> None:
