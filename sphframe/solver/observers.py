@@ -58,9 +58,10 @@ class StabilityGuard(Observer):
 
     * every particle field finite (NaN or Inf anywhere: stop);
     * density, where the scene has a reference density :math:`\rho_0`, within
-      [``rho_low`` :math:`\min(\rho_0, \rho_\mathrm{iso}, \rho^0_\mathrm{min})`,
+      [``rho_low`` :math:`\min(\rho_0, \rho^0_\mathrm{min}[, \rho_\mathrm{iso}])`,
       ``rho_high`` :math:`\max(\rho_0, \rho^0_\mathrm{max})`] (0.5 and 1.5 by default;
-      :math:`\rho_\mathrm{iso} = m W(0)` is the summation density of an isolated particle).
+      :math:`\rho_\mathrm{iso} = m W(0)`, the summation density of an isolated particle,
+      only where the density is summed rather than integrated).
       Weakly compressible SPH keeps :math:`|\rho/\rho_0 - 1| \approx (U/c_0)^2 \approx 1\,\%`;
       50 % means its assumption has failed;
     * speeds at most :math:`c_0` (the artificial sound speed);
@@ -101,8 +102,11 @@ class StabilityGuard(Observer):
         rho0 = st.constants.get("rho0")
         if rho0 and "rho" in p.fields and st.n_free:
             rho = p["rho"][f]
-            iso = float(p["m"][f].min()) * st.ck.norm * float(st.ck.w(0.0))
-            lo = self.rho_low * min(float(rho0), iso, float(rho.min()))
+            low = min(float(rho0), float(rho.min()))
+            if "rho" not in [name for name, _ in st.integrated]:
+                # summation density: an isolated (splashed) particle has only itself, m W(0)
+                low = min(low, float(p["m"][f].min()) * st.ck.norm * float(st.ck.w(0.0)))
+            lo = self.rho_low * low
             hi = self.rho_high * max(float(rho0), float(rho.max()))
             self._rho = (lo, hi)
         self._box = self._domain(sim) if st.moves else None
@@ -266,11 +270,12 @@ def _vec(v: Any) -> str:
 
 
 def ensure_checked(sim: "Simulation") -> None:
-    """Run the simulation's stability guard on the current state if it has not seen it yet
-    (the output writer calls this before writing a snapshot)."""
+    """Run the simulation's stability guard on the current state (the output writer calls this
+    before writing a snapshot: an observer between the guard and the writer may have changed
+    the state since the guard's look, so it looks again; snapshots are few)."""
     for ob in getattr(sim, "observers", ()):
         if isinstance(ob, StabilityGuard):
-            ob.check(sim)
+            ob.check(sim, force=True)
             return
 
 

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..config import AdaptiveTimeStep, FixedTimeStep, load_config
 from ..interfaces import Boundary, Equation, Integrator, Kernel, NeighbourSearch, Scene
-from .observers import Observer, SimulationFinished, StabilityGuard
+from .observers import Observer, SimulationFinished, SimulationUnstable, StabilityGuard
 from .state import RATE_OF, SolverState
 from .timestep import TimeStepPolicy
 
@@ -232,7 +232,16 @@ class Simulation:
             self.compute_rates()  # rates of the current state (adaptive limits, FSAL)
         dt, self.dt_limit = self.time_step.choose(st, self.t_end)
         st.dt = dt
-        self.integrator.step(st, dt)
+        try:
+            self.integrator.step(st, dt)
+        except ArithmeticError as exc:  # numba raises ZeroDivisionError for x / 0.0
+            raise SimulationUnstable(
+                f"step {st.step + 1} from t = {st.t:.6g} s failed with {type(exc).__name__} "
+                f"({exc}): a non-finite or degenerate value (a zero density, coincident "
+                f"particles) arose within the step; dt = {dt:.4g} s, set by the "
+                f"{self.dt_limit} criterion", what=type(exc).__name__, step=st.step + 1,
+                t=st.t, dt=dt, criterion=self.dt_limit,
+                cause="the state blew up within one step") from exc
         st.step += 1
         self._dt_history.append(dt)
         self._limit_counts[self.dt_limit] += 1

@@ -1,0 +1,179 @@
+"""The stability guard: every blow-up stopped before anything is written (issue 8)."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+
+import numpy as np
+import pytest
+
+from sphframe import Simulation
+from sphframe.cli import main
+from sphframe.output import OutputWriter
+from sphframe.solver.observers import Observer, SimulationUnstable, StabilityGuard
+
+
+def _main(argv):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(argv)
+    return rc, out.getvalue(), err.getvalue()
+
+
+HOSTILE = {
+    "dam_break_dt": ["dam_break", "--set", "scene.n=10", "--set", "time_step.kind=fixed",
+                     "--set", "time_step.dt=0.005", "--set", "scene.t_end=0.045"],
+    "diffusion_dt_1e100": ["diffusion", "--set", "scene.n=10", "--set", "time_step.dt=1e100",
+                           "--set", "scene.t_end=9e100"],
+    "diffusion_dt_0.006": ["diffusion", "--set", "scene.n=10", "--set", "time_step.dt=0.006",
+                           "--set", "scene.t_end=0.5", "--set", "scene.steady_tol=0"],
+}
+
+
+@pytest.mark.parametrize("name", list(HOSTILE))
+def test_hostile_commands_are_refused_or_stopped_and_write_nothing(tmp_path, name):
+    out = tmp_path / "run"
+    rc, _, err = _main(["run", *HOSTILE[name], "--out", str(out)])
+    assert rc == 2 and "explicit stability limit" in err  # refused before the run
+    # and when the checks are skipped, the guard stops them: exit 3, no folder
+    rc, _, err = _main(["run", *HOSTILE[name], "--out", str(out), "--no-checks"])
+    assert rc == 3, err
+    assert list(tmp_path.iterdir()) == []
+    flat = " ".join(err.split())
+    assert "became unstable" in flat and "no output written" in flat
+    assert "at particle" in flat and "x = (" in flat and "at step" in flat
+    assert "set by the fixed criterion" in flat and "Likely cause: the fixed dt" in flat
+    assert "explicit stability limit" in flat
+    assert "Traceback" not in err
+
+
+def test_the_dam_break_blow_up_is_caught_at_its_first_step_out_of_bounds():
+    sim = Simulation.from_config({"scene": {"kind": "dam_break", "n": 10, "t_end": 0.045},
+                                  "time_step": {"kind": "fixed", "dt": 0.005}})
+    with pytest.raises(SimulationUnstable) as info:
+        sim.run(check=False)
+    e = info.value
+    assert e.step <= 3 and e.particle is not None and e.position.shape == (2,)
+    assert "density" in e.what and e.criterion == "fixed"
+    # before the guard stopped it, no state was negative-density or outside the tank
+    assert e.t < 0.045
+
+
+def test_diffusion_maximum_principle_is_enforced():
+    sim = Simulation.from_config({"scene": {"kind": "diffusion", "n": 10, "t_end": 0.5,
+                                            "steady_tol": 0},
+                                  "time_step": {"kind": "fixed", "dt": 0.006}})
+    with pytest.raises(SimulationUnstable, match="maximum principle") as info:
+        sim.run(check=False)
+    T = sim.state.particles["T"]
+    # caught within 1 % of the boundary range, long before T reaches -82,410 K
+    assert T[sim.state.free].min() > -10 and T.max() < 110
+    assert info.value.step < 84  # t_end / dt = 83 steps
+
+
+class Poke(Observer):
+    """Changes the state after the guard has looked at it (at step ``at``)."""
+
+    def __init__(self, at, fn):
+        self.at, self.fn = at, fn
+
+    def on_step(self, sim):
+        if sim.state.step == self.at:
+            self.fn(sim.state)
+
+
+def _dam(**kw):
+    return Simulation.from_config({"scene": {"kind": "dam_break", "n": 6, "T_end": 0.3, **kw}})
+
+
+@pytest.mark.parametrize("fn,match,particle", [
+    (lambda st: st.particles["v"].__setitem__((3, 0), np.nan), "non-finite", 3),
+    (lambda st: st.particles["v"].__setitem__((3, 0), 2 * st.constants["c0"]),
+     "exceeded the artificial sound speed", 3),
+    (lambda st: st.particles["x"].__setitem__((0, 1), -2 * st.dx), "left the domain", 0),
+    (lambda st: st.particles["rho"].__setitem__(5, 0.3 * st.constants["rho0"]), "density", 5),
+    (lambda st: st.particles["rho"].__setitem__(5, 1.6 * st.constants["rho0"]), "density", 5),
+], ids=["nan", "speed", "through-wall", "density-low", "density-high"])
+def test_each_criterion_names_the_particle_and_its_position(fn, match, particle):
+    sim = _dam()
+    sim.setup()
+    guard = sim.observers[0]
+    guard.on_start(sim)  # the initial state passes
+    fn(sim.state)
+    with pytest.raises(SimulationUnstable, match=match) as info:
+        guard.check(sim, force=True)
+    assert info.value.particle == particle
+    assert np.array_equal(info.value.position, sim.state.particles["x"][particle])
+
+
+def test_a_state_that_breaks_within_a_step_is_reported_as_unstable():
+    """NaN injected after the guard's look: the next step fails inside a compiled loop; that
+    is reported as an instability, not a traceback."""
+    sim = _dam()
+    with pytest.raises(SimulationUnstable, match="non-finite"):
+        sim.run([Poke(5, lambda st: st.particles["v"].__setitem__((3, 0), np.nan))],
+                check=False)
+
+
+def test_a_free_surface_splash_above_the_open_top_is_not_a_wall_crossing():
+    sim = _dam()
+    sim.setup()
+    guard = sim.observers[0]
+    guard.on_start(sim)
+    lo, hi = guard._box
+    box = sim.scene.box()
+    assert hi[1] > 1.9 * box[1][1]  # open top: a whole tank height of margin
+    assert lo[1] == pytest.approx(-0.5 * sim.state.dx)  # the bottom wall: half a spacing
+
+
+def test_a_poked_snapshot_state_is_never_written(tmp_path):
+    """An observer between the guard and the writer corrupts the state at a snapshot step:
+    the writer makes the guard look again before writing, so no folder appears."""
+    sim = _dam()
+    target = tmp_path / "run"
+    writer = OutputWriter(target, config=sim.config, snapshots=2, vtk=False, plots=False)
+    poke = Poke(-1, None)
+
+    def at_the_end(s):
+        poke.at = -1
+        s.particles["rho"][2] = np.nan
+
+    class LastStep(Observer):
+        def on_step(self, sim):
+            if sim.done():
+                at_the_end(sim.state)
+
+    with pytest.raises(SimulationUnstable, match="non-finite"):
+        sim.run([LastStep(), writer], check=False)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_guard_looks_at_every_step_and_the_final_state():
+    sim = _dam()
+    result = sim.run()
+    guard = next(ob for ob in sim.observers if isinstance(ob, StabilityGuard))
+    assert guard.checks == result.steps + 2  # the initial state, every step, the final state
+
+
+def test_run_twice_and_step_after_the_end_raise():
+    from sphframe.solver.observers import SimulationFinished
+
+    sim = Simulation.from_config({"scene": {"kind": "diffusion", "n": 8, "t_end": 1e-3,
+                                            "steady_tol": 0}})
+    r = sim.run()
+    assert r.t == pytest.approx(1e-3)
+    with pytest.raises(SimulationFinished, match="already reached t_end"):
+        sim.step()
+    with pytest.raises(SimulationFinished, match="raise sim.t_end"):
+        sim.run()
+    sim.t_end = 2e-3  # documented: raising t_end continues the run
+    r2 = sim.run()
+    assert r2.t == pytest.approx(2e-3) and r2.steps == 2 * r.steps
+
+
+def test_a_run_stopped_by_max_steps_continues():
+    sim = Simulation.from_config({"scene": {"kind": "diffusion", "n": 8, "t_end": 1e-3,
+                                            "steady_tol": 0}})
+    assert sim.run(max_steps=30).steps == 30
+    assert sim.run().t == pytest.approx(1e-3)
