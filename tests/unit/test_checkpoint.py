@@ -1,0 +1,169 @@
+"""Checkpoint and resume (issue 8): a dam break killed with SIGKILL and resumed reaches the
+same final state as an uninterrupted run."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import pickle
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sphframe import checkpoint
+from sphframe.cli import main
+
+DAM = ["dam_break", "--set", "scene.n=10", "--set", "scene.T_end=2.0",
+       "--set", 'output.checkpoint_every="50 steps"', "--set", "output.vtk=false",
+       "--set", "output.plots=false", "--set", "output.snapshots=5", "--quiet"]
+
+
+def _main(argv):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(argv)
+    return rc, out.getvalue(), err.getvalue()
+
+
+def _killed_run(folder: Path) -> Path:
+    """Start the dam break in a process, SIGKILL it after its first checkpoints; return the
+    temporary folder it leaves."""
+    proc = subprocess.Popen([sys.executable, "-m", "sphframe.cli", "run", *DAM, "--out",
+                             str(folder)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    tmp = folder.with_name(f".{folder.name}.tmp-{proc.pid}")
+    t0 = time.monotonic()
+    while not checkpoint.has_checkpoint(tmp):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() - t0 < 120
+        time.sleep(0.02)
+    time.sleep(0.2)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    assert not folder.exists() and tmp.is_dir()
+    return tmp
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    base = tmp_path_factory.mktemp("ck")
+    rc, _, err = _main(["run", *DAM, "--out", str(base / "full")])
+    assert rc == 0, err
+    tmp = _killed_run(base / "killed")
+    data = checkpoint.load(tmp)
+    return {"base": base, "tmp": tmp, "killed_at": data["sim"]["step"]}
+
+
+def test_a_killed_run_resumes_to_the_same_final_state(runs):
+    base = runs["base"]
+    full = base / "full"
+    assert not (full / "checkpoint").exists()  # a finished run keeps no checkpoint
+    steps = json.loads((full / "manifest.json").read_text())["result"]["steps"]
+    assert 0 < runs["killed_at"] < steps  # killed in the middle
+    rc, _, err = _main(["run", "--resume", str(base / "killed"), "--quiet"])
+    assert rc == 0, err
+    resumed = base / "killed"
+    assert not runs["tmp"].exists()  # the temporary folder became the output folder
+    a, b = (json.loads((f / "manifest.json").read_text()) for f in (full, resumed))
+    assert a["result"]["steps"] == b["result"]["steps"]
+    assert a["result"]["errors"] == b["result"]["errors"]  # the scene's history too
+    assert [s["t"] for s in a["snapshots"]] == [s["t"] for s in b["snapshots"]]
+    for s in a["snapshots"]:
+        x, y = np.load(full / s["npz"]), np.load(resumed / s["npz"])
+        for k in x.files:
+            if x[k].dtype.kind == "f":
+                # round-off at most; in practice bit for bit (the same operations in order)
+                np.testing.assert_allclose(y[k], x[k], rtol=1e-13, atol=1e-13, err_msg=k)
+
+
+def test_resume_with_a_changed_config_is_refused(tmp_path):
+    tmp = _fake_killed(tmp_path)
+    rc, _, err = _main(["run", DAM[0], *DAM[1:2], "scene.n=12", *DAM[3:], "--resume",
+                        str(tmp_path / "run")])
+    assert rc == 2
+    assert "--resume: config changed: scene.n: 10 in the checkpoint, 12 now" in err
+    assert tmp.exists()
+
+
+def test_resume_with_other_plugin_versions_is_refused(tmp_path):
+    tmp = _fake_killed(tmp_path)
+    path = tmp / "checkpoint" / "checkpoint.pkl"
+    data = pickle.loads(path.read_bytes())
+    data["plugins"]["kernel"]["version"] = "0.0.1"
+    path.write_bytes(pickle.dumps(data))
+    rc, _, err = _main(["run", "--resume", str(tmp)])
+    assert rc == 2 and "plugin changed: kernel.version: '0.0.1' in the checkpoint" in err
+
+
+def test_resume_without_a_checkpoint_is_refused(tmp_path):
+    rc, _, err = _main(["run", "--resume", str(tmp_path / "nothing")])
+    assert rc == 2 and "no checkpoint for" in err and "checkpoint_every" in err
+
+
+@pytest.mark.parametrize("value", ["-1", '"3 parsecs"', "inf", '"0 steps"'])
+def test_a_bad_checkpoint_interval_is_refused(value):
+    rc, _, err = _main(["run", "diffusion", "--set", f"output.checkpoint_every={value}",
+                        "--no-output"])
+    assert rc == 2 and "output.checkpoint_every" in err
+
+
+def test_checkpoints_in_simulated_time_are_written_atomically(tmp_path, monkeypatch):
+    from sphframe.checkpoint import Checkpointer
+
+    seen = []
+    real = Checkpointer.write
+
+    def spy(self, sim):
+        path = real(self, sim)
+        seen.append((sim.state.t, sorted(p.name for p in path.parent.iterdir())))
+        return path
+
+    monkeypatch.setattr(Checkpointer, "write", spy)
+    rc, _, err = _main(["run", "diffusion", "--set", "scene.n=8", "--set", "scene.t_end=0.01",
+                        "--set", "scene.steady_tol=0", "--set", "time_step.dt=1e-4",
+                        "--set", "output.checkpoint_every=0.0025", "--out",
+                        str(tmp_path / "run"), "--quiet"])
+    assert rc == 0, err
+    assert [round(t, 6) for t, _ in seen] == [0.0025, 0.005, 0.0075, 0.01]
+    assert all(names == ["checkpoint.pkl"] for _, names in seen)  # no .part left
+
+
+def _fake_killed(tmp_path: Path) -> Path:
+    """A temporary folder with a checkpoint, as a killed run leaves it (made in-process by
+    interrupting at step 60 with a checkpoint every 50 steps, then renaming it to a dead
+    process's name)."""
+    from sphframe.output import OutputWriter
+
+    real = OutputWriter.discard
+    OutputWriter.discard = lambda self: None  # keep the folder as SIGKILL would
+    try:
+        from sphframe.solver import simulation
+
+        real_step = simulation.Simulation.step
+
+        def step(self):
+            if self.state is not None and self.state.step == 60:
+                raise RuntimeError("killed")
+            return real_step(self)
+
+        simulation.Simulation.step = step
+        try:
+            with pytest.raises(RuntimeError, match="killed"):
+                _main(["run", *DAM, "--out", str(tmp_path / "run")])
+        finally:
+            simulation.Simulation.step = real_step
+    finally:
+        OutputWriter.discard = real
+    [tmp] = [p for p in tmp_path.iterdir() if p.name.startswith(".run.tmp-")]
+    p = subprocess.Popen([sys.executable, "-c", "pass"])
+    p.wait()
+    dead = tmp.with_name(f".run.tmp-{p.pid}")
+    tmp.rename(dead)
+    assert checkpoint.has_checkpoint(dead)
+    return dead
