@@ -70,6 +70,12 @@ def cmd_check(args: argparse.Namespace) -> int:
     return 0 if ok else 1
 
 
+def cmd_check_stability(args: argparse.Namespace) -> int:
+    from .testing.stability import run_suite
+
+    return 0 if run_suite(_console(), select=args.only) else 1
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from . import bench
 
@@ -88,6 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Smoothed Particle Hydrodynamics in which every ingredient is a plugin.",
         epilog="Examples:\n  sphframe run dam_break\n  sphframe run diffusion --set scene.n=20\n"
                "  sphframe plugins\n  sphframe check kernel cubic_spline\n"
+               "  sphframe check stability\n"
                "  sphframe bench neighbours",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -151,6 +158,17 @@ def build_parser() -> argparse.ArgumentParser:
     ck.add_argument("--dim", type=int, action="append", choices=[1, 2, 3], default=None,
                     help="only this dimension (repeatable; default: every one the kernel has)")
     ck.set_defaults(func=cmd_check)
+    cs = csub.add_parser("stability", help="the stiff-and-extreme suite: each case with what "
+                                           "is expected and what happened",
+                         description="Runs the stiff-and-extreme cases (explicit diffusion "
+                                     "around its limit for every kernel, implicit at 100x, "
+                                     "Lucy, Re = 0.01, stiff EOS, coincident and fast "
+                                     "particles, ballistic, disordered start, small and "
+                                     "large h/dx, every kernel on the dam break) and prints a "
+                                     "table; exit 1 if any case is not as expected.")
+    cs.add_argument("--only", default=None, metavar="TEXT",
+                    help="only the cases whose name contains TEXT")
+    cs.set_defaults(func=cmd_check_stability)
 
     b = sub.add_parser("bench", help="benchmarks that print a table")
     from .bench import add_bench_arguments

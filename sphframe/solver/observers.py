@@ -73,7 +73,9 @@ class StabilityGuard(Observer):
     * the maximum principle for a diffused field: an integrated scalar field (other than the
       density) whose rate is written only by linear equations (``linear_operator``) with
       no source stays within [min, max] of its initial and boundary values, widened by
-      ``field_tolerance`` (1 %) of that range;
+      ``field_tolerance`` (1 %) of that range (by the whole range with an implicit
+      integrator: it is unconditionally stable, but Crank-Nicolson's stiff modes oscillate
+      past the bounds at large dt without growing);
     * (adaptive dt) the time step not collapsed below ``dt_floor`` times the first one.
     """
 
@@ -122,7 +124,11 @@ class StabilityGuard(Observer):
             if ws and all(hasattr(c, "linear_operator") for c in ws):
                 vals = p[name]
                 lo, hi = float(vals.min()), float(vals.max())
-                tol = self.field_tolerance * max(hi - lo, abs(hi), abs(lo), 1e-300)
+                # an implicit theta-method on a linear operator cannot blow up, but
+                # Crank-Nicolson (A- not L-stable) lets stiff modes oscillate past the
+                # bounds at large dt: there, only an excursion of a whole range is a fault
+                frac = 1.0 if sim.integrator.implicit else self.field_tolerance
+                tol = frac * max(hi - lo, abs(hi), abs(lo), 1e-300)
                 self._bounded[name] = (lo - tol, hi + tol)
         self._limit = getattr(sim, "explicit_limit_info", None)
         if self._limit is None and sim.time_step.config.kind == "fixed" \
