@@ -346,7 +346,7 @@ def run_command(args: Any) -> int:
         raise
     for f in findings:
         if f.severity == "warning":
-            err.print(f"[yellow]warning:[/] {_esc(f.line())}")
+            err.print(f"[yellow]warning:[/] {_esc(f.line())}", soft_wrap=True)
     from .checks import raise_on_errors
 
     raise_on_errors(findings)  # exit 2, nothing written
@@ -362,11 +362,11 @@ def run_command(args: Any) -> int:
     if folder is not None:
         removed, kept = sweep_stale(folder.absolute().parent)
         for p in removed:
-            err.print(f"removed the temporary folder of a dead run: {_esc(p)}")
+            err.print(f"removed the temporary folder of a dead run: {_esc(p)}", soft_wrap=True)
         for p in kept:
             if ck_dir is None or p.resolve() != Path(ck_dir).resolve():
                 err.print(f"[yellow]note:[/] {_esc(p)} holds the checkpoint of a killed run; "
-                          f"continue it with: sphframe run --resume {_esc(p)}")
+                          f"continue it with: sphframe run --resume {_esc(p)}", soft_wrap=True)
 
     observers: list[Any] = []
     interactive = console.is_terminal and not args.quiet

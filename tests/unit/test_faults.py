@@ -99,8 +99,8 @@ def test_stale_temporary_folders_are_swept_or_reported(tmp_path):
     unrelated.mkdir()
     rc, _, err = _main(["run", "diffusion", *SMALL, "--out", str(tmp_path / "new")])
     assert rc == 0, err
-    assert not stale.exists() and f"removed the temporary folder of a dead run: {stale}" in \
-        " ".join(err.split())
+    assert not stale.exists()
+    assert f"removed the temporary folder of a dead run: {stale}" in err
     assert resumable.exists() and "--resume" in err
     assert alive.exists() and unrelated.exists()
 
