@@ -41,8 +41,11 @@ The checks
     integrator; an integrator may declare its own ``real_stability_bound``) is stable iff
     :math:`\Delta t \le \beta/\rho(A_{ff})`, :math:`\rho` the spectral radius over the free
     particles (computed with ARPACK; Gershgorin's :math:`\max_i\sum_j|A_{ij}|` where that
-    fails). Above :math:`1/\max_i |A_{ii}|` the scheme stays stable but no longer keeps the
-    maximum principle (a warning).
+    fails). Above :data:`EXACT_BELOW` free particles :math:`\rho` is bracketed instead (ARPACK
+    takes tens of seconds there): a dt below :math:`\beta` / Gershgorin's bound passes, one
+    above :math:`\beta` / a Rayleigh quotient (a lower bound of :math:`\rho` for a symmetric
+    operator) is refused, one in between gets a warning. Above :math:`1/\max_i |A_{ii}|` the
+    scheme stays stable but no longer keeps the maximum principle (a warning).
 ``sound_speed``
     Weakly compressible SPH needs :math:`c_0 \ge 10 U` (Monaghan 1994, J. Comput. Phys. 110,
     399): a warning below. The expected speed U is the largest of the initial speeds and,
@@ -219,6 +222,8 @@ class ExplicitLimit:
     limits: dict[str, float]  # every criterion limit (adaptive defaults' coefficients)
     exact: float | None = None  # beta / rho(A) for linear compositions
     monotone: float | None = None  # 1 / max|A_ii| (maximum principle kept below it)
+    #: above this the scheme is certainly unstable (= dt where rho was computed exactly)
+    unstable_above: float | None = None
 
     def describe(self) -> str:
         crit = ", ".join(f"{k} {v:.4g} s" for k, v in sorted(self.limits.items(),
@@ -226,6 +231,10 @@ class ExplicitLimit:
         if self.exact is not None:
             return (f"{self.dt:.4g} s (exact bound 2/rho(A) of the linear operator; "
                     f"the adaptive criteria give {crit or 'none'})")
+        if self.criterion == "gershgorin":
+            return (f"{self.dt:.4g} s (2 / Gershgorin's bound of rho(A), a sufficient "
+                    f"condition; certainly unstable above {self.unstable_above:.4g} s; the "
+                    f"adaptive criteria give {crit or 'none'})")
         return f"{self.dt:.4g} s ({self.criterion}; adaptive criteria: {crit})"
 
 
@@ -246,8 +255,14 @@ def _criterion_limits(sim: Any) -> dict[str, float]:
         st.dt_coefficients = saved
 
 
-def _linear_bounds(sim: Any) -> tuple[float, float] | None:
-    """(spectral radius, max |A_ii|) of the free-particle operator of a linear composition."""
+#: above this many free particles the spectral radius is bracketed, not computed (ARPACK's
+#: time grows fast: 0.1 s at 2,401 free particles, 1 s at 9,801, 20 s at 39,601)
+EXACT_BELOW = 5000
+
+
+def _linear_bounds(sim: Any) -> tuple[float, float, float] | None:
+    """(lower bound, upper bound of the spectral radius, max |A_ii|) of the free-particle
+    operator of a linear composition; the bounds are equal where rho was computed."""
     st = sim.state
     eqs = sim.equations
     if not eqs or not all(hasattr(e, "linear_operator") for e in eqs):
@@ -261,28 +276,40 @@ def _linear_bounds(sim: Any) -> tuple[float, float] | None:
     free = np.zeros(st.particles.n, dtype=bool)
     free[st.free] = True
     Aff = A[free][:, free].tocsr()
-    if Aff.shape[0] == 0:
+    n = Aff.shape[0]
+    if n == 0:
         return None
     diag = float(np.abs(Aff.diagonal()).max())
-    gersh = float(np.abs(Aff).sum(axis=1).max())
-    rho = gersh
-    if Aff.shape[0] > 2:
+    gersh = float(np.abs(Aff).sum(axis=1).max())  # Gershgorin: rho <= max row sum
+    if 2 < n <= EXACT_BELOW:
         try:
             from scipy.sparse.linalg import eigs
 
             lam = eigs(Aff, k=1, which="LM", return_eigenvectors=False, tol=1e-8,
                        maxiter=5000)
             rho = float(np.abs(lam).max())
-        except Exception:  # noqa: BLE001 - ARPACK did not converge: Gershgorin bounds rho
-            rho = gersh
-    return rho, diag
+            return rho, rho, diag
+        except Exception:  # noqa: BLE001 - ARPACK did not converge: bracket it instead
+            pass
+    low = 0.0
+    if abs(Aff - Aff.T).max() <= 1e-12 * max(gersh, 1e-300):
+        # symmetric: a Rayleigh quotient never exceeds rho in magnitude (a lower bound)
+        v = np.random.default_rng(0).standard_normal(n)
+        for _ in range(200):
+            w = Aff @ v
+            low = max(low, abs(float(v @ w)) / float(v @ v))
+            v = w / np.linalg.norm(w)
+    return low, gersh, diag
 
 
 def explicit_limit(sim: Any) -> ExplicitLimit | None:
     """The largest stable fixed dt of an explicit composition (None: no limit applies).
 
     Computes the first rates if they are not there yet (the force limit needs them); the
-    first step then reuses them.
+    first step then reuses them. For a large linear composition (more than
+    :data:`EXACT_BELOW` free particles) ``dt`` is the safe Gershgorin bound and
+    ``unstable_above`` the bound from a Rayleigh-quotient estimate of rho, above which the
+    scheme is certainly unstable.
     """
     st = sim.setup()
     if getattr(sim.integrator, "implicit", False):
@@ -292,11 +319,15 @@ def explicit_limit(sim: Any) -> ExplicitLimit | None:
     limits = _criterion_limits(sim)
     lin = _linear_bounds(sim)
     if lin is not None:
-        rho, diag = lin
+        low, high, diag = lin
         beta = float(getattr(sim.integrator, "real_stability_bound", 2.0))
-        if rho > 0:
-            return ExplicitLimit(dt=beta / rho, criterion="exact", limits=limits,
-                                 exact=beta / rho, monotone=1.0 / diag if diag > 0 else None)
+        if high > 0:
+            lim = ExplicitLimit(dt=beta / high, criterion="exact" if low == high else
+                                "gershgorin", limits=limits,
+                                exact=beta / high if low == high else None,
+                                monotone=1.0 / diag if diag > 0 else None)
+            lim.unstable_above = beta / low if low > 0 else math.inf
+            return lim
     if not limits:
         return None
     name = min(limits, key=limits.__getitem__)
@@ -317,7 +348,12 @@ def check_dt(sim: Any) -> list[Finding]:
         alternatives.append("an implicit integrator (integrator.kind = 'backward_euler' or "
                             "'crank_nicolson'), stable at any dt")
     alternatives.insert(0, f"time_step.dt <= {_round_down(lim.dt):.3g}")
-    if dt > lim.dt * (1.0 + 1e-9):
+    hard = lim.unstable_above if lim.criterion == "gershgorin" else lim.dt
+    if lim.criterion == "gershgorin" and lim.dt * (1.0 + 1e-9) < dt <= hard:
+        return [Finding("warning", "time_step.dt",
+                        f"{dt:g} s is above the guaranteed explicit limit {lim.describe()}; it "
+                        f"may be unstable", "use " + ", or ".join(alternatives), "dt")]
+    if dt > hard * (1.0 + 1e-9):
         return [Finding("error", "time_step.dt",
                         f"{dt:g} s is {dt / lim.dt:.3g} x the explicit stability limit of "
                         f"this composition (integrator {sim.integrator.kind!r}): the largest "

@@ -310,6 +310,9 @@ def run_command(args: Any) -> int:
 
         ck_dir = checkpoint.locate(resume)
         ck_data = checkpoint.load(ck_dir)
+        if args.out is not None:
+            raise ConfigError(["--resume: a resumed run writes the folder it was writing; "
+                               "--out cannot change it"])
         if args.target is not None:
             cfg = resolve_config(args.target, args.overrides or [])
         else:
@@ -333,6 +336,15 @@ def run_command(args: Any) -> int:
     console = Console(highlight=False)
     err = Console(stderr=True, highlight=False)
 
+    folder = None
+    if ck_data is not None:
+        if args.no_output:
+            raise ConfigError(["--resume: --no-output cannot continue a run's folder"])
+        folder = Path(ck_data["folder"])
+    elif not args.no_output:
+        folder = resolve_folder(cfg.output.folder, cfg.scene.kind,
+                                explicit=args.out is not None)
+
     sim = Simulation.from_config(cfg)
     try:
         findings = [] if (resume or getattr(args, "no_checks", False)) else sim.check()
@@ -351,14 +363,6 @@ def run_command(args: Any) -> int:
 
     raise_on_errors(findings)  # exit 2, nothing written
 
-    folder = None
-    if ck_data is not None:
-        folder = Path(ck_data["folder"]) if not args.no_output else None
-        if args.no_output:
-            raise ConfigError(["--resume: --no-output cannot continue a run's folder"])
-    elif not args.no_output:
-        folder = resolve_folder(cfg.output.folder, cfg.scene.kind,
-                                explicit=args.out is not None)
     if folder is not None:
         removed, kept = sweep_stale(folder.absolute().parent)
         for p in removed:

@@ -284,12 +284,12 @@ class Simulation:
         A run stopped by ``max_steps`` continues where it stopped when ``run()`` is called
         again; a finished one raises :class:`~.observers.SimulationFinished`.
         """
+        if self.state is not None and self.done():
+            raise SimulationFinished(self._finished_message())
         if check:
             from ..checks import raise_on_errors
 
             raise_on_errors(self.check())
-        if self.state is not None and self.done():
-            raise SimulationFinished(self._finished_message())
         extra = list(observers)
         self.observers.extend(extra)
         t0 = time.perf_counter()

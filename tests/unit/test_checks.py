@@ -178,3 +178,22 @@ def test_the_script_api_refuses_too(tmp_path):
     sim = Simulation.from_config({"scene": {"kind": "diffusion", "n": 10, "t_end": math.inf}})
     with pytest.raises(checks.CheckFailed, match="scene.t_end: inf is not a finite number"):
         sim.run()
+
+
+def test_large_linear_problems_bracket_the_limit(monkeypatch):
+    """Above EXACT_BELOW free particles rho(A) is not computed (ARPACK is slow there) but
+    bracketed: Gershgorin's bound (safe) below the exact limit, a Rayleigh quotient above it."""
+    exact = checks.explicit_limit(Simulation.from_config(
+        {"scene": {"kind": "diffusion", "n": 10}})).exact
+    monkeypatch.setattr(checks, "EXACT_BELOW", 10)
+    lim = checks.explicit_limit(Simulation.from_config({"scene": {"kind": "diffusion", "n": 10}}))
+    assert lim.criterion == "gershgorin" and lim.exact is None
+    assert lim.dt < exact <= lim.unstable_above < 1.01 * exact
+
+    def severity(dt):
+        return [f.severity for f in _findings({"scene": {"kind": "diffusion", "n": 10},
+                                               "time_step": {"kind": "fixed", "dt": dt}})]
+
+    assert severity(0.9 * lim.dt) == []
+    assert severity(0.5 * (lim.dt + exact)) == ["warning"]
+    assert severity(1.05 * lim.unstable_above) == ["error"]
