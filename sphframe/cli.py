@@ -150,7 +150,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("scene", nargs="?", default=None, help="only this scene's config")
     s.set_defaults(func=cmd_schema)
 
-    c = sub.add_parser("check", help="run conformance checks on a plugin")
+    c = sub.add_parser("check", help="conformance checks on a plugin, or the stability suite")
     csub = c.add_subparsers(dest="what", metavar="WHAT", required=True)
     ck = csub.add_parser("kernel", help="check a kernel: normalisation, symmetry, support, "
                                         "consistency, delta limit, finite F(0)")

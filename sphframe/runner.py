@@ -329,7 +329,7 @@ def run_command(args: Any) -> int:
         return dump_config(cfg, args.dump_config)
 
     from .output import OutputWriter, resolve_folder, sweep_stale
-    from .signals import Interrupted, StopOnSignal
+    from .signals import StopOnSignal
     from .solver.observers import ProgressBar, SimulationUnstable
     from .solver.simulation import Simulation
 

@@ -128,7 +128,8 @@ def test_lattice_neighbour_count_is_the_number_of_lattice_points_in_the_support(
 # ---- non-finite values --------------------------------------------------------------------------
 @pytest.mark.parametrize("item,field", [("scene.t_end=inf", "scene.t_end"),
                                         ("time_step.dt=inf", "time_step.dt"),
-                                        ("scene.D=inf", "scene.D"), ("scene.T_bottom=nan", "scene.T_bottom"),
+                                        ("scene.D=inf", "scene.D"),
+                                        ("scene.T_bottom=nan", "scene.T_bottom"),
                                         ("scene.T_bottom=-inf", "scene.T_bottom")])
 def test_non_finite_values_are_refused(tmp_path, item, field):
     err = _refused(tmp_path, "diffusion", "--set", "scene.n=10", "--set", item)

@@ -58,7 +58,7 @@ def test_a_signal_mid_run_exits_128_plus_n_and_leaves_no_folder(tmp_path, sig, c
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == code, err
-    assert f"interrupted at step" in err and signal.Signals(sig).name in err
+    assert "interrupted at step" in err and signal.Signals(sig).name in err
     assert "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
 
@@ -105,7 +105,7 @@ def test_stale_temporary_folders_are_swept_or_reported(tmp_path):
     assert alive.exists() and unrelated.exists()
 
 
-# ---- output errors --------------------------------------------------------------------------------
+# ---- output errors ----------------------------------------------------------------------------
 def test_out_under_a_regular_file_is_refused_before_the_run(tmp_path):
     (tmp_path / "afile").write_text("")
     rc, out, err = _main(["run", "diffusion", *SMALL, "--out", str(tmp_path / "afile" / "x")])
