@@ -44,6 +44,11 @@ def cmd_plugins(args: argparse.Namespace) -> int:
             if pi.clash_with:
                 detail = f"also claimed by {', '.join(pi.clash_with)}"
             table.add_row(g, name, f"[{style}]{status}[/]", pi.distribution, pi.version, detail)
+            for other in pi.shadowed:
+                bad += 1
+                table.add_row(g, name, "[yellow]clash[/]", other.split(" ")[0], "",
+                              f"ignored: {name!r} is a built-in of {pi.distribution}, which "
+                              f"keeps the name; {other} must be renamed")
     _console().print(table)
     if bad:
         _console().print(f"[yellow]{bad} plugin(s) unusable; see status[/]")
@@ -63,6 +68,12 @@ def cmd_check(args: argparse.Namespace) -> int:
     cls = registry.get("kernels", args.name)
     ok = check_kernel_report(cls(), console=_console(), dims=args.dim)
     return 0 if ok else 1
+
+
+def cmd_check_stability(args: argparse.Namespace) -> int:
+    from .testing.stability import run_suite
+
+    return 0 if run_suite(_console(), select=args.only) else 1
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -100,6 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="Examples:\n  sphframe run dam_break\n  sphframe run diffusion --set scene.n=20\n"
                "  sphframe tui dam_break\n"
                "  sphframe plugins\n  sphframe check kernel cubic_spline\n"
+               "  sphframe check stability\n"
                "  sphframe bench neighbours",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -117,11 +129,14 @@ def build_parser() -> argparse.ArgumentParser:
                               "Output folder (unless --no-output): manifest.json, config.toml, "
                               "snapshots/*.npz,\nvtk/*.vtu + snapshots.pvd (ParaView), "
                               "plots/*.png; see docs/user_guide.md.\n\n"
-                              "Exit status: 0 done, 2 bad config or arguments, 3 the run became "
-                              "unstable,\n130 interrupted; after 3 or 130 no output folder is "
-                              "left.",
+                              "Exit status: 0 done, 2 bad config or arguments (or refused by "
+                              "the pre-run checks),\n3 the run became unstable, 4 the output "
+                              "could not be written, 130/143/129\ninterrupted by "
+                              "SIGINT/SIGTERM/SIGHUP; after 3, 4 or an interrupt no output "
+                              "folder is\nleft (an interrupted run with checkpoints keeps "
+                              "its hidden folder for --resume).",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    r.add_argument("target", metavar="TARGET",
+    r.add_argument("target", metavar="TARGET", nargs="?", default=None,
                    help="a scene name (see `sphframe plugins --group scenes`) or a TOML file "
                         "(a path, or a name ending in .toml)")
     r.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
@@ -132,6 +147,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default=None, metavar="DIR", help="output folder (overrides "
                                                               "output.folder)")
     r.add_argument("--no-output", action="store_true", help="write no files, only report")
+    r.add_argument("--no-checks", action="store_true",
+                   help="skip the pre-run checks (time step, neighbours, finite values, "
+                        "integrator); the stability guard still watches the run")
+    r.add_argument("--resume", default=None, metavar="RUN_DIR",
+                   help="continue a killed or interrupted run from its last checkpoint "
+                        "(RUN_DIR: the output folder it was writing, or its hidden "
+                        ".NAME.tmp-PID folder); needs output.checkpoint_every")
     r.add_argument("--quiet", action="store_true",
                    help="no progress bar and no start line (the end table is still printed); "
                         "the bar is also left out when stdout is not a terminal")
@@ -156,7 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("scene", nargs="?", default=None, help="only this scene's config")
     s.set_defaults(func=cmd_schema)
 
-    c = sub.add_parser("check", help="run conformance checks on a plugin")
+    c = sub.add_parser("check", help="conformance checks on a plugin, or the stability suite")
     csub = c.add_subparsers(dest="what", metavar="WHAT", required=True)
     ck = csub.add_parser("kernel", help="check a kernel: normalisation, symmetry, support, "
                                         "consistency, delta limit, finite F(0)")
@@ -164,6 +186,17 @@ def build_parser() -> argparse.ArgumentParser:
     ck.add_argument("--dim", type=int, action="append", choices=[1, 2, 3], default=None,
                     help="only this dimension (repeatable; default: every one the kernel has)")
     ck.set_defaults(func=cmd_check)
+    cs = csub.add_parser("stability", help="the stiff-and-extreme suite: each case with what "
+                                           "is expected and what happened",
+                         description="Runs the stiff-and-extreme cases (explicit diffusion "
+                                     "around its limit for every kernel, implicit at 100x, "
+                                     "Lucy, Re = 0.01, stiff EOS, coincident and fast "
+                                     "particles, ballistic, disordered start, small and "
+                                     "large h/dx, every kernel on the dam break) and prints a "
+                                     "table; exit 1 if any case is not as expected.")
+    cs.add_argument("--only", default=None, metavar="TEXT",
+                    help="only the cases whose name contains TEXT")
+    cs.set_defaults(func=cmd_check_stability)
 
     st = sub.add_parser("study", help="error against run time over a grid of settings",
                         description="Run a scene over a grid of settings and compare them by "

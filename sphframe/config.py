@@ -16,7 +16,7 @@ import functools
 from typing import Annotated, Any, ClassVar, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, TypeAdapter
-from pydantic import create_model, model_validator
+from pydantic import create_model, field_validator, model_validator
 
 from . import registry
 
@@ -91,6 +91,17 @@ class OutputConfig(_Strict):
     snapshots: int = Field(10, ge=0, le=100000, description="number of snapshots written over the run")
     vtk: bool = Field(True, description="also write VTK (.vtu) files that ParaView opens")
     plots: bool = Field(True, description="write PNG figures of the final state and the reference")
+    checkpoint_every: float | str | None = Field(
+        None, description="write a checkpoint every this many simulated seconds (0.05) or "
+                          "steps ('200 steps'); unset: none (see sphframe run --resume)")
+
+    @field_validator("checkpoint_every")
+    @classmethod
+    def _every(cls, v):
+        from .checkpoint import parse_every
+
+        parse_every(v)
+        return v
 
 
 def plugin_union(group: str) -> Any:

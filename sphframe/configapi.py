@@ -118,14 +118,9 @@ def load_config(data: dict[str, Any] | BaseModel) -> BaseModel:
 
 def load_toml(path: str | Path) -> BaseModel:
     """Read and validate a TOML config file."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError([f"{path}: no such file"]) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError([f"{path}: not valid TOML ({exc})"]) from None
-    return load_config(data)
+    from .safe_read import read_toml
+
+    return load_config(read_toml(path))
 
 
 def to_dict(cfg: BaseModel) -> dict[str, Any]:
@@ -193,16 +188,9 @@ def _looks_like_file(target: str) -> bool:
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
-    try:
-        return tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError([f"{path}: no such file"]) from None
-    except IsADirectoryError:
-        raise ConfigError([f"{path}: is a folder, not a TOML file"]) from None
-    except (PermissionError, UnicodeDecodeError) as exc:
-        raise ConfigError([f"{path}: cannot read ({exc})"]) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError([f"{path}: not valid TOML ({exc})"]) from None
+    from .safe_read import read_toml
+
+    return read_toml(path)
 
 
 def check_scene(name: str, target: bool = False) -> None:
@@ -306,6 +294,8 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
         except (ValueError, TypeError, AttributeError, KeyError) as exc:
             raise ConfigError([f"{path}: cannot set this path ({type(exc).__name__}: {exc})"]
                               ) from None
+        except RecursionError:
+            raise ConfigError([f"{path}: the value is nested too deeply"]) from None
     return data
 
 

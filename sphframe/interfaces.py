@@ -311,9 +311,11 @@ class EquationOfState(Equation):
         numpy arrays and taking the reference density :math:`\rho_0` and the (artificial)
         sound speed :math:`c_0` at :math:`\rho_0` explicitly, so that a scene can build its
         initial state and a boundary its wall density without a solver state.
-        :meth:`density_function`: a numba ``@njit`` scalar ``rho(p, rho0, c0, k)`` with one
-        extra constant ``k`` (for pair loops that need the inverse, such as the hydrostatic
-        correction of delta-SPH), and the value of ``k``.
+        :meth:`excess_density_function`: a numba ``@njit`` scalar
+        ``drho(p, rho0, c0, k) = rho(p) - rho0`` with one extra constant ``k`` (for pair loops
+        that need the inverse: the hydrostatic correction of delta-SPH, the wall density), and
+        the value of ``k``. The excess rather than the density, so that small hydrostatic
+        differences are computed without cancellation.
     May provide
         a faster :meth:`evaluate` (the default applies :meth:`pressure` to the free particles).
     Must
@@ -339,9 +341,9 @@ class EquationOfState(Equation):
         r""":math:`c(\rho) = \sqrt{dp/d\rho}`."""
 
     @abc.abstractmethod
-    def density_function(self) -> tuple[Callable[..., float], float]:
-        """``(rho_of_p, k)``: an njit scalar function ``rho_of_p(p, rho0, c0, k)`` and its
-        constant ``k``."""
+    def excess_density_function(self) -> tuple[Callable[..., float], float]:
+        """``(drho, k)``: an njit scalar function ``drho(p, rho0, c0, k)`` giving
+        :math:`\rho(p) - \rho_0`, and its constant ``k``."""
 
     def evaluate(self, state: "SolverState") -> None:
         p, f = state.particles, state.free

@@ -24,8 +24,19 @@ from typing import Any, Callable
 from .tracked import Figure, TrackedQuantity
 
 
+def _esc(text: Any) -> str:
+    """Text for the log pane, which reads rich markup: brackets in messages stay literal."""
+    from rich.markup import escape
+
+    return escape(str(text))
+
+
 class RunCancelled(Exception):
     """Raised between two steps when the user cancelled the run."""
+
+
+class RunRefused(Exception):
+    """The pre-run checks (:mod:`sphframe.checks`) refused the run: nothing was started."""
 
 
 @dataclass
@@ -96,7 +107,7 @@ class RunRecord:
     scene: str
     config_toml: str
     config: dict[str, Any]
-    status: str = "running"  # running, done, cancelled, unstable, failed
+    status: str = "running"  # running, done, cancelled, refused, unstable, failed
     message: str = ""  # the stability guard's diagnosis, the error, or where it stopped
     result: Any = None
     folder: Path | None = None
@@ -142,6 +153,10 @@ class RunJob:
             self._execute(rec)
         except RunCancelled:
             self._stopped(rec, "cancelled", "cancelled")
+        except RunRefused as exc:
+            rec.status = "refused"
+            rec.message = f"refused by the pre-run checks: {exc}"
+            self.log(f"[red]{_esc(rec.message)}[/]; nothing written")
         except Exception as exc:  # noqa: BLE001 - reported in the UI, never a crash of the app
             from sphframe.solver.observers import SimulationUnstable
 
@@ -150,7 +165,7 @@ class RunJob:
             else:
                 rec.status = "failed"
                 rec.message = f"{type(exc).__name__}: {exc}"
-                self.log(f"[red]failed:[/] {rec.message}")
+                self.log(f"[red]failed:[/] {_esc(rec.message)}")
                 self.log(traceback.format_exc().rstrip())
         rec.figure = self.tracked.figure()
         return rec
@@ -160,7 +175,8 @@ class RunJob:
         p = self.progress
         rec.message = f"{message} at step {p.step}, t = {p.t:.6g} s"
         tail = "no output written" if self.folder is not None else "nothing written"
-        self.log(f"[{'yellow' if status == 'cancelled' else 'red'}]{rec.message}[/]; {tail}")
+        self.log(f"[{'yellow' if status == 'cancelled' else 'red'}]{_esc(rec.message)}[/]; "
+                 f"{tail}")
 
     def _execute(self, rec: RunRecord) -> None:
         from sphframe import Simulation
@@ -168,7 +184,13 @@ class RunJob:
 
         self.log(f"run #{rec.number}: {rec.scene}: building the particles")
         sim = Simulation.from_config(rec.config)  # fresh plugin objects for every run
-        sim.setup()
+        findings = sim.check()  # the pre-run checks (sets the simulation up)
+        for f in findings:
+            self.log(f"[{'red' if f.severity == 'error' else 'yellow'}]{f.severity}:[/] "
+                     f"{_esc(f.line())}")
+        refused = [f for f in findings if f.severity == "error"]
+        if refused:
+            raise RunRefused("; ".join(f.line() for f in refused))
         rec.t_end = sim.t_end
         st = sim.state
         self.log(f"{st.particles.n:,} particles ({st.n_free:,} free), t_end = {sim.t_end:g} s"
@@ -180,7 +202,7 @@ class RunJob:
         if self.folder is not None:  # last: it opens its folder after the others started
             writer = OutputWriter(self.folder, config=sim.config, command=self.command)
             observers.append(writer)
-        result = sim.run(observers)
+        result = sim.run(observers, check=False)  # checked above
         rec.result = result
         rec.status = "done"
         stopped = result.t < sim.t_end * (1 - 1e-9)
@@ -190,6 +212,6 @@ class RunJob:
             rec.figures = [writer.folder / f for f in writer.figures]
             rec.warnings = list(writer.warnings)
             for w in writer.warnings:
-                self.log(f"[yellow]warning:[/] {w}")
+                self.log(f"[yellow]warning:[/] {_esc(w)}")
         self.log(f"[green]done[/]: {result.steps:,} steps, wall time {result.wall_time:.3g} s"
                  + (f"; output: {rec.folder}" if rec.folder else ""))

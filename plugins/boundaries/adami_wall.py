@@ -70,10 +70,11 @@ class AdamiWall(Boundary):
         from sphframe.ops import terms
         from sphframe_plugins.equations.momentum import gravity_vector
 
-        rho_of_p, k = state.eos.density_function()
+        excess, k = state.eos.excess_density_function()
         consts = {"grav": gravity_vector(state, pad=3), "no_slip": self.no_slip,
                   "clamp": not self.negative_pressure, "rho0": float(state.constant("rho0")),
-                  "c0": float(state.constant("c0")), "eos_k": float(k), "rho_of_p": rho_of_p}
+                  "c0": float(state.constant("c0")), "eos_k": float(k),
+                  "excess_density": excess}
         return [PairTerm(terms.adami_wall_pair, into=("sw", "sp", "sg", "sv"), vectors=("sv",),
                          finish=terms.adami_wall_finish, rows=self.group_name,
                          constants=consts)]

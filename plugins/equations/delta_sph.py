@@ -38,17 +38,18 @@ class DeltaSPH(Equation):
         True, description="subtract the hydrostatic density difference (Fourtakas et al. 2019)")
 
     def constants(self, state) -> dict:
-        from sphframe_plugins.equations._eos_kernels import linear_density
+        from sphframe_plugins.equations._eos_kernels import linear_excess_density
 
         from .momentum import gravity_vector
 
         c0 = float(state.constant("c0"))
         g = gravity_vector(state, pad=3)
         correct = bool(self.hydrostatic_correction and state.eos is not None and g.any())
-        rho_of_p, k = state.eos.density_function() if correct else (linear_density, 0.0)
+        excess, k = (state.eos.excess_density_function() if correct
+                     else (linear_excess_density, 0.0))
         return {"coeff": 2.0 * self.delta * state.ck.h * c0, "correct": correct, "grav": g,
                 "rho0": float(state.constant("rho0")), "c0": c0, "eos_k": float(k),
-                "rho_of_p": rho_of_p}
+                "excess_density": excess}
 
     def pair_terms(self, state):
         from sphframe.ops import terms

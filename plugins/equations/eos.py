@@ -51,10 +51,10 @@ class Tait(EquationOfState):
     def sound_speed(self, rho, rho0, c0):
         return c0 * (np.asarray(rho, float) / rho0) ** (0.5 * (self.gamma - 1.0))
 
-    def density_function(self):
-        from ._eos_kernels import tait_density
+    def excess_density_function(self):
+        from ._eos_kernels import tait_excess_density
 
-        return tait_density, float(self.gamma)
+        return tait_excess_density, float(self.gamma)
 
     def evaluate(self, state):
         from ._loops import tait
@@ -83,10 +83,10 @@ class LinearEOS(EquationOfState):
     def sound_speed(self, rho, rho0, c0):
         return np.full(np.shape(rho), float(c0))
 
-    def density_function(self):
-        from ._eos_kernels import linear_density
+    def excess_density_function(self):
+        from ._eos_kernels import linear_excess_density
 
-        return linear_density, 0.0
+        return linear_excess_density, 0.0
 
     def dt_limits(self, state):
         return acoustic_limit(state)

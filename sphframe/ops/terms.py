@@ -180,7 +180,7 @@ def artificial_viscosity_pair(j_free, xij, r2, F, eta2, h, m_j, rho_i, rho_j, vi
 # ---- density diffusion ----------------------------------------------------------------------
 @numba.njit(cache=True)
 def delta_sph_pair(xij, r2, F, eta2, vol_j, rho_i, rho_j, coeff, correct, grav, rho0, c0,
-                   eos_k, rho_of_p):
+                   eos_k, excess_density):
     r"""Molteni & Colagrossi (2009) density diffusion, one pair:
     :math:`2\delta h c_0\,V_j\psi_{ij}\,\mathbf x_{ji}\cdot\nabla_i W_{ij}/(r^2 + \eta^2)`
     with :math:`\psi_{ij} = \rho_j - \rho_i`, less (``correct``) its hydrostatic part
@@ -188,7 +188,7 @@ def delta_sph_pair(xij, r2, F, eta2, vol_j, rho_i, rho_j, coeff, correct, grav, 
     (Fourtakas et al. 2019). ``coeff`` = :math:`2\delta h c_0`."""
     psi = rho_j - rho_i
     if correct:
-        psi -= rho_of_p(-rho0 * dot3(grav, xij), rho0, c0, eos_k) - rho0  # p_h = rho0 g.x_ji
+        psi -= excess_density(-rho0 * dot3(grav, xij), rho0, c0, eos_k)  # p_h = rho0 g.x_ji
     return -coeff * vol_j * psi * brookshaw_weight(F, r2, eta2)
 
 
@@ -250,7 +250,7 @@ def adami_wall_pair(j_free, xij, W, p_j, rho_j, v_j, grav):
 
 @numba.njit(cache=True)
 def adami_wall_finish(i, sw, sp, sg, sv, p, rho, m, vw, wall_volume, no_slip, clamp, rho0, c0,
-                      eos_k, rho_of_p):
+                      eos_k, excess_density):
     r"""Wall pressure :math:`p_w = (\sum p_f W + \mathbf g\cdot\sum\rho_f\mathbf x_{wf}W)/\sum W`
     (0 without fluid neighbours; at least 0 with ``clamp``), density from the inverse equation
     of state, mass :math:`\rho_w V_w`, and the no-slip velocity
@@ -260,7 +260,7 @@ def adami_wall_finish(i, sw, sp, sg, sv, p, rho, m, vw, wall_volume, no_slip, cl
     if clamp and pw < 0.0:
         pw = 0.0
     p[i] = pw
-    rho[i] = rho_of_p(pw, rho0, c0, eos_k)
+    rho[i] = rho0 + excess_density(pw, rho0, c0, eos_k)
     m[i] = rho[i] * wall_volume[i]
     for k in range(dim):
         vw[i, k] = -sv[k] / sw if (no_slip and sw > 0.0) else 0.0

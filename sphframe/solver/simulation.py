@@ -30,7 +30,7 @@ from ..fields import merge_fields
 from ..fusion import FusedLoop, PairTerm, owner_name, plan_groups
 from ..recorder import Recorder
 from ..scene_context import BuildContext
-from .observers import Observer, StabilityGuard
+from .observers import Observer, SimulationFinished, SimulationUnstable, StabilityGuard
 from .state import SolverState
 from .timestep import TimeStepPolicy
 
@@ -301,8 +301,14 @@ class Simulation:
 
     # ---- stepping -------------------------------------------------------------------------
     def step(self) -> float:
-        """Advance one time step; returns the dt taken."""
+        """Advance one time step; returns the dt taken.
+
+        Raises :class:`~.observers.SimulationFinished` once the run has reached ``t_end`` or
+        the scene's end condition (a step would have zero length); raise ``t_end`` to go on.
+        """
         st = self.setup()
+        if self.done():
+            raise SimulationFinished(self._finished_message())
         if not st.rates_valid and not self.integrator.implicit:
             self.compute_rates()  # rates of the current state (adaptive limits, FSAL)
         clock, timings = time.perf_counter, st.timings
@@ -311,7 +317,16 @@ class Simulation:
         st.dt = dt
         t1 = clock()
         inside = timings["neighbours"] + timings["rates"]
-        self.integrator.step(st, dt)
+        try:
+            self.integrator.step(st, dt)
+        except ArithmeticError as exc:  # numba raises ZeroDivisionError for x / 0.0
+            raise SimulationUnstable(
+                f"step {st.step + 1} from t = {st.t:.6g} s failed with {type(exc).__name__} "
+                f"({exc}): a non-finite or degenerate value (a zero density, coincident "
+                f"particles) arose within the step; dt = {dt:.4g} s, set by the "
+                f"{self.dt_limit} criterion", what=type(exc).__name__, step=st.step + 1,
+                t=st.t, dt=dt, criterion=self.dt_limit,
+                cause="the state blew up within one step") from exc
         t2 = clock()
         st.step += 1
         self._dt_history.append(dt)
@@ -333,15 +348,49 @@ class Simulation:
         st = self.state
         return st.t >= self.t_end * (1 - 1e-12) or self.scene.finished(st, self.recorder)
 
-    def run(self, observers: Iterable[Observer] = (), max_steps: int | None = None) -> RunResult:
-        """Run to ``t_end`` (or the scene's end condition) and return the result."""
+    def _finished_message(self) -> str:
+        st = self.state
+        why = "t_end" if st.t >= self.t_end * (1 - 1e-12) else "the scene's end condition"
+        return (f"the simulation has already reached {why} (t = {st.t:.6g} s, step {st.step}); "
+                f"raise sim.t_end to continue it, or build a new Simulation to rerun")
+
+    def check(self) -> list:
+        """The pre-run checks (:mod:`sphframe.checks`) of this composition: a list of
+        findings; sets the simulation up (and computes the first rates) to evaluate them."""
+        from ..checks import run_checks
+
+        cfg = self.config
+        if cfg is None:  # composed from objects: check what there is
+            from types import SimpleNamespace
+
+            cfg = SimpleNamespace(scene=self.scene, kernel=self.kernel,
+                                  integrator=self.integrator, equations=self.equations,
+                                  model_dump=lambda: {"scene": self.scene.model_dump(),
+                                                      "kernel": self.kernel.model_dump()})
+        return run_checks(cfg, self)
+
+    def run(self, observers: Iterable[Observer] = (), max_steps: int | None = None,
+            check: bool = True) -> RunResult:
+        """Run to ``t_end`` (or the scene's end condition) and return the result.
+
+        ``check``: first run the pre-run checks and raise
+        :class:`~sphframe.checks.CheckFailed` if any refuses the run (nothing is started).
+        A run stopped by ``max_steps`` continues where it stopped when ``run()`` is called
+        again; a finished one raises :class:`~.observers.SimulationFinished`.
+        """
+        if self.state is not None and self.done():
+            raise SimulationFinished(self._finished_message())
+        if check:
+            from ..checks import raise_on_errors
+
+            raise_on_errors(self.check())
         extra = list(observers)
         self.observers.extend(extra)
         t0 = time.perf_counter()
-        self.setup()
-        for ob in self.observers:
-            ob.on_start(self)
         try:
+            self.setup()
+            for ob in self.observers:
+                ob.on_start(self)
             self.step()
             t1 = time.perf_counter()
             while not self.done():
@@ -375,3 +424,76 @@ class Simulation:
     @property
     def particles(self):
         return self.setup().particles
+
+    # ---- checkpoints ----------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue this run bit for bit (see :mod:`sphframe.checkpoint`):
+        every particle array, t, step, the last dt and its criterion, the counters, the dt
+        history, the reference positions of the neighbour list (``x_at_build``), whether the
+        rates in the arrays are current (first-same-as-last integrators), and the picklable
+        private state of the scene (what it records) and of the integrator (its history)."""
+        st = self.setup()
+        return {
+            "fields": {k: np.array(v, copy=True) for k, v in st.particles.fields.items()},
+            "groups": {g: (s.start, s.stop) for g, s in st.particles.groups.items()},
+            "t": st.t, "step": st.step, "dt": st.dt, "rates_valid": st.rates_valid,
+            "rate_evaluations": st.rate_evaluations, "neighbour_builds": st.neighbour_builds,
+            "x_at_build": None if self._x_at_build is None else self._x_at_build.copy(),
+            "dt_history": list(self._dt_history), "limit_counts": dict(self._limit_counts),
+            "dt_limit": self.dt_limit,
+            "private": {"scene": _private_state(self.scene),
+                        "integrator": _private_state(self.integrator)},
+            "recorder": _picklable(vars(self.recorder)),
+        }
+
+    def load_state_dict(self, data: dict[str, Any]) -> None:
+        """Continue from :meth:`state_dict` (on a simulation set up from the same config)."""
+        st = self.setup()
+        p = st.particles
+        groups = {g: (s.start, s.stop) for g, s in p.groups.items()}
+        if groups != {g: tuple(v) for g, v in data["groups"].items()}:
+            raise ValueError(f"checkpoint: particle groups {data['groups']} differ from this "
+                             f"composition's {groups}")
+        for name, arr in data["fields"].items():
+            if name in p.fields and p.fields[name].shape == arr.shape:
+                p.fields[name][...] = arr  # in place: plugins may hold the array
+            else:
+                p.fields[name] = np.array(arr, dtype=np.float64, copy=True)
+        st.t, st.step, st.dt = float(data["t"]), int(data["step"]), float(data["dt"])
+        st.rate_evaluations = int(data["rate_evaluations"])
+        st.rates_valid = bool(data["rates_valid"])
+        self._dt_history = list(data["dt_history"])
+        self._limit_counts = Counter(data["limit_counts"])
+        self.dt_limit = data["dt_limit"]
+        ref = data.get("x_at_build")
+        if st.moves and ref is not None:  # the same list as before the checkpoint
+            radius = st.radius * (1.0 + self.neighbour_search.skin)
+            st.nl = self.neighbour_search.build(ref, radius, st.period, st.lo)
+            self._x_at_build = np.array(ref, copy=True)
+        st.neighbour_builds = int(data["neighbour_builds"])
+        for obj, saved in ((self.scene, data["private"].get("scene", {})),
+                           (self.integrator, data["private"].get("integrator", {}))):
+            priv = getattr(obj, "__pydantic_private__", None)
+            if priv is not None:
+                priv.update(saved)
+        vars(self.recorder).update(data.get("recorder", {}))  # what the run had recorded
+
+
+def _private_state(obj: Any) -> dict[str, Any]:
+    """The picklable private attributes of a plugin (caches that cannot be pickled, such as a
+    sparse factorisation, are rebuilt on first use)."""
+    return _picklable(getattr(obj, "__pydantic_private__", None) or {})
+
+
+def _picklable(attrs: dict[str, Any]) -> dict[str, Any]:
+    """The entries of ``attrs`` that pickle (a run's records: lists, arrays, numbers)."""
+    import pickle
+
+    out = {}
+    for k, v in attrs.items():
+        try:
+            pickle.dumps(v)
+        except Exception:  # noqa: BLE001 - lambdas, factorisations: rebuilt, not saved
+            continue
+        out[k] = v
+    return out

@@ -7,8 +7,8 @@ Each check takes an :class:`~sphframe.interfaces.EquationOfState` instance and r
 * :func:`check_inverse`: :math:`\\rho(p(\\rho)) = \\rho` over a weakly compressible range;
 * :func:`check_sound_speed`: :math:`dp/d\\rho = c^2(\\rho)` by central differences, and
   :math:`c(\\rho_0) = c_0`;
-* :func:`check_density_function`: the compiled scalar inverse used in pair loops agrees with
-  the vectorised :meth:`density`.
+* :func:`check_excess_density_function`: the compiled scalar inverse used in pair loops,
+  :math:`\rho(p) - \rho_0`, agrees with the vectorised :meth:`density`.
 
 They use the law's own methods only, never its constants: a wrong stiffness, exponent or
 inverse fails at least one of them.
@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["check_reference_state", "check_inverse", "check_sound_speed",
-           "check_density_function", "ALL_CHECKS"]
+           "check_excess_density_function", "ALL_CHECKS"]
 
 RHO0, C0 = 1000.0, 30.0
 #: densities within +-3 % of rho0: the weakly compressible range (Mach 0.1 gives ~1 %)
@@ -53,14 +53,15 @@ def check_sound_speed(eos, rho0: float = RHO0, c0: float = C0) -> None:
     assert abs(c_ref - c0) < 1e-9 * c0, f"{_name(eos)}: sound speed at rho0 is {c_ref}, not c0"
 
 
-def check_density_function(eos, rho0: float = RHO0, c0: float = C0) -> None:
-    fn, k = eos.density_function()
+def check_excess_density_function(eos, rho0: float = RHO0, c0: float = C0) -> None:
+    fn, k = eos.excess_density_function()
     p = np.asarray(eos.pressure(RHO, rho0, c0), float)
-    scalar = np.array([fn(float(pi), rho0, c0, float(k)) for pi in p])
+    scalar = rho0 + np.array([fn(float(pi), rho0, c0, float(k)) for pi in p])
     ref = np.asarray(eos.density(p, rho0, c0), float)
     err = np.abs(scalar - ref).max() / rho0
     assert err < 1e-8, (f"{_name(eos)}: the compiled density function differs from density() "
                         f"by {err:.3g} rho0")
 
 
-ALL_CHECKS = (check_reference_state, check_inverse, check_sound_speed, check_density_function)
+ALL_CHECKS = (check_reference_state, check_inverse, check_sound_speed,
+              check_excess_density_function)

@@ -49,17 +49,17 @@ class _Offset(LinearEOS):
 
 
 class _WrongCompiled(Tait):
-    def density_function(self):
-        from sphframe_plugins.equations._eos_kernels import linear_density
+    def excess_density_function(self):
+        from sphframe_plugins.equations._eos_kernels import linear_excess_density
 
-        return linear_density, 0.0
+        return linear_excess_density, 0.0
 
 
 @pytest.mark.parametrize(("broken", "check"), [
     (_WrongStiffness(), ec.check_sound_speed),
     (_WrongInverse(), ec.check_inverse),
     (_Offset(), ec.check_reference_state),
-    (_WrongCompiled(), ec.check_density_function),
+    (_WrongCompiled(), ec.check_excess_density_function),
 ])
 def test_the_checks_catch_broken_laws(broken, check):
     with pytest.raises(AssertionError):
@@ -69,6 +69,7 @@ def test_the_checks_catch_broken_laws(broken, check):
 def test_tait_density_clamps_beyond_the_tension_limit():
     # below p = -B the inverse does not exist: both forms clamp to the same small density
     t = Tait()
-    fn, k = t.density_function()
+    fn, k = t.excess_density_function()
     b = t.stiffness(1000.0, 30.0)
-    assert np.isclose(fn(-2 * b, 1000.0, 30.0, k), t.density(np.array([-2 * b]), 1000.0, 30.0)[0])
+    assert np.isclose(1000.0 + fn(-2 * b, 1000.0, 30.0, k),
+                      t.density(np.array([-2 * b]), 1000.0, 30.0)[0])

@@ -332,7 +332,9 @@ def assert_close(got, want, scale, rtol: float, what: str) -> None:
     assert got.shape == want.shape, f"{what}: shape {got.shape} != {want.shape}"
     assert np.all(np.isfinite(got)), f"{what}: not finite: {got}"
     err = np.abs(got - want)
-    bound = rtol * scale
+    # plus the smallest normal double: the loops are compiled with fastmath, which flushes
+    # subnormal results (coordinates such as 4e-323 that hypothesis finds) to zero
+    bound = rtol * scale + np.finfo(float).tiny
     bad = err > bound
     if bad.any():
         k = np.unravel_index(np.argmax(np.where(bad, err / np.maximum(bound, 1e-300), 0)),

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import assume, HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from helpers import pair_oracles as O
@@ -108,6 +108,14 @@ def clouds(draw, dims=(1, 2, 3), walls: bool = True, periodic: bool = True, min_
               else np.zeros(dim))
     extent = np.where(period > 0, period, 3.0 * R)
     x = draw(sst.point_clouds(dim, min_n=min_n, max_n=max_n, box=extent, coincident=True))
+    # no pair within a relative 1e-6 of the support radius: there (2 - q) is a difference of
+    # nearly equal numbers and the kernel's derivative, of order (2 - q)^2, is known only to a
+    # few digits in either code, a round-off test the relative bound is not meant to be
+    d = x[:, None, :] - x[None, :, :]
+    box = np.where(period > 0, period, 1.0)
+    d -= np.where(period > 0, box * np.round(d / box), 0.0)  # the minimum image
+    r = np.sqrt((d * d).sum(-1))
+    assume(not np.any(np.abs(r / R - 1.0) < 1e-6))
     n = x.shape[0]
     nw = draw(st.integers(min(min_walls, n - 1), max(n // 3, min(min_walls, n - 1)))) if walls else 0
     seed = draw(st.integers(0, 2**32 - 1))

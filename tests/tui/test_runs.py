@@ -116,8 +116,31 @@ def test_cancel_stops_within_a_second_and_writes_nothing(tmp_path) -> None:
     assert not (tmp_path / "out").exists(), list((tmp_path).rglob("*"))
 
 
-def test_unstable_run_shows_the_stability_guards_diagnosis(tmp_path) -> None:
-    # forward Euler at D dt / dx^2 = 1 (the explicit limit is about 0.1): T grows geometrically
+def test_a_run_over_the_explicit_limit_is_refused_with_the_limit(tmp_path) -> None:
+    # forward Euler at D dt / dx^2 = 1: the pre-run checks refuse it, naming the limit
+    draft = tiny_diffusion(tmp_path / "refused", n=10, t_end=1.0)
+    draft.set("time_step.dt", "0.01")
+
+    async def body():
+        app = SphApp(draft)
+        async with app.run_test(size=SIZE) as pilot:
+            await pilot.press("ctrl+r")
+            await wait_run(pilot)
+            [rec] = app.runs
+            return rec
+
+    rec = run(body)
+    assert rec.status == "refused"
+    assert "explicit stability limit" in rec.message and "largest stable dt" in rec.message
+    assert not (tmp_path / "refused").exists()
+
+
+def test_unstable_run_shows_the_stability_guards_diagnosis(tmp_path, monkeypatch) -> None:
+    # forward Euler at D dt / dx^2 = 1 (the explicit limit is about 0.1) with the pre-run
+    # checks bypassed: T grows geometrically and the guard stops the run
+    from sphframe.solver.simulation import Simulation
+
+    monkeypatch.setattr(Simulation, "check", lambda self: (self.setup(), [])[1])
     draft = tiny_diffusion(tmp_path / "unstable", n=10, t_end=1.0)
     draft.set("time_step.dt", "0.01")
 
@@ -132,6 +155,6 @@ def test_unstable_run_shows_the_stability_guards_diagnosis(tmp_path) -> None:
 
     rec, shown = run(body)
     assert rec.status == "unstable"
-    assert "field 'T'" in rec.message and "reduce the time step" in rec.message
+    assert "field 'T'" in rec.message and "a smaller dt" in rec.message
     assert shown.startswith("stability guard: the run became unstable: field 'T'")
     assert not (tmp_path / "unstable").exists()

@@ -23,7 +23,6 @@ from sphframe.config import FixedTimeStep
 from sphframe.fields import FieldConflict
 from sphframe.fusion import FusedLoop, PairTermError
 from sphframe.solver.simulation import CompositionError
-from sphframe_plugins.equations.continuity import Continuity
 from sphframe_plugins.equations.momentum import Momentum
 from sphframe_plugins.equations.shifting import ParticleShifting
 from sphframe_plugins.integrators.explicit import Euler

@@ -119,13 +119,26 @@ def test_rows_and_to_pandas(pooled):
 
 
 # ---- failed runs are rows -------------------------------------------------------------------
-def test_unstable_and_refused_runs_are_rows(tmp_path):
-    # explicit Euler at dt = 5e-3 is ~40x over its limit at n = 20: the guard stops it
+def test_a_run_the_checks_refuse_is_a_row(tmp_path):
+    # explicit Euler at dt = 5e-3 is ~40x over its limit at n = 20: refused before it runs
     t = run_study("diffusion", {"time_step.dt": [1e-4, 5e-3]},
                   overrides=["scene.t_end=0.2", "scene.n=20", "scene.steady_tol=0"],
-                  out=tmp_path / "a", jobs=1, progress=False)
+                  out=tmp_path / "a", jobs=0, progress=False)
+    assert [r["outcome"] for r in t] == ["ok", "refused"]
+    assert "explicit stability limit" in t[1]["reason"]
+
+
+def test_unstable_and_refused_runs_are_rows(tmp_path, monkeypatch):
+    # explicit Euler at dt = 5e-3 is ~40x over its limit at n = 20: with the pre-run checks
+    # bypassed (in process: jobs=0) the guard stops it
+    from sphframe.solver.simulation import Simulation
+
+    monkeypatch.setattr(Simulation, "check", lambda self: (self.setup(), [])[1])
+    t = run_study("diffusion", {"time_step.dt": [1e-4, 5e-3]},
+                  overrides=["scene.t_end=0.2", "scene.n=20", "scene.steady_tol=0"],
+                  out=tmp_path / "a", jobs=0, progress=False)
     assert [r["outcome"] for r in t] == ["ok", "unstable"]
-    assert "grew" in t[1]["reason"] or "non-finite" in t[1]["reason"]
+    assert "maximum principle" in t[1]["reason"]  # the guard: T left its physical range
     assert math.isnan(t[1]["error"]) and t[1]["steps"] > 0
     assert any("unstable" in ln and "dt=0.005" in ln for ln in left_out(t))
     assert (tmp_path / "a" / "work_precision.png").exists()

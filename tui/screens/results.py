@@ -25,7 +25,8 @@ from textual_plot import PlotWidget
 from ..widgets.plot import draw
 from ..workers import RunRecord
 
-STATUS_STYLE = {"done": "green", "cancelled": "yellow", "unstable": "red", "failed": "red",
+STATUS_STYLE = {"done": "green", "cancelled": "yellow", "unstable": "red", "refused": "red",
+                "failed": "red",
                 "running": "cyan"}
 
 
@@ -42,7 +43,7 @@ def end_table(rec: RunRecord) -> Any:
     from sphframe.runner import result_table
 
     if rec.result is None:
-        style = STATUS_STYLE.get(rec.status, "")
+        style = STATUS_STYLE.get(rec.status, "bold")
         return Text.from_markup(f"[{style}]run #{rec.number}: {rec.status}[/]\n"
                                 f"{escape(rec.message)}")
     stopped = rec.result.t < rec.t_end * (1 - 1e-9) if math.isfinite(rec.t_end) else False
@@ -97,7 +98,7 @@ class ResultsPane(Vertical):
     def add_run(self, rec: RunRecord, marked: bool = False) -> None:
         t = self.query_one(RunsTable)
         r = rec.result
-        style = STATUS_STYLE.get(rec.status, "")
+        style = STATUS_STYLE.get(rec.status, "bold")
         t.add_row("*" if marked else " ", str(rec.number), rec.label,
                   Text(rec.status, style=style), main_error(rec),
                   f"{r.wall_time:.3g} s" if r is not None else "",
