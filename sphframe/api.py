@@ -1,0 +1,96 @@
+"""The public API for plugin authors, in one place.
+
+A third-party kernel, equation, boundary, integrator or scene imports what it needs from here
+(``from sphframe.api import Equation, FieldSpec, PairTerm``); everything listed in
+:data:`__all__` is public and kept stable, and everything else in sphframe is an
+implementation detail that may change between versions. The package is typed (``py.typed``).
+
+==========================  ==================================================================
+name                        what it is
+==========================  ==================================================================
+``Kernel`` ...              the six plugin interfaces (ABCs with a contract docstring):
+                            ``Kernel``, ``NeighbourSearch``, ``Equation``, ``Boundary``,
+                            ``Integrator``, ``Scene``, plus ``EquationOfState`` (an equation)
+``Stage``                   when a component runs within one rate evaluation
+``FieldSpec``               a declared particle field (name, components, unit, initial, rate)
+``PairTerm``                a pair contribution fused by the framework into generated loops
+``PairTermError``           raised for a pair term that cannot be composed or compiled
+``CONTEXT_NAMES``           the pair quantities a pair function may ask for by name
+``BuildContext``            what a scene builds its particles from
+``Recorder``, ``TimeSamples``  what a scene records during one run
+``Figure`` ...              figure data drawn by the output layer (``Figure``, ``LinePanel``,
+                            ``FieldPanel``, ``Curve``)
+``ParticleSet``             structure-of-arrays particles with named groups
+``NeighbourList``           a CSR neighbour list (offsets, indices)
+``SolverState``             everything a component sees during a run
+``Simulation``, ``RunResult``, ``CompositionError``   composing and running
+``registry``                discover, available, get, register plugins
+``load_config``, ``ConfigError``   config validation
+``terms``                   :mod:`sphframe.ops.terms`, the first-party pair functions
+                            (``brookshaw_weight``, ``laplacian_brookshaw_pair``, ``dot3`` ...),
+                            callable from a plugin's own ``@numba.njit`` pair function
+``run_terms``               evaluate pair terms on plain arrays (scripts, tests)
+``check_kernel``, ``assert_kernel_conforms``, ``check_search``   conformance checks
+==========================  ==================================================================
+
+Importing this module imports neither numba nor matplotlib (a plugin's spec module imports it
+while plugins are listed): ``terms`` and ``run_terms`` are loaded on first use.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from . import registry
+from .config import ConfigError, load_config
+from .fields import FieldSpec
+from .fusion import CONTEXT_NAMES, PairTerm, PairTermError
+from .interfaces import (Boundary, BuildContext, Equation, EquationOfState, Integrator, Kernel,
+                         NeighbourSearch, Recorder, Scene, Stage)
+from .neighbours import NeighbourList
+from .particles import ParticleSet
+from .plotting import Curve, FieldPanel, Figure, LinePanel
+from .recorder import TimeSamples
+from .solver.simulation import CompositionError, RunResult, Simulation
+from .solver.state import SolverState
+from .testing.kernels import assert_kernel_conforms, check_kernel
+from .testing.neighbours import check_search
+
+if TYPE_CHECKING:  # pragma: no cover - loaded lazily below (they import numba)
+    from .ops import terms
+    from .ops.run import run_terms
+
+__all__ = [
+    # interfaces
+    "Kernel", "NeighbourSearch", "Equation", "EquationOfState", "Boundary", "Integrator",
+    "Scene", "Stage",
+    # declared fields and pair terms
+    "FieldSpec", "PairTerm", "PairTermError", "CONTEXT_NAMES",
+    # scenes
+    "BuildContext", "Recorder", "TimeSamples", "Figure", "LinePanel", "FieldPanel", "Curve",
+    # data the components see
+    "ParticleSet", "NeighbourList", "SolverState",
+    # composing and running
+    "Simulation", "RunResult", "CompositionError", "registry", "load_config", "ConfigError",
+    # numerics and testing
+    "terms", "run_terms", "check_kernel", "assert_kernel_conforms", "check_search",
+]
+
+_LAZY = {"terms": ("sphframe.ops.terms", None), "run_terms": ("sphframe.ops.run", "run_terms")}
+
+
+def __getattr__(name: str) -> Any:
+    # numba-importing names: loaded on first use, so that importing the API stays cheap
+    if name in _LAZY:
+        import importlib
+
+        module, attr = _LAZY[name]
+        mod = importlib.import_module(module)
+        value = mod if attr is None else getattr(mod, attr)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'sphframe.api' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
