@@ -9,7 +9,7 @@ from sphframe.api import (CompositionError, ConfigError, PairTerm, Recorder, Sim
                           load_config, registry, run_terms)
 from sphframe_scalar.equation import PassiveScalar, dye_mass
 
-from conftest import blob_moments
+from scalar_scene import blob_moments
 
 D = 1e-3  # m^2/s
 SIGMA0 = 0.05  # m: 2.5 particle spacings at n = 50
