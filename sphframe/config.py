@@ -285,7 +285,10 @@ def save_toml(cfg: BaseModel, path: str | Path) -> Path:
 
 
 def set_value(data: dict[str, Any], dotted: str, raw: str) -> None:
-    """Apply one ``--set path=value`` override (value parsed as TOML, else taken as a string)."""
+    """Apply one ``--set path=value`` override (value parsed as TOML, else taken as a string).
+
+    A list index one past the end appends an item: with the dam break's five equations,
+    ``equations.5.kind=passive_scalar`` adds a sixth."""
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
@@ -294,6 +297,8 @@ def set_value(data: dict[str, Any], dotted: str, raw: str) -> None:
     node: Any = data
     for i, key in enumerate(keys[:-1]):
         if isinstance(node, list):
+            if int(key) == len(node):  # one past the last item: append one (equations.5.kind)
+                node.append({})
             node = node[int(key)]
             continue
         node = node.setdefault(key, {})

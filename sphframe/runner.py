@@ -152,7 +152,8 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
         except ConfigError:
             raise
         except IndexError:
-            raise ConfigError([f"{path}: no such list item (items are numbered from 0)"]
+            raise ConfigError([f"{path}: no such list item (items are numbered from 0; the "
+                               "index after the last appends one)"]
                               ) from None
         except (ValueError, TypeError, AttributeError, KeyError) as exc:
             raise ConfigError([f"{path}: cannot set this path ({type(exc).__name__}: {exc})"]

@@ -19,6 +19,9 @@ def add_bench_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--threads", type=int, default=None, help="numba threads (default: all)")
     p.add_argument("--steps", type=int, default=None,
                    help="time steps timed per size (dam_break; default 200)")
+    p.add_argument("--add-equation", dest="add_equations", action="append", default=[],
+                   metavar="KIND", help="dam_break: also time the scene's equations plus this "
+                   "one (default parameters; repeatable), next to the defaults")
 
 
 def run_benchmark(args: argparse.Namespace) -> int:

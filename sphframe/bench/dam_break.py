@@ -8,6 +8,10 @@ example uses, the Wendland C2 function (PySPH's ``WendlandQuintic``) at h = 1.3 
 the two can be compared at equal particle count and h/dx. ``--sizes`` are target total particle
 counts; the column resolution ``n`` (particles across the column) is chosen to approach them.
 
+``--add-equation KIND`` (repeatable) also times, at each size and in the same session, the
+scene's equations plus that one (for example the ``passive_scalar`` of examples/sphframe-scalar),
+and the table says how many pair passes each makes.
+
 Start-up is measured in a fresh Python process (import, config, particles, neighbour list,
 first step) with the warm numba cache that the throughput runs leave behind.
 """
@@ -27,8 +31,21 @@ DEFAULT_SIZES = [10**4, 10**5]
 KERNEL = {"kind": "wendland_c2", "h_factor": 1.3}
 
 
-def _config(n: int, T_end: float = 50.0) -> dict:
-    return {"scene": {"kind": "dam_break", "n": n, "T_end": T_end}, "kernel": dict(KERNEL)}
+def _config(n: int, T_end: float = 50.0, add: tuple[str, ...] = ()) -> dict:
+    cfg = {"scene": {"kind": "dam_break", "n": n, "T_end": T_end}, "kernel": dict(KERNEL)}
+    if add:  # the scene's default equations plus these (with their default parameters)
+        from ..config import defaults_for
+
+        eqs = defaults_for("dam_break", cfg["scene"])["equations"]
+        cfg["equations"] = [*eqs, *({"kind": k} for k in add)]
+    return cfg
+
+
+def pair_passes(sim) -> int:
+    """Generated pair loops per rate evaluation (one per fused group of pair terms)."""
+    from ..fusion import FusedLoop
+
+    return sum(isinstance(s, FusedLoop) for s in sim._plan)
 
 
 def particles_for(n: int) -> int:
@@ -63,8 +80,8 @@ print(json.dumps({{"setup": t1 - t0, "first_step": t2 - t1}}))
 """
 
 
-def startup_time(n: int) -> dict:
-    out = subprocess.run([sys.executable, "-c", _STARTUP.format(cfg=repr(_config(n)))],
+def startup_time(n: int, add: tuple[str, ...] = ()) -> dict:
+    out = subprocess.run([sys.executable, "-c", _STARTUP.format(cfg=repr(_config(n, add=add)))],
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -77,15 +94,24 @@ def main(args: argparse.Namespace) -> int:
     con = _table.console()
     t = _table.table(
         "dam break: particle-steps per second (wendland_c2, h = 1.3 dx, scene defaults otherwise)",
-        [("n (column)", "right"), ("particles", "right"), ("fluid", "right"),
+        [("n (column)", "right"), ("equations", "left"), ("pair passes", "right"),
+         ("particles", "right"), ("fluid", "right"),
          ("steps", "right"), ("wall (s)", "right"), ("ms/step", "right"),
          ("particle-steps/s", "right"), ("neighbour builds", "right"),
          ("start-up (s)", "right")],
         caption=("after the first step; start-up = fresh process with a warm cache: import, "
-                 "setup and first step"))
-    for target in sizes:
+                 "setup and first step; pair passes = generated pair loops per rate evaluation "
+                 "(the wall extrapolation's and the rates')"))
+    add = tuple(getattr(args, "add_equations", None) or ())
+    if add:
+        from .. import registry
+
+        for kind in add:
+            registry.get("equations", kind)  # an unknown kind: PluginError, reported by the CLI
+    variants = [()] + ([add] if add else [])
+    for target, extra in ((t, e) for t in sizes for e in variants):
         n = resolution_for(target)
-        sim = Simulation.from_config(_config(n))
+        sim = Simulation.from_config(_config(n, add=extra))
         sim.setup()
         sim.step()  # compile / load the cache
         builds0 = sim.state.neighbour_builds
@@ -94,8 +120,10 @@ def main(args: argparse.Namespace) -> int:
             sim.step()
         wall = time.perf_counter() - t0
         st = sim.state
-        su = startup_time(n)
-        t.add_row(str(n), f"{st.particles.n:,}", f"{st.n_free:,}", str(steps), f"{wall:.2f}",
+        su = startup_time(n, extra)
+        label = "defaults" + "".join(f" + {k}" for k in extra)
+        t.add_row(str(n), label, str(pair_passes(sim)), f"{st.particles.n:,}", f"{st.n_free:,}",
+                  str(steps), f"{wall:.2f}",
                   f"{1e3 * wall / steps:.2f}", _table.rate(st.particles.n * steps / wall),
                   str(st.neighbour_builds - builds0),
                   f"{su['setup'] + su['first_step']:.2f}")
