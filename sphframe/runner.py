@@ -345,7 +345,12 @@ def run_command(args: Any) -> int:
                   + ("no output written" if folder is not None else "nothing written"))
         return EXIT_INTERRUPTED
     except ValueError as exc:
-        if sim.state is None:  # the composition cannot be built: the user's error
+        from .fusion import PairTermError
+        from .solver.simulation import CompositionError
+
+        # the composition cannot be built (also when a component's setup or a pair term
+        # refuses it, after the state exists): the user's error
+        if sim.state is None or isinstance(exc, (CompositionError, PairTermError)):
             raise ConfigError([f"(composition): {exc}"]) from None
         raise
 

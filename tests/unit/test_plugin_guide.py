@@ -83,3 +83,48 @@ def test_guide_scene_runs_twice_and_draws_its_figure(tmp_path, monkeypatch):
         registry.unregister("scenes", "heat_mode")
         for mod in [m for m in sys.modules if m.startswith("sph_heatmode")]:
             del sys.modules[mod]
+
+
+# ---- the equation example: the code of examples/sphframe-scalar, shown verbatim -------------
+EXAMPLE = Path(__file__).parents[2] / "examples" / "sphframe-scalar"
+
+
+def _section(title: str) -> str:
+    text = DOC.read_text()
+    start = text.index(f"## {title}")
+    end = text.find("\n## ", start + 3)
+    return text[start:end if end > 0 else None]
+
+
+def test_guide_equation_shows_the_example_packages_code():
+    sec = _section("An equation")
+    blocks = re.findall(r"```python\n(.*?)```", sec, re.S)
+    assert len(blocks) == 2
+    pairs = (EXAMPLE / "sphframe_scalar" / "_pairs.py").read_text()
+    equation = (EXAMPLE / "sphframe_scalar" / "equation.py").read_text()
+    assert blocks[0] in pairs and "def scalar_pair(" in blocks[0]
+    assert blocks[1] in equation and "class PassiveScalar(Equation):" in blocks[1]
+    (entry,) = [b for b in re.findall(r"```toml\n(.*?)```", sec, re.S) if "entry-points" in b]
+    assert entry in (EXAMPLE / "pyproject.toml").read_text()
+
+
+def test_guide_equation_configs_validate():
+    pytest.importorskip("sphframe_scalar", reason="pip install -e examples/sphframe-scalar")
+    import tomllib
+
+    from sphframe import load_config
+    from sphframe.runner import resolve_config
+
+    sec = _section("An equation")
+    (toml_cfg,) = [b for b in re.findall(r"```toml\n(.*?)```", sec, re.S) if "scene" in b]
+    from_file = load_config(tomllib.loads(toml_cfg))
+    (cmd,) = re.findall(r"```console\n\$ (.*?)```", sec, re.S)
+    import shlex
+
+    argv = shlex.split(cmd.replace("\\\n", " "))
+    assert argv[:3] == ["sphframe", "run", "dam_break"]
+    sets = [argv[k + 1] for k, a in enumerate(argv) if a == "--set"]
+    from_cli = resolve_config("dam_break", sets)
+    assert from_cli.equations == from_file.equations
+    assert [e.kind for e in from_cli.equations][-1] == "passive_scalar"
+    assert from_cli.equations[-1].initial.width == 0.006

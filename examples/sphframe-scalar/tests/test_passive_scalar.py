@@ -174,3 +174,25 @@ def test_patch_is_carried_unchanged_without_diffusion(resting_box):
     assert inside.sum() == 6 * 4
     assert np.array_equal(p["c"], np.where(inside, 0.5, 0.0))
     assert isinstance(sim.equations[0], PassiveScalar)
+
+
+def _sphframe(*argv, cwd):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    exe = Path(sys.executable).parent / "sphframe"  # the console script of this environment
+    return subprocess.run([str(exe), *argv], capture_output=True, text=True, cwd=cwd)
+
+
+def test_cli_adds_the_scalar_and_refuses_a_bad_one_with_exit_2(tmp_path):
+    base = ["run", "dam_break", "--set", "scene.n=6", "--set", "scene.T_end=0.05",
+            "--set", "equations.5.kind=passive_scalar", "--no-output", "--quiet"]
+    ok = _sphframe(*base, "--set", "equations.5.D=1e-5", cwd=tmp_path)
+    assert ok.returncode == 0, ok.stderr
+    assert "front_rms" in ok.stdout
+    bad = _sphframe(*base, "--set", "equations.5.initial={shape='gaussian', centre=[0, 0, 0]}",
+                    cwd=tmp_path)
+    assert bad.returncode == 2
+    assert "initial.centre = [0.0, 0.0, 0.0] has 3 component(s), but the scene is 2D" in bad.stderr
+    assert "Traceback" not in bad.stderr and list(tmp_path.iterdir()) == []
