@@ -6,6 +6,9 @@ Public API (what scripts, the TUI and third-party plugins use)::
     from sphframe.interfaces import Kernel, NeighbourSearch, Equation, Boundary, Integrator, Scene
     from sphframe.interfaces import BuildContext, Recorder   # what a scene builds from / records in
     from sphframe.plotting import Figure, LinePanel, FieldPanel, Curve, draw   # figure data
+
+Plugin authors: everything a plugin uses is listed in one place, :mod:`sphframe.api`
+(``from sphframe.api import Equation, FieldSpec, PairTerm``).
 """
 
 from __future__ import annotations

@@ -153,7 +153,8 @@ class PassiveScalar(Equation):
                                          "(shape = 'gaussian') or a patch (shape = 'patch')")
 
     def setup(self, state: Any) -> None:
-        """The initial dye on the free particles (the walls carry none)."""
+        """The initial dye on the free particles (the walls carry none); it replaces any ``c``
+        the scene built."""
         p, f = state.particles, state.free
         c = p["c"]
         c[:] = 0.0
