@@ -50,7 +50,7 @@ from __future__ import annotations
 from typing import Annotated, Any, ClassVar, Literal, Union
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from sphframe.api import CompositionError, Equation, FieldSpec, PairTerm
 
@@ -80,7 +80,7 @@ def _check_length(name: str, value: list[float] | None, dim: int) -> np.ndarray 
 class GaussianBlob(_Strict):
     r"""A Gaussian blob :math:`c = A\exp(-|\mathbf x - \mathbf x_0|^2 / 2\sigma_0^2)`."""
 
-    shape: Literal["gaussian"] = "gaussian"
+    kind: Literal["gaussian"] = "gaussian"
     centre: list[float] | None = Field(
         None, min_length=1, max_length=3, description="centre x0 [m] (default: the centre of "
         "the fluid's bounding box)")
@@ -109,7 +109,7 @@ class GaussianBlob(_Strict):
 class Patch(_Strict):
     """A uniform rectangular patch: ``value`` inside ``lo <= x <= hi``, 0 outside."""
 
-    shape: Literal["patch"] = "patch"
+    kind: Literal["patch"] = "patch"
     lo: list[float] = Field(min_length=1, max_length=3, description="lower corner [m]")
     hi: list[float] = Field(min_length=1, max_length=3, description="upper corner [m]")
     value: float = Field(1.0, ge=0, le=1, description="mass fraction inside [-]")
@@ -129,7 +129,7 @@ class Patch(_Strict):
         return np.where(inside, self.value, 0.0)
 
 
-Initial = Annotated[Union[GaussianBlob, Patch], Field(discriminator="shape")]
+Initial = Annotated[Union[GaussianBlob, Patch], Field(discriminator="kind")]
 
 
 class PassiveScalar(Equation):
@@ -150,7 +150,16 @@ class PassiveScalar(Equation):
                      "(0: carried without diffusing)")
     initial: Initial = Field(default_factory=GaussianBlob,
                              description="initial dye on the fluid: a Gaussian blob "
-                                         "(shape = 'gaussian') or a patch (shape = 'patch')")
+                                         "(kind = 'gaussian', the default) or a patch "
+                                         "(kind = 'patch')")
+
+    @field_validator("initial", mode="before")
+    @classmethod
+    def _blob_by_default(cls, value: Any) -> Any:
+        # a table without `kind` is a Gaussian blob: --set equations.5.initial.width=0.01
+        if isinstance(value, dict) and "kind" not in value:
+            return {"kind": "gaussian", **value}
+        return value
 
     def setup(self, state: Any) -> None:
         """The initial dye on the free particles (the walls carry none); it replaces any ``c``

@@ -25,7 +25,7 @@ def test_gaussian_blob_spreads_as_the_analytic_solution(resting_box):
     sim = Simulation.from_config({
         "scene": {"kind": "resting_box", "n": n, "t_end": t_end, "probe": centre},
         "equations": [{"kind": "passive_scalar", "D": D, "initial": {
-            "shape": "gaussian", "centre": centre, "width": SIGMA0, "amplitude": 0.8}}]})
+            "kind": "gaussian", "centre": centre, "width": SIGMA0, "amplitude": 0.8}}]})
     result = sim.run()
     rec = sim.recorder
     t = np.asarray(rec.t)
@@ -153,11 +153,18 @@ def test_dam_break_conserves_the_dye_mass_in_one_fused_pass():
 def test_bad_initial_conditions_are_refused_naming_the_field(resting_box):
     with pytest.raises(ConfigError, match=r"equations\[0\].*initial.*lo .* must be below hi"):
         load_config({"scene": "resting_box", "equations": [
-            {"kind": "passive_scalar", "initial": {"shape": "patch", "lo": [0.5, 0], "hi": [0.2, 1]}}]})
+            {"kind": "passive_scalar", "initial": {"kind": "patch", "lo": [0.5, 0], "hi": [0.2, 1]}}]})
+    with pytest.raises(ConfigError, match=r"equations\[0\]\.initial: kind 'blob' .* 'gaussian', 'patch'"):
+        load_config({"scene": "resting_box", "equations": [
+            {"kind": "passive_scalar", "initial": {"kind": "blob"}}]})
+    # a table without a kind is a Gaussian blob
+    cfg = load_config({"scene": "resting_box", "equations": [
+        {"kind": "passive_scalar", "initial": {"width": 0.02}}]})
+    assert cfg.equations[0].initial.kind == "gaussian" and cfg.equations[0].initial.width == 0.02
     with pytest.raises(ConfigError, match=r"equations\[0\]\.D"):
         load_config({"scene": "resting_box", "equations": [{"kind": "passive_scalar", "D": -1}]})
     sim = Simulation.from_config({"scene": "resting_box", "equations": [
-        {"kind": "passive_scalar", "initial": {"shape": "gaussian", "centre": [0.5, 0.5, 0.5]}}]})
+        {"kind": "passive_scalar", "initial": {"kind": "gaussian", "centre": [0.5, 0.5, 0.5]}}]})
     with pytest.raises(CompositionError, match=r"initial\.centre .* 3 component.* 2D"):
         sim.setup()
 
@@ -165,7 +172,7 @@ def test_bad_initial_conditions_are_refused_naming_the_field(resting_box):
 def test_patch_is_carried_unchanged_without_diffusion(resting_box):
     sim = Simulation.from_config({"scene": {"kind": "resting_box", "n": 20, "t_end": 0.1},
                                   "equations": [{"kind": "passive_scalar", "D": 0.0, "initial": {
-                                      "shape": "patch", "lo": [0.2, 0.2], "hi": [0.5, 0.4],
+                                      "kind": "patch", "lo": [0.2, 0.2], "hi": [0.5, 0.4],
                                       "value": 0.5}}],
                                   "time_step": {"kind": "fixed", "dt": 0.05}})
     sim.run()
@@ -191,7 +198,7 @@ def test_cli_adds_the_scalar_and_refuses_a_bad_one_with_exit_2(tmp_path):
     ok = _sphframe(*base, "--set", "equations.5.D=1e-5", cwd=tmp_path)
     assert ok.returncode == 0, ok.stderr
     assert "front_rms" in ok.stdout
-    bad = _sphframe(*base, "--set", "equations.5.initial={shape='gaussian', centre=[0, 0, 0]}",
+    bad = _sphframe(*base, "--set", "equations.5.initial={kind='gaussian', centre=[0, 0, 0]}",
                     cwd=tmp_path)
     assert bad.returncode == 2
     assert "initial.centre = [0.0, 0.0, 0.0] has 3 component(s), but the scene is 2D" in bad.stderr
