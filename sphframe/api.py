@@ -31,6 +31,8 @@ name                        what it is
                             callable from a plugin's own ``@numba.njit`` pair function
 ``run_terms``               evaluate pair terms on plain arrays (scripts, tests)
 ``check_kernel``, ``assert_kernel_conforms``, ``check_search``   conformance checks
+``eos_checks``              :mod:`sphframe.testing.eos`, the equation-of-state checks
+                            (``eos_checks.ALL_CHECKS``)
 ==========================  ==================================================================
 
 Importing this module imports neither numba nor matplotlib (a plugin's spec module imports it
@@ -42,7 +44,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from . import registry
-from .config import ConfigError, load_config
+from .config import ConfigError
+from .configapi import load_config
 from .fields import FieldSpec
 from .fusion import CONTEXT_NAMES, PairTerm, PairTermError
 from .interfaces import (Boundary, BuildContext, Equation, EquationOfState, Integrator, Kernel,
@@ -53,6 +56,7 @@ from .plotting import Curve, FieldPanel, Figure, LinePanel
 from .recorder import TimeSamples
 from .solver.simulation import CompositionError, RunResult, Simulation
 from .solver.state import SolverState
+from .testing import eos as eos_checks
 from .testing.kernels import assert_kernel_conforms, check_kernel
 from .testing.neighbours import check_search
 
@@ -74,6 +78,7 @@ __all__ = [
     "Simulation", "RunResult", "CompositionError", "registry", "load_config", "ConfigError",
     # numerics and testing
     "terms", "run_terms", "check_kernel", "assert_kernel_conforms", "check_search",
+    "eos_checks",
 ]
 
 _LAZY = {"terms": ("sphframe.ops.terms", None), "run_terms": ("sphframe.ops.run", "run_terms")}

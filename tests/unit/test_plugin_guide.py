@@ -113,7 +113,7 @@ def test_guide_equation_configs_validate():
     import tomllib
 
     from sphframe import load_config
-    from sphframe.runner import resolve_config
+    from sphframe.configapi import resolve_config
 
     sec = _section("An equation")
     (toml_cfg,) = [b for b in re.findall(r"```toml\n(.*?)```", sec, re.S) if "scene" in b]
