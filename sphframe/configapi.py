@@ -156,7 +156,10 @@ def save_toml(cfg: BaseModel, path: str | Path) -> Path:
 
 
 def set_value(data: dict[str, Any], dotted: str, raw: str) -> None:
-    """Apply one ``--set path=value`` override (value parsed as TOML, else taken as a string)."""
+    """Apply one ``--set path=value`` override (value parsed as TOML, else taken as a string).
+
+    A list index one past the end appends an item: with the dam break's five equations,
+    ``equations.5.kind=passive_scalar`` adds a sixth."""
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
@@ -165,6 +168,8 @@ def set_value(data: dict[str, Any], dotted: str, raw: str) -> None:
     node: Any = data
     for i, key in enumerate(keys[:-1]):
         if isinstance(node, list):
+            if int(key) == len(node):  # one past the last item: append one (equations.5.kind)
+                node.append({})
             node = node[int(key)]
             continue
         node = node.setdefault(key, {})
@@ -289,7 +294,8 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
         except ConfigError:
             raise
         except IndexError:
-            raise ConfigError([f"{path}: no such list item (items are numbered from 0)"]
+            raise ConfigError([f"{path}: no such list item (items are numbered from 0; the "
+                               "index after the last appends one)"]
                               ) from None
         except (ValueError, TypeError, AttributeError, KeyError) as exc:
             raise ConfigError([f"{path}: cannot set this path ({type(exc).__name__}: {exc})"]
