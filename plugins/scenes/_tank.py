@@ -30,6 +30,37 @@ def tank_walls(dx: float, nx: int, ny: int, layers: int,
                            np.column_stack([sx.ravel(), sy.ravel()])])
 
 
+def tank_walls_3d(dx: float, nx: int, nz: int, layers: int, side_y: np.ndarray,
+                  depth_walls: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    r"""Wall particles of an open box-shaped tank whose inside is :math:`[0, n_x\Delta x]
+    \times [0, \infty) \times [0, n_z\Delta x]` (x along the tank, y up, z across: the
+    depth), on the lattice :math:`(i + \tfrac12)\Delta x` in x and z:
+
+    * ``layers`` rows below the bottom, under the whole plan including the corners;
+    * ``layers`` columns outside each end wall (x < 0, x > :math:`n_x\Delta x`) and, with
+      ``depth_walls``, outside each side wall (z < 0, z > :math:`n_z\Delta x`), with the
+      vertical edges where they meet (a fluid particle in a corner sees a full support of
+      wall); without ``depth_walls`` the walls span only :math:`0 \le z < n_z\Delta x`, for a
+      tank periodic in z.
+
+    The wall particles above the bottom stand at the heights ``side_y`` (as in
+    :func:`tank_walls`: the rows of a hydrostatically compressed column, or the lattice).
+    Returns ``(x, row)``: the positions (n, 3) and, per particle, the index into ``side_y`` of
+    its height, or -1 for the bottom rows.
+    """
+    side_y = np.asarray(side_y, dtype=float)
+    k = np.arange(layers)
+    ys = np.concatenate([-(k + 0.5) * dx, side_y])
+    row = np.concatenate([np.full(layers, -1), np.arange(len(side_y))])
+    ix = np.arange(-layers, nx + layers)
+    iz = np.arange(-layers, nz + layers) if depth_walls else np.arange(nz)
+    I, R, K = np.meshgrid(ix, np.arange(len(ys)), iz, indexing="ij")
+    inside = (I >= 0) & (I < nx) & (R >= layers) & (K >= 0) & (K < nz)
+    keep = ~inside
+    x = np.column_stack([(I[keep] + 0.5) * dx, ys[R[keep]], (K[keep] + 0.5) * dx])
+    return x, row[R[keep]]
+
+
 def hydrostatic_rows(ny: int, dx: float, rho0: float, g: float, inverse_eos) -> tuple:
     r"""Heights, densities and pressures of ``ny`` rows of particles of mass
     :math:`\rho_0\Delta x^2` at hydrostatic rest in a weakly compressible fluid.

@@ -6,7 +6,7 @@ import math
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from sphframe.interfaces import EquationOfState, Scene
 from sphframe.particles import ParticleSet
@@ -95,7 +95,8 @@ class Hydrostatic(Scene):
 
     kind: Literal["hydrostatic"] = "hydrostatic"
 
-    dim: Literal[2] = Field(2, description="spatial dimension (this scene is 2D)")
+    dim: Literal[2, 3] = Field(2, description="spatial dimension: 2 (x-y, y up) or 3 (z is "
+                                               "the tank's depth) [-]")
     t_end: float = Field(1.0, gt=0, description="simulated time [s] (about 3 sqrt(H0/g) for "
                                                 "the default H0)")
     H0: float = Field(1.0, gt=0, le=1e3, description="column height H0 at rest [m]")
@@ -108,10 +109,23 @@ class Hydrostatic(Scene):
     nu: float = Field(1e-6, ge=0, description="kinematic viscosity nu [m^2/s] (water: 1e-6)")
     wall_height: float = Field(1.2, ge=1, le=10, description="side-wall height in units of H0 [-]")
     probes: int = Field(40, ge=2, le=10000, description="probe points on the centre line [-]")
+    depth: float = Field(0.25, gt=0, le=1e3, description="3D only: tank (and column) depth D "
+                                                         "along z [m] (ignored in 2D)")
+    depth_boundary: Literal["walls", "periodic"] = Field(
+        "walls", description="3D only: walls at z = 0 and z = D, or periodic in z (then the "
+                             "boundaries need 'periodic' with axes = [2])")
+
+    @model_validator(mode="after")
+    def _depth_needs_3d(self):
+        if self.depth_boundary == "periodic" and self.dim != 3:
+            raise ValueError(f"depth_boundary = 'periodic' needs dim = 3 (dim is {self.dim})")
+        return self
 
     # ---- composition ------------------------------------------------------------------------
     def defaults(self) -> dict[str, Any]:
-        return {
+        from ._depth import depth_defaults
+
+        return depth_defaults(self, {
             "kernel": {"kind": "quintic_spline", "h_factor": 1.0},
             "neighbour_search": {"kind": "cell_list", "skin": 0.2},
             "equations": [
@@ -124,9 +138,12 @@ class Hydrostatic(Scene):
             "boundaries": [{"kind": "adami_wall", "no_slip": False}],
             "integrator": {"kind": "kdk"},
             "time_step": {"kind": "adaptive", "cfl": 0.125, "force": 0.125},
-        }
+        })
 
     def validate_composition(self, config) -> None:
+        from ._depth import check_depth
+
+        check_depth(self, config, "the hydrostatic scene")
         kinds = [e.kind for e in config.equations]
         if "momentum" not in kinds:
             raise ValueError("equations: the hydrostatic scene needs 'momentum'")
@@ -144,7 +161,12 @@ class Hydrostatic(Scene):
         return self.H0 / self.n
 
     def constants(self) -> dict[str, Any]:
-        return {"rho0": self.rho0, "c0": self.c0, "g": [0.0, -self.g], "nu": self.nu}
+        g = [0.0, -self.g] if self.dim == 2 else [0.0, -self.g, 0.0]
+        return {"rho0": self.rho0, "c0": self.c0, "g": g, "nu": self.nu}
+
+    def layers_z(self) -> int:
+        """Particle layers across the depth (3D): :math:`\max(1, \mathrm{round}(D/\Delta x))`."""
+        return max(1, int(round(self.depth / self.spacing())))
 
     def rows(self, eos: EquationOfState) -> tuple:
         """The compressed fluid rows ``(y, rho, p, H)`` under ``eos``
@@ -173,12 +195,14 @@ class Hydrostatic(Scene):
                            + 0.5) * dx
         side_y = np.concatenate([y, above])
         layers = wall_layers(ctx)
+        side_rho = np.concatenate([rho, np.full(len(above), self.rho0)])
+        if self.dim == 3:
+            return self._build_3d(dx, nx, y, rho, p, side_y, side_rho, layers)
         xw = tank_walls(dx, nx, len(side_y), layers, side_y)
         # wall particles stand for the volume of their lattice cell (the Adami boundary keeps
         # V = m / rho fixed): the side walls beside row k for dx by the row's thickness
         rho_w = np.full(len(xw), self.rho0)
         n_bottom = (nx + 2 * layers) * layers
-        side_rho = np.concatenate([rho, np.full(len(above), self.rho0)])
         rho_w[n_bottom:] = np.tile(side_rho, 2 * layers)
         wall = {"x": xw, "rho": rho_w, "p": np.zeros(len(xw))}
         for part in (fluid, wall):
@@ -187,9 +211,35 @@ class Hydrostatic(Scene):
             part["v"] = np.zeros((k, 2))
         return ParticleSet.from_groups(2, {"fluid": fluid, "wall": wall})
 
+    def _build_3d(self, dx, nx, y, rho, p, side_y, side_rho, layers) -> ParticleSet:
+        """The 3D tank: the compressed rows of :meth:`rows` on an nx by nz plan, walls from
+        :func:`._tank.tank_walls_3d` (side walls beside the rows, as in 2D); mass
+        :math:`\rho_0\Delta x^3`."""
+        from ._tank import tank_walls_3d
+
+        nz = self.layers_z()
+        X, Y, Z = np.meshgrid((np.arange(nx) + 0.5) * dx, y, (np.arange(nz) + 0.5) * dx,
+                              indexing="ij")
+        shape = X.shape
+        fluid = {"x": np.column_stack([X.ravel(), Y.ravel(), Z.ravel()]),
+                 "rho": np.broadcast_to(rho[None, :, None], shape).ravel().copy(),
+                 "p": np.broadcast_to(p[None, :, None], shape).ravel().copy()}
+        xw, row = tank_walls_3d(dx, nx, nz, layers, side_y,
+                                depth_walls=self.depth_boundary == "walls")
+        rho_w = np.where(row < 0, self.rho0, side_rho[np.maximum(row, 0)])
+        wall = {"x": xw, "rho": rho_w, "p": np.zeros(len(xw))}
+        for part in (fluid, wall):
+            k = part["x"].shape[0]
+            part["m"] = np.full(k, self.rho0 * dx**3)
+            part["v"] = np.zeros((k, 3))
+        return ParticleSet.from_groups(3, {"fluid": fluid, "wall": wall})
+
     def box(self):
         dx = self.spacing()
         nx = max(1, int(round(self.width / dx)))
+        if self.dim == 3:
+            return np.zeros(3), np.array([nx * dx, self.wall_height * self.H0,
+                                          self.layers_z() * dx])
         return np.zeros(2), np.array([nx * dx, self.wall_height * self.H0])
 
     # ---- reference and errors -----------------------------------------------------------------
@@ -217,12 +267,19 @@ class Hydrostatic(Scene):
     def centre_x(self) -> float:
         return 0.5 * self.box()[1][0]
 
+    def centre_line(self, y: np.ndarray) -> np.ndarray:
+        """Points on the centre line: (W/2, y) in 2D, (W/2, y, D/2) in 3D."""
+        y = np.asarray(y, dtype=float)
+        cols = [np.full(len(y), self.centre_x()), y]
+        if self.dim == 3:
+            cols.append(np.full(len(y), 0.5 * self.box()[1][2]))
+        return np.column_stack(cols)
+
     def profile(self, state, y: np.ndarray) -> np.ndarray:
-        """Fluid pressure Shepard-interpolated at (W/2, y)."""
+        """Fluid pressure Shepard-interpolated on the centre line (:meth:`centre_line`)."""
         from ._tank import shepard
 
-        pts = np.column_stack([np.full(len(y), self.centre_x()), y])
-        return shepard(state, pts, "p", state.free)
+        return shepard(state, self.centre_line(y), "p", state.free)
 
     def errors(self, state, record: HydrostaticRecord) -> dict[str, float]:
         from ._tank import linear_fit, shepard
@@ -240,13 +297,15 @@ class Hydrostatic(Scene):
         out["p_profile_max_full"] = float(np.nanmax(np.abs(ef)))
         ewc = (self.profile(state, yi) - self.reference_wc(yi, state.eos)) / scale
         out["p_profile_max_wc"] = float(np.nanmax(np.abs(ewc)))
-        bottom = np.array([self.centre_x(), 0.0])
+        bottom = self.centre_line(np.zeros(1))[0]
         out["p_bottom"] = linear_fit(state, bottom, "p", f) / scale - 1.0
         out["p_bottom_shepard"] = float(
             shepard(state, bottom[None, :], "p", [f, p.group("wall")])[0] / scale - 1.0)
         v = p["v"][f]
         ke = float(0.5 * (p["m"][f] * (v * v).sum(axis=1)).sum())
         out["kinetic_energy"] = ke / (scale * self.H0 * self.width)
+        if self.dim == 3:  # per unit depth in 2D; over the 3D column's depth D
+            out["kinetic_energy"] /= self.box()[1][2]
         out["kinetic_energy_J"] = ke
         out["max_speed"] = float(np.sqrt((v * v).sum(axis=1).max()) / math.sqrt(self.g * self.H0))
         if record.x0 is not None and record.x0.shape == p["x"][f].shape:
@@ -264,6 +323,12 @@ class Hydrostatic(Scene):
         scale = self.rho0 * self.g * self.H0
         yr = np.linspace(0.0, self.H0, 200)
         p = state.particles
+        x, values, where = p["x"], p["p"] / scale, ""
+        if self.dim == 3:
+            from ._depth import mid_depth_slice
+
+            keep = mid_depth_slice(x, self.box()[1][2], dx)
+            x, values, where = x[keep][:, :2], values[keep], ", mid-depth slice"
         return [
             Figure("hydrostatic_profile", size=(5.5, 4.0), panels=[comparison(
                 y / self.H0, self.profile(state, y) / scale, self.reference(yr) / scale,
@@ -271,6 +336,6 @@ class Hydrostatic(Scene):
                 title=f"centre-line pressure at t = {state.t:.3g} s",
                 labels=("SPH (Shepard, fluid)", "rho0 g (H0 - y)"))]),
             Figure("hydrostatic_particles", [FieldPanel(
-                p["x"], p["p"] / scale, label="p / (rho0 g H0)",
-                title=f"fluid and walls at t = {state.t:.3g} s")]),
+                x, values, label="p / (rho0 g H0)",
+                title=f"fluid and walls at t = {state.t:.3g} s{where}")]),
         ]
