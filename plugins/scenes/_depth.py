@@ -37,7 +37,7 @@ def check_depth(scene, config, who: str) -> None:
                          "needs scene.depth_boundary = 'periodic'")
     if scene.depth_boundary == "periodic":
         if not periodic:
-            raise ValueError(f"boundaries: scene.depth_boundary = 'periodic' needs "
+            raise ValueError("boundaries: scene.depth_boundary = 'periodic' needs "
                              "{'kind': 'periodic', 'axes': [2]} among the boundaries")
         dx = scene.spacing()
         depth = scene.box()[1][2]

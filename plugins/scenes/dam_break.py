@@ -24,14 +24,23 @@ def volume_change(state, rho0: float) -> float:
 class DamBreakRecord(Recorder):
     """One dam-break run's record: the front :math:`z` and the column height :math:`\\eta` at
     the back wall after every step, the volume change every 20 steps, and which fluid particles
-    ever left the tank :math:`[0, L]\\times[0, \\infty)`."""
+    ever left the tank :math:`[0, L]\\times[0, \\infty)`.
 
-    def __init__(self, length: float, rho0: float):
+    In 3D (``depth`` given: the tank's depth D along z, in ``layers`` bins of one spacing) the
+    front is the mean over the depth bins of each bin's front (the front averaged across the
+    width), and ``spread`` records the largest minus the smallest bin front; with
+    ``depth_walls`` a particle also leaves the tank through z < 0 or z > D."""
+
+    def __init__(self, length: float, rho0: float, depth: float | None = None,
+                 layers: int = 1, depth_walls: bool = True):
         self.length, self.rho0 = float(length), float(rho0)
+        self.depth = None if depth is None else float(depth)
+        self.layers, self.depth_walls = int(layers), bool(depth_walls)
         self.t: list[float] = []
         self.front: list[float] = []
         self.height: list[float] = []
         self.volume: list[float] = []
+        self.spread: list[float] = []
         self.left: np.ndarray | None = None
 
     def start(self, state) -> None:
@@ -44,12 +53,29 @@ class DamBreakRecord(Recorder):
         dx = state.dx
         if self.left is None or self.left.shape[0] != x.shape[0]:
             self.left = np.zeros(x.shape[0], dtype=bool)
-        xmax, ymax = front_probe(x, 2.0 * dx, self.length, self.left)
+        if self.depth is not None:
+            xmax, ymax = self._probe_3d(x, dx)
+        else:
+            xmax, ymax = front_probe(x, 2.0 * dx, self.length, self.left)
         self.t.append(state.t)
         self.front.append(xmax + 0.5 * dx)
         self.height.append(ymax + 0.5 * dx if ymax > -np.inf else 0.0)
         if state.step % 20 == 0:
             self.volume.append(volume_change(state, self.rho0))
+
+    def _probe_3d(self, x, dx) -> tuple[float, float]:
+        """The depth-averaged front (its bins' spread recorded) and the back-wall height."""
+        from ._probes import front_probe_3d
+
+        bins = np.empty(self.layers)
+        ymax = front_probe_3d(x, 2.0 * dx, self.length, self.depth, self.depth / self.layers,
+                              self.depth_walls, self.left, bins)
+        seen = bins[np.isfinite(bins)]
+        if seen.size == 0:
+            self.spread.append(0.0)
+            return -np.inf, ymax
+        self.spread.append(float(seen.max() - seen.min()))
+        return float(seen.mean()), ymax
 
 
 class DamBreak(Scene):
@@ -116,7 +142,8 @@ class DamBreak(Scene):
 
     kind: Literal["dam_break"] = "dam_break"
 
-    dim: Literal[2] = Field(2, description="spatial dimension (this scene is 2D)")
+    dim: Literal[2, 3] = Field(2, description="spatial dimension: 2 (x-y, y up) or 3 (z is "
+                                               "the tank's depth) [-]")
     t_end: float | None = Field(None, gt=0, description="simulated time [s]; when not given, "
                                                         "T_end sqrt(a / 2g)")
     T_end: float = Field(3.5, gt=0, le=50, description="simulated time in units of "
@@ -133,6 +160,18 @@ class DamBreak(Scene):
     c0_factor: float = Field(10.0, gt=0, le=1000, description="artificial sound speed "
                              "c0 = c0_factor sqrt(2 g 2a) (the free-fall speed) [-]")
     nu: float = Field(1e-6, ge=0, description="kinematic viscosity nu [m^2/s] (water: 1e-6)")
+    depth: float = Field(0.5, gt=0, le=100, description="3D only: depth w of the column and "
+                                                        "the tank along z, in units of a [-] "
+                                                        "(ignored in 2D)")
+    depth_boundary: Literal["walls", "periodic"] = Field(
+        "walls", description="3D only: walls at z = 0 and z = w, or periodic in z (then the "
+                             "boundaries need 'periodic' with axes = [2])")
+
+    @model_validator(mode="after")
+    def _depth_needs_3d(self):
+        if self.depth_boundary == "periodic" and self.dim != 3:
+            raise ValueError(f"depth_boundary = 'periodic' needs dim = 3 (dim is {self.dim})")
+        return self
 
     @model_validator(mode="after")
     def _end_time(self):
@@ -149,7 +188,9 @@ class DamBreak(Scene):
 
     # ---- composition ------------------------------------------------------------------------
     def defaults(self) -> dict[str, Any]:
-        return {
+        from ._depth import depth_defaults
+
+        return depth_defaults(self, {
             "kernel": {"kind": "cubic_spline", "h_factor": 1.3},
             "neighbour_search": {"kind": "cell_list", "skin": 0.2},
             "equations": [
@@ -162,9 +203,12 @@ class DamBreak(Scene):
             "boundaries": [{"kind": "adami_wall", "no_slip": False, "negative_pressure": False}],
             "integrator": {"kind": "kdk"},
             "time_step": {"kind": "adaptive", "cfl": 0.125, "force": 0.125},
-        }
+        })
 
     def validate_composition(self, config) -> None:
+        from ._depth import check_depth
+
+        check_depth(self, config, "the dam break")
         kinds = [e.kind for e in config.equations]
         if "momentum" not in kinds:
             raise ValueError("equations: the dam break needs 'momentum'")
@@ -194,13 +238,20 @@ class DamBreak(Scene):
         return (max(self.n + 1, int(round(self.tank_length * self.n))),
                 int(math.ceil(self.tank_height * self.n)))
 
+    def layers_z(self) -> int:
+        r"""Particle layers across the depth (3D): :math:`\max(1, \mathrm{round}(w/\Delta x))`."""
+        return max(1, round(self.depth * self.n))
+
     def box(self):
         nx, ny = self.tank()
         dx = self.spacing()
+        if self.dim == 3:
+            return np.zeros(3), np.array([nx * dx, ny * dx, self.layers_z() * dx])
         return np.zeros(2), np.array([nx * dx, ny * dx])
 
     def constants(self) -> dict[str, Any]:
-        return {"rho0": self.rho0, "c0": self.c0, "g": [0.0, -self.g], "nu": self.nu}
+        g = [0.0, -self.g] if self.dim == 2 else [0.0, -self.g, 0.0]
+        return {"rho0": self.rho0, "c0": self.c0, "g": g, "nu": self.nu}
 
     def build(self, ctx) -> ParticleSet:
         from ._lattice import wall_layers
@@ -210,6 +261,8 @@ class DamBreak(Scene):
         dx = ctx.dx
         y, rho, p, _ = hydrostatic_rows(2 * self.n, dx, self.rho0, self.g,
                                         lambda q: eos.density(q, self.rho0, self.c0))
+        if self.dim == 3:
+            return self._build_3d(ctx, y, rho, p)
         X, Y = np.meshgrid((np.arange(self.n) + 0.5) * dx, y, indexing="ij")
         fluid = {"x": np.column_stack([X.ravel(), Y.ravel()]),
                  "rho": np.broadcast_to(rho, X.shape).ravel().copy(),
@@ -223,8 +276,35 @@ class DamBreak(Scene):
             part["v"] = np.zeros((k, 2))
         return ParticleSet.from_groups(2, {"fluid": fluid, "wall": wall})
 
+    def _build_3d(self, ctx, y, rho, p) -> ParticleSet:
+        r"""The 3D tank: the compressed column rows on an n by nz plan (z the depth), walls
+        from :func:`._tank.tank_walls_3d` on the lattice; mass :math:`\rho_0\Delta x^3`."""
+        from ._lattice import wall_layers
+        from ._tank import tank_walls_3d
+
+        dx, nz = ctx.dx, self.layers_z()
+        X, Y, Z = np.meshgrid((np.arange(self.n) + 0.5) * dx, y, (np.arange(nz) + 0.5) * dx,
+                              indexing="ij")
+        shape = X.shape
+        fluid = {"x": np.column_stack([X.ravel(), Y.ravel(), Z.ravel()]),
+                 "rho": np.broadcast_to(rho[None, :, None], shape).ravel().copy(),
+                 "p": np.broadcast_to(p[None, :, None], shape).ravel().copy()}
+        nx, ny = self.tank()
+        xw, _ = tank_walls_3d(dx, nx, nz, wall_layers(ctx), (np.arange(ny) + 0.5) * dx,
+                              depth_walls=self.depth_boundary == "walls")
+        wall = {"x": xw, "rho": np.full(len(xw), self.rho0), "p": np.zeros(len(xw))}
+        for part in (fluid, wall):
+            k = part["x"].shape[0]
+            part["m"] = np.full(k, self.rho0 * dx**3)
+            part["v"] = np.zeros((k, 3))
+        return ParticleSet.from_groups(3, {"fluid": fluid, "wall": wall})
+
     # ---- measurements -------------------------------------------------------------------------
     def recorder(self) -> DamBreakRecord:
+        if self.dim == 3:
+            return DamBreakRecord(length=self.box()[1][0], rho0=self.rho0,
+                                  depth=self.box()[1][2], layers=self.layers_z(),
+                                  depth_walls=self.depth_boundary == "walls")
         return DamBreakRecord(length=self.box()[1][0], rho0=self.rho0)
 
     def history(self, record: DamBreakRecord) -> dict[str, np.ndarray]:
@@ -261,6 +341,9 @@ class DamBreak(Scene):
         out["volume_change_max"] = float(np.abs(np.asarray(record.volume + [dvol])).max())
         out["density_mean"] = float(p["rho"][f].mean()) / self.rho0 - 1.0
         out["wall_crossings"] = float(record.left.sum()) if record.left is not None else 0.0
+        if self.dim == 3:
+            out["front_spread_max"] = (max(record.spread) / self.a if record.spread
+                                       else math.nan)
         return out
 
     # ---- figures ------------------------------------------------------------------------------
@@ -275,13 +358,20 @@ class DamBreak(Scene):
         T = np.linspace(0, max(3.5, float(h["T"].max()) if h["T"].size else 3.5), 50)
         front.append(Curve(T, ref.ritter_front(T), label="Ritter 1 + 2T", style="k:",
                            reference=True))
-        front.append(Curve(h["T"], h["Z"], label=f"SPH, a/dx = {self.n}", style="C3-", width=2))
+        label = f"SPH, a/dx = {self.n}" + (", 3D: mean over the depth" if self.dim == 3 else "")
+        front.append(Curve(h["T"], h["Z"], label=label, style="C3-", width=2))
         tr, hr = ref.column_height()
         height = [Curve(tr, hr, label="Martin & Moyce (1952)", style="o", hollow=True,
                         reference=True),
                   Curve(h["tau"], h["Hstar"], label="SPH", style="C3-", width=2)]
         tau_max = max(float(h["tau"].max()) if h["tau"].size else 1.0, 0.1) * 1.05
         p, f = state.particles, state.free
+        x, values, where = p["x"][f], p["p"][f] / (self.rho0 * self.g * 2 * self.a), ""
+        if self.dim == 3:
+            from ._depth import mid_depth_slice
+
+            keep = mid_depth_slice(x, self.box()[1][2], state.dx)
+            x, values, where = x[keep][:, :2], values[keep], ", mid-depth slice"
         return [
             Figure("dam_break_front", size=(11, 4.5), panels=[
                 LinePanel(front, title="surge front", xlabel=r"$T = t\sqrt{2g/a}$",
@@ -291,7 +381,7 @@ class DamBreak(Scene):
                           xlabel=r"$\tau = t\sqrt{g/a}$", ylabel=r"$H^* = \eta / 2a$",
                           xlim=(0, tau_max), ylim=(0, 1.05), legend_size=8)]),
             Figure("dam_break_particles", [FieldPanel(
-                p["x"][f], p["p"][f] / (self.rho0 * self.g * 2 * self.a),
-                label="p / (rho0 g 2a)",
-                title=f"dam break at T = {state.t / self.time_unit:.2f} (a = {self.a:g} m)")]),
+                x, values, label="p / (rho0 g 2a)",
+                title=f"dam break at T = {state.t / self.time_unit:.2f} (a = {self.a:g} m)"
+                      f"{where}")]),
         ]

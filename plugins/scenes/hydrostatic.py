@@ -165,8 +165,8 @@ class Hydrostatic(Scene):
         return {"rho0": self.rho0, "c0": self.c0, "g": g, "nu": self.nu}
 
     def layers_z(self) -> int:
-        """Particle layers across the depth (3D): :math:`\max(1, \mathrm{round}(D/\Delta x))`."""
-        return max(1, int(round(self.depth / self.spacing())))
+        r"""Particle layers across the depth (3D): :math:`\max(1, \mathrm{round}(D/\Delta x))`."""
+        return max(1, round(self.depth / self.spacing()))
 
     def rows(self, eos: EquationOfState) -> tuple:
         """The compressed fluid rows ``(y, rho, p, H)`` under ``eos``
@@ -212,7 +212,7 @@ class Hydrostatic(Scene):
         return ParticleSet.from_groups(2, {"fluid": fluid, "wall": wall})
 
     def _build_3d(self, dx, nx, y, rho, p, side_y, side_rho, layers) -> ParticleSet:
-        """The 3D tank: the compressed rows of :meth:`rows` on an nx by nz plan, walls from
+        r"""The 3D tank: the compressed rows of :meth:`rows` on an nx by nz plan, walls from
         :func:`._tank.tank_walls_3d` (side walls beside the rows, as in 2D); mass
         :math:`\rho_0\Delta x^3`."""
         from ._tank import tank_walls_3d

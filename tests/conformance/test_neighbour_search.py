@@ -130,3 +130,75 @@ def test_plugin_module_does_not_import_numba(search_name):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
     assert out == "False", f"importing {module} imports numba"
+
+
+# ---- 3D: the reference itself, lattices and the scenes' tanks --------------------------------
+def _brute_force_sets(x, radius, period):
+    """Rows as sets by numpy broadcasting (minimum image per periodic axis): an oracle for the
+    oracle, independent of sphframe.ops.pairs."""
+    d = x[:, None, :] - x[None, :, :]
+    for k, length in enumerate(period):
+        if length > 0:
+            d[..., k] -= length * np.round(d[..., k] / length)
+    r2 = (d * d).sum(axis=2)
+    return [set(np.flatnonzero(row <= radius * radius).tolist()) for row in r2]
+
+
+@pytest.mark.parametrize("periodic", [False, True], ids=["open", "periodic"])
+def test_reference_against_numpy_in_3d(periodic):
+    """The all-pairs reference every search is held to, against numpy's broadcast distances on
+    a 3D cloud (periodic in z and x, or open); pairs within 1e-9 r of the radius skipped."""
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0.0, 1.0, (300, 3)) * [1.0, 0.7, 0.6]
+    period = np.array([1.0, 0.0, 0.6]) if periodic else np.zeros(3)
+    r = 0.17
+    got = reference(x, r, period if periodic else None).as_sets()
+    want = _brute_force_sets(x, r, period)
+    d = x[:, None, :] - x[None, :, :]
+    for k, length in enumerate(period):
+        if length > 0:
+            d[..., k] -= length * np.round(d[..., k] / length)
+    dist = np.sqrt((d * d).sum(axis=2))
+    for i, (a, b) in enumerate(zip(got, want)):
+        diff = set(a) ^ b
+        assert all(abs(dist[i, j] - r) <= 1e-9 * r for j in diff), (i, sorted(diff))
+
+
+#: lattice points (i, j, k) with i^2 + j^2 + k^2 <= 6 (r = 2.6 dx, the cubic spline's support at
+#: h = 1.3 dx): r3(0..6) = 1, 6, 12, 8, 6, 24, 24 (sums of three squares)
+LATTICE_NEIGHBOURS_2_6 = 81
+
+
+def test_3d_lattice_interior_counts(search_name):
+    """On a cubic lattice (spacing 1, radius 2.6), every point at least 3 spacings from the
+    faces has the 81 lattice points of the ball as neighbours; periodic in all three axes,
+    every point has."""
+    g = np.arange(9, dtype=float)
+    x = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3) + 0.25
+    search = _search(search_name)
+    nl = check_search(search, x, 2.6, rtol=RTOL.get(search_name, 0.0))
+    inner = np.all((x >= 3.25) & (x <= 5.25), axis=1)
+    assert inner.sum() == 27
+    assert (nl.counts()[inner] == LATTICE_NEIGHBOURS_2_6).all()
+    nl = check_search(search, x, 2.6, np.full(3, 9.0), np.zeros(3),
+                      rtol=RTOL.get(search_name, 0.0))
+    assert (nl.counts() == LATTICE_NEIGHBOURS_2_6).all()
+
+
+@pytest.mark.parametrize("depth_boundary", ["walls", "periodic"])
+def test_3d_dam_break_tank(search_name, depth_boundary):
+    """The particles of the 3D dam break (fluid on compressed rows, walls on the lattice, so
+    many distances are lattice distances), open or periodic in z, against the reference."""
+    from sphframe import Simulation
+
+    scene = {"kind": "dam_break", "n": 5, "dim": 3, "depth": 1.2, "tank_length": 2.0,
+             "tank_height": 2.0, "depth_boundary": depth_boundary}
+    sim = Simulation.from_config({"scene": scene})
+    particles = sim.scene.build(sim.build_context())
+    x = particles["x"]
+    lo, hi = sim.scene.box()
+    period = np.array([0.0, 0.0, hi[2] - lo[2]]) if depth_boundary == "periodic" else None
+    radius = sim.kernel.radius(sim.kernel.h_factor * sim.scene.spacing())
+    nl = check_search(_search(search_name), x, radius, period, lo if period is not None else None,
+                      rtol=RTOL.get(search_name, 0.0))
+    assert nl.counts().max() <= LATTICE_NEIGHBOURS_2_6
