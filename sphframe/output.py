@@ -362,9 +362,14 @@ class OutputWriter(Observer):
                                      f"{type(exc).__name__}: {exc}")
         try:
             name, values, label = main_field(st.particles)
-            p = scatter_field(st.particles["x"], values, folder / f"final_{name}.png",
-                              title=f"{sim.scene.kind}: {name} at t = {st.t:.4g} s "
-                                    f"(step {st.step})", label=label)
+            x = st.particles["x"]
+            title = f"{sim.scene.kind}: {name} at t = {st.t:.4g} s (step {st.step})"
+            if x.ndim == 2 and x.shape[1] == 3:
+                # projected on x-y, fixed particles in front (a tank's side walls) would hide
+                # the moving ones: draw those only (the title gains "projected on x-y")
+                x, values = x[st.free], np.asarray(values)[st.free]
+                title = f"{sim.scene.kind}: {name} at t = {st.t:.4g} s"
+            p = scatter_field(x, values, folder / f"final_{name}.png", title=title, label=label)
             self.figures.append(self._relative(p))
         except Exception as exc:  # noqa: BLE001
             self.warnings.append(f"final-state figure failed: {type(exc).__name__}: {exc}")

@@ -366,12 +366,13 @@ class DamBreak(Scene):
                   Curve(h["tau"], h["Hstar"], label="SPH", style="C3-", width=2)]
         tau_max = max(float(h["tau"].max()) if h["tau"].size else 1.0, 0.1) * 1.05
         p, f = state.particles, state.free
-        x, values, where = p["x"][f], p["p"][f] / (self.rho0 * self.g * 2 * self.a), ""
+        x, values, sliced = p["x"][f], p["p"][f] / (self.rho0 * self.g * 2 * self.a), False
         if self.dim == 3:
             from ._depth import mid_depth_slice
 
             keep = mid_depth_slice(x, self.box()[1][2], state.dx)
-            x, values, where = x[keep][:, :2], values[keep], ", mid-depth slice"
+            x, values = x[keep][:, :2], values[keep]
+            sliced = True
         return [
             Figure("dam_break_front", size=(11, 4.5), panels=[
                 LinePanel(front, title="surge front", xlabel=r"$T = t\sqrt{2g/a}$",
@@ -382,6 +383,7 @@ class DamBreak(Scene):
                           xlim=(0, tau_max), ylim=(0, 1.05), legend_size=8)]),
             Figure("dam_break_particles", [FieldPanel(
                 x, values, label="p / (rho0 g 2a)",
-                title=f"dam break at T = {state.t / self.time_unit:.2f} (a = {self.a:g} m)"
-                      f"{where}")]),
+                title=(f"dam break, mid-depth slice, T = {state.t / self.time_unit:.2f}" if sliced
+                       else f"dam break at T = {state.t / self.time_unit:.2f} (a = {self.a:g} m)")
+                )]),
         ]

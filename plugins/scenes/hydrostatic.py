@@ -323,12 +323,12 @@ class Hydrostatic(Scene):
         scale = self.rho0 * self.g * self.H0
         yr = np.linspace(0.0, self.H0, 200)
         p = state.particles
-        x, values, where = p["x"], p["p"] / scale, ""
+        x, values, where = p["x"], p["p"] / scale, "fluid and walls"
         if self.dim == 3:
             from ._depth import mid_depth_slice
 
             keep = mid_depth_slice(x, self.box()[1][2], dx)
-            x, values, where = x[keep][:, :2], values[keep], ", mid-depth slice"
+            x, values, where = x[keep][:, :2], values[keep], "mid-depth slice"
         return [
             Figure("hydrostatic_profile", size=(5.5, 4.0), panels=[comparison(
                 y / self.H0, self.profile(state, y) / scale, self.reference(yr) / scale,
@@ -337,5 +337,5 @@ class Hydrostatic(Scene):
                 labels=("SPH (Shepard, fluid)", "rho0 g (H0 - y)"))]),
             Figure("hydrostatic_particles", [FieldPanel(
                 x, values, label="p / (rho0 g H0)",
-                title=f"fluid and walls at t = {state.t:.3g} s{where}")]),
+                title=f"{where} at t = {state.t:.3g} s")]),
         ]

@@ -78,6 +78,6 @@ def test_a_3d_run_writes_a_complete_folder(kind, tmp_path):
     assert np.ptp(last.points[:, 2]) > 0  # a real depth
     assert last.point_data["v"].shape == (len(x), 3)
     pngs = sorted(q.name for q in (target / "plots").glob("*.png"))
-    assert f"{kind}_particles.png" in pngs, pngs
+    assert f"{kind}_particles.png" in pngs and "final_p.png" in pngs, pngs
     assert all((target / "plots" / q).read_bytes()[:4] == b"\x89PNG" for q in pngs)
     assert manifest and not writer.warnings
