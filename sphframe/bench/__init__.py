@@ -19,6 +19,9 @@ def add_bench_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--threads", type=int, default=None, help="numba threads (default: all)")
     p.add_argument("--steps", type=int, default=None,
                    help="time steps timed per size (dam_break; default 200)")
+    p.add_argument("--dim", type=int, choices=(2, 3), default=2,
+                   help="spatial dimension (dam_break: 3 = the column a x 2a x w, w = a/2, "
+                        "walls across the depth)")
 
 
 def run_benchmark(args: argparse.Namespace) -> int:

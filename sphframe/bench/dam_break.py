@@ -27,27 +27,34 @@ DEFAULT_SIZES = [10**4, 10**5]
 KERNEL = {"kind": "wendland_c2", "h_factor": 1.3}
 
 
-def _config(n: int, T_end: float = 50.0) -> dict:
-    return {"scene": {"kind": "dam_break", "n": n, "T_end": T_end}, "kernel": dict(KERNEL)}
+def _config(n: int, T_end: float = 50.0, dim: int = 2) -> dict:
+    scene = {"kind": "dam_break", "n": n, "T_end": T_end}
+    if dim != 2:
+        scene["dim"] = dim  # 3D: the scene's default depth w = a/2, walls across it
+    return {"scene": scene, "kernel": dict(KERNEL)}
 
 
-def particles_for(n: int) -> int:
+def particles_for(n: int, dim: int = 2) -> int:
     from ..solver.simulation import Simulation
 
-    sim = Simulation.from_config(_config(n))
+    sim = Simulation.from_config(_config(n, dim=dim))
     return sim.scene.build(sim.build_context()).n
 
 
-def resolution_for(target: int) -> int:
-    """The column resolution n whose particle count is closest to ``target``."""
-    lo, hi = 4, 1000
+def resolution_for(target: int, dim: int = 2) -> int:
+    """The column resolution n whose particle count is closest to ``target`` (the bracket
+    grows from n = 8 by doubling, so that no tank far larger than the target is built: in 3D
+    the count grows as n^3)."""
+    lo, hi = 4, 8
+    while hi < 1000 and particles_for(hi, dim) < target:
+        lo, hi = hi, min(2 * hi, 1000)
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        if particles_for(mid) < target:
+        if particles_for(mid, dim) < target:
             lo = mid
         else:
             hi = mid
-    return min((lo, hi), key=lambda k: abs(particles_for(k) - target))
+    return min((lo, hi), key=lambda k: abs(particles_for(k, dim) - target))
 
 
 _STARTUP = """
@@ -63,8 +70,8 @@ print(json.dumps({{"setup": t1 - t0, "first_step": t2 - t1}}))
 """
 
 
-def startup_time(n: int) -> dict:
-    out = subprocess.run([sys.executable, "-c", _STARTUP.format(cfg=repr(_config(n)))],
+def startup_time(n: int, dim: int = 2) -> dict:
+    out = subprocess.run([sys.executable, "-c", _STARTUP.format(cfg=repr(_config(n, dim=dim)))],
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -74,9 +81,11 @@ def main(args: argparse.Namespace) -> int:
 
     sizes = args.sizes or DEFAULT_SIZES
     steps = getattr(args, "steps", None) or 200
+    dim = getattr(args, "dim", None) or 2
     con = _table.console()
     t = _table.table(
-        "dam break: particle-steps per second (wendland_c2, h = 1.3 dx, scene defaults otherwise)",
+        f"dam break{' 3D (depth a/2, walls across it)' if dim == 3 else ''}: particle-steps "
+        "per second (wendland_c2, h = 1.3 dx, scene defaults otherwise)",
         [("n (column)", "right"), ("particles", "right"), ("fluid", "right"),
          ("steps", "right"), ("wall (s)", "right"), ("ms/step", "right"),
          ("particle-steps/s", "right"), ("neighbour builds", "right"),
@@ -84,8 +93,8 @@ def main(args: argparse.Namespace) -> int:
         caption=("after the first step; start-up = fresh process with a warm cache: import, "
                  "setup and first step"))
     for target in sizes:
-        n = resolution_for(target)
-        sim = Simulation.from_config(_config(n))
+        n = resolution_for(target, dim)
+        sim = Simulation.from_config(_config(n, dim=dim))
         sim.setup()
         sim.step()  # compile / load the cache
         builds0 = sim.state.neighbour_builds
@@ -94,7 +103,7 @@ def main(args: argparse.Namespace) -> int:
             sim.step()
         wall = time.perf_counter() - t0
         st = sim.state
-        su = startup_time(n)
+        su = startup_time(n, dim)
         t.add_row(str(n), f"{st.particles.n:,}", f"{st.n_free:,}", str(steps), f"{wall:.2f}",
                   f"{1e3 * wall / steps:.2f}", _table.rate(st.particles.n * steps / wall),
                   str(st.neighbour_builds - builds0),
