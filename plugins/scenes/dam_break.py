@@ -138,6 +138,22 @@ class DamBreak(Scene):
       (:math:`x < 0`, :math:`x > L` or :math:`y < 0`); must be 0.
 
     ``t_end`` follows from ``T_end`` (:math:`t = T\sqrt{a/2g}`) unless it is given.
+
+    **3D** (``dim = 3``). x along the tank, y up (gravity :math:`(0, -g, 0)`), z across it:
+    the column :math:`a\times 2a\times w` (width a along x, height 2a, depth
+    :math:`w` = ``depth`` a, default a/2: 12 layers at a/dx = 25) in a tank
+    :math:`L\times H_t\times w` of the same depth, mass :math:`\rho_0\Delta x^3`. Walls
+    (:func:`._tank.tank_walls_3d`): the bottom, the back and far walls and, by default
+    (``depth_boundary = 'walls'``), the two side walls at z = 0 and z = w, free-slip like the
+    others — the experiment's channel had side walls, and they are what a 3D run adds to the
+    2D one. ``depth_boundary = 'periodic'`` leaves them out and makes z periodic (the
+    defaults add ``{kind = 'periodic', axes = [2]}``; at least two support radii deep): the
+    plane flow, which stays exactly uniform across the depth. The front is averaged across
+    the depth: the largest x of the fluid in each depth bin of one spacing (plus
+    :math:`\Delta x/2`), averaged over the bins; ``front_spread_max`` is the largest spread
+    of the bins' fronts over the run in units of a (the fluid beside the side walls lags:
+    0.24 a at T = 2 for a/dx = 8). ``wall_crossings`` also counts z < 0 and z > w. Measured at
+    a/dx = 8, w = a/2, to T = 2: ``front_rms`` 3.8 % (2D: 4.5 %), no crossings.
     """
 
     kind: Literal["dam_break"] = "dam_break"

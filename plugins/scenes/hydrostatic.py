@@ -91,6 +91,19 @@ class Hydrostatic(Scene):
       :math:`\Delta x`; ``max_speed``: the largest speed in units of :math:`\sqrt{g H_0}`.
 
     Filho's modified-pressure formulation is not offered (not implemented).
+
+    **3D** (``dim = 3``). x across the tank (width W), y up (gravity :math:`(0, -g, 0)`), z
+    the depth D (``depth``, in metres: 0.25 m, 10 layers at the default n). The column
+    :math:`W\times H_0\times D` has the same compressed rows in every (x, z) column, mass
+    :math:`\rho_0\Delta x^3`; the walls (:func:`._tank.tank_walls_3d`) lie under the whole
+    plan and outside all four sides, vertical edges included, so every fluid particle sees a
+    full support (``depth_boundary = 'walls'``, the default: a real tank). With
+    ``depth_boundary = 'periodic'`` the side walls in z are left out and z is periodic (the
+    defaults add ``{kind = 'periodic', axes = [2]}``; the depth must be at least two support
+    radii): the 2D column extruded, at a third of the wall particles. The probes lie on the
+    line :math:`(W/2, y, D/2)`; ``kinetic_energy`` is per :math:`\rho_0 g H_0^2 W D` and
+    ``kinetic_energy_J`` in J. Measured: ``p_bottom`` +0.005 % at n = 12 (W = 0.5 m, D = 0.25 m,
+    0.5 s), -0.07 % at n = 16 (1 s).
     """
 
     kind: Literal["hydrostatic"] = "hydrostatic"
