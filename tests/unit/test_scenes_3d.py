@@ -1,7 +1,7 @@
 """The free-surface scenes in 3D (scene.dim = 3): geometry of the tank (y up, z the depth),
 the column's weight, walls that fill the kernel support, the depth boundary's checks, and the
 figures (a mid-depth slice). The runs against the references are in
-tests/numerics/test_scenes_3d.py."""
+tests/numerics/test_scene_tanks_3d.py."""
 
 from __future__ import annotations
 
