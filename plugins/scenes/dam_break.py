@@ -186,7 +186,8 @@ class DamBreak(Scene):
     @model_validator(mode="after")
     def _depth_needs_3d(self):
         if self.depth_boundary == "periodic" and self.dim != 3:
-            raise ValueError(f"depth_boundary = 'periodic' needs dim = 3 (dim is {self.dim})")
+            raise ValueError("scene.depth_boundary: 'periodic' needs dim = 3 "
+                             f"(dim is {self.dim})")
         return self
 
     @model_validator(mode="after")

@@ -113,7 +113,7 @@ def test_dam_break_tank_geometry():
 def test_depth_boundary_is_checked(kind):
     # deep enough for a periodic depth: 6 layers, two support radii are 6 and 5.2 spacings
     base = HYDRO if kind == "hydrostatic" else {**DAM, "depth": 1.0}
-    with pytest.raises(ConfigError, match="depth_boundary = 'periodic' needs dim = 3"):
+    with pytest.raises(ConfigError, match="scene.depth_boundary: 'periodic' needs dim = 3"):
         load_config({"scene": {**base, "dim": 2, "depth_boundary": "periodic"}})
     # periodic depth: the defaults add the periodic z axis
     cfg = load_config({"scene": {**base, "depth_boundary": "periodic"}})
