@@ -31,8 +31,11 @@ DEFAULT_SIZES = [10**4, 10**5]
 KERNEL = {"kind": "wendland_c2", "h_factor": 1.3}
 
 
-def _config(n: int, T_end: float = 50.0, add: tuple[str, ...] = ()) -> dict:
-    cfg = {"scene": {"kind": "dam_break", "n": n, "T_end": T_end}, "kernel": dict(KERNEL)}
+def _config(n: int, T_end: float = 50.0, add: tuple[str, ...] = (), dim: int = 2) -> dict:
+    scene = {"kind": "dam_break", "n": n, "T_end": T_end}
+    if dim != 2:
+        scene["dim"] = dim  # 3D: the scene's default depth w = a/2, walls across it
+    cfg = {"scene": scene, "kernel": dict(KERNEL)}
     if add:  # the scene's default equations plus these (with their default parameters)
         from ..config import defaults_for
 
@@ -48,23 +51,27 @@ def pair_passes(sim) -> int:
     return sum(isinstance(s, FusedLoop) for s in sim._plan)
 
 
-def particles_for(n: int) -> int:
+def particles_for(n: int, dim: int = 2) -> int:
     from ..solver.simulation import Simulation
 
-    sim = Simulation.from_config(_config(n))
+    sim = Simulation.from_config(_config(n, dim=dim))
     return sim.scene.build(sim.build_context()).n
 
 
-def resolution_for(target: int) -> int:
-    """The column resolution n whose particle count is closest to ``target``."""
-    lo, hi = 4, 1000
+def resolution_for(target: int, dim: int = 2) -> int:
+    """The column resolution n whose particle count is closest to ``target`` (the bracket
+    grows from n = 8 by doubling, so that no tank far larger than the target is built: in 3D
+    the count grows as n^3)."""
+    lo, hi = 4, 8
+    while hi < 1000 and particles_for(hi, dim) < target:
+        lo, hi = hi, min(2 * hi, 1000)
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        if particles_for(mid) < target:
+        if particles_for(mid, dim) < target:
             lo = mid
         else:
             hi = mid
-    return min((lo, hi), key=lambda k: abs(particles_for(k) - target))
+    return min((lo, hi), key=lambda k: abs(particles_for(k, dim) - target))
 
 
 _STARTUP = """
@@ -80,8 +87,9 @@ print(json.dumps({{"setup": t1 - t0, "first_step": t2 - t1}}))
 """
 
 
-def startup_time(n: int, add: tuple[str, ...] = ()) -> dict:
-    out = subprocess.run([sys.executable, "-c", _STARTUP.format(cfg=repr(_config(n, add=add)))],
+def startup_time(n: int, add: tuple[str, ...] = (), dim: int = 2) -> dict:
+    cfg = repr(_config(n, add=add, dim=dim))
+    out = subprocess.run([sys.executable, "-c", _STARTUP.format(cfg=cfg)],
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -91,9 +99,11 @@ def main(args: argparse.Namespace) -> int:
 
     sizes = args.sizes or DEFAULT_SIZES
     steps = getattr(args, "steps", None) or 200
+    dim = getattr(args, "dim", None) or 2
     con = _table.console()
     t = _table.table(
-        "dam break: particle-steps per second (wendland_c2, h = 1.3 dx, scene defaults otherwise)",
+        f"dam break{' 3D (depth a/2, walls across it)' if dim == 3 else ''}: particle-steps "
+        "per second (wendland_c2, h = 1.3 dx, scene defaults otherwise)",
         [("n (column)", "right"), ("equations", "left"), ("pair passes", "right"),
          ("particles", "right"), ("fluid", "right"),
          ("steps", "right"), ("wall (s)", "right"), ("ms/step", "right"),
@@ -110,8 +120,8 @@ def main(args: argparse.Namespace) -> int:
             registry.get("equations", kind)  # an unknown kind: PluginError, reported by the CLI
     variants = [()] + ([add] if add else [])
     for target, extra in ((t, e) for t in sizes for e in variants):
-        n = resolution_for(target)
-        sim = Simulation.from_config(_config(n, add=extra))
+        n = resolution_for(target, dim)
+        sim = Simulation.from_config(_config(n, add=extra, dim=dim))
         sim.setup()
         sim.step()  # compile / load the cache
         builds0 = sim.state.neighbour_builds
@@ -120,7 +130,7 @@ def main(args: argparse.Namespace) -> int:
             sim.step()
         wall = time.perf_counter() - t0
         st = sim.state
-        su = startup_time(n, extra)
+        su = startup_time(n, extra, dim)
         label = "defaults" + "".join(f" + {k}" for k in extra)
         t.add_row(str(n), label, str(pair_passes(sim)), f"{st.particles.n:,}", f"{st.n_free:,}",
                   str(steps), f"{wall:.2f}",
