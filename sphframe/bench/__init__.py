@@ -22,6 +22,9 @@ def add_bench_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--add-equation", dest="add_equations", action="append", default=[],
                    metavar="KIND", help="dam_break: also time the scene's equations plus this "
                    "one (default parameters; repeatable), next to the defaults")
+    p.add_argument("--front", action="store_true",
+                   help="dam_break: also run each size to T = 3 and report its front error "
+                        "against Martin & Moyce (slow at large sizes)")
     p.add_argument("--dim", type=int, choices=(2, 3), default=2,
                    help="spatial dimension (dam_break: 3 = the column a x 2a x w, w = a/2, "
                         "walls across the depth)")

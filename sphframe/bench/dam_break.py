@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import time
@@ -86,32 +87,120 @@ t2 = time.perf_counter()
 print(json.dumps({{"setup": t1 - t0, "first_step": t2 - t1}}))
 """
 
+_MEMORY = """
+import json, os
+from sphframe import Simulation
+page = os.sysconf("SC_PAGE_SIZE")
+def rss():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * page
+small = Simulation.from_config({small})  # loads the compiled code: the baseline
+small.setup(); small.step()
+base = rss()
+sim = Simulation.from_config({cfg})
+sim.setup()
+peak = rss()
+for _ in range(4):
+    sim.step()
+    peak = max(peak, rss())
+print(json.dumps({{"rss_base": base, "rss_peak": peak}}))
+"""
 
-def startup_time(n: int, add: tuple[str, ...] = (), dim: int = 2) -> dict:
-    cfg = repr(_config(n, add=add, dim=dim))
-    out = subprocess.run([sys.executable, "-c", _STARTUP.format(cfg=cfg)],
+
+def _fresh(script: str, **cfgs) -> dict:
+    out = subprocess.run([sys.executable, "-c", script.format(**{k: repr(v) for k, v in
+                                                                cfgs.items()})],
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def startup_time(n: int, add: tuple[str, ...] = (), dim: int = 2) -> dict:
+    """Start-up in a fresh process with a warm cache: import, setup and first step."""
+    return _fresh(_STARTUP, cfg=_config(n, add=add, dim=dim))
+
+
+def peak_memory(n: int, add: tuple[str, ...] = (), dim: int = 2) -> float:
+    """Bytes: the largest resident set of a fresh process after setup and after each of four
+    steps, less that of the same process after a tiny run of the composition has loaded its
+    compiled code (``/proc/self/statm``; 0 where it cannot be read)."""
+    if not os.path.exists("/proc/self/statm"):
+        return 0.0
+    m = _fresh(_MEMORY, cfg=_config(n, add=add, dim=dim), small=_config(8, add=add, dim=dim))
+    return float(m["rss_peak"] - m["rss_base"])
+
+
+#: the parts of a step in the breakdown, from ``SolverState.timings``
+PARTS = (("neighbour build", ("neighbours",)), ("pair loops", ("rates",)),
+         ("integrator", ("integrator",)), ("time step", ("time step",)),
+         ("guard", ("StabilityGuard",)), ("output", ("OutputWriter",)))
+
+
+def _timed(sim, steps: int, threads: int | None) -> tuple[float, float, dict]:
+    """(wall seconds, simulated T advanced, timings) of ``steps`` steps at ``threads``."""
+    import numba
+
+    before = numba.get_num_threads()
+    if threads is not None:
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    st = sim.state
+    st.timings.clear()
+    t_sim0 = st.t
+    t0 = time.perf_counter()
+    try:
+        for _ in range(steps):
+            sim.step()
+    finally:
+        numba.set_num_threads(before)
+    wall = time.perf_counter() - t0
+    T = (st.t - t_sim0) / sim.scene.time_unit  # t sqrt(2g/a)
+    return wall, T, dict(st.timings)
+
+
+def _front_error(n: int, dim: int) -> float:
+    """The front RMS against Martin & Moyce of a full run to T = 3 at this resolution."""
+    from ..solver.simulation import Simulation
+
+    cfg = _config(n, T_end=3.0, dim=dim)
+    return float(Simulation.from_config(cfg).run().errors["front_rms"])
+
+
 def main(args: argparse.Namespace) -> int:
+    import numba
+
     from ..solver.simulation import Simulation
 
     sizes = args.sizes or DEFAULT_SIZES
     steps = getattr(args, "steps", None) or 200
     dim = getattr(args, "dim", None) or 2
+    front = bool(getattr(args, "front", False))
+    threads = numba.config.NUMBA_NUM_THREADS if args.threads is None else args.threads
     con = _table.console()
+    label3 = " 3D (depth a/2, walls across it)" if dim == 3 else ""
     t = _table.table(
-        f"dam break{' 3D (depth a/2, walls across it)' if dim == 3 else ''}: particle-steps "
-        "per second (wendland_c2, h = 1.3 dx, scene defaults otherwise)",
-        [("n (column)", "right"), ("equations", "left"), ("pair passes", "right"),
-         ("particles", "right"), ("fluid", "right"),
-         ("steps", "right"), ("wall (s)", "right"), ("ms/step", "right"),
-         ("particle-steps/s", "right"), ("neighbour builds", "right"),
+        f"dam break{label3}: particle-steps per second (wendland_c2, h = 1.3 dx, scene "
+        "defaults otherwise)",
+        [("n (column)", "right"), ("equations", "left"), ("particles", "right"),
+         ("fluid", "right"), (f"ms/step ({threads} thr)", "right"),
+         ("particle-steps/s", "right"), ("ms/step (1 thr)", "right"), ("scaling", "right"),
          ("start-up (s)", "right")],
-        caption=("after the first step; start-up = fresh process with a warm cache: import, "
-                 "setup and first step; pair passes = generated pair loops per rate evaluation "
-                 "(the wall extrapolation's and the rates')"))
+        caption=(f"{steps} steps after the first (which compiles or loads the cache); "
+                 "scaling = 1-thread / multi-thread time; start-up in a fresh process with a "
+                 "warm cache: import, setup and first step"))
+    sol = _table.table(
+        "time to solution and memory",
+        [("n (column)", "right"), ("equations", "left"), ("pair passes", "right"),
+         ("steps/T", "right"), ("wall s/T", "right"), ("front RMS", "right"),
+         ("peak MB", "right"), ("B/particle", "right")],
+        caption=("steps/T over the timed steps, from the start of the collapse (dt follows "
+                 "c0 + |v|max, so later steps are a little shorter); wall s/T = ms/step x "
+                 "steps/T; front RMS (--front): a full run to T = 3 against Martin & Moyce; "
+                 "peak MB: resident memory of a fresh process over setup and four steps, "
+                 "less that with the compiled code loaded; pair passes: generated pair loops "
+                 "per rate evaluation"))
+    parts = _table.table(
+        "share of the step (multi-threaded run)",
+        [("n (column)", "right"), ("equations", "left"),
+         *((name, "right") for name, _ in PARTS), ("other", "right")])
     add = tuple(getattr(args, "add_equations", None) or ())
     if add:
         from .. import registry
@@ -124,19 +213,28 @@ def main(args: argparse.Namespace) -> int:
         sim = Simulation.from_config(_config(n, add=extra, dim=dim))
         sim.setup()
         sim.step()  # compile / load the cache
-        builds0 = sim.state.neighbour_builds
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            sim.step()
-        wall = time.perf_counter() - t0
+        wall, T, timings = _timed(sim, steps, threads)
+        wall1, _, _ = _timed(sim, max(steps // 4, 5), 1)
+        wall1 *= steps / max(steps // 4, 5)
         st = sim.state
         su = startup_time(n, extra, dim)
         label = "defaults" + "".join(f" + {k}" for k in extra)
-        t.add_row(str(n), label, str(pair_passes(sim)), f"{st.particles.n:,}", f"{st.n_free:,}",
-                  str(steps), f"{wall:.2f}",
-                  f"{1e3 * wall / steps:.2f}", _table.rate(st.particles.n * steps / wall),
-                  str(st.neighbour_builds - builds0),
-                  f"{su['setup'] + su['first_step']:.2f}")
+        ms_step = 1e3 * wall / steps
+        steps_per_T = steps / T if T > 0 else float("nan")
+        peak = peak_memory(n, extra, dim)
+        err = _front_error(n, dim) if front and not extra else float("nan")
+        t.add_row(str(n), label, f"{st.particles.n:,}", f"{st.n_free:,}", f"{ms_step:.2f}",
+                  _table.rate(st.particles.n * steps / wall), f"{1e3 * wall1 / steps:.2f}",
+                  f"{wall1 / wall:.2f}x", f"{su['setup'] + su['first_step']:.2f}")
+        sol.add_row(str(n), label, str(pair_passes(sim)), f"{steps_per_T:,.0f}",
+                    f"{ms_step * steps_per_T / 1e3:.2f}",
+                    "-" if err != err else f"{100 * err:.1f} %", f"{peak / 1e6:,.0f}",
+                    f"{peak / st.particles.n:,.0f}")
+        shares = [sum(timings.get(k, 0.0) for k in keys) / wall for _, keys in PARTS]
+        parts.add_row(str(n), label, *(f"{100 * v:.1f} %" for v in shares),
+                      f"{100 * max(0.0, 1 - sum(shares)):.1f} %")
     con.print(_table.machine_line())
     con.print(t)
+    con.print(sol)
+    con.print(parts)
     return 0
