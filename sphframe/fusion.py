@@ -110,6 +110,9 @@ class PairTerm:
     #: evaluation and offered to ``pair`` as ``<name>_i`` / ``<name>_j`` (e.g. p/rho^2)
     prepare: Callable | None = None
     prepared: tuple[str, ...] = ()
+    #: sum over the free (integrated) neighbours only: the loop skips the others before any
+    #: pair quantity is computed (a wall's extrapolation from the fluid)
+    free_neighbours_only: bool = False
     #: the component that owns the term (set by the framework)
     owner: Any = None
 
@@ -475,6 +478,8 @@ class FusedLoop:
                 body.append(f"        t{k}_{a} = t{k}_{a[:-2]}[i]")
         body.append("        for kk in range(offsets[i], offsets[i + 1]):")
         body.append("            j = indices[kk]")
+        if all(b.term.free_neighbours_only for b in self.bound):
+            body += ["            if j < f0 or j >= f1:", "                continue"]
         all_exclude = not any(b.term.include_self for b in self.bound)
         if all_exclude:
             body += ["            if j == i:", "                continue"]

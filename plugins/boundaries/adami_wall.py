@@ -77,4 +77,4 @@ class AdamiWall(Boundary):
                   "excess_density": excess}
         return [PairTerm(terms.adami_wall_pair, into=("sw", "sp", "sg", "sv"), vectors=("sv",),
                          finish=terms.adami_wall_finish, rows=self.group_name,
-                         constants=consts)]
+                         constants=consts, free_neighbours_only=True)]
