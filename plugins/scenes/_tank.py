@@ -158,3 +158,24 @@ def linear_fit(state, point: np.ndarray, field: str, group: slice) -> float:
     sw = np.sqrt(w[near])
     coef, *_ = np.linalg.lstsq(A * sw[:, None], f[near] * sw, rcond=None)
     return float(coef[0])
+
+
+def check_tank_composition(scene, config, what: str, density_equation: bool = False) -> None:
+    """What the tank scenes (hydrostatic, dam break) cannot run without, as ``ValueError``s
+    naming the section: the depth settings, ``momentum``, an equation of state, (for the dam
+    break) an equation for the density, and ``adami_wall`` walls."""
+    from sphframe.interfaces import EquationOfState
+
+    from ._depth import check_depth
+
+    check_depth(scene, config, what)
+    kinds = [e.kind for e in config.equations]
+    if "momentum" not in kinds:
+        raise ValueError(f"equations: {what} needs 'momentum'")
+    if not any(isinstance(e, EquationOfState) for e in config.equations):
+        raise ValueError(f"equations: {what} needs an equation of state "
+                         "(e.g. 'tait' or 'linear_eos')")
+    if density_equation and not ({"continuity", "summation_density"} & set(kinds)):
+        raise ValueError(f"equations: {what} needs 'continuity' or 'summation_density'")
+    if not any(b.kind == "adami_wall" for b in config.boundaries):
+        raise ValueError(f"boundaries: {what} needs 'adami_wall' walls")

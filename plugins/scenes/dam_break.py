@@ -8,7 +8,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from sphframe.interfaces import EquationOfState, Scene
+from sphframe.interfaces import Scene
 from sphframe.particles import ParticleSet
 from sphframe.recorder import Recorder
 
@@ -223,20 +223,9 @@ class DamBreak(Scene):
         })
 
     def validate_composition(self, config) -> None:
-        from ._depth import check_depth
+        from ._tank import check_tank_composition
 
-        check_depth(self, config, "the dam break")
-        kinds = [e.kind for e in config.equations]
-        if "momentum" not in kinds:
-            raise ValueError("equations: the dam break needs 'momentum'")
-        if not any(isinstance(e, EquationOfState) for e in config.equations):
-            raise ValueError("equations: the dam break needs an equation of state "
-                             "(e.g. 'tait' or 'linear_eos')")
-        if not ({"continuity", "summation_density"} & set(kinds)):
-            raise ValueError("equations: the dam break needs 'continuity' or "
-                             "'summation_density'")
-        if not any(b.kind == "adami_wall" for b in config.boundaries):
-            raise ValueError("boundaries: the dam break needs 'adami_wall' walls")
+        check_tank_composition(self, config, "the dam break", density_equation=True)
 
     @property
     def c0(self) -> float:

@@ -155,17 +155,9 @@ class Hydrostatic(Scene):
         })
 
     def validate_composition(self, config) -> None:
-        from ._depth import check_depth
+        from ._tank import check_tank_composition
 
-        check_depth(self, config, "the hydrostatic scene")
-        kinds = [e.kind for e in config.equations]
-        if "momentum" not in kinds:
-            raise ValueError("equations: the hydrostatic scene needs 'momentum'")
-        if not any(isinstance(e, EquationOfState) for e in config.equations):
-            raise ValueError("equations: the hydrostatic scene needs an equation of state "
-                             "(e.g. 'tait' or 'linear_eos')")
-        if not any(b.kind == "adami_wall" for b in config.boundaries):
-            raise ValueError("boundaries: the hydrostatic scene needs 'adami_wall' walls")
+        check_tank_composition(self, config, "the hydrostatic scene", density_equation=False)
 
     @property
     def c0(self) -> float:
