@@ -90,7 +90,8 @@ class Hydrostatic(Scene):
     * ``max_drift``: the largest displacement of a fluid particle from its start, in units of
       :math:`\Delta x`; ``max_speed``: the largest speed in units of :math:`\sqrt{g H_0}`.
 
-    Filho's modified-pressure formulation is not offered (not implemented).
+    Filho's (2019) modified pressure: ``momentum.modified_pressure = true`` (docs/validation.md
+    compares both; the particles then drift 0.002 dx in 5 s instead of 0.5 dx).
 
     **3D** (``dim = 3``). x across the tank (width W), y up (gravity :math:`(0, -g, 0)`), z
     the depth D (``depth``, in metres: 0.25 m, 10 layers at the default n). The column
