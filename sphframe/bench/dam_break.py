@@ -47,9 +47,8 @@ def _config(n: int, T_end: float = 50.0, add: tuple[str, ...] = (), dim: int = 2
 
 def pair_passes(sim) -> int:
     """Generated pair loops per rate evaluation (one per fused group of pair terms)."""
-    from ..fusion import FusedLoop
 
-    return sum(isinstance(s, FusedLoop) for s in sim._plan)
+    return len(sim.fused_loops)
 
 
 def particles_for(n: int, dim: int = 2) -> int:

@@ -235,6 +235,18 @@ class Simulation:
         self.recorder.on_start(self)
         return st
 
+    @property
+    def plan(self) -> tuple[Callable[[SolverState], None], ...]:
+        """One rate evaluation, step by step, once set up: the generated pair loops
+        (:class:`~sphframe.fusion.FusedLoop`, with their ``terms``) and the components' own
+        ``evaluate``/``apply``, in order."""
+        return tuple(self._plan)
+
+    @property
+    def fused_loops(self) -> tuple[FusedLoop, ...]:
+        """The generated pair loops of one rate evaluation (one pass over the pairs each)."""
+        return tuple(s for s in self._plan if isinstance(s, FusedLoop))
+
     def _make_plan(self, st: SolverState) -> list[Callable[[SolverState], None]]:
         """The rate evaluation as a list of steps: fused pair loops and the components' own
         ``evaluate``/``apply``, in stage order (a stable sort: configured order within one)."""

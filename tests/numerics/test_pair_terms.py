@@ -129,7 +129,7 @@ def run(cloud: Cloud, fields, equations, boundaries=(), constants=None):
 
 
 def fused_loops(sim) -> list[FusedLoop]:
-    return [s for s in sim._plan if isinstance(s, FusedLoop)]
+    return list(sim.fused_loops)
 
 
 def kinds(loop: FusedLoop) -> list[str]:

@@ -106,7 +106,7 @@ def test_fused_rates_equal_the_separate_loops():
 
     sim = Simulation.from_config({"scene": {"kind": "dam_break", "n": 8}})
     st = sim.setup()
-    fused = [s for s in sim._plan if isinstance(s, FusedLoop) and s.rows is None]
+    fused = [s for s in sim.fused_loops if s.rows is None]
     assert len(fused) == 1 and len(fused[0].terms) == 4  # one pass for the four rate terms
     p, f = st.particles, st.free
     p["v"][f] = np.random.default_rng(0).normal(0.0, 0.1, p["v"][f].shape)

@@ -60,10 +60,9 @@ def test_wrong_wall_gravity_sign_is_detected():
     # The same bounds fail when the physics is wrong: with the wall pressure extrapolated
     # against gravity (p_w = p_f - rho g.(x_f - x_w)), the bottom walls carry too little.
     sim = Simulation.from_config({"scene": {"kind": "hydrostatic", "n": 20, "t_end": 0.5}})
-    from sphframe.fusion import FusedLoop
 
     sim.setup()
-    walls = [s for s in sim._plan if isinstance(s, FusedLoop) and s.rows == "wall"]
+    walls = [s for s in sim.fused_loops if s.rows == "wall"]
     assert len(walls) == 1
     walls[0].terms[0].constants["grav"] *= -1.0  # the wall term's own copy of g
     sim.state.rates_valid = False

@@ -59,11 +59,10 @@ def test_3d_pressure_profile_and_rest(column):
 def test_3d_wrong_wall_gravity_sign_is_detected():
     # the same bounds fail with the wall pressure extrapolated against gravity (measured at
     # 0.25 s: bottom pressure +10.8 %, profile 8.4 %, drift 0.14 dx)
-    from sphframe.fusion import FusedLoop
 
     sim = Simulation.from_config({"scene": {**HYDRO_3D, "t_end": 0.25}})
     sim.setup()
-    walls = [s for s in sim._plan if isinstance(s, FusedLoop) and s.rows == "wall"]
+    walls = [s for s in sim.fused_loops if s.rows == "wall"]
     assert len(walls) == 1
     walls[0].terms[0].constants["grav"] *= -1.0
     sim.state.rates_valid = False

@@ -49,7 +49,7 @@ def lattice_simulation(equations, n: int = 6, dim: int = 2, **extra) -> Simulati
 
 
 def fused_loops(sim) -> list[FusedLoop]:
-    return [s for s in sim._plan if isinstance(s, FusedLoop)]
+    return list(sim.fused_loops)
 
 
 def term_names(loop: FusedLoop) -> list[str]:
@@ -169,7 +169,7 @@ def test_the_wcsph_rates_run_in_one_loop_and_the_wall_extrapolation_in_its_own(s
     assert wall.rows == "wall" and rates.rows is None  # the walls' rows, then the fluid's
     # stage order: the equation of state, then the walls (which read p), then the rates
     eos = next(e for e in sim.equations if e.kind == "tait")
-    order = [getattr(s, "__self__", s) for s in sim._plan]
+    order = [getattr(s, "__self__", s) for s in sim.plan]
     assert order.index(eos) < order.index(wall) < order.index(rates)
     assert len(order) == 3
 

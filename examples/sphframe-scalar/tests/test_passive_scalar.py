@@ -119,9 +119,8 @@ def _dam_break(with_scalar: bool) -> dict:
 
 
 def _rate_loops(sim):
-    # the fused loops of the rate evaluation (Simulation keeps its plan in _plan: a list of
-    # generated loops, each with the terms it fuses, and of the components' own evaluations)
-    loops = [s for s in sim._plan if hasattr(s, "terms")]
+    # the generated loops of one rate evaluation, each with the terms it fuses
+    loops = list(sim.fused_loops)
     return [lp for lp in loops if any(t.owner.stage == Stage.RATES for t in lp.terms)], loops
 
 
