@@ -155,7 +155,8 @@ class _Bound:
 
     term: PairTerm
     index: int
-    pair_args: list[tuple[str, str]]  # (parameter, kind): kind in context/field/const
+    #: (parameter, kind), kind one of context, value, prepared, field, const, sum
+    pair_args: list[tuple[str, str]]
     finish_args: list[tuple[str, str]]
     prepare_args: list[tuple[str, str]]
     vector: dict[str, bool]  # into name -> is a 3-vector
@@ -163,14 +164,13 @@ class _Bound:
     fields_written: set[str]
 
 
-def _field_kind(name: str, comp: Any, particles: Any) -> str | None:
-    if name in component_fields(comp):
-        if name in particles.fields:
-            return "field"
-        alt = getattr(comp, "optional_reads", {}).get(name)
-        if alt is not None and alt in particles.fields:
-            return "field"
-    return None
+def _has_field(name: str, comp: Any, particles: Any) -> bool:
+    """Whether ``comp`` may see field ``name`` and the particles have it (or, for an optional
+    read, the field read in its place)."""
+    if name not in component_fields(comp):
+        return False
+    alt = getattr(comp, "optional_reads", {}).get(name)
+    return name in particles.fields or (alt is not None and alt in particles.fields)
 
 
 def bind(term: PairTerm, index: int, particles: Any, constants: Mapping[str, Any]) -> _Bound:
@@ -219,10 +219,10 @@ def bind(term: PairTerm, index: int, particles: Any, constants: Mapping[str, Any
                 out.append((p, "const"))
             elif p[-2:] in ("_i", "_j") and p[:-2] in term.prepared:
                 out.append((p, "prepared"))
-            elif p[-2:] in ("_i", "_j") and _field_kind(p[:-2], comp, particles):
+            elif p[-2:] in ("_i", "_j") and _has_field(p[:-2], comp, particles):
                 reads.add(p[:-2])
                 out.append((p, "value"))
-            elif arrays and _field_kind(p, comp, particles):
+            elif arrays and _has_field(p, comp, particles):
                 reads.add(p)
                 out.append((p, "field"))
             else:
@@ -245,7 +245,7 @@ def bind(term: PairTerm, index: int, particles: Any, constants: Mapping[str, Any
         for p in _params(term.prepare):
             if p in constants:
                 prepare_args.append((p, "const"))
-            elif _field_kind(p, comp, particles):
+            elif _has_field(p, comp, particles):
                 reads.add(p)
                 prepare_args.append((p, "value"))
             else:
