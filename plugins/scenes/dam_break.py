@@ -109,7 +109,7 @@ class DamBreak(Scene):
     collapsing column (the wall's hydrostatic extrapolation holds them up) and are drawn into
     it (2 of 3,200 at a/dx = 40 and 4 of 5,000 at 50 without either; 27 of 1,250 at 25 with
     the lecture's equations alone). Kick-drift-kick leapfrog (one rate evaluation per step),
-    adaptive time step (acoustic CFL 0.125 of the support radius, force limit), cell list with
+    adaptive time step (acoustic CFL 0.25 of the support radius, force limit), cell list with
     a Verlet skin of 0.2 (the fastest of 0-0.4 on one thread at 10^4 particles; 0.1-0.3 are
     alike on two).
 
@@ -219,7 +219,9 @@ class DamBreak(Scene):
             ],
             "boundaries": [{"kind": "adami_wall", "no_slip": False, "negative_pressure": False}],
             "integrator": {"kind": "kdk"},
-            "time_step": {"kind": "adaptive", "cfl": 0.125, "force": 0.125},
+            # C_a = 0.25: the front error of 0.125 to 0.03 % with half the steps, stable to
+            # T = 3 at a/dx = 25, 50, 100 and 200; 0.3 fails at 50 and 100 (performance.md)
+            "time_step": {"kind": "adaptive", "cfl": 0.25, "force": 0.125},
         })
 
     def validate_composition(self, config) -> None:

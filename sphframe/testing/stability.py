@@ -185,11 +185,17 @@ def _poiseuille() -> Outcome:
 
 def _stiff_eos() -> Outcome:
     """c0_factor 10, 30, 100 with the artificial dissipation held at the same physical size
-    (Monaghan's viscosity and delta-SPH scale with c0 h: alpha and delta scale with 1/c0)."""
+    (Monaghan's viscosity and delta-SPH scale with c0 h: alpha and delta scale with 1/c0).
+
+    The acoustic coefficient is held at 0.125, not the dam break's default 0.25: with the
+    dissipation scaled down by 1/c0 the c0 = 100 run blows up at 0.25 (the guard stops it at
+    step 910, density 0.48 rho0) and does not converge at 0.2 (its centre of mass moves 1.2 a):
+    an almost undamped, very stiff fluid needs the smaller acoustic coefficient."""
     runs = {}
     for c in (10.0, 30.0, 100.0):
         s = 10.0 / c
         cfg = _dam(T_end=1.0, c0_factor=c)
+        cfg["time_step"] = {"kind": "adaptive", "cfl": 0.125, "force": 0.125}
         cfg["equations"] = [
             {"kind": "continuity", "form": 3},
             {"kind": "delta_sph", "delta": 0.1 * s, "hydrostatic_correction": True},

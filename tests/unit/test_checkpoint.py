@@ -19,7 +19,7 @@ import pytest
 from sphframe import checkpoint
 from sphframe.cli import main
 
-DAM = ["dam_break", "--set", "scene.n=10", "--set", "scene.T_end=2.0",
+DAM = ["dam_break", "--set", "scene.n=12", "--set", "scene.T_end=3.0",
        "--set", 'output.checkpoint_every="50 steps"', "--set", "output.vtk=false",
        "--set", "output.plots=false", "--set", "output.snapshots=5", "--quiet"]
 
@@ -42,7 +42,7 @@ def _killed_run(folder: Path) -> Path:
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() - t0 < 120
         time.sleep(0.02)
-    time.sleep(0.2)
+    time.sleep(0.05)  # a little after the first checkpoint, well before the end
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert proc.returncode == -signal.SIGKILL
@@ -84,10 +84,10 @@ def test_a_killed_run_resumes_to_the_same_final_state(runs):
 
 def test_resume_with_a_changed_config_is_refused(tmp_path):
     tmp = _fake_killed(tmp_path)
-    rc, _, err = _main(["run", DAM[0], *DAM[1:2], "scene.n=12", *DAM[3:], "--resume",
+    rc, _, err = _main(["run", DAM[0], *DAM[1:2], "scene.n=14", *DAM[3:], "--resume",
                         str(tmp_path / "run")])
     assert rc == 2
-    assert "--resume: config changed: scene.n: 10 in the checkpoint, 12 now" in err
+    assert "--resume: config changed: scene.n: 12 in the checkpoint, 14 now" in err
     assert tmp.exists()
 
 
