@@ -166,7 +166,7 @@ class DamBreak(Scene):
                                                        "sqrt(a / 2g): T = t sqrt(2g/a) [-]")
     a: float = Field(0.05715, gt=0, le=100, description="column width a (height 2a) [m] "
                                                         "(Martin & Moyce: 2.25 in)")
-    n: int = Field(25, ge=4, le=1000, description="particles across the column width: "
+    n: int = Field(25, ge=4, le=4000, description="particles across the column width: "
                                                   "dx = a / n [-]")
     tank_length: float = Field(5.366, ge=1.5, le=100, description="tank length in units of "
                                                                   "a [-]")

@@ -29,6 +29,8 @@ import time
 from . import _table
 
 DEFAULT_SIZES = [10**4, 10**5]
+#: the largest column resolution the scene takes (about 2.3e7 particles)
+MAX_N = 4000
 KERNEL = {"kind": "wendland_c2", "h_factor": 1.3}
 
 
@@ -59,19 +61,27 @@ def particles_for(n: int, dim: int = 2) -> int:
 
 
 def resolution_for(target: int, dim: int = 2) -> int:
-    """The column resolution n whose particle count is closest to ``target`` (the bracket
-    grows from n = 8 by doubling, so that no tank far larger than the target is built: in 3D
-    the count grows as n^3)."""
-    lo, hi = 4, 8
-    while hi < 1000 and particles_for(hi, dim) < target:
-        lo, hi = hi, min(2 * hi, 1000)
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if particles_for(mid, dim) < target:
-            lo = mid
-        else:
-            hi = mid
-    return min((lo, hi), key=lambda k: abs(particles_for(k, dim) - target))
+    """The column resolution n whose particle count is closest to ``target``: the count grows
+    about as n^dim (the walls as n^(dim-1)), so n is found by a few power-law steps from a
+    small tank, then the neighbours of the estimate are compared (no tank far larger than the
+    target is ever built)."""
+    counts: dict[int, int] = {}
+
+    def count(k: int) -> int:
+        if k not in counts:
+            counts[k] = particles_for(k, dim)
+        return counts[k]
+
+    n = 16
+    for _ in range(6):
+        m = max(4, min(MAX_N, int(round(n * (target / count(n)) ** (1.0 / dim)))))
+        if m == n:
+            break
+        n = m
+    for k in (n - 1, n + 1):
+        if 4 <= k <= MAX_N:
+            count(k)
+    return min(counts, key=lambda k: abs(counts[k] - target))
 
 
 _STARTUP = """
