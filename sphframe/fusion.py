@@ -426,17 +426,19 @@ class FusedLoop:
             return f"{arr}[{idx}]"
 
         body = [f"def fused({sig}):", f"    dim = {dim}"]
-        if uses & {"vol_i", "vol_j"}:
-            body += [f"    n = {X}.shape[0]", "    vol = np.empty(n)",
-                     "    for j in numba.prange(n):",
-                     f"        vol[j] = {_ro('m')}[j] / {_ro('rho')}[j]"]
+        # per-particle quantities, all in one parallel region (one wake-up of the threads)
         prep = [b for b in self.bound if b.term.prepare is not None]
-        if prep:
+        need_vol = bool(uses & {"vol_i", "vol_j"})
+        if prep or need_vol:
             body.append(f"    n = {X}.shape[0]")
+            if need_vol:
+                body.append("    vol = np.empty(n)")
             for b in prep:
                 for name in b.term.prepared:
                     body.append(f"    t{b.index}_{name} = np.empty(n)")
             body.append("    for j in numba.prange(n):")
+            if need_vol:
+                body.append(f"        vol[j] = {_ro('m')}[j] / {_ro('rho')}[j]")
             for b in prep:
                 args = []
                 for a, kind in b.prepare_args:
