@@ -23,6 +23,13 @@ def _periodic_z(config) -> bool:
     return any(2 in getattr(b, "periodic_axes", lambda: ())() for b in config.boundaries)
 
 
+def require_3d_for_periodic_depth(scene) -> None:
+    """``depth_boundary = 'periodic'`` only makes sense in 3D (the scenes' model validator)."""
+    if scene.depth_boundary == "periodic" and scene.dim != 3:
+        raise ValueError("scene.depth_boundary: 'periodic' needs dim = 3 "
+                         f"(dim is {scene.dim})")
+
+
 def check_depth(scene, config, who: str) -> None:
     r"""Refuse a composition whose boundaries disagree with ``scene.depth_boundary``: a 3D tank
     with depth walls must not also be periodic in z (the walls would sit inside the periodic

@@ -131,9 +131,9 @@ class Hydrostatic(Scene):
 
     @model_validator(mode="after")
     def _depth_needs_3d(self):
-        if self.depth_boundary == "periodic" and self.dim != 3:
-            raise ValueError("scene.depth_boundary: 'periodic' needs dim = 3 "
-                             f"(dim is {self.dim})")
+        from ._depth import require_3d_for_periodic_depth
+
+        require_3d_for_periodic_depth(self)
         return self
 
     # ---- composition ------------------------------------------------------------------------
