@@ -198,8 +198,10 @@ class NeighbourSearch(PluginSpec, abc.ABC):
     Must not
         modify ``x``; keep references to it after returning.
 
-    ``skin`` is used by the solver, not by the search: lists are built with radius
-    ``r (1 + skin)`` and rebuilt only when some particle has moved more than ``skin r / 2``.
+    ``skin`` and ``reorder`` are used by the solver, not by the search: lists are built with
+    radius ``r (1 + skin)`` and rebuilt only when some particle has moved more than
+    ``skin r / 2``; before every ``reorder``-th rebuild the free particles are re-sorted into
+    spatial order.
     """
 
     group: ClassVar[str] = "neighbour_search"
@@ -207,6 +209,10 @@ class NeighbourSearch(PluginSpec, abc.ABC):
     skin: float = Field(
         0.0, ge=0, le=1, description="Verlet skin as a fraction of the kernel support [-]"
     )
+    reorder: int = Field(
+        10, ge=0, description="re-sort moving particles into spatial order (a column sweep, "
+        "sphframe.ordering) before every N-th neighbour rebuild, for cache locality (0: "
+        "never); ParticleSet.ids keeps each particle's original index")
 
     @abc.abstractmethod
     def build(self, x: np.ndarray, radius: float,

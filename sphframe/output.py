@@ -224,14 +224,16 @@ def snapshot_times(n: int, t_end: float) -> list[float]:
 
 
 def write_npz(path: Path, particles: Any, t: float, step: int) -> Path:
-    """One snapshot: every particle field plus ``t``, ``step``, ``group`` and ``group_names``."""
+    """One snapshot: every particle field plus ``t``, ``step``, ``group``, ``group_names`` and
+    ``id`` (each particle's index as built: the solver re-sorts moving particles, so row k
+    of two snapshots need not be the same particle; ``id`` is)."""
     names = list(particles.groups)
     group = np.full(particles.n, -1, dtype=np.int16)
     for i, g in enumerate(names):
         group[particles.groups[g]] = i
     arrays = {k: np.asarray(v) for k, v in particles.fields.items()}
     arrays.update(t=np.float64(t), step=np.int64(step), group=group,
-                  group_names=np.array(names, dtype=str))
+                  group_names=np.array(names, dtype=str), id=np.asarray(particles.ids))
     tmp = path.with_name(path.name + ".part")
     with open(tmp, "wb") as fh:
         np.savez(fh, **arrays)
@@ -241,7 +243,7 @@ def write_npz(path: Path, particles: Any, t: float, step: int) -> Path:
 
 def write_vtu(path: Path, particles: Any, t: float, step: int) -> Path:
     """One snapshot as a VTK unstructured grid of vertex cells; point data = every field
-    (vectors padded to 3 components), plus ``group``."""
+    (vectors padded to 3 components), plus ``group`` and ``id``."""
     import meshio
 
     x = np.asarray(particles["x"], float)
@@ -262,6 +264,7 @@ def write_vtu(path: Path, particles: Any, t: float, step: int) -> Path:
     for i, g in enumerate(particles.groups):
         group[particles.groups[g]] = i
     point_data["group"] = group
+    point_data["id"] = np.asarray(particles.ids, dtype=np.int64)
     mesh = meshio.Mesh(points, [("vertex", np.arange(n, dtype=np.int64).reshape(-1, 1))],
                        point_data=point_data)
     meshio.write(path, mesh, file_format="vtu")

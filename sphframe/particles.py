@@ -25,6 +25,30 @@ class ParticleSet:
     dim: int
     fields: dict[str, np.ndarray]
     groups: dict[str, slice] = field(default_factory=dict)
+    #: the original index of each particle, once the particles have been reordered
+    #: (:meth:`permute`); None while they are in the order they were built in
+    _ids: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def ids(self) -> np.ndarray:
+        """Each particle's index in the set as built: row k of every field belongs to the
+        particle built as row ``ids[k]``. The solver re-sorts the free particles into
+        spatial order at neighbour rebuilds (``neighbour_search.reorder``); what follows a
+        particle through a run (its initial position, a tracer) is looked up by id."""
+        return np.arange(self.n) if self._ids is None else self._ids
+
+    @property
+    def reordered(self) -> bool:
+        return self._ids is not None
+
+    def permute(self, rows: slice, order: np.ndarray) -> None:
+        """Reorder the particles of ``rows`` (a group's slice): new row ``rows.start + k``
+        is old row ``rows.start + order[k]``. Every field and the ids follow, in place (the
+        arrays stay the same objects: plugins may hold them)."""
+        if self._ids is None:
+            self._ids = np.arange(self.n)
+        for arr in (*self.fields.values(), self._ids):
+            arr[rows] = arr[rows][order]
 
     @property
     def n(self) -> int:

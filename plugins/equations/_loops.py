@@ -11,7 +11,7 @@ import numpy as np
 from sphframe.ops.pairs import grad_factor, min_image
 from sphframe.ops.terms import brookshaw_weight
 from sphframe.jit import kernel_loop, sized_loop
-from sphframe.solver._guard_loops import max_speed2
+from sphframe.solver._guard_loops import max_row_norm2
 
 
 @kernel_loop()
@@ -47,11 +47,10 @@ def diffusion_matrix(dwdq, h, norm, x, m, rho, period, offsets, indices, D):
     return rows, cols, vals
 
 
-@numba.njit(cache=True)
 def max_norm(a, i0, i1):
-    """max over rows i in [i0, i1) of |a_i| (0 for an empty range), in one pass without
-    temporaries (the time-step limits take it every step); the guard's row scan."""
-    best, _ = max_speed2(a, i0, i1)
+    """max over rows i in [i0, i1) of |a_i| (0 for an empty range), in one parallel pass
+    without temporaries (the time-step limits take it every step); the guard's row scan."""
+    best = max_row_norm2(a, i0, i1)
     return np.sqrt(best) if best > 0.0 else 0.0
 
 

@@ -18,24 +18,43 @@ def _fields(state, with_x: bool):
     return [(f, r) for f, r in state.integrated if with_x or f != "x"]
 
 
+def _save(state, pairs, tag: str) -> dict:
+    """The free rows of each field of ``pairs``, copied into the state's work arrays (which
+    follow the particles if a neighbour rebuild re-sorts them)."""
+    from sphframe.solver._update_loops import rows
+
+    p, s = state.particles, state.free
+    out = {}
+    for f, _ in pairs:
+        cur = rows(p[f])[s]
+        out[f] = buf = state.buffer(f"{tag}.{f}", cur)
+        np.copyto(buf, cur)
+    return out
+
+
 def _advance(state, pairs, dt: float, base=None) -> None:
-    """f <- (base or f) + dt * rate for each pair, on the free particles.
+    """f <- (base or f) + dt * rate for each pair, on the free particles, one compiled pass
+    per field (:mod:`sphframe.solver._update_loops`).
 
     Positions drift with the velocity plus, where an equation provides it (particle
     shifting), the transport-velocity correction ``vs``: :math:`\\dot{\\mathbf x} =
     \\mathbf v + \\delta\\mathbf v`.
     """
+    from sphframe.solver._update_loops import axpy, drift, drift_shifted, rows
+
     p, s = state.particles, state.free
+    i0, i1 = s.start, s.stop
     for f, r in pairs:
-        out = p[f][s]  # a view: updated in place, no temporaries beyond dt * rate
-        rate = p[r][s]
+        out = rows(p[f])
         if f == "x" and "vs" in p.fields:
-            rate = rate + p["vs"][s]
-        if base is None:
-            out += dt * rate
+            if base is not None:
+                np.copyto(out[s], base["x"])
+            v = rows(p[r])[s]
+            drift_shifted(out, v, rows(p["vs"]), dt, i0, i1)
+        elif f == "x" and base is None:
+            drift(out, rows(p[r])[s], dt, i0, i1)
         else:
-            np.multiply(rate, dt, out=out)
-            out += base[f]
+            axpy(out, out[s] if base is None else base[f], rows(p[r]), dt, i0, i1)
     state.rates_valid = False
 
 
@@ -96,17 +115,26 @@ class KickDriftKick(Integrator):
     kind: Literal["kdk"] = "kdk"
 
     def step(self, state, dt):
+        from sphframe.solver._update_loops import drift, drift_shifted, kick_save_predict, rows
+
         if not state.rates_valid:
             state.compute_rates()
         p, s = state.particles, state.free
         kick = _fields(state, with_x=False)
-        _advance(state, kick, 0.5 * dt)
-        if state.moves:
-            _advance(state, [("x", "v")], dt)
-        half = {f: p[f][s].copy() for f, _ in kick}
-        _advance(state, kick, 0.5 * dt)  # predicted to t + dt, for the rates there
+        half = {}
+        for f, r in kick:  # half-step values saved, the fields predicted to t + dt
+            cur = rows(p[f])
+            half[f] = state.buffer(f"kdk.{f}", cur[s])
+            kick_save_predict(cur, rows(p[r]), half[f], 0.5 * dt, s.start, s.stop)
+        if state.moves:  # x^{n+1} = x^n + dt v^{n+1/2}
+            x = rows(p["x"])
+            if "vs" in p.fields:
+                drift_shifted(x, half["v"], rows(p["vs"]), dt, s.start, s.stop)
+            else:
+                drift(x, half["v"], dt, s.start, s.stop)
+        state.rates_valid = False
         state.t += dt
-        state.compute_rates()
+        state.compute_rates()  # may re-sort the particles: `half` follows (state.buffer)
         _advance(state, kick, 0.5 * dt, base=half)
         state.rates_valid = True  # first-same-as-last: reuse these rates next step
 
@@ -124,9 +152,8 @@ class PredictorCorrector(Integrator):
     def step(self, state, dt):
         if not state.rates_valid:
             state.compute_rates()
-        p, s = state.particles, state.free
         pairs = _fields(state, with_x=True)
-        base = {f: p[f][s].copy() for f, _ in pairs}
+        base = _save(state, pairs, "pc")
         _advance(state, [fr for fr in pairs if fr[0] == "x"], 0.5 * dt)
         _advance(state, [fr for fr in pairs if fr[0] != "x"], 0.5 * dt)
         state.t += 0.5 * dt

@@ -10,7 +10,10 @@ The build has three parallel stages, none with a Python call per particle:
    order within a cell is the input order);
 3. :func:`count_rows` then :func:`fill_rows` — two passes over the occupied cells with the same
    loop: the first counts the neighbours of each particle, the offsets follow by a prefix sum,
-   the second writes the indices. Both gather per particle, so no two threads write the same
+   the second writes the indices. When the previous build of the same search says how many
+   neighbours a row can have, :func:`count_fill_capped` does both in one pass into a padded
+   table, which :func:`compress_rows` packs (a row that overflows the table sends the build
+   back to the two passes). Both gather per particle, so no two threads write the same
    row. Positions are read from a copy sorted by cell, so the candidates of a cell lie together
    in memory.
 
@@ -238,6 +241,66 @@ def fill_rows(xs, order, start, ncell, periodic, period, r2max, offsets):
         for p in range(start[c], start[c + 1]):
             _scan(xs, order, start, c, p, ncell, periodic, period, r2max,
                   indices, offsets[order[p]], True)
+    return indices
+
+
+@numba.njit(cache=True, inline="always")
+def _scan_capped(xs, order, start, c, p, ncell, periodic, period, r2max, row, cap):
+    """:func:`_scan` writing the first ``cap`` neighbours into ``row``; returns the count
+    (which may exceed ``cap``: then the row is incomplete and the caller fills it again)."""
+    nx, ny, nz = ncell[0], ncell[1], ncell[2]
+    cx = c % nx
+    cy = (c // nx) % ny
+    cz = c // (nx * ny)
+    w = 0
+    for dz in range(-1, 2):
+        z = _wrap(cz, dz, nz, periodic[2])
+        if z < 0:
+            continue
+        for dy in range(-1, 2):
+            y = _wrap(cy, dy, ny, periodic[1])
+            if y < 0:
+                continue
+            for dx in range(-1, 2):
+                xq = _wrap(cx, dx, nx, periodic[0])
+                if xq < 0:
+                    continue
+                nc = xq + nx * (y + ny * z)
+                for q in range(start[nc], start[nc + 1]):
+                    if _dist2(xs, p, q, period) <= r2max:
+                        if w < cap:
+                            row[w] = np.int32(order[q])
+                        w += 1
+    return w
+
+
+@_stage
+def count_fill_capped(xs, order, start, ncell, periodic, period, r2max, cap):
+    """One pass for both :func:`count_rows` and :func:`fill_rows`: every particle's count and
+    its first ``cap`` neighbours in a padded ``(n, cap)`` table (rows indexed by original
+    particle number). Where no count exceeds ``cap`` the table is the list
+    (:func:`compress_rows`), and the distance tests are made once instead of twice."""
+    n = xs.shape[0]
+    ncells = start.shape[0] - 1
+    counts = np.empty(n, dtype=np.int64)
+    table = np.empty((n, cap), dtype=np.int32)  # half the memory of int64 (n < 2^31)
+    for c in prange(ncells):
+        for p in range(start[c], start[c + 1]):
+            i = order[p]
+            counts[i] = _scan_capped(xs, order, start, c, p, ncell, periodic, period, r2max,
+                                     table[i], cap)
+    return counts, table
+
+
+@_stage
+def compress_rows(table, offsets):
+    """The CSR indices from the padded table of :func:`count_fill_capped`."""
+    n = table.shape[0]
+    indices = np.empty(offsets[n], dtype=np.int64)
+    for i in prange(n):
+        o = offsets[i]
+        for k in range(offsets[i + 1] - o):
+            indices[o + k] = table[i, k]
     return indices
 
 

@@ -17,6 +17,8 @@ from __future__ import annotations
 import math
 from typing import Literal
 
+from pydantic import PrivateAttr
+
 import numpy as np
 
 from sphframe.interfaces import NeighbourSearch
@@ -27,6 +29,9 @@ from ._common import prepare, trivial
 #: cells are made this much (relatively) larger than r, so that a pair at distance exactly r
 #: is never put two cells apart by the rounding of ``(x - origin) / size``
 CELL_MARGIN = 1e-9
+#: the largest padded table (entries of 4 bytes) of the one-pass build, 256 MB; larger sets
+#: (10^6 particles and more) count and then fill
+TABLE_MAX = 2**26
 
 
 def grid(n: int, xmin: np.ndarray, xmax: np.ndarray, radius: float, per: np.ndarray,
@@ -69,6 +74,8 @@ class CellList(NeighbourSearch):
     """
 
     kind: Literal["cell_list"] = "cell_list"
+    #: row capacity for the one-pass build, from the previous build (0: count, then fill)
+    _row_cap: int = PrivateAttr(0)
 
     def build(self, x, radius, period=None, lo=None) -> NeighbourList:
         x, radius, per, lo = prepare(x, radius, period, lo)
@@ -87,7 +94,23 @@ class CellList(NeighbourSearch):
         order, start = k.counting_sort(cid, int(np.prod(ncell)), nthreads)
         xs = k.gather_rows(x, order)
         r2max = radius * radius
-        counts = k.count_rows(xs, order, start, ncell, periodic, per, r2max)
-        offsets = k.prefix_offsets(counts)
-        indices = k.fill_rows(xs, order, start, ncell, periodic, per, r2max, offsets)
+        cap = self._row_cap
+        if cap:
+            counts, table = k.count_fill_capped(xs, order, start, ncell, periodic, per, r2max,
+                                                cap)
+            offsets = k.prefix_offsets(counts)
+            if int(counts.max()) <= cap:
+                indices = k.compress_rows(table, offsets)
+            else:  # a row outgrew the table: fill the list in a second pass
+                indices = k.fill_rows(xs, order, start, ncell, periodic, per, r2max, offsets)
+            del table
+        else:
+            counts = k.count_rows(xs, order, start, ncell, periodic, per, r2max)
+            offsets = k.prefix_offsets(counts)
+            indices = k.fill_rows(xs, order, start, ncell, periodic, per, r2max, offsets)
+        # the next build of a set of this size fills a padded table in one pass when its rows
+        # fit: a quarter more than the fullest row now (rebuilds of a moving set change little)
+        most = int(counts.max())
+        cap = int(1.25 * most) + 4
+        self._row_cap = cap if n * cap <= TABLE_MAX and n < 2**31 else 0
         return NeighbourList(offsets, indices, radius, per)

@@ -14,13 +14,23 @@ from sphframe.recorder import Recorder
 
 
 class HydrostaticRecord(Recorder):
-    """One run's record: the fluid particles' initial positions (for their drift)."""
+    """One run's record: the fluid particles' initial positions (for their drift), by id
+    (row ``k`` belongs to the particle of id ``free.start + k``: the solver may re-sort)."""
 
     def __init__(self) -> None:
         self.x0: np.ndarray | None = None
 
     def start(self, state) -> None:
-        self.x0 = state.particles["x"][state.free].copy()
+        p, f = state.particles, state.free
+        self.x0 = np.empty_like(p["x"][f])
+        self.x0[p.ids[f] - f.start] = p["x"][f]
+
+    def drift(self, state) -> np.ndarray | None:
+        """Each fluid particle's displacement since the start (in the current row order)."""
+        p, f = state.particles, state.free
+        if self.x0 is None or self.x0.shape != p["x"][f].shape:
+            return None
+        return p["x"][f] - self.x0[p.ids[f] - f.start]
 
 
 class Hydrostatic(Scene):
@@ -315,8 +325,8 @@ class Hydrostatic(Scene):
             out["kinetic_energy"] /= self.box()[1][2]
         out["kinetic_energy_J"] = ke
         out["max_speed"] = float(np.sqrt((v * v).sum(axis=1).max()) / math.sqrt(self.g * self.H0))
-        if record.x0 is not None and record.x0.shape == p["x"][f].shape:
-            d = p["x"][f] - record.x0
+        d = record.drift(state)
+        if d is not None:
             out["max_drift"] = float(np.sqrt((d * d).sum(axis=1).max()) / dx)
         return out
 

@@ -1,11 +1,63 @@
 """Compiled passes of the stability guard (imports numba: loaded when a run starts).
 
 Each is one pass over a contiguous array, a few microseconds for 10^4 particles, so the guard
-can afford to look at every field after every step.
+can afford to look at every field after every step. The passes that run every step count
+(parallel, branch-free, so the compiler vectorises them); only when a count is not zero does
+a serial scan find the first offending row for the diagnosis.
 """
 
 import numba
 import numpy as np
+
+from ..jit import sized_loop
+
+#: the exponent bits of a float64: all set for an infinity or a NaN
+_EXPONENT = np.uint64(0x7FF0000000000000)
+
+
+@sized_loop()
+def count_nonfinite(bits):
+    """How many entries of a flat float64 array, given as its uint64 view, are NaN or
+    infinite (exponent bits all set): integer work the compiler vectorises."""
+    n = 0
+    for k in numba.prange(bits.shape[0]):
+        n += (bits[k] & _EXPONENT) == _EXPONENT
+    return n
+
+
+@sized_loop()
+def count_outside_range(a, start, stop, lo, hi):
+    """How many a[i], i in start..stop, lie outside [lo, hi] (NaN included)."""
+    n = 0
+    for i in numba.prange(start, stop):
+        v = a[i]
+        n += not (v >= lo and v <= hi)
+    return n
+
+
+@sized_loop()
+def count_outside_box(x, start, stop, lo, hi):
+    """How many rows i in start..stop of ``x`` lie outside the box [lo, hi] (NaN included)."""
+    n = 0
+    for i in numba.prange(start, stop):
+        out = False
+        for d in range(x.shape[1]):
+            v = x[i, d]
+            out |= not (v >= lo[d] and v <= hi[d])
+        n += out
+    return n
+
+
+@sized_loop()
+def max_row_norm2(v, start, stop):
+    """Largest |v_i|^2 over rows start..stop of ``v`` (n, dim); 0 for no rows."""
+    best = 0.0
+    for i in numba.prange(start, stop):
+        s = 0.0
+        for d in range(v.shape[1]):
+            s += v[i, d] * v[i, d]
+        best = max(best, s)
+    return best
 
 
 @numba.njit(cache=True)

@@ -175,7 +175,9 @@ class StabilityGuard(Observer):
 
     def check(self, sim: "Simulation", label: str = "", force: bool = False) -> None:
         """Raise :class:`SimulationUnstable` if the current state breaks a criterion."""
-        from ._guard_loops import first_nonfinite, max_speed2, outside_box, outside_range
+        from ._guard_loops import (count_nonfinite, count_outside_box, count_outside_range,
+                                   first_nonfinite, max_row_norm2, max_speed2, outside_box,
+                                   outside_range)
 
         st = sim.state
         if st.step == self.checked_step and not force:
@@ -184,13 +186,16 @@ class StabilityGuard(Observer):
         p, f = st.particles, st.free
         for name, arr in p.fields.items():
             flat = arr.reshape(-1)
-            k = first_nonfinite(flat)
-            if k >= 0:
-                i = k // (flat.shape[0] // max(arr.shape[0], 1))
-                self._fail(sim, f"field {name!r} became non-finite ({flat[k]})", i, label)
+            if flat.dtype != np.float64 or count_nonfinite(flat.view(np.uint64)):
+                k = first_nonfinite(flat)
+                if k >= 0:
+                    i = k // (flat.shape[0] // max(arr.shape[0], 1))
+                    self._fail(sim, f"field {name!r} became non-finite ({flat[k]})", i, label)
         if self._rho is not None:
             lo, hi = self._rho
-            i = outside_range(p["rho"], f.start, f.stop, lo, hi)
+            i = -1
+            if count_outside_range(p["rho"], f.start, f.stop, lo, hi):
+                i = outside_range(p["rho"], f.start, f.stop, lo, hi)
             if i >= 0:
                 self._fail(sim, f"density {p['rho'][i]:.4g} kg/m^3 left [{lo:.4g}, {hi:.4g}] "
                                 f"(rho0 = {st.constants['rho0']:g})", i, label)
@@ -202,14 +207,16 @@ class StabilityGuard(Observer):
                                 f"principle of diffusion)", i, label)
         if st.moves:
             c0 = st.constants.get("c0")
-            if c0 and "v" in p.fields:
+            if c0 and "v" in p.fields and max_row_norm2(p["v"], f.start, f.stop) > float(c0)**2:
                 s2, i = max_speed2(p["v"], f.start, f.stop)
                 if s2 > float(c0) ** 2:
                     self._fail(sim, f"speed {np.sqrt(s2):.4g} m/s exceeded the artificial sound "
                                     f"speed c0 = {float(c0):.4g} m/s", i, label)
             if self._box is not None:
                 lo, hi = self._box
-                i = outside_box(p["x"], f.start, f.stop, lo, hi)
+                i = -1
+                if count_outside_box(p["x"], f.start, f.stop, lo, hi):
+                    i = outside_box(p["x"], f.start, f.stop, lo, hi)
                 if i >= 0:
                     self._fail(sim, f"particle left the domain [{_vec(lo)}, {_vec(hi)}] (or "
                                     f"went through a wall)", i, label)

@@ -10,7 +10,8 @@ Data flow::
 
 Only what was composed is computed: fields nobody reads or writes are not allocated, fixed
 particles get one neighbour list, and a moving set rebuilds its list only when some particle
-has moved more than half the Verlet skin.
+has moved more than half the Verlet skin; before a rebuild the moving particles are re-sorted
+into spatial order (:mod:`sphframe.ordering`), for the cache.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from ..interfaces import (Boundary, Equation, EquationOfState, Integrator, Kerne
                           NeighbourSearch, Scene)
 from ..fields import merge_fields
 from ..fusion import FusedLoop, PairTerm, owner_name, plan_groups
+from ..ordering import SpatialSorter
 from ..recorder import Recorder
 from ..scene_context import BuildContext
 from .observers import Observer, SimulationFinished, SimulationUnstable, StabilityGuard
@@ -111,6 +113,8 @@ class Simulation:
         self._dt_history: list[float] = []
         self._limit_counts: Counter[str] = Counter()
         self._x_at_build: np.ndarray | None = None
+        self._sorter: SpatialSorter | None = None
+        self._stepping = False  # within step(): a neighbour rebuild may re-sort the particles
 
     # ---- construction ---------------------------------------------------------------------
     @classmethod
@@ -269,8 +273,24 @@ class Simulation:
         return plan
 
     # ---- the right-hand side --------------------------------------------------------------
-    def _build_neighbours(self) -> None:
+    def _build_neighbours(self, sort: bool = False) -> None:
+        """Build the neighbour list; ``sort``: re-sort the moving particles into spatial order
+        first. That happens only at a rebuild within a step (``step``/``run``): the state a
+        run starts from keeps the order its scene built, and a script that changes the
+        particles and calls ``compute_rates`` finds them where it left them."""
         st = self.state
+        every = self.neighbour_search.reorder
+        if sort and st.moves and every:
+            if self._sorter is None:
+                self._sorter = SpatialSorter(st.dx)
+            self._sorter.rebuilds += 1
+            # particles drift out of order slowly (each moves less than the skin between
+            # rebuilds), and a sort with its permutation of every field costs about a fifth
+            # of a rebuild: every few rebuilds is enough
+            if self._sorter.rebuilds % every == 0:
+                order = self._sorter.order(st.particles["x"][st.free])
+                if order is not None:  # the list is built in the new order
+                    st.reorder(order)
         radius = st.radius * (1.0 + self.neighbour_search.skin)
         st.nl = self.neighbour_search.build(st.particles["x"], radius, st.period, st.lo)
         st.neighbour_builds += 1
@@ -298,7 +318,7 @@ class Simulation:
             for b in self.boundaries:
                 b.before_neighbours(st)
             if self._neighbours_stale():
-                self._build_neighbours()
+                self._build_neighbours(sort=self._stepping)
         t1 = clock()
         for f, r in st.integrated:
             if r != "v":
@@ -330,6 +350,7 @@ class Simulation:
         t1 = clock()
         inside = timings["neighbours"] + timings["rates"]
         try:
+            self._stepping = True
             self.integrator.step(st, dt)
         except ArithmeticError as exc:  # numba raises ZeroDivisionError for x / 0.0
             raise SimulationUnstable(
@@ -339,6 +360,8 @@ class Simulation:
                 f"{self.dt_limit} criterion", what=type(exc).__name__, step=st.step + 1,
                 t=st.t, dt=dt, criterion=self.dt_limit,
                 cause="the state blew up within one step") from exc
+        finally:
+            self._stepping = False
         t2 = clock()
         st.step += 1
         self._dt_history.append(dt)
@@ -440,13 +463,16 @@ class Simulation:
     # ---- checkpoints ----------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to continue this run bit for bit (see :mod:`sphframe.checkpoint`):
-        every particle array, t, step, the last dt and its criterion, the counters, the dt
+        every particle array (and the particles' ids once re-sorted), t, step, the last dt and its criterion, the counters, the dt
         history, the reference positions of the neighbour list (``x_at_build``), whether the
         rates in the arrays are current (first-same-as-last integrators), and the picklable
         private state of the scene (what it records) and of the integrator (its history)."""
         st = self.setup()
         return {
             "fields": {k: np.array(v, copy=True) for k, v in st.particles.fields.items()},
+            "ids": st.particles.ids.copy() if st.particles.reordered else None,
+            "sorter": None if self._sorter is None else (self._sorter.axes,
+                                                         self._sorter.rebuilds),
             "groups": {g: (s.start, s.stop) for g, s in st.particles.groups.items()},
             "t": st.t, "step": st.step, "dt": st.dt, "rates_valid": st.rates_valid,
             "rate_evaluations": st.rate_evaluations, "neighbour_builds": st.neighbour_builds,
@@ -471,6 +497,12 @@ class Simulation:
                 p.fields[name][...] = arr  # in place: plugins may hold the array
             else:
                 p.fields[name] = np.array(arr, dtype=np.float64, copy=True)
+        ids = data.get("ids")
+        p._ids = None if ids is None else np.array(ids, dtype=np.int64, copy=True)
+        if data.get("sorter") is not None:
+            self._sorter = SpatialSorter(st.dx)
+            axes, self._sorter.rebuilds = data["sorter"]
+            self._sorter.axes = None if axes is None else tuple(axes)
         st.t, st.step, st.dt = float(data["t"]), int(data["step"]), float(data["dt"])
         st.rate_evaluations = int(data["rate_evaluations"])
         st.rates_valid = bool(data["rates_valid"])

@@ -55,6 +55,9 @@ class SolverState:
     #: each observer by class name), accumulated over the run: the bench's breakdown
     timings: dict[str, float] = field(default_factory=lambda: defaultdict(float))
     neighbour_builds: int = 0
+    #: per-free-particle work arrays that live across a rate evaluation (an integrator's
+    #: saved stage), from :meth:`buffer`: re-sorting the particles permutes them too
+    buffers: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
     @property
     def h(self) -> float:
@@ -72,6 +75,22 @@ class SolverState:
     @property
     def n_free(self) -> int:
         return self.free.stop - self.free.start
+
+    def buffer(self, name: str, like: np.ndarray) -> np.ndarray:
+        """A work array shaped like ``like`` (rows = the free particles), kept between calls
+        under ``name`` and permuted with the particles when they are re-sorted (a neighbour
+        rebuild within a rate evaluation may reorder them, :meth:`reorder`)."""
+        buf = self.buffers.get(name)
+        if buf is None or buf.shape != like.shape:
+            buf = self.buffers[name] = np.empty_like(like)
+        return buf
+
+    def reorder(self, order: np.ndarray) -> None:
+        """Re-sort the free particles: new free row k is old free row ``order[k]``; every
+        field, the ids and the work arrays follow."""
+        self.particles.permute(self.free, order)
+        for buf in self.buffers.values():
+            buf[...] = buf[order]
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.particles[name]

@@ -76,6 +76,8 @@ def test_a_killed_run_resumes_to_the_same_final_state(runs):
     assert [s["t"] for s in a["snapshots"]] == [s["t"] for s in b["snapshots"]]
     for s in a["snapshots"]:
         x, y = np.load(full / s["npz"]), np.load(resumed / s["npz"])
+        # the particles were re-sorted at rebuilds (neighbour_search.reorder): the same order
+        np.testing.assert_array_equal(y["id"], x["id"])
         for k in x.files:
             if x[k].dtype.kind == "f":
                 # round-off at most; in practice bit for bit (the same operations in order)

@@ -177,3 +177,29 @@ def test_a_run_stopped_by_max_steps_continues():
                                             "steady_tol": 0}})
     assert sim.run(max_steps=30).steps == 30
     assert sim.run().t == pytest.approx(1e-3)
+
+
+def test_the_guard_counts_find_what_the_scans_find():
+    """The branch-free counting passes (run every step) agree with the serial scans that
+    locate the first fault (run only when a count is not zero)."""
+    from sphframe.solver import _guard_loops as g
+
+    rng = np.random.default_rng(5)
+    for n in (3, 5000):  # the serial and the parallel twin
+        a = rng.normal(size=n)
+        assert g.count_nonfinite(a.view(np.uint64)) == 0 and g.first_nonfinite(a) == -1
+        for bad in (np.nan, np.inf, -np.inf):
+            b = a.copy()
+            b[n // 2] = bad
+            b[n - 1] = bad
+            assert g.count_nonfinite(b.view(np.uint64)) == 2
+            assert g.first_nonfinite(b) == n // 2
+        assert g.count_outside_range(a, 0, n, -10.0, 10.0) == 0
+        assert g.count_outside_range(a, 0, n, 0.0, 10.0) == int((a < 0).sum())
+        v = rng.normal(size=(n, 2))
+        assert g.max_row_norm2(v, 0, n) == (v * v).sum(axis=1).max()
+        assert g.max_row_norm2(v, 0, 0) == 0.0
+        lo, hi = np.array([-1.0, -1.0]), np.array([1.0, 1.0])
+        inside = np.all((v >= lo) & (v <= hi), axis=1)
+        assert g.count_outside_box(v, 0, n, lo, hi) == int((~inside).sum())
+        assert g.outside_box(v, 0, n, lo, hi) == int(np.argmin(inside))

@@ -1,0 +1,81 @@
+r"""Spatial order of particles, for cache locality of the pair loops (numpy only).
+
+A pair loop reads the fields of every neighbour j of row i. When the neighbours of a particle
+sit at nearby indices, those reads hit the cache; when they are scattered through the arrays,
+each is a miss. Particles built on a lattice start in a good order, but a flow mixes them: in
+the dam break, a pass of the rate loop at T = 3 (11,892 particles) took 3.77 ms in the built
+order and 3.07 ms re-sorted, and in a random order 2.7x the sorted time (docs/performance.md).
+
+The order used here is a *column sweep*: the positions are cut into columns one spacing wide
+along the longest axis of their bounding box (in 3D, into columns along the two longest
+axes), and each column is ordered along the shortest axis. Neighbours in the adjacent columns
+then lie in a few contiguous index runs, which the hardware prefetcher streams. It beat Morton
+(Z-order) cells of R/2 on the same particles by 20-40 % (a lattice built column by column is
+already in this order, so a freshly built scene is left as it is).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: the sweep axis is quantised in steps of spacing / QUANTA (order within a column)
+QUANTA = 16
+
+
+def sweep_axes(extent: np.ndarray, previous: tuple[int, ...] | None = None) -> tuple[int, ...]:
+    """Axes by decreasing extent (longest first). A previous choice is kept while its first
+    axis is at least 0.9 of the longest: a square cloud then does not flip its sweep (and
+    move every particle) from one rebuild to the next."""
+    axes = tuple(int(a) for a in np.argsort(-extent, kind="stable"))
+    if previous is not None and len(previous) == len(axes) \
+            and extent[previous[0]] >= 0.9 * extent[axes[0]]:
+        return previous
+    return axes
+
+
+def sweep_keys(x: np.ndarray, spacing: float, axes: tuple[int, ...]) -> np.ndarray:
+    """Integer keys whose ascending order is the column sweep of the points ``x`` (n, dim)
+    along ``axes`` (columns along all but the last, ordered along the last)."""
+    n, dim = x.shape
+    lo = x.min(axis=0)
+    extent = x.max(axis=0) - lo
+    key = np.zeros(n, dtype=np.int64)
+    span = 1
+    for rank, a in enumerate(axes):
+        step = spacing if rank < dim - 1 else spacing / QUANTA
+        count = int(extent[a] // step) + 2
+        if span * count >= 2**62:  # absurd extents: coarser steps keep the key in int64
+            count = max(1, 2**62 // span)
+            step = max(float(extent[a]), step) / count * (1 + 1e-12)
+        # + 1/2: points of a lattice of this spacing fall mid-cell, never on a cut where
+        # rounding would split one lattice column between two cells
+        cells = np.minimum(((x[:, a] - lo[a]) / step + 0.5).astype(np.int64), count)
+        key = key * count + cells
+        span *= count
+    return key
+
+
+class SpatialSorter:
+    """Column-sweep order of one moving particle set, re-chosen at each neighbour rebuild."""
+
+    def __init__(self, spacing: float):
+        self.spacing = float(spacing)
+        self.axes: tuple[int, ...] | None = None
+        self.sorts = 0  # how many times particles were moved
+        self.rebuilds = 0  # neighbour rebuilds seen (the solver sorts at every few)
+
+    def order(self, x: np.ndarray) -> np.ndarray | None:
+        """The permutation that puts ``x`` (n, dim) in column-sweep order (``x[order]`` is
+        sorted), or None when ``x`` already is (nothing to move).
+
+        A stable sort on keys that are almost sorted (particles move less than a spacing
+        between neighbour rebuilds) costs little more than one pass.
+        """
+        if x.shape[0] < 2 or not self.spacing > 0 or not np.all(np.isfinite(x)):
+            return None
+        self.axes = sweep_axes(x.max(axis=0) - x.min(axis=0), self.axes)
+        key = sweep_keys(x, self.spacing, self.axes)
+        if bool(np.all(key[1:] >= key[:-1])):
+            return None
+        self.sorts += 1
+        return np.argsort(key, kind="stable")
