@@ -210,9 +210,10 @@ class NeighbourSearch(PluginSpec, abc.ABC):
         0.0, ge=0, le=1, description="Verlet skin as a fraction of the kernel support [-]"
     )
     reorder: int = Field(
-        10, ge=0, description="re-sort moving particles into spatial order (a column sweep, "
+        0, ge=0, description="re-sort moving particles into spatial order (a column sweep, "
         "sphframe.ordering) before every N-th neighbour rebuild, for cache locality (0: "
-        "never); ParticleSet.ids keeps each particle's original index")
+        "never, the default: the dam break's own order stayed as good, see "
+        "docs/performance.md); ParticleSet.ids keeps each particle's original index")
 
     @abc.abstractmethod
     def build(self, x: np.ndarray, radius: float,

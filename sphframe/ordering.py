@@ -2,16 +2,24 @@ r"""Spatial order of particles, for cache locality of the pair loops (numpy only
 
 A pair loop reads the fields of every neighbour j of row i. When the neighbours of a particle
 sit at nearby indices, those reads hit the cache; when they are scattered through the arrays,
-each is a miss. Particles built on a lattice start in a good order, but a flow mixes them: in
-the dam break, a pass of the rate loop at T = 3 (11,892 particles) took 3.77 ms in the built
-order and 3.07 ms re-sorted, and in a random order 2.7x the sorted time (docs/performance.md).
+each is a miss. Particles built on a lattice start in a good order; a flow that mixes them
+loses it (the dam break's rate evaluation at 90,207 particles took 15 ms in lattice order and
+42 ms with the fluid shuffled).
+
+Measured on the dam break (docs/performance.md), it did not pay: to T = 3 at 11,892 particles
+the run took the same time with and without re-sorting, and at 90,207 particles the rate
+evaluation of the state at T = 1 was 11 % slower re-sorted than in the order the run had kept
+(the lattice order degrades little in that flow). So it is off by default
+(``neighbour_search.reorder = 0``) and there for flows that mix their particles thoroughly; a
+random order costs 2.7x.
 
 The order used here is a *column sweep*: the positions are cut into columns one spacing wide
 along the longest axis of their bounding box (in 3D, into columns along the two longest
 axes), and each column is ordered along the shortest axis. Neighbours in the adjacent columns
-then lie in a few contiguous index runs, which the hardware prefetcher streams. It beat Morton
-(Z-order) cells of R/2 on the same particles by 20-40 % (a lattice built column by column is
-already in this order, so a freshly built scene is left as it is).
+then lie in a few contiguous index runs, which the hardware prefetcher streams. A lattice
+built column by column is already in this order (a freshly built scene is left as it is), and
+that order beat Morton (Z-order) cells of R/2 on the same particles: 1.84 against 2.28 ms at
+11,892 particles, 15.3 against 21.1 ms at 90,207.
 """
 
 from __future__ import annotations

@@ -21,6 +21,7 @@ from sphframe.cli import main
 
 DAM = ["dam_break", "--set", "scene.n=12", "--set", "scene.T_end=3.0",
        "--set", 'output.checkpoint_every="50 steps"', "--set", "output.vtk=false",
+       "--set", "neighbour_search.reorder=3",  # re-sorted: ids and work arrays resume too
        "--set", "output.plots=false", "--set", "output.snapshots=5", "--quiet"]
 
 
