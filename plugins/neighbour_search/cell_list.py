@@ -29,9 +29,10 @@ from ._common import prepare, trivial
 #: cells are made this much (relatively) larger than r, so that a pair at distance exactly r
 #: is never put two cells apart by the rounding of ``(x - origin) / size``
 CELL_MARGIN = 1e-9
-#: the largest padded table (entries of 4 bytes) of the one-pass build, 256 MB; larger sets
-#: (10^6 particles and more) count and then fill
-TABLE_MAX = 2**26
+#: the largest padded table (entries of 4 bytes) of the one-pass build, 64 MB: up to about
+#: 4 x 10^5 particles in 2D (2 x 10^5 in 3D); larger sets count and then fill, so that the
+#: table never adds to the memory per particle of the largest runs
+TABLE_MAX = 2**24
 
 
 def grid(n: int, xmin: np.ndarray, xmax: np.ndarray, radius: float, per: np.ndarray,
