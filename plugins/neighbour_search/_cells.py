@@ -188,10 +188,11 @@ def _dist2(xs, p, q, period):
 
 
 @numba.njit(cache=True, inline="always")
-def _scan(xs, order, start, c, p, ncell, periodic, period, r2max, out, w, fill):
+def _scan(xs, order, start, c, p, ncell, periodic, period, r2max, out, w, limit):
     """Visit the neighbour cells of cell c for the particle in slot p and every slot q there
-    within the radius: count it, or (``fill``) write ``order[q]`` at ``out[w]`` and advance w.
-    Returns the count (or the advanced w)."""
+    within the radius: write ``order[q]`` at ``out[w]`` while ``w < limit`` and advance w.
+    Returns the advanced w: with ``limit = w`` (nothing written) the count, with a padded row
+    and ``limit`` its length the count of a row that may have overflowed it."""
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
     cx = c % nx
     cy = (c // nx) % ny
@@ -211,7 +212,7 @@ def _scan(xs, order, start, c, p, ncell, periodic, period, r2max, out, w, fill):
                 nc = xq + nx * (y + ny * z)
                 for q in range(start[nc], start[nc + 1]):
                     if _dist2(xs, p, q, period) <= r2max:
-                        if fill:
+                        if w < limit:
                             out[w] = order[q]
                         w += 1
     return w
@@ -227,7 +228,7 @@ def count_rows(xs, order, start, ncell, periodic, period, r2max):
     for c in prange(ncells):
         for p in range(start[c], start[c + 1]):
             counts[order[p]] = _scan(xs, order, start, c, p, ncell, periodic, period, r2max,
-                                     dummy, 0, False)
+                                     dummy, 0, 0)
     return counts
 
 
@@ -239,39 +240,10 @@ def fill_rows(xs, order, start, ncell, periodic, period, r2max, offsets):
     indices = np.empty(offsets[n], dtype=np.int64)
     for c in prange(ncells):
         for p in range(start[c], start[c + 1]):
+            i = order[p]
             _scan(xs, order, start, c, p, ncell, periodic, period, r2max,
-                  indices, offsets[order[p]], True)
+                  indices, offsets[i], offsets[i + 1])
     return indices
-
-
-@numba.njit(cache=True, inline="always")
-def _scan_capped(xs, order, start, c, p, ncell, periodic, period, r2max, row, cap):
-    """:func:`_scan` writing the first ``cap`` neighbours into ``row``; returns the count
-    (which may exceed ``cap``: then the row is incomplete and the caller fills it again)."""
-    nx, ny, nz = ncell[0], ncell[1], ncell[2]
-    cx = c % nx
-    cy = (c // nx) % ny
-    cz = c // (nx * ny)
-    w = 0
-    for dz in range(-1, 2):
-        z = _wrap(cz, dz, nz, periodic[2])
-        if z < 0:
-            continue
-        for dy in range(-1, 2):
-            y = _wrap(cy, dy, ny, periodic[1])
-            if y < 0:
-                continue
-            for dx in range(-1, 2):
-                xq = _wrap(cx, dx, nx, periodic[0])
-                if xq < 0:
-                    continue
-                nc = xq + nx * (y + ny * z)
-                for q in range(start[nc], start[nc + 1]):
-                    if _dist2(xs, p, q, period) <= r2max:
-                        if w < cap:
-                            row[w] = np.int32(order[q])
-                        w += 1
-    return w
 
 
 @_stage
@@ -287,8 +259,8 @@ def count_fill_capped(xs, order, start, ncell, periodic, period, r2max, cap):
     for c in prange(ncells):
         for p in range(start[c], start[c + 1]):
             i = order[p]
-            counts[i] = _scan_capped(xs, order, start, c, p, ncell, periodic, period, r2max,
-                                     table[i], cap)
+            counts[i] = _scan(xs, order, start, c, p, ncell, periodic, period, r2max,
+                              table[i], 0, cap)
     return counts, table
 
 
