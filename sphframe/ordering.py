@@ -64,13 +64,23 @@ def sweep_keys(x: np.ndarray, spacing: float, axes: tuple[int, ...]) -> np.ndarr
 
 
 class SpatialSorter:
-    """Column-sweep order of one moving particle set, re-chosen at each neighbour rebuild."""
+    """Column-sweep order of one moving particle set, re-chosen at every ``every``-th
+    neighbour rebuild (:meth:`at_rebuild`)."""
 
-    def __init__(self, spacing: float):
+    def __init__(self, spacing: float, every: int = 1):
         self.spacing = float(spacing)
+        self.every = max(1, int(every))
         self.axes: tuple[int, ...] | None = None
         self.sorts = 0  # how many times particles were moved
-        self.rebuilds = 0  # neighbour rebuilds seen (the solver sorts at every few)
+        self.rebuilds = 0  # neighbour rebuilds seen
+
+    def at_rebuild(self, x: np.ndarray) -> np.ndarray | None:
+        """Called before each neighbour rebuild: the permutation to apply (:meth:`order`) at
+        every ``every``-th, else None. Particles drift out of order slowly (each moves less
+        than the skin between rebuilds), and a sort with its permutation of every field
+        costs about a fifth of a rebuild: every few rebuilds is enough."""
+        self.rebuilds += 1
+        return self.order(x) if self.rebuilds % self.every == 0 else None
 
     def order(self, x: np.ndarray) -> np.ndarray | None:
         """The permutation that puts ``x`` (n, dim) in column-sweep order (``x[order]`` is

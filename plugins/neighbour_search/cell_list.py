@@ -96,22 +96,20 @@ class CellList(NeighbourSearch):
         xs = k.gather_rows(x, order)
         r2max = radius * radius
         cap = self._row_cap
+        table = None
         if cap:
             counts, table = k.count_fill_capped(xs, order, start, ncell, periodic, per, r2max,
                                                 cap)
-            offsets = k.prefix_offsets(counts)
-            if int(counts.max()) <= cap:
-                indices = k.compress_rows(table, offsets)
-            else:  # a row outgrew the table: fill the list in a second pass
-                indices = k.fill_rows(xs, order, start, ncell, periodic, per, r2max, offsets)
-            del table
         else:
             counts = k.count_rows(xs, order, start, ncell, periodic, per, r2max)
-            offsets = k.prefix_offsets(counts)
+        offsets = k.prefix_offsets(counts)
+        most = int(counts.max())
+        if table is not None and most <= cap:
+            indices = k.compress_rows(table, offsets)
+        else:  # no table, or a row outgrew it: fill the list in a second pass
             indices = k.fill_rows(xs, order, start, ncell, periodic, per, r2max, offsets)
         # the next build of a set of this size fills a padded table in one pass when its rows
         # fit: a quarter more than the fullest row now (rebuilds of a moving set change little)
-        most = int(counts.max())
         cap = int(1.25 * most) + 4
         self._row_cap = cap if n * cap <= TABLE_MAX and n < 2**31 else 0
         return NeighbourList(offsets, indices, radius, per)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
@@ -194,14 +194,12 @@ class StabilityGuard(Observer):
                     self._fail(sim, f"field {name!r} became non-finite ({flat[k]})", i, label)
         if self._rho is not None:
             lo, hi = self._rho
-            i = -1
-            if count_outside_range(p["rho"], f.start, f.stop, lo, hi):
-                i = outside_range(p["rho"], f.start, f.stop, lo, hi)
+            i = _first(count_outside_range, outside_range, p["rho"], f.start, f.stop, lo, hi)
             if i >= 0:
                 self._fail(sim, f"density {p['rho'][i]:.4g} kg/m^3 left [{lo:.4g}, {hi:.4g}] "
                                 f"(rho0 = {st.constants['rho0']:g})", i, label)
         for name, (lo, hi) in self._bounded.items():
-            i = outside_range(p[name], f.start, f.stop, lo, hi)
+            i = _first(count_outside_range, outside_range, p[name], f.start, f.stop, lo, hi)
             if i >= 0:
                 self._fail(sim, f"field {name!r} = {p[name][i]:.6g} left [{lo:.6g}, {hi:.6g}], "
                                 f"the range of its initial and boundary values (maximum "
@@ -215,9 +213,7 @@ class StabilityGuard(Observer):
                                     f"speed c0 = {float(c0):.4g} m/s", i, label)
             if self._box is not None:
                 lo, hi = self._box
-                i = -1
-                if count_outside_box(p["x"], f.start, f.stop, lo, hi):
-                    i = outside_box(p["x"], f.start, f.stop, lo, hi)
+                i = _first(count_outside_box, outside_box, p["x"], f.start, f.stop, lo, hi)
                 if i >= 0:
                     self._fail(sim, f"particle left the domain [{_vec(lo)}, {_vec(hi)}] (or "
                                     f"went through a wall)", i, label)
@@ -277,6 +273,12 @@ class StabilityGuard(Observer):
                     "more wall layers")
         return ("an explicit integrator past its stability limit, or a composition that is "
                 "not well posed: reduce the time step or use the adaptive policy")
+
+
+def _first(count: Callable[..., int], locate: Callable[..., int], *args: Any) -> int:
+    """The first offending row (``locate``, a serial scan), looked for only when the
+    branch-free parallel ``count`` over the same ``args`` finds any; else -1."""
+    return locate(*args) if count(*args) else -1
 
 
 def _vec(v: Any) -> str:

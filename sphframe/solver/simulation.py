@@ -282,15 +282,10 @@ class Simulation:
         every = self.neighbour_search.reorder
         if sort and st.moves and every:
             if self._sorter is None:
-                self._sorter = SpatialSorter(st.dx)
-            self._sorter.rebuilds += 1
-            # particles drift out of order slowly (each moves less than the skin between
-            # rebuilds), and a sort with its permutation of every field costs about a fifth
-            # of a rebuild: every few rebuilds is enough
-            if self._sorter.rebuilds % every == 0:
-                order = self._sorter.order(st.particles["x"][st.free])
-                if order is not None:  # the list is built in the new order
-                    st.reorder(order)
+                self._sorter = SpatialSorter(st.dx, every)
+            order = self._sorter.at_rebuild(st.particles["x"][st.free])
+            if order is not None:  # the list is built in the new order
+                st.reorder(order)
         radius = st.radius * (1.0 + self.neighbour_search.skin)
         st.nl = self.neighbour_search.build(st.particles["x"], radius, st.period, st.lo)
         st.neighbour_builds += 1
@@ -500,7 +495,7 @@ class Simulation:
         ids = data.get("ids")
         p._ids = None if ids is None else np.array(ids, dtype=np.int64, copy=True)
         if data.get("sorter") is not None:
-            self._sorter = SpatialSorter(st.dx)
+            self._sorter = SpatialSorter(st.dx, self.neighbour_search.reorder)
             axes, self._sorter.rebuilds = data["sorter"]
             self._sorter.axes = None if axes is None else tuple(axes)
         st.t, st.step, st.dt = float(data["t"]), int(data["step"]), float(data["dt"])
