@@ -209,11 +209,11 @@ class NeighbourSearch(PluginSpec, abc.ABC):
     skin: float = Field(
         0.0, ge=0, le=1, description="Verlet skin as a fraction of the kernel support [-]"
     )
+    # off by default: on the dam break re-sorting did not pay (docs/performance.md)
     reorder: int = Field(
-        0, ge=0, description="re-sort moving particles into spatial order (a column sweep, "
-        "sphframe.ordering) before every N-th neighbour rebuild, for cache locality (0: "
-        "never, the default: the dam break's own order stayed as good, see "
-        "docs/performance.md); ParticleSet.ids keeps each particle's original index")
+        0, ge=0, description="re-sort moving particles into spatial order at every N-th "
+        "neighbour rebuild, for cache locality (0: never); snapshots keep each particle's "
+        "'id'")
 
     @abc.abstractmethod
     def build(self, x: np.ndarray, radius: float,

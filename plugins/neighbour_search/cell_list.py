@@ -66,7 +66,8 @@ def grid(n: int, xmin: np.ndarray, xmax: np.ndarray, radius: float, per: np.ndar
 
 
 class CellList(NeighbourSearch):
-    """Cell-list search, O(N): parallel counting sort into cells of size >= r, two-pass CSR.
+    """Cell-list search, O(N): parallel counting sort into cells of size >= r, CSR filled in
+    one pass once a build has sized the rows (two passes the first time).
 
     Contract: row i of the returned CSR list holds every j (i included) with minimum-image
     squared distance <= radius^2, computed exactly as :class:`AllPairs` computes it, so the two
