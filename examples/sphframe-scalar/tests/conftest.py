@@ -1,21 +1,14 @@
 """Fixtures of sphframe-scalar's tests.
 
 The tests need the package installed (``pip install -e examples/sphframe-scalar``); without it
-they are skipped, unless ``SPHFRAME_EXAMPLES_REQUIRED=1`` (set by ``.ci/run``) makes that an
-error.
+the test module skips itself (``test_passive_scalar.py``), unless
+``SPHFRAME_EXAMPLES_REQUIRED=1`` (set by ``.ci/run``) makes that an error. (A skip raised here,
+in a conftest, would stop the whole session, not skip these tests.)
 """
-
-import os
 
 import pytest
 
-if os.environ.get("SPHFRAME_EXAMPLES_REQUIRED") == "1":
-    import sphframe_scalar  # noqa: F401
-else:
-    pytest.importorskip("sphframe_scalar",
-                        reason="install it: pip install -e examples/sphframe-scalar")
-
-from sphframe.api import registry  # noqa: E402
+from sphframe.api import registry
 
 
 @pytest.fixture

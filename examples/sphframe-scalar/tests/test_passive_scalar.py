@@ -1,15 +1,20 @@
 """sphframe-scalar against the analytic solution, a brute force and the conservation law."""
 
 import math
+import os
 
 import numpy as np
 import pytest
 
-from sphframe.api import (CompositionError, ConfigError, PairTerm, Recorder, Simulation, Stage,
-                          load_config, registry, run_terms)
-from sphframe_scalar.equation import PassiveScalar, dye_mass
+if os.environ.get("SPHFRAME_EXAMPLES_REQUIRED") != "1":  # .ci/run requires the package
+    pytest.importorskip("sphframe_scalar",
+                        reason="install it: pip install -e examples/sphframe-scalar")
 
-from scalar_scene import blob_moments
+from sphframe.api import (CompositionError, ConfigError, PairTerm, Recorder,  # noqa: E402
+                          Simulation, Stage, load_config, registry, run_terms)
+from sphframe_scalar.equation import PassiveScalar, dye_mass  # noqa: E402
+
+from scalar_scene import blob_moments  # noqa: E402
 
 D = 1e-3  # m^2/s
 SIGMA0 = 0.05  # m: 2.5 particle spacings at n = 50
