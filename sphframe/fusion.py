@@ -602,7 +602,8 @@ class FusedLoop:
     def __call__(self, state) -> None:
         args = self.arguments(state)
         rows = state.free if self.rows is None else state.particles.group(self.rows)
-        fn = self._serial if rows.stop - rows.start < jit.SERIAL_BELOW else self._fn
+        serial = jit.serial_pair_loop(state.nl.offsets, rows.start, rows.stop)
+        fn = self._serial if serial else self._fn
         if self._compiled:
             fn(*args)
             return

@@ -199,8 +199,8 @@ class NeighbourSearch(PluginSpec, abc.ABC):
         modify ``x``; keep references to it after returning.
 
     ``skin`` and ``reorder`` are used by the solver, not by the search: lists are built with
-    radius ``r (1 + skin)`` and rebuilt only when some particle has moved more than
-    ``skin r / 2``; before every ``reorder``-th rebuild the free particles are re-sorted into
+    radius ``r (1 + skin)`` and rebuilt only when some pair may have closed in by more than
+    ``skin r`` (:mod:`sphframe.ops.displacement`); before every ``reorder``-th rebuild the free particles are re-sorted into
     spatial order.
     """
 

@@ -1,4 +1,14 @@
-"""Displacement since the last neighbour build, for the Verlet-skin rebuild test."""
+r"""Displacement since the last neighbour build, for the Verlet-skin rebuild test.
+
+A pair that was not listed was farther apart than :math:`(1 + s)R` at the build; since then
+its separation has changed by at most :math:`|\Delta\mathbf x_i - \Delta\mathbf x_j| \le
+|\Delta\mathbf x_i - \mathbf c| + |\Delta\mathbf x_j - \mathbf c|` for *any* vector
+:math:`\mathbf c`. So the list still holds every pair within :math:`R` while
+:math:`2\max_i|\Delta\mathbf x_i - \mathbf c| \le sR`. The textbook test takes
+:math:`\mathbf c = 0`; also trying the centre of the displacements' bounding box leaves a
+common drift of all the particles out of it: a falling or sliding body of fluid, whose
+neighbours move together, uses up its skin up to twice as slowly.
+"""
 
 import numba
 import numpy as np
@@ -7,15 +17,58 @@ from ..jit import sized_loop
 from .pairs import min_image
 
 
+@numba.njit(cache=True, inline="always")
+def _delta(x, x0, i, k, period):
+    if k >= x.shape[1]:
+        return 0.0
+    return min_image(x[i, k] - x0[i, k], period[k])
+
+
 @sized_loop()
 def max_displacement2(x, x0, period):
     """max_i |x_i - x0_i|^2 with minimum image along periodic axes."""
-    n, d = x.shape
-    best = np.zeros(n)
+    n = x.shape[0]
+    best = 0.0
     for i in numba.prange(n):
         s = 0.0
-        for k in range(d):
+        for k in range(x.shape[1]):
             dd = min_image(x[i, k] - x0[i, k], period[k])
             s += dd * dd
-        best[i] = s
-    return best.max() if n else 0.0
+        best = max(best, s)
+    return best
+
+
+@sized_loop()
+def max_relative_displacement2(x, x0, period):
+    r""":math:`\max_i|\Delta\mathbf x_i - \mathbf c|^2`, :math:`\Delta\mathbf x = \mathbf x -
+    \mathbf x_0` (minimum image along periodic axes), for :math:`\mathbf c` the centre of
+    the bounding box of the :math:`\Delta\mathbf x_i` or :math:`\mathbf 0`, whichever gives
+    less (either is a valid centre: module docstring; the box's centre is not always the
+    better one); 0 for no rows. Two passes: the box, then the distances."""
+    n = x.shape[0]
+    lo0 = lo1 = lo2 = np.inf
+    hi0 = hi1 = hi2 = -np.inf
+    for i in numba.prange(n):
+        d0 = _delta(x, x0, i, 0, period)
+        d1 = _delta(x, x0, i, 1, period)
+        d2 = _delta(x, x0, i, 2, period)
+        lo0 = min(lo0, d0)
+        hi0 = max(hi0, d0)
+        lo1 = min(lo1, d1)
+        hi1 = max(hi1, d1)
+        lo2 = min(lo2, d2)
+        hi2 = max(hi2, d2)
+    if n == 0:
+        return 0.0
+    c0 = 0.5 * (lo0 + hi0)
+    c1 = 0.5 * (lo1 + hi1)
+    c2 = 0.5 * (lo2 + hi2)
+    best = 0.0
+    plain = 0.0
+    for i in numba.prange(n):
+        d0 = _delta(x, x0, i, 0, period)
+        d1 = _delta(x, x0, i, 1, period)
+        d2 = _delta(x, x0, i, 2, period)
+        best = max(best, (d0 - c0) ** 2 + (d1 - c1) ** 2 + (d2 - c2) ** 2)
+        plain = max(plain, d0 * d0 + d1 * d1 + d2 * d2)
+    return min(best, plain)

@@ -9,8 +9,8 @@ Data flow::
     --end--> RunResult: errors vs reference, wall time, steps, dt history
 
 Only what was composed is computed: fields nobody reads or writes are not allocated, fixed
-particles get one neighbour list, and a moving set rebuilds its list only when some particle
-has moved more than half the Verlet skin; before a rebuild the moving particles are re-sorted
+particles get one neighbour list, and a moving set rebuilds its list only when some pair
+may have closed in by more than the Verlet skin (:mod:`sphframe.ops.displacement`); before a rebuild the moving particles are re-sorted
 into spatial order (:mod:`sphframe.ordering`), for the cache.
 """
 
@@ -298,10 +298,11 @@ class Simulation:
         half_skin = 0.5 * self.neighbour_search.skin * self.state.radius
         if half_skin <= 0.0:
             return True
-        from ..ops.displacement import max_displacement2
+        from ..ops.displacement import max_relative_displacement2
 
-        return max_displacement2(self.state.particles["x"], self._x_at_build,
-                                 self.state.period) > half_skin * half_skin
+        # a common drift of every particle does not use up the skin (ops.displacement)
+        return max_relative_displacement2(self.state.particles["x"], self._x_at_build,
+                                          self.state.period) > half_skin * half_skin
 
     def compute_rates(self) -> None:
         """The plan of :meth:`_make_plan` (density, state, boundaries, rates); the rates are
