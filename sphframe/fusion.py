@@ -353,7 +353,7 @@ class FusedLoop:
                      *(a for b in self.bound for a, k in b.prepare_args if k == "value")}:
             self._vector[name] = self._array(p, name).ndim == 2
         ck = state.ck
-        self._kernel_funcs = {"w": ck.w, "dwdq": ck.dwdq}
+        self._kernel_funcs = {"w": ck.w, "dwdq": ck.dwdq, "fq": ck.f}
         self.source, self.cacheable = self._source()
         self._fn, self._serial = self._load()
         self._compiled = False
@@ -387,7 +387,10 @@ class FusedLoop:
         globals_needed: dict[str, Callable] = {}
         if "W" in uses:
             globals_needed["w"] = self._kernel_funcs["w"]
-        if "F" in uses or "gradW" in uses:
+        fq = self._kernel_funcs["fq"]
+        if ("F" in uses or "gradW" in uses) and fq is not None:
+            globals_needed["fq"] = fq  # the kernel's w'(q)/q: no division per pair
+        elif "F" in uses or "gradW" in uses:
             globals_needed["dwdq"] = self._kernel_funcs["dwdq"]
         for b in self.bound:
             globals_needed[f"t{b.index}_pair"] = b.term.pair
@@ -397,7 +400,9 @@ class FusedLoop:
                 globals_needed[f"t{b.index}_prepare"] = b.term.prepare
         globals_needed.update(self._funcs)
         self._globals = globals_needed
+        # the terms and the function constants they call (an equation of state's inverse)
         inlined = {n for n in globals_needed if n.endswith(("_pair", "_finish", "_prepare"))}
+        inlined |= set(self._funcs)
         self._inlined = inlined
         for gname, f in globals_needed.items():
             path = jit._import_path(f)
@@ -408,9 +413,10 @@ class FusedLoop:
             else:
                 lines_import.append(f"from {path[0]} import {path[1]} as {src_name}")
             if gname in inlined:
-                # inlined into the loop at numba's IR level: the function constants it calls
-                # (an equation of state's inverse) then resolve statically, and the per-pair
-                # call, its tuple return and its argument checks vanish
+                # inlined into the loop at numba's IR level: the per-pair call, its tuple
+                # return and its argument checks vanish (a called function constant left as a
+                # call cost the 12k dam break's pair loop 20 %: it was the delta-SPH term's
+                # inverse equation of state)
                 lines_import.append(f"{gname} = numba.njit(inline='always')({src_name}.py_func)")
         arrays = [*self.writable, *[_ro(a) for a in self.readonly]]
         consts = [f"t{k}_{n}" for k, n in self._const_names]
@@ -504,7 +510,10 @@ class FusedLoop:
         if "W" in uses:
             body.append("            W = norm * w(r / h)")
         if "F" in uses or "gradW" in uses:
-            body.append("            F = grad_factor(dwdq, r, h, norm)")
+            if fq is not None:
+                body.append("            F = norm / (h * h) * fq(r / h)")
+            else:
+                body.append("            F = grad_factor(dwdq, r, h, norm)")
         if "gradW" in uses:
             body.append("            gradW = (" + ", ".join([f"F * d{k}" for k in range(dim)]
                                                             + pad) + ")")

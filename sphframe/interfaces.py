@@ -64,6 +64,12 @@ class Kernel(PluginSpec, abc.ABC):
         :meth:`second_derivative`: a numba ``@njit`` scalar function ``d2wdq2(q)``, used by
         Laplacian operators through :meth:`lap`. Kernels without it cannot be composed with
         equations that need :math:`\nabla^2 W`.
+
+        :meth:`gradient_factor`: a numba ``@njit`` scalar function ``f(q) = w'(q)/q``, finite at
+        q = 0, written without the division where w' has the factor q (as every polynomial
+        kernel's does near 0). The generated pair loops then take the force factor
+        :math:`F = \sigma_d h^{-d-2} f(q)` from it instead of dividing ``dwdq(q)`` by q for
+        every pair (7 % of the dam break's pair loop).
     May assume
         ``q >= 0``; h > 0 and constant across particles.
     Must not
@@ -100,7 +106,24 @@ class Kernel(PluginSpec, abc.ABC):
         """
         return None
 
+    def gradient_factor(self) -> Callable[[float], float] | None:
+        """Optional: the numba-compiled scalar function ``f(q) = dwdq(q) / q`` (finite at
+        q = 0, 0 beyond the support), or ``None`` (the default: pair loops divide ``dwdq``)."""
+        return None
+
     # ---- provided -------------------------------------------------------------------------
+    def gradient_factor_in_use(self) -> Callable[[float], float] | None:
+        """:meth:`gradient_factor`, unless a subclass replaced :meth:`shape_functions` below
+        the class that gave it: that factor belongs to other shapes, so the pair loops then
+        divide the new ``dwdq`` by q (a kernel deriving from a built-in one with new shapes
+        must not inherit its w'/q)."""
+        def owner(name: str) -> type:
+            return next(k for k in type(self).__mro__ if name in vars(k))
+
+        if not issubclass(owner("gradient_factor"), owner("shape_functions")):
+            return None
+        return self.gradient_factor()
+
     def check_dimension(self, dim: int) -> None:
         """Raise ``ValueError`` naming the kernel and dimension if it has no form there."""
         if dim not in self.dimensions:
@@ -124,7 +147,7 @@ class Kernel(PluginSpec, abc.ABC):
 
         w, dwdq = self.shape_functions()
         return CompiledKernel(w=w, dwdq=dwdq, h=float(h), norm=self.norm(h, dim),
-                              radius=self.radius(h), dim=dim)
+                              radius=self.radius(h), dim=dim, f=self.gradient_factor_in_use())
 
     def W(self, r: Any, h: float, dim: int) -> np.ndarray:
         """Kernel value for an array of distances r (vectorised, numba inside)."""

@@ -27,6 +27,7 @@ class CompiledKernel(NamedTuple):
     norm: float  # sigma_d / h^d
     radius: float  # support radius kappa * h
     dim: int
+    f: Callable[[float], float] | None = None  # dwdq(q)/q without the division, if given
 
 
 @kernel_loop()

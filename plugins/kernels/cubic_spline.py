@@ -35,6 +35,11 @@ class CubicSpline(Kernel):
 
         return cubic_w, cubic_dwdq
 
+    def gradient_factor(self):
+        from .shapes import cubic_f
+
+        return cubic_f
+
     def second_derivative(self):
         from .shapes import cubic_d2wdq2
 

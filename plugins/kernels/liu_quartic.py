@@ -42,6 +42,11 @@ class LiuQuartic(Kernel):
 
         return liu_w, liu_dwdq
 
+    def gradient_factor(self):
+        from .shapes import liu_f
+
+        return liu_f
+
     def second_derivative(self):
         from .shapes import liu_d2wdq2
 

@@ -46,6 +46,11 @@ class LucyQuartic(Kernel):
 
         return lucy_w, lucy_dwdq
 
+    def gradient_factor(self):
+        from .shapes import lucy_f
+
+        return lucy_f
+
     def second_derivative(self):
         from .shapes import lucy_d2wdq2
 

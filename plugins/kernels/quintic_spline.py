@@ -45,6 +45,11 @@ class QuinticSpline(Kernel):
 
         return quintic_w, quintic_dwdq
 
+    def gradient_factor(self):
+        from .shapes import quintic_f
+
+        return quintic_f
+
     def second_derivative(self):
         from .shapes import quintic_d2wdq2
 

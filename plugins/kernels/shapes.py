@@ -35,6 +35,19 @@ def cubic_dwdq(q):
     return 0.0
 
 
+
+@numba.njit(cache=True, inline="always")
+def cubic_f(q):
+    """:math:`w'(q)/q`: :math:`-3 + \\tfrac94 q` on [0, 1), :math:`-\\tfrac34 (2 - q)^2/q` on
+    [1, 2) (the force factor without the division on the inner half)."""
+    if q < 1.0:
+        return -3.0 + 2.25 * q
+    if q < 2.0:
+        t = 2.0 - q
+        return -0.75 * t * t / q
+    return 0.0
+
+
 @numba.njit(cache=True, inline="always")
 def cubic_d2wdq2(q):
     """:math:`-3 + \\tfrac92 q` on [0, 1), :math:`\\tfrac32 (2 - q)` on [1, 2)."""
@@ -64,6 +77,16 @@ def lucy_dwdq(q):
     return 0.0
 
 
+
+@numba.njit(cache=True, inline="always")
+def lucy_f(q):
+    """:math:`w'(q)/q = -12 (1 - q)^2` on [0, 1)."""
+    if q < 1.0:
+        t = 1.0 - q
+        return -12.0 * t * t
+    return 0.0
+
+
 @numba.njit(cache=True, inline="always")
 def lucy_d2wdq2(q):
     """:math:`-12 (1 - q)(1 - 3q)` on [0, 1)."""
@@ -87,6 +110,15 @@ def liu_dwdq(q):
     """:math:`-\\tfrac94 q + \\tfrac{19}8 q^2 - \\tfrac58 q^3` on [0, 2)."""
     if q < 2.0:
         return q * (-2.25 + q * (2.375 - 0.625 * q))
+    return 0.0
+
+
+
+@numba.njit(cache=True, inline="always")
+def liu_f(q):
+    """:math:`w'(q)/q = -\\tfrac94 + \\tfrac{19}8 q - \\tfrac58 q^2` on [0, 2)."""
+    if q < 2.0:
+        return -2.25 + q * (2.375 - 0.625 * q)
     return 0.0
 
 
@@ -135,6 +167,16 @@ def quintic_dwdq(q):
     return s
 
 
+
+@numba.njit(cache=True, inline="always")
+def quintic_f(q):
+    """:math:`w'(q)/q`: :math:`-10(12 - 12q^2 + 5q^3)` on [0, 1), :func:`quintic_dwdq` / q
+    beyond."""
+    if q < 1.0:
+        return -10.0 * (12.0 + q * q * (5.0 * q - 12.0))
+    return quintic_dwdq(q) / q
+
+
 @numba.njit(cache=True, inline="always")
 def quintic_d2wdq2(q):
     """:math:`20(3-q)^3 - 120(2-q)^3 + 300(1-q)^3` (terms as in :func:`quintic_w`)."""
@@ -168,6 +210,15 @@ def wendland_c2_dwdq(q):
     if q < 2.0:
         t = 1.0 - 0.5 * q
         return -5.0 * q * t * t * t
+    return 0.0
+
+
+@numba.njit(cache=True, inline="always")
+def wendland_c2_f(q):
+    """:math:`w'(q)/q = -5 (1 - q/2)^3` on [0, 2)."""
+    if q < 2.0:
+        t = 1.0 - 0.5 * q
+        return -5.0 * t * t * t
     return 0.0
 
 

@@ -50,6 +50,11 @@ class WendlandC2(Kernel):
 
         return wendland_c2_w, wendland_c2_dwdq
 
+    def gradient_factor(self):
+        from .shapes import wendland_c2_f
+
+        return wendland_c2_f
+
     def second_derivative(self):
         from .shapes import wendland_c2_d2wdq2
 

@@ -18,6 +18,9 @@ derivative, second derivative
     ``dwdq`` (and ``second_derivative()`` if provided) match central differences of w (of w').
 finite F(0)
     :math:`F = \frac1r \frac{\partial W}{\partial r}` is finite at r = 0 and equals its limit.
+gradient factor (kernels with ``gradient_factor()``)
+    :math:`f(q) = w'(q)/q`: :math:`q f(q)` matches ``dwdq`` on the support, f(0) is the limit
+    of w'(q)/q, and f is 0 beyond the support.
 delta limit
     :math:`\langle f\rangle(\mathbf{x}) = \int f(\mathbf{x}') W(\mathbf{x}-\mathbf{x}', h)\,dV'
     \to f(\mathbf{x})` as :math:`h \to 0`, with error :math:`O(h^2)`, for a plane wave
@@ -57,7 +60,8 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = [
     "CheckResult", "check_kernel", "check_kernel_report", "assert_kernel_conforms",
     "check_normalisation", "check_symmetry", "check_radial_gradient", "check_compact_support",
-    "check_derivative", "check_second_derivative", "check_gradient_at_origin",
+    "check_derivative", "check_second_derivative", "check_gradient_factor",
+    "check_gradient_at_origin",
     "check_delta_limit", "check_lattice_consistency", "check_laplacian", "check_non_negative",
 ]
 
@@ -334,6 +338,34 @@ def check_gradient_at_origin(kernel: "Kernel", dim: int, h: float = 1.0,
                        numbers={"F0": f0, "limit": limit})
 
 
+def check_gradient_factor(kernel: "Kernel", tol: float = 1e-12) -> CheckResult:
+    r"""``gradient_factor()`` (if provided) is :math:`w'(q)/q`: :math:`|q f(q) - w'(q)|` is at
+    most ``tol`` of :math:`\max|w'|` on a grid of the support and beyond it (rounding only:
+    the two are the same polynomial), and :math:`f(0)` is the Richardson limit of
+    :math:`w'(q)/q` to ``ORIGIN_TOL`` of :math:`\max|w'/q|`."""
+    f = kernel.gradient_factor_in_use()
+    if f is None:
+        return CheckResult("gradient factor", None, True, "gradient factor: not provided, or "
+                           "inherited with other shapes (optional; pair loops divide dw/dq by "
+                           "q)", skipped=True)
+    _, dwdq = kernel.shape_functions()
+    q = np.concatenate([_q_grid(kernel), kernel.support * np.array([1.0, 1.25, 2.0])])
+    exact = _eval(dwdq, q)
+    scale = float(np.max(np.abs(exact))) or 1.0
+    err = np.abs(q * _eval(f, q) - exact) / scale
+    i = int(np.argmax(err))
+    d = 1e-5 * kernel.support
+    limit = 2.0 * dwdq(d) / d - dwdq(2 * d) / (2 * d)
+    fscale = max(abs(limit), float(np.max(np.abs(_eval(f, q)))))
+    dev0 = abs(f(0.0) - limit) / fscale if math.isfinite(f(0.0)) else math.inf
+    ok = bool(err[i] <= tol and dev0 <= ORIGIN_TOL)
+    msg = (f"gradient factor: max |q·f(q) − dw/dq| = {err[i]:.3g}·max|dw/dq| at q = {q[i]:.4g} "
+           f"(expected ≤ {tol:g}); f(0) = {f(0.0):.9g} against the limit {limit:.9g} of "
+           f"dw/dq / q (deviation {dev0:.3g}, expected ≤ {ORIGIN_TOL:g})")
+    return CheckResult("gradient factor", None, ok, msg, value=float(max(err[i], dev0)),
+                       tolerance=tol, numbers={"q": float(q[i]), "f0": float(f(0.0))})
+
+
 def _plane_wave_response(kernel: "Kernel", h: float, dim: int, k: float) -> float:
     r""":math:`\hat W(k) = \int W(r)\,\phi_d(kr)\,S_d(r)\,dr`: the kernel estimate of
     :math:`\cos(\mathbf{k}\cdot\mathbf{x})` at x = 0."""
@@ -563,6 +595,7 @@ def check_kernel(kernel: "Kernel", dims: Iterable[int] | None = None) -> list[Ch
     results = [
         _guard("derivative", None, lambda: check_derivative(kernel)),
         _guard("second derivative", None, lambda: check_second_derivative(kernel)),
+        _guard("gradient factor", None, lambda: check_gradient_factor(kernel)),
         _guard("non-negativity", None, lambda: check_non_negative(kernel)),
     ]
     for dim in (kernel.dimensions if dims is None else dims):

@@ -24,6 +24,7 @@ from sphframe.testing import kernels as kc
 from sphframe.testing import strategies as sst
 from sphframe_plugins.kernels.cubic_spline import CubicSpline
 from sphframe_plugins.kernels.liu_quartic import LiuQuartic
+from sphframe_plugins.kernels.lucy_quartic import LucyQuartic
 from sphframe_plugins.kernels.quintic_spline import QuinticSpline
 
 FEW = settings(max_examples=8, deadline=None)
@@ -84,6 +85,10 @@ def test_derivative(kernel: Kernel) -> None:
 
 def test_second_derivative(kernel: Kernel) -> None:
     _assert(kc.check_second_derivative(kernel))
+
+
+def test_gradient_factor(kernel: Kernel) -> None:
+    _assert(kc.check_gradient_factor(kernel))
 
 
 def test_non_negative(kernel: Kernel) -> None:
@@ -351,6 +356,15 @@ class RoughGradient(CubicSpline):
         return super().gradW(xij, h, dim) + (ripple / np.maximum(r, 1e-300))[:, None] * xij
 
 
+class WrongGradientFactor(CubicSpline):
+    """w'(q)/q of another kernel (Lucy's) beside the cubic spline's own w and w'."""
+
+    kind: str = "wrong_gradient_factor"
+
+    def gradient_factor(self):
+        return LucyQuartic().gradient_factor()
+
+
 class ClaimsNonNegative(LiuQuartic):
     kind: str = "claims_non_negative"
     non_negative = True
@@ -368,6 +382,7 @@ BROKEN = [
     (WrongF(), 2, {"radial gradient", "finite F(0)"}),
     (RoughGradient(), 1, {"radial gradient", "consistency (5% perturbed)"}),
     (ClaimsNonNegative(), 2, {"non-negativity"}),
+    (WrongGradientFactor(), 2, {"gradient factor"}),
 ]
 
 

@@ -288,7 +288,7 @@ def test_check_kernel_command_fails_on_a_wrong_kernel(wrong_kernels, capsys, nam
 
 def test_check_kernel_command_passes_a_good_kernel(capsys) -> None:
     assert cli.main(["check", "kernel", "cubic_spline", "--dim", "1"]) == 0
-    assert "all 12 checks passed" in capsys.readouterr().out
+    assert "all 13 checks passed" in capsys.readouterr().out
 
 
 def test_check_kernel_command_rejects_a_missing_dimension(capsys) -> None:
