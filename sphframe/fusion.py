@@ -139,6 +139,11 @@ def _params(fn: Callable) -> list[str]:
     return list(inspect.signature(py).parameters)
 
 
+def _periodic_axes(state: Any) -> tuple[bool, ...]:
+    """Which of the state's axes are periodic (period > 0)."""
+    return tuple(bool(float(state.period[k]) > 0.0) for k in range(state.dim))
+
+
 def _is_jit_function(v: Any) -> bool:
     return hasattr(v, "py_func") and callable(v)
 
@@ -324,6 +329,9 @@ class FusedLoop:
         consts = [t.constants_for(state) for t in self.terms]
         self.bound = [bind(t, k, p, c) for k, (t, c) in enumerate(zip(self.terms, consts))]
         self.dim = state.dim
+        # the periodic axes are fixed by the scene: an open axis gets a plain difference in the
+        # generated loop instead of a minimum-image branch per pair
+        self.periodic = _periodic_axes(state)
         self._funcs: dict[str, Callable] = {}  # global name -> njit function
         self._const_names: list[tuple[int, str]] = []
         for k, (b, c) in enumerate(zip(self.bound, consts)):
@@ -492,7 +500,10 @@ class FusedLoop:
         if all_exclude:
             body += ["            if j == i:", "                continue"]
         for k in range(dim):
-            body.append(f"            d{k} = min_image(xi{k} - {X}[j, {k}], period[{k}])")
+            if self.periodic[k]:
+                body.append(f"            d{k} = min_image(xi{k} - {X}[j, {k}], period[{k}])")
+            else:
+                body.append(f"            d{k} = xi{k} - {X}[j, {k}]")
         body.append("            r2 = " + " + ".join(f"d{k} * d{k}" for k in range(dim)))
         body += ["            if r2 >= r2max:", "                continue"]
         for name in self.values_j:
@@ -609,6 +620,10 @@ class FusedLoop:
         return args
 
     def __call__(self, state) -> None:
+        if _periodic_axes(state) != self.periodic:
+            raise PairTermError(f"the periodic axes changed from {self.periodic} to "
+                                f"{_periodic_axes(state)} after the loop for {self.names} was "
+                                "generated; compose a new Simulation for the new domain")
         args = self.arguments(state)
         rows = state.free if self.rows is None else state.particles.group(self.rows)
         serial = jit.serial_pair_loop(state.nl.offsets, rows.start, rows.stop)

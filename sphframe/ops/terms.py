@@ -170,9 +170,9 @@ def artificial_viscosity_pair(j_free, xij, r2, F, eta2, h, m_j, rho_i, rho_j, vi
     :math:`\Pi_{ij} = -\alpha c_0 h\,\mu_{ij}/\bar\rho_{ij}`,
     :math:`\mu_{ij} = \mathbf v_{ij}\cdot\mathbf x_{ij}/(r^2 + \eta^2)` for approaching
     particles (0 otherwise); ``alpha_c`` = :math:`\alpha c_0`."""
-    vx = dot3(velocity_seen(vij, v_i, vw_j, j_free), xij)
-    if vx >= 0.0:
-        return (0.0, 0.0, 0.0)
+    # approaching pairs only, without a branch: whether a pair approaches is a coin toss once
+    # the fluid moves, and the mispredicted branch cost 7 % of the dam break's pair loop
+    vx = min(dot3(velocity_seen(vij, v_i, vw_j, j_free), xij), 0.0)
     c = m_j * alpha_c * h * vx / (r2 + eta2) * 2.0 / (rho_i + rho_j) * F
     return (c * xij[0], c * xij[1], c * xij[2])
 
