@@ -50,7 +50,7 @@ _PACKAGE = "_sphframe_jit"
 SERIAL_BELOW = int(os.environ.get("SPHFRAME_SERIAL_BELOW", "4096"))
 
 #: A pair loop's work is its listed pairs, not its rows: the Adami wall loop of a 12k dam break
-#: has 2,400 rows but 70,000 pairs (0.2 ms serial), so it goes parallel. A row of a per-particle
+#: has 2,400 rows but 45,000 pairs (0.2 ms serial), so it goes parallel. A row of a per-particle
 #: loop costs about as much as this many listed pairs.
 PAIRS_PER_ROW = 8
 
