@@ -1,8 +1,8 @@
 """The ``sphframe`` command line.
 
-Subcommands: ``run``, ``tui``, ``plugins``, ``schema``, ``check``, ``bench``. Every error that is
-the user's (a bad config, an unknown plugin) is printed as a message naming the field and the rule,
-with exit status 2; a traceback means a bug in sphframe.
+Subcommands: ``run``, ``tui``, ``plugins``, ``schema``, ``check``, ``study``, ``bench``,
+``cache``. Every error that is the user's (a bad config, an unknown plugin) is printed as a
+message naming the field and the rule, with exit status 2; a traceback means a bug in sphframe.
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from typing import Sequence
 
 from . import registry
@@ -96,6 +97,39 @@ def cmd_tui(args: argparse.Namespace) -> int:
     except ImportError as exc:  # pragma: no cover - an install without the tui package
         raise ConfigError([f"tui: the terminal UI cannot be imported ({exc})"]) from None
     return tui_main(args.target, write_output=not args.no_output)
+
+
+def _days(text: str) -> float:
+    """--older-than: a number of days >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of days") from None
+    if not value >= 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number of days >= 0")
+    return value
+
+
+def cmd_cache(args: argparse.Namespace) -> int:
+    from .jit import cache_dir
+    from .jit_cache import clear, entries
+
+    root = cache_dir()
+    if args.action == "clear":
+        removed, freed = clear(root, args.older_than)
+        which = (f"not used for {args.older_than:g} days" if args.older_than is not None
+                 else "all")
+        print(f"removed {removed} generated modules ({which}), {freed / 1e6:.1f} MB, "
+              f"from {root}")
+        return 0
+    found = entries(root)
+    total = sum(e.size for e in found)
+    print(f"{root}: {len(found)} generated modules, {total / 1e6:.1f} MB")
+    if found:
+        age = (time.time() - found[0].last_used) / 86400.0
+        print(f"least recently used: {found[0].name} ({age:.1f} days ago); "
+              "`sphframe cache clear --older-than DAYS` removes the unused ones")
+    return 0
 
 
 def cmd_study(args: argparse.Namespace) -> int:
@@ -208,6 +242,18 @@ def build_parser() -> argparse.ArgumentParser:
     st.epilog = EPILOG
     add_arguments(st)
     st.set_defaults(func=cmd_study)
+
+    ca = sub.add_parser("cache", help="the compiled-loop cache: its size, or clear it",
+                        description="Generated jit modules and numba's compiled code "
+                                    "($SPHFRAME_CACHE_DIR, default ~/.cache/sphframe/jit). "
+                                    "A new sphframe, plugin or numba version writes new ones "
+                                    "and leaves the old; clearing costs a recompilation "
+                                    "(about 15 s) the next time a composition runs.")
+    ca.add_argument("action", nargs="?", choices=["info", "clear"], default="info",
+                    help="info (default): count and size; clear: remove modules")
+    ca.add_argument("--older-than", type=_days, default=None, metavar="DAYS",
+                    help="clear only the modules not used for DAYS days")
+    ca.set_defaults(func=cmd_cache)
 
     b = sub.add_parser("bench", help="benchmarks that print a table")
     from .bench import add_bench_arguments
