@@ -60,6 +60,7 @@ def test_a_bad_age_is_refused(tmp_path, days):
 
 
 def test_importing_a_generated_module_records_its_use(tmp_path, monkeypatch):
+    jit._ensure_package(jit.cache_dir())  # the package of generated modules stays where it is
     monkeypatch.setenv("SPHFRAME_CACHE_DIR", str(tmp_path))
     name = f"test_module_{uuid.uuid4().hex}"
     mod = jit.import_generated(name, "VALUE = 42\n")
