@@ -116,11 +116,16 @@ def cmd_cache(args: argparse.Namespace) -> int:
 
     root = cache_dir()
     if args.action == "clear":
-        removed, freed = clear(root, args.older_than)
+        done = clear(root, args.older_than)
         which = (f"not used for {args.older_than:g} days" if args.older_than is not None
                  else "all")
-        print(f"removed {removed} generated modules ({which}), {freed / 1e6:.1f} MB, "
+        print(f"removed {done.removed} generated modules ({which}), {done.freed / 1e6:.1f} MB, "
               f"from {root}")
+        for path, why in done.failed[:5]:
+            print(f"sphframe: could not remove {path}: {why}", file=sys.stderr)
+        if done.failed:
+            print(f"sphframe: {len(done.failed)} modules left in place", file=sys.stderr)
+            return 1
         return 0
     found = entries(root)
     total = sum(e.size for e in found)

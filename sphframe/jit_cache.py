@@ -74,25 +74,41 @@ def _mtime(path: Path) -> float:
         return 0.0
 
 
+@dataclass
+class Cleared:
+    """What :func:`clear` did: modules removed, bytes freed, files it could not remove."""
+
+    removed: int = 0
+    freed: int = 0
+    failed: list[tuple[Path, str]] = field(default_factory=list)
+
+
 def clear(root: Path, older_than_days: float | None = None,
-          now: float | None = None) -> tuple[int, int]:
+          now: float | None = None) -> Cleared:
     """Remove the generated modules of ``root`` (all, or those not used for
-    ``older_than_days``) with their numba files. Returns (modules removed, bytes freed). A
-    module in use by a running process keeps running (its code is loaded); the next process
-    generates and compiles it again."""
+    ``older_than_days``) with their numba files. A module in use by a running process keeps
+    running (its code is loaded); the next process generates and compiles it again. A file
+    that cannot be removed (permissions) is reported in ``failed``, the rest go on; its
+    module's source is removed last, so a module is either gone or still importable."""
     if older_than_days is not None and not older_than_days >= 0:
         raise ValueError(f"older_than_days = {older_than_days!r}: must be a number >= 0")
     now = time.time() if now is None else now
-    removed = freed = 0
+    out = Cleared()
     for e in entries(root):
         if older_than_days is not None and now - e.last_used < older_than_days * 86400.0:
             continue
         size = e.size
-        for f in e.files:
+        ok = True
+        for f in [*e.files[1:], e.files[0]]:  # numba's files and the stamp, then the source
             try:
                 os.unlink(f)
             except FileNotFoundError:
                 pass
-        removed += 1
-        freed += size
-    return removed, freed
+            except OSError as exc:
+                out.failed.append((f, exc.strerror or type(exc).__name__))
+                ok = False
+                break
+        if ok:
+            out.removed += 1
+            out.freed += size
+    return out

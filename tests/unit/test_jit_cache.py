@@ -38,10 +38,11 @@ def test_clear_removes_only_what_was_not_used_and_all_its_files(tmp_path):
     found = entries(tmp_path)
     assert [e.name for e in found] == ["fused_2d_old", "fused_2d_new"]  # oldest first
     assert found[0].size == 6 + 200
-    assert clear(tmp_path, older_than_days=30, now=now) == (1, 206)
+    done = clear(tmp_path, older_than_days=30, now=now)
+    assert (done.removed, done.freed, done.failed) == (1, 206, [])
     assert not any(f.exists() for f in old)
     assert all(f.exists() for f in new)
-    assert clear(tmp_path, now=now) == (1, 206)  # everything
+    assert clear(tmp_path, now=now).removed == 1  # everything
     assert entries(tmp_path) == []
 
 
@@ -49,8 +50,8 @@ def test_a_module_without_a_stamp_counts_from_its_source(tmp_path):
     now = 1.8e9
     files = _fake_module(tmp_path, "fused_1d_legacy", 10, now)
     files[1].unlink()  # written before stamps existed
-    assert clear(tmp_path, older_than_days=20, now=now) == (0, 0)
-    assert clear(tmp_path, older_than_days=5, now=now)[0] == 1
+    assert clear(tmp_path, older_than_days=20, now=now).removed == 0
+    assert clear(tmp_path, older_than_days=5, now=now).removed == 1
 
 
 @pytest.mark.parametrize("days", [-1.0, float("nan")])
@@ -82,3 +83,21 @@ def test_cache_command_reports_and_clears(tmp_path, monkeypatch, capsys):
         cli.main(["cache", "clear", "--older-than", "-3"])
     assert exc.value.code == 2
     assert "must be a finite number of days >= 0" in capsys.readouterr().err
+
+
+def test_a_file_that_cannot_be_removed_is_reported_and_its_module_kept(tmp_path, monkeypatch):
+    import sphframe.jit_cache as jc
+
+    now = 1.8e9
+    files = _fake_module(tmp_path, "fused_2d_locked", 40, now)
+    real_unlink = os.unlink
+
+    def unlink(path):
+        if str(path).endswith(".nbc"):
+            raise PermissionError(13, "Permission denied")
+        real_unlink(path)
+
+    monkeypatch.setattr(jc.os, "unlink", unlink)
+    done = clear(tmp_path, now=now)
+    assert done.removed == 0 and done.failed[0][1] == "Permission denied"
+    assert files[0].exists()  # the source stays: the module is still importable
