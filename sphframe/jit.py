@@ -50,15 +50,20 @@ _PACKAGE = "_sphframe_jit"
 #: ``SPHFRAME_SERIAL_BELOW``.
 SERIAL_BELOW = int(os.environ.get("SPHFRAME_SERIAL_BELOW", "4096"))
 
-#: A pair loop's work is its listed pairs, not its rows: the Adami wall loop of a 12k dam break
-#: has 2,400 rows but 45,000 pairs (0.2 ms serial), so it goes parallel. A row of a per-particle
-#: loop costs about as much as this many listed pairs.
+#: A pair loop's work is its listed pairs as much as its rows: the Adami wall loop of a 12k dam
+#: break has 2,400 rows but 45,000 pairs (0.2 ms serial), so it goes parallel. A row of a
+#: per-particle loop costs about as much as this many listed pairs.
 PAIRS_PER_ROW = 8
 
 
 def serial_pair_loop(offsets, start: int, stop: int) -> bool:
     """Whether a pair loop over rows ``start:stop`` of a neighbour list with row ``offsets``
-    is small enough for its serial twin (fewer than :data:`SERIAL_BELOW` rows' worth of pairs)."""
+    runs its serial twin: with fewer than half :data:`SERIAL_BELOW` rows, or fewer than
+    :data:`SERIAL_BELOW` rows' worth of pairs. The row floor keeps the small scenes (the
+    README's dam break, 2,120 particles) serial: on a machine where another process holds a
+    core, their parallel pair loops made that run 11x slower (32 s against 2.8 s)."""
+    if stop - start < SERIAL_BELOW // 2:
+        return True
     return int(offsets[stop]) - int(offsets[start]) < SERIAL_BELOW * PAIRS_PER_ROW
 
 

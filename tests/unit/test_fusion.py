@@ -49,3 +49,20 @@ def test_a_pair_function_that_asks_for_an_unknown_name_is_refused():
     with pytest.raises(PairTermError, match="asks for 'nonsense'"):
         run_terms(ck, _all_pairs(x, ck.radius), {"x": x}, [PairTerm(bad_pair, into=("n",))],
                   out={"n": 1})
+
+
+def test_pair_loops_go_parallel_by_rows_and_pairs():
+    """Serial below half SERIAL_BELOW rows (small scenes stay serial on a loaded machine) or
+    below SERIAL_BELOW rows' worth of pairs; the 12k dam break's wall loop (2,406 rows, 45,089
+    pairs) goes parallel."""
+    import numpy as np
+
+    from sphframe import jit
+
+    def offsets(rows, per_row):
+        return np.arange(rows + 1, dtype=np.int64) * per_row
+
+    assert jit.serial_pair_loop(offsets(1250, 30), 0, 1250)  # the README's dam break
+    assert not jit.serial_pair_loop(offsets(2406, 19), 0, 2406)
+    assert jit.serial_pair_loop(offsets(5000, 2), 0, 5000)  # many rows, few pairs
+    assert not jit.serial_pair_loop(offsets(9800, 29), 0, 9800)
