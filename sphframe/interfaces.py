@@ -122,7 +122,13 @@ class Kernel(PluginSpec, abc.ABC):
 
         if not issubclass(owner("gradient_factor"), owner("shape_functions")):
             return None
-        return self.gradient_factor()
+        f = self.gradient_factor()
+        if f is not None and not hasattr(f, "py_func"):
+            from .registry import PluginError
+
+            raise PluginError(f"kernel {self.kind!r}: gradient_factor() must return a numba "
+                              f"@njit function of q (or None), not {type(f).__name__} {f!r}")
+        return f
 
     def check_dimension(self, dim: int) -> None:
         """Raise ``ValueError`` naming the kernel and dimension if it has no form there."""

@@ -468,3 +468,17 @@ def test_periodic_box_strategy_allows_the_search_assumption(data: st.DataObject)
 @given(k=sst.kernels(h_factor=st.floats(0.5, 3.0)))
 def test_kernel_strategy_builds_registered_kernels(k: Kernel) -> None:
     assert k.kind in registry.available("kernels") and 0.5 <= k.h_factor <= 3.0
+
+
+def test_a_gradient_factor_that_is_not_compiled_is_refused_by_name() -> None:
+    from sphframe.registry import PluginError
+
+    class PythonFactor(CubicSpline):
+        kind: str = "python_factor"
+
+        def gradient_factor(self):
+            return lambda q: -3.0 + 2.25 * q
+
+    with pytest.raises(PluginError, match="kernel 'python_factor': gradient_factor\\(\\) must "
+                                          "return a numba @njit function"):
+        PythonFactor().compiled(0.1, 2)
