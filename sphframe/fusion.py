@@ -332,6 +332,7 @@ class FusedLoop:
         # the periodic axes are fixed by the scene: an open axis gets a plain difference in the
         # generated loop instead of a minimum-image branch per pair
         self.periodic = _periodic_axes(state)
+        self._period = state.period  # the array it was read from (compared by identity)
         self._funcs: dict[str, Callable] = {}  # global name -> njit function
         self._const_names: list[tuple[int, str]] = []
         for k, (b, c) in enumerate(zip(self.bound, consts)):
@@ -395,11 +396,12 @@ class FusedLoop:
         globals_needed: dict[str, Callable] = {}
         if "W" in uses:
             globals_needed["w"] = self._kernel_funcs["w"]
-        fq = self._kernel_funcs["fq"]
-        if ("F" in uses or "gradW" in uses) and fq is not None:
-            globals_needed["fq"] = fq  # the kernel's w'(q)/q: no division per pair
-        elif "F" in uses or "gradW" in uses:
-            globals_needed["dwdq"] = self._kernel_funcs["dwdq"]
+        fq = self._kernel_funcs["fq"]  # the kernel's w'(q)/q, if it gives one: no division
+        if "F" in uses or "gradW" in uses:
+            if fq is not None:
+                globals_needed["fq"] = fq
+            else:
+                globals_needed["dwdq"] = self._kernel_funcs["dwdq"]
         for b in self.bound:
             globals_needed[f"t{b.index}_pair"] = b.term.pair
             if b.term.finish is not None:
@@ -620,7 +622,7 @@ class FusedLoop:
         return args
 
     def __call__(self, state) -> None:
-        if _periodic_axes(state) != self.periodic:
+        if state.period is not self._period and _periodic_axes(state) != self.periodic:
             raise PairTermError(f"the periodic axes changed from {self.periodic} to "
                                 f"{_periodic_axes(state)} after the loop for {self.names} was "
                                 "generated; compose a new Simulation for the new domain")

@@ -229,8 +229,8 @@ class NeighbourSearch(PluginSpec, abc.ABC):
 
     ``skin`` and ``reorder`` are used by the solver, not by the search: lists are built with
     radius ``r (1 + skin)`` and rebuilt only when some pair may have closed in by more than
-    ``skin r`` (:mod:`sphframe.ops.displacement`); before every ``reorder``-th rebuild the free particles are re-sorted into
-    spatial order.
+    ``skin r`` (:mod:`sphframe.ops.displacement`); before every ``reorder``-th rebuild the free
+    particles are re-sorted into spatial order.
     """
 
     group: ClassVar[str] = "neighbour_search"

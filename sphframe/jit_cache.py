@@ -25,12 +25,12 @@ class Entry:
 
     name: str
     source: Path
-    files: list[Path] = field(default_factory=list)  # source, stamp and numba's files
+    extras: list[Path] = field(default_factory=list)  # its stamp and numba's files
     last_used: float = 0.0  # seconds since the epoch
 
     @property
     def size(self) -> int:
-        return sum(_size(f) for f in self.files)
+        return sum(_size(f) for f in (self.source, *self.extras))
 
 
 def _size(path: Path) -> int:
@@ -61,9 +61,9 @@ def entries(root: Path) -> list[Entry]:
     for src in root.glob("*.py"):
         name = src.stem
         stamp = src.with_suffix(STAMP)
-        files = [src, *([stamp] if stamp.exists() else []), *numba_files.get(name, [])]
+        extras = [*([stamp] if stamp.exists() else []), *numba_files.get(name, [])]
         used = max((_mtime(f) for f in (stamp, src) if f.exists()), default=0.0)
-        out.append(Entry(name, src, files, used))
+        out.append(Entry(name, src, extras, used))
     return sorted(out, key=lambda e: e.last_used)
 
 
@@ -99,7 +99,7 @@ def clear(root: Path, older_than_days: float | None = None,
             continue
         size = e.size
         ok = True
-        for f in [*e.files[1:], e.files[0]]:  # numba's files and the stamp, then the source
+        for f in [*e.extras, e.source]:  # the source last: it is what makes a module
             try:
                 os.unlink(f)
             except FileNotFoundError:

@@ -35,7 +35,6 @@ def cubic_dwdq(q):
     return 0.0
 
 
-
 @numba.njit(cache=True, inline="always")
 def cubic_f(q):
     """:math:`w'(q)/q`: :math:`-3 + \\tfrac94 q` on [0, 1), :math:`-\\tfrac34 (2 - q)^2/q` on
@@ -77,7 +76,6 @@ def lucy_dwdq(q):
     return 0.0
 
 
-
 @numba.njit(cache=True, inline="always")
 def lucy_f(q):
     """:math:`w'(q)/q = -12 (1 - q)^2` on [0, 1)."""
@@ -111,7 +109,6 @@ def liu_dwdq(q):
     if q < 2.0:
         return q * (-2.25 + q * (2.375 - 0.625 * q))
     return 0.0
-
 
 
 @numba.njit(cache=True, inline="always")
@@ -165,7 +162,6 @@ def quintic_dwdq(q):
         t2 = 2.0 - q
         s += 30.0 * t2 * t2 * t2 * t2
     return s
-
 
 
 @numba.njit(cache=True, inline="always")

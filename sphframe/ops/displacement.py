@@ -25,20 +25,6 @@ def _delta(x, x0, i, k, period):
 
 
 @sized_loop()
-def max_displacement2(x, x0, period):
-    """max_i |x_i - x0_i|^2 with minimum image along periodic axes."""
-    n = x.shape[0]
-    best = 0.0
-    for i in numba.prange(n):
-        s = 0.0
-        for k in range(x.shape[1]):
-            dd = min_image(x[i, k] - x0[i, k], period[k])
-            s += dd * dd
-        best = max(best, s)
-    return best
-
-
-@sized_loop()
 def max_relative_displacement2(x, x0, period):
     r""":math:`\max_i|\Delta\mathbf x_i - \mathbf c|^2`, :math:`\Delta\mathbf x = \mathbf x -
     \mathbf x_0` (minimum image along periodic axes), for :math:`\mathbf c` the centre of

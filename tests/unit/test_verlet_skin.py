@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sphframe import Simulation
-from sphframe.ops.displacement import max_displacement2, max_relative_displacement2
+from sphframe.ops.displacement import max_relative_displacement2
 
 
 def _wrap(d, period):
@@ -39,7 +39,7 @@ def test_the_shifted_bound_holds_every_pair_and_ignores_a_common_drift(seed, dim
     rel = np.sqrt(((d[:, None, :] - d[None, :, :]) ** 2).sum(axis=2)).max()
     assert rel <= 2.0 * np.sqrt(b) * (1 + 1e-12)
     # never looser than the textbook bound, and blind to a uniform translation
-    assert b <= max_displacement2(x0 + d, x0, period) * (1 + 1e-12)
+    assert b <= (d ** 2).sum(axis=1).max() * (1 + 1e-12)
     shifted = max_relative_displacement2(x0 + d + drift, x0, period)
     assert shifted <= ((d - c) ** 2).sum(axis=1).max() * (1 + 1e-6) + 1e-12
 
@@ -47,7 +47,8 @@ def test_the_shifted_bound_holds_every_pair_and_ignores_a_common_drift(seed, dim
 def test_displacements_across_a_periodic_seam_are_minimum_images():
     x0 = np.array([[0.99, 0.5], [0.5, 0.5]])
     x = np.array([[0.01, 0.5], [0.52, 0.5]])  # both moved +0.02 (the first across the seam)
-    assert max_relative_displacement2(x, x0, np.array([1.0, 0.0, 0.0])) == pytest.approx(0.0, abs=1e-24)
+    seam = np.array([1.0, 0.0, 0.0])
+    assert max_relative_displacement2(x, x0, seam) == pytest.approx(0.0, abs=1e-24)
     assert max_relative_displacement2(x, x0, np.zeros(3)) > 0.1
 
 
