@@ -25,6 +25,31 @@ def _delta(x, x0, i, k, period):
 
 
 @sized_loop()
+def max_displacement2(x, x0, period):
+    """max_i |x_i - x0_i|^2 with minimum image along periodic axes (the textbook bound,
+    c = 0: one pass)."""
+    n = x.shape[0]
+    best = 0.0
+    for i in numba.prange(n):
+        s = 0.0
+        for k in range(x.shape[1]):
+            dd = min_image(x[i, k] - x0[i, k], period[k])
+            s += dd * dd
+        best = max(best, s)
+    return best
+
+
+def skin_used_up(x, x0, period, limit2: float) -> bool:
+    """Whether the list built at ``x0`` may miss a pair at ``x``: the shifted bound of
+    :func:`max_relative_displacement2` above ``limit2`` = (s R / 2)^2. The one-pass textbook
+    bound is tried first (most steps end there); the two-pass shifted one, 4-5x its cost, only
+    when that bound alone would rebuild."""
+    if max_displacement2(x, x0, period) <= limit2:
+        return False
+    return max_relative_displacement2(x, x0, period) > limit2
+
+
+@sized_loop()
 def max_relative_displacement2(x, x0, period):
     r""":math:`\max_i|\Delta\mathbf x_i - \mathbf c|^2`, :math:`\Delta\mathbf x = \mathbf x -
     \mathbf x_0` (minimum image along periodic axes), for :math:`\mathbf c` the centre of

@@ -298,11 +298,11 @@ class Simulation:
         half_skin = 0.5 * self.neighbour_search.skin * self.state.radius
         if half_skin <= 0.0:
             return True
-        from ..ops.displacement import max_relative_displacement2
+        from ..ops.displacement import skin_used_up
 
         # a common drift of every particle does not use up the skin (ops.displacement)
-        return max_relative_displacement2(self.state.particles["x"], self._x_at_build,
-                                          self.state.period) > half_skin * half_skin
+        return skin_used_up(self.state.particles["x"], self._x_at_build, self.state.period,
+                            half_skin * half_skin)
 
     def compute_rates(self) -> None:
         """The plan of :meth:`_make_plan` (density, state, boundaries, rates); the rates are

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sphframe import Simulation
-from sphframe.ops.displacement import max_relative_displacement2
+from sphframe.ops.displacement import max_displacement2, max_relative_displacement2
 
 
 def _wrap(d, period):
@@ -39,7 +39,7 @@ def test_the_shifted_bound_holds_every_pair_and_ignores_a_common_drift(seed, dim
     rel = np.sqrt(((d[:, None, :] - d[None, :, :]) ** 2).sum(axis=2)).max()
     assert rel <= 2.0 * np.sqrt(b) * (1 + 1e-12)
     # never looser than the textbook bound, and blind to a uniform translation
-    assert b <= (d ** 2).sum(axis=1).max() * (1 + 1e-12)
+    assert b <= max_displacement2(x0 + d, x0, period) * (1 + 1e-12)
     shifted = max_relative_displacement2(x0 + d + drift, x0, period)
     assert shifted <= ((d - c) ** 2).sum(axis=1).max() * (1 + 1e-6) + 1e-12
 
