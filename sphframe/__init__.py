@@ -15,9 +15,9 @@ from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
 
-from . import registry
-from .config import ConfigError, json_schema
-from .configapi import defaults_for, load_config, load_toml, save_toml
+from sphframe import registry
+from sphframe.config import ConfigError, json_schema
+from sphframe.configapi import defaults_for, load_config, load_toml, save_toml
 
 try:
     __version__ = version("sphframe")
@@ -28,7 +28,7 @@ except PackageNotFoundError:  # pragma: no cover - running from a source tree
 def __getattr__(name: str):
     # the solver imports numba: load it only when asked for
     if name in ("Simulation", "RunResult"):
-        from .solver import simulation
+        from sphframe.solver import simulation
 
         return getattr(simulation, name)
     raise AttributeError(name)

@@ -43,26 +43,25 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from . import registry
-from .config import ConfigError
-from .configapi import load_config
-from .fields import FieldSpec
-from .fusion import CONTEXT_NAMES, PairTerm, PairTermError
-from .interfaces import (Boundary, BuildContext, Equation, EquationOfState, Integrator, Kernel,
-                         NeighbourSearch, Recorder, Scene, Stage)
-from .neighbours import NeighbourList
-from .particles import ParticleSet
-from .plotting import Curve, FieldPanel, Figure, LinePanel
-from .recorder import TimeSamples
-from .solver.simulation import CompositionError, RunResult, Simulation
-from .solver.state import SolverState
-from .testing import eos as eos_checks
-from .testing.kernels import assert_kernel_conforms, check_kernel
-from .testing.neighbours import check_search
+from sphframe import registry
+from sphframe.config import ConfigError
+from sphframe.configapi import load_config
+from sphframe.fields import FieldSpec
+from sphframe.compile.fusion import CONTEXT_NAMES, PairTerm, PairTermError
+from sphframe.interfaces import Boundary, BuildContext, Equation, EquationOfState, Integrator, Kernel, NeighbourSearch, Recorder, Scene, Stage
+from sphframe.neighbours import NeighbourList
+from sphframe.particles import ParticleSet
+from sphframe.plotting import Curve, FieldPanel, Figure, LinePanel
+from sphframe.recorder import TimeSamples
+from sphframe.solver.simulation import CompositionError, RunResult, Simulation
+from sphframe.solver.state import SolverState
+from sphframe.testing import eos as eos_checks
+from sphframe.testing.kernels import assert_kernel_conforms, check_kernel
+from sphframe.testing.neighbours import check_search
 
 if TYPE_CHECKING:  # pragma: no cover - loaded lazily below (they import numba)
-    from .ops import terms
-    from .ops.run import run_terms
+    from sphframe.ops import terms
+    from sphframe.ops.run import run_terms
 
 __all__ = [
     # interfaces

@@ -33,8 +33,8 @@ import re
 from pathlib import Path
 from typing import Any
 
-from .config import ConfigError
-from .solver.observers import Observer
+from sphframe.config import ConfigError
+from sphframe.solver.observers import Observer
 
 FORMAT_VERSION = 1
 FOLDER = "checkpoint"
@@ -71,14 +71,14 @@ def parse_every(value: Any) -> tuple[float | None, int | None]:
 
 
 def _guard(sim: Any) -> Any:
-    from .solver.observers import StabilityGuard
+    from sphframe.solver.observers import StabilityGuard
 
     return next((ob for ob in sim.observers if isinstance(ob, StabilityGuard)), None)
 
 
 def _resolved(cfg: Any) -> dict[str, Any]:
     """The config as compared on resume (the output folder aside)."""
-    from .config import to_dict
+    from sphframe.config import to_dict
 
     data = to_dict(cfg)
     data.get("output", {}).pop("folder", None)
@@ -138,8 +138,8 @@ class Checkpointer(Observer):
 
     def write(self, sim: Any) -> Path | None:
         """Write the current state (atomically: a temporary file renamed over the last)."""
-        from . import __version__
-        from .output import plugin_info
+        from sphframe import __version__
+        from sphframe.output import plugin_info
 
         if self.writer.tmp is None or sim.state is None:
             return None
@@ -171,7 +171,7 @@ class Checkpointer(Observer):
 def locate(run_dir: str | Path) -> Path:
     """The temporary folder holding the checkpoint of ``run_dir``: the folder itself if it
     has one, else the ``.NAME.tmp-PID`` sibling of a dead run that has one (the newest)."""
-    from .output import TMP_PATTERN, _pid_alive
+    from sphframe.output import TMP_PATTERN, _pid_alive
 
     p = Path(run_dir)
     if has_checkpoint(p):
@@ -231,7 +231,7 @@ def _diff(a: Any, b: Any, path: str = "") -> list[str]:
 
 def verify(data: dict[str, Any], cfg: Any) -> None:
     """Refuse (``ConfigError``) a resume whose config or plugins differ from the checkpoint's."""
-    from .output import plugin_info
+    from sphframe.output import plugin_info
 
     problems = [f"--resume: config changed: {d}" for d in _diff(data["config"], _resolved(cfg))]
     now = plugin_info(cfg)

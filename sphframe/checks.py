@@ -62,7 +62,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from .config import ConfigError
+from sphframe.config import ConfigError
 
 #: fewest neighbours (self excluded) in the kernel support on the scene's lattice, by dimension
 MIN_NEIGHBOURS = {1: 2, 2: 8, 3: 18}

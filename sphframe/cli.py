@@ -13,8 +13,8 @@ import sys
 import time
 from typing import Sequence
 
-from . import registry
-from .config import ConfigError
+from sphframe import registry
+from sphframe.config import ConfigError
 
 EXIT_USAGE = 2
 
@@ -57,14 +57,14 @@ def cmd_plugins(args: argparse.Namespace) -> int:
 
 
 def cmd_schema(args: argparse.Namespace) -> int:
-    from .config import json_schema
+    from sphframe.config import json_schema
 
     print(json.dumps(json_schema(args.scene), indent=2))
     return 0
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from .testing.kernels import check_kernel_report
+    from sphframe.testing.kernels import check_kernel_report
 
     cls = registry.get("kernels", args.name)
     ok = check_kernel_report(cls(), console=_console(), dims=args.dim)
@@ -72,25 +72,25 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 
 def cmd_check_stability(args: argparse.Namespace) -> int:
-    from .testing.stability import run_suite
+    from sphframe.testing.stability import run_suite
 
     return 0 if run_suite(_console(), select=args.only) else 1
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from . import bench
+    from sphframe import bench
 
     return bench.run_benchmark(args)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .runner import run_command
+    from sphframe.runner import run_command
 
     return run_command(args)
 
 
 def cmd_tui(args: argparse.Namespace) -> int:
-    from .config import ConfigError
+    from sphframe.config import ConfigError
 
     try:
         from sphframe_tui import main as tui_main
@@ -111,8 +111,8 @@ def _days(text: str) -> float:
 
 
 def cmd_cache(args: argparse.Namespace) -> int:
-    from .jit import cache_dir
-    from .jit_cache import clear, entries
+    from sphframe.compile.jit import cache_dir
+    from sphframe.compile.cache import clear, entries
 
     root = cache_dir()
     if args.action == "clear":
@@ -138,7 +138,7 @@ def cmd_cache(args: argparse.Namespace) -> int:
 
 
 def cmd_study(args: argparse.Namespace) -> int:
-    from .study.cli import study_command
+    from sphframe.study.cli import study_command
 
     return study_command(args)
 
@@ -242,7 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     "error against wall time (work-precision diagram, "
                                     "convergence plot with fitted orders).",
                         formatter_class=argparse.RawDescriptionHelpFormatter)
-    from .study.cli import EPILOG, add_arguments
+    from sphframe.study.cli import EPILOG, add_arguments
 
     st.epilog = EPILOG
     add_arguments(st)
@@ -261,7 +261,7 @@ def build_parser() -> argparse.ArgumentParser:
     ca.set_defaults(func=cmd_cache)
 
     b = sub.add_parser("bench", help="benchmarks that print a table")
-    from .bench import add_bench_arguments
+    from sphframe.bench import add_bench_arguments
 
     add_bench_arguments(b)
     b.set_defaults(func=cmd_bench)

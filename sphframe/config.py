@@ -18,7 +18,7 @@ from typing import Annotated, Any, ClassVar, Literal, Union
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, TypeAdapter
 from pydantic import create_model, field_validator, model_validator
 
-from . import registry
+from sphframe import registry
 
 SECTION_GROUPS = {
     "kernel": "kernels",
@@ -98,7 +98,7 @@ class OutputConfig(_Strict):
     @field_validator("checkpoint_every")
     @classmethod
     def _every(cls, v):
-        from .checkpoint import parse_every
+        from sphframe.checkpoint import parse_every
 
         parse_every(v)
         return v
@@ -178,7 +178,7 @@ _MOVED = ("_merge", "_format_errors", "defaults_for", "load_config", "load_toml"
 
 def __getattr__(name: str) -> Any:
     if name in _MOVED:
-        from . import configapi
+        from sphframe import configapi
 
         return getattr(configapi, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

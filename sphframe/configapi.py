@@ -28,8 +28,8 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
-from . import registry
-from .config import ConfigError, OutputConfig, config_model
+from sphframe import registry
+from sphframe.config import ConfigError, OutputConfig, config_model
 
 __all__ = [
     "ConfigError", "read_target", "apply_overrides", "set_value", "defaults_for", "merged",
@@ -118,7 +118,7 @@ def load_config(data: dict[str, Any] | BaseModel) -> BaseModel:
 
 def load_toml(path: str | Path) -> BaseModel:
     """Read and validate a TOML config file."""
-    from .safe_read import read_toml
+    from sphframe.safe_read import read_toml
 
     return load_config(read_toml(path))
 
@@ -193,7 +193,7 @@ def _looks_like_file(target: str) -> bool:
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
-    from .safe_read import read_toml
+    from sphframe.safe_read import read_toml
 
     return read_toml(path)
 

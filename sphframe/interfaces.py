@@ -24,19 +24,19 @@ from typing import TYPE_CHECKING, Any, Callable, ClassVar, Sequence
 import numpy as np
 from pydantic import Field
 
-from .fields import FieldSpec
-from .plugin import PluginSpec
+from sphframe.fields import FieldSpec
+from sphframe.plugin import PluginSpec
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .fusion import PairTerm
-    from .kernel_eval import CompiledKernel
-    from .plotting import Figure
-    from .neighbours import NeighbourList
-    from .particles import ParticleSet
-    from .solver.state import SolverState
+    from sphframe.compile.fusion import PairTerm
+    from sphframe.compile.kernel_eval import CompiledKernel
+    from sphframe.plotting import Figure
+    from sphframe.neighbours import NeighbourList
+    from sphframe.particles import ParticleSet
+    from sphframe.solver.state import SolverState
 
-from .recorder import Recorder
-from .scene_context import BuildContext
+from sphframe.recorder import Recorder
+from sphframe.scene_context import BuildContext
 
 __all__ = ["Kernel", "NeighbourSearch", "Equation", "EquationOfState", "Boundary", "Integrator",
            "Scene", "Stage", "BuildContext", "Recorder"]
@@ -124,7 +124,7 @@ class Kernel(PluginSpec, abc.ABC):
             return None
         f = self.gradient_factor()
         if f is not None and not hasattr(f, "py_func"):
-            from .registry import PluginError
+            from sphframe.registry import PluginError
 
             raise PluginError(f"kernel {self.kind!r}: gradient_factor() must return a numba "
                               f"@njit function of q (or None), not {type(f).__name__} {f!r}")
@@ -149,7 +149,7 @@ class Kernel(PluginSpec, abc.ABC):
 
     def compiled(self, h: float, dim: int) -> "CompiledKernel":
         """What the pair loops take: the njit shape functions and the constants for this h."""
-        from .kernel_eval import CompiledKernel
+        from sphframe.compile.kernel_eval import CompiledKernel
 
         w, dwdq = self.shape_functions()
         return CompiledKernel(w=w, dwdq=dwdq, h=float(h), norm=self.norm(h, dim),
@@ -157,7 +157,7 @@ class Kernel(PluginSpec, abc.ABC):
 
     def W(self, r: Any, h: float, dim: int) -> np.ndarray:
         """Kernel value for an array of distances r (vectorised, numba inside)."""
-        from .kernel_eval import eval_w
+        from sphframe.compile.kernel_eval import eval_w
 
         r = np.asarray(r, dtype=float)
         w, _ = self.shape_functions()
@@ -165,7 +165,7 @@ class Kernel(PluginSpec, abc.ABC):
 
     def dWdr(self, r: Any, h: float, dim: int) -> np.ndarray:
         """Radial derivative :math:`\\partial W/\\partial r` for an array of distances."""
-        from .kernel_eval import eval_w
+        from sphframe.compile.kernel_eval import eval_w
 
         r = np.asarray(r, dtype=float)
         _, dwdq = self.shape_functions()
@@ -174,7 +174,7 @@ class Kernel(PluginSpec, abc.ABC):
     def F(self, r: Any, h: float, dim: int) -> np.ndarray:
         r""":math:`F(r) = \frac{1}{r}\frac{\partial W}{\partial r}`, finite at r = 0, so that
         :math:`\nabla_i W_{ij} = F(r_{ij})\,\mathbf{x}_{ij}`."""
-        from .kernel_eval import eval_f
+        from sphframe.compile.kernel_eval import eval_f
 
         r = np.asarray(r, dtype=float)
         _, dwdq = self.shape_functions()
@@ -190,7 +190,7 @@ class Kernel(PluginSpec, abc.ABC):
 
         finite at r = 0 (where it tends to :math:`d\,\sigma_d h^{-d-2} w''(0)`).
         """
-        from .kernel_eval import eval_f, eval_w
+        from sphframe.compile.kernel_eval import eval_f, eval_w
 
         d2wdq2 = self.second_derivative()
         if d2wdq2 is None:
@@ -282,7 +282,7 @@ class _Component(PluginSpec, abc.ABC):
         """Bind constants, allocate private data; called once before the first step."""
 
     def pair_terms(self, state: "SolverState") -> "Sequence[PairTerm]":
-        """The pair terms (:class:`~sphframe.fusion.PairTerm`) of this component, fused by the
+        """The pair terms (:class:`~sphframe.compile.fusion.PairTerm`) of this component, fused by the
         framework with the other components' terms into generated loops. Called once, after
         :meth:`setup`."""
         return ()
@@ -520,7 +520,7 @@ class Scene(PluginSpec, abc.ABC):
 
     def recorder(self) -> "Recorder":
         """A new, empty record for one run (the default records nothing)."""
-        from .recorder import Recorder
+        from sphframe.recorder import Recorder
 
         return Recorder()
 

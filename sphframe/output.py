@@ -37,10 +37,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .solver.observers import Observer, ensure_checked
+from sphframe.solver.observers import Observer, ensure_checked
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .solver.simulation import RunResult, Simulation
+    from sphframe.solver.simulation import RunResult, Simulation
 
 MANIFEST_VERSION = 1
 TIME_FORMAT = "%Y%m%d-%H%M%S"
@@ -52,7 +52,7 @@ def expand_folder(template: str, scene: str, now: datetime | None = None) -> Pat
     try:
         return Path(template.format(scene=scene, time=now.strftime(TIME_FORMAT)))
     except (KeyError, IndexError, ValueError) as exc:
-        from .config import ConfigError
+        from sphframe.config import ConfigError
 
         raise ConfigError([f"output.folder: cannot expand {template!r} ({exc}); "
                            "only {scene} and {time} are known"]) from None
@@ -70,7 +70,7 @@ def resolve_folder(template: str, scene: str, explicit: bool = False,
     the template has ``{time}`` and was not given explicitly (``--out``): then it gets a
     ``-2``, ``-3`` ... suffix (two runs started in the same second).
     """
-    from .config import ConfigError
+    from sphframe.config import ConfigError
 
     folder = expand_folder(template, scene, now)
     unique = "{time}" in template and not explicit
@@ -94,7 +94,7 @@ def resolve_folder(template: str, scene: str, explicit: bool = False,
 def _check_writable(folder: Path, where: str) -> None:
     """Refuse, before the run, a folder that cannot be created: under a regular file, or
     in a place this user may not write (a read-only file system included)."""
-    from .config import ConfigError
+    from sphframe.config import ConfigError
 
     anc = folder.absolute().parent
     while not anc.exists() and anc != anc.parent:
@@ -141,7 +141,7 @@ def stale_temporaries(parent: Path) -> list[Path]:
 def sweep_stale(parent: Path) -> tuple[list[Path], list[Path]]:
     """Remove the stale temporary folders of dead runs in ``parent``; those that hold a
     checkpoint are kept (``sphframe run --resume`` continues them). Returns (removed, kept)."""
-    from .checkpoint import has_checkpoint
+    from sphframe.checkpoint import has_checkpoint
 
     removed, kept = [], []
     for p in stale_temporaries(parent):
@@ -172,8 +172,8 @@ def _jsonable(obj: Any) -> Any:
 
 def plugin_info(cfg: Any) -> dict[str, Any]:
     """Each composed plugin with the distribution and version that provided it."""
-    from . import registry
-    from .config import SECTION_GROUPS
+    from sphframe import registry
+    from sphframe.config import SECTION_GROUPS
 
     def one(group: str, kind: str) -> dict[str, str]:
         try:
@@ -443,7 +443,7 @@ class OutputWriter(Observer):
     def _figures(self, sim: "Simulation") -> None:
         """Draw the scene's figure data (``scene.figures(state, record)``) and the generic
         final-state scatter; a figure that fails is a warning, not a lost run."""
-        from .plotting import draw, main_field, scatter_field
+        from sphframe.plotting import draw, main_field, scatter_field
 
         st = sim.state
         folder = self.tmp / "plots"
@@ -482,7 +482,7 @@ class OutputWriter(Observer):
             return str(p)
 
     def manifest(self, sim: "Simulation", result: "RunResult") -> dict[str, Any]:
-        from .config import to_dict
+        from sphframe.config import to_dict
 
         cfg = self.config if self.config is not None else sim.config
         env = environment()
@@ -514,7 +514,7 @@ class OutputWriter(Observer):
             self._figures(sim)
         cfg = self.config if self.config is not None else sim.config
         if cfg is not None:
-            from .config import to_toml
+            from sphframe.config import to_toml
 
             (self.tmp / "config.toml").write_text(to_toml(cfg))
         self.output_time += time.perf_counter() - t0

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .fields import FieldSpec
+    from sphframe.fields import FieldSpec
 
 
 @dataclass

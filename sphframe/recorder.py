@@ -13,11 +13,11 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, Callable, Iterable
 
-from .solver.observers import Observer
+from sphframe.solver.observers import Observer
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .solver.simulation import Simulation
-    from .solver.state import SolverState
+    from sphframe.solver.simulation import Simulation
+    from sphframe.solver.state import SolverState
 
 __all__ = ["Recorder", "TimeSamples"]
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any, Iterable
 
-from .plugin import PluginSpec
+from sphframe.plugin import PluginSpec
 
 #: interface name -> entry-point group
 GROUPS: dict[str, str] = {
@@ -103,7 +103,7 @@ def _load(ep: Any, group: str, dist: str, version: str) -> PluginInfo:
 
 
 def _check_class(obj: Any, group: str, name: str) -> str | None:
-    from . import interfaces
+    from sphframe import interfaces
 
     base = {
         "kernels": interfaces.Kernel,
@@ -219,7 +219,7 @@ def unregister(group: str, name: str) -> None:
 def refresh() -> None:
     """Forget cached discovery results (and the config models built from them)."""
     _cache.clear()
-    from . import config
+    from sphframe import config
 
     config.clear_cache()
 

@@ -25,8 +25,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .config import ConfigError
-from .configapi import load_config, save_toml, to_toml
+from sphframe.config import ConfigError
+from sphframe.configapi import load_config, save_toml, to_toml
 
 EXIT_OK = 0
 EXIT_USAGE = 2
@@ -37,10 +37,7 @@ EXIT_INTERRUPTED = 130
 
 # ---- resolving the config -------------------------------------------------------------------
 # moved to sphframe.configapi (the one config API of the CLI and the TUI); re-exported here
-from .configapi import (  # noqa: E402,F401,I001
-    _check_scene_params, _looks_like_file, _prefill_lists, _read_toml, apply_overrides,
-    check_scene, resolve_config, resolve_data,
-)
+from sphframe.configapi import _check_scene_params, _looks_like_file, _prefill_lists, _read_toml, apply_overrides, check_scene, resolve_config, resolve_data
 
 
 def command_line(args: Any) -> str:
@@ -163,7 +160,7 @@ def run_command(args: Any) -> int:
     resume = getattr(args, "resume", None)
     ck_dir = ck_data = None
     if resume is not None:
-        from . import checkpoint
+        from sphframe import checkpoint
 
         ck_dir = checkpoint.locate(resume)
         ck_data = checkpoint.load(ck_dir)
@@ -185,10 +182,10 @@ def run_command(args: Any) -> int:
     if args.dump_config is not None:
         return dump_config(cfg, args.dump_config)
 
-    from .output import OutputWriter, resolve_folder, sweep_stale
-    from .signals import StopOnSignal
-    from .solver.observers import ProgressBar, SimulationUnstable
-    from .solver.simulation import Simulation
+    from sphframe.output import OutputWriter, resolve_folder, sweep_stale
+    from sphframe.signals import StopOnSignal
+    from sphframe.solver.observers import ProgressBar, SimulationUnstable
+    from sphframe.solver.simulation import Simulation
 
     console = Console(highlight=False)
     err = Console(stderr=True, highlight=False)
@@ -216,7 +213,7 @@ def run_command(args: Any) -> int:
     for f in findings:
         if f.severity == "warning":
             err.print(f"[yellow]warning:[/] {_esc(f.line())}", soft_wrap=True)
-    from .checks import raise_on_errors
+    from sphframe.checks import raise_on_errors
 
     raise_on_errors(findings)  # exit 2, nothing written
 
@@ -242,7 +239,7 @@ def run_command(args: Any) -> int:
         writer = OutputWriter(folder, config=cfg, command=command)
         observers.append(writer)
         if every is not None:
-            from .checkpoint import Checkpointer
+            from sphframe.checkpoint import Checkpointer
 
             checkpointer = Checkpointer(writer, every, cfg, command=command)
             observers.append(checkpointer)
@@ -289,7 +286,7 @@ def _interrupted(sim: Any, exc: BaseException, writer: Any, checkpointer: Any, s
                  err: Any) -> int:
     """Ctrl-C, SIGTERM or SIGHUP: a message, a final checkpoint when checkpoints are on and
     the state is whole (between steps), else no folder; exit 128 + the signal number."""
-    from .signals import Interrupted
+    from sphframe.signals import Interrupted
 
     code = exc.exit_code if isinstance(exc, Interrupted) else EXIT_INTERRUPTED
     name = exc.name if isinstance(exc, Interrupted) else "SIGINT"

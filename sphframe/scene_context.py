@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .interfaces import EquationOfState, Kernel, Scene
+    from sphframe.interfaces import EquationOfState, Kernel, Scene
 
 __all__ = ["BuildContext"]
 

@@ -1,7 +1,7 @@
 """Compiled loops of the first-party equations that are not pair terms (imports numba).
 
 The pair sums themselves are pair terms (:mod:`sphframe.ops.terms`) fused by the framework
-(:mod:`sphframe.fusion`). Here: the sparse assembly of the diffusion operator for implicit
+(:mod:`sphframe.compile.fusion`). Here: the sparse assembly of the diffusion operator for implicit
 integrators (from the same pair weight), the equation of state and a norm for the time step.
 """
 
@@ -10,7 +10,7 @@ import numpy as np
 
 from sphframe.ops.pairs import grad_factor, min_image
 from sphframe.ops.terms import brookshaw_weight
-from sphframe.jit import kernel_loop, sized_loop
+from sphframe.compile.jit import kernel_loop, sized_loop
 from sphframe.solver._guard_loops import max_row_norm2
 
 

@@ -7,7 +7,7 @@ from typing import ClassVar, Literal
 from pydantic import Field
 
 from sphframe.fields import FieldSpec
-from sphframe.fusion import PairTerm
+from sphframe.compile.fusion import PairTerm
 from sphframe.interfaces import Equation
 
 from .continuity import EVOLVED_DENSITY

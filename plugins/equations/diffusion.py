@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import ClassVar, Literal
 
 from sphframe.fields import FieldSpec
-from sphframe.fusion import PairTerm
+from sphframe.compile.fusion import PairTerm
 from sphframe.interfaces import Equation
 
 

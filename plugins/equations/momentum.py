@@ -8,7 +8,7 @@ import numpy as np
 from pydantic import Field, PrivateAttr
 
 from sphframe.fields import FieldSpec
-from sphframe.fusion import PairTerm
+from sphframe.compile.fusion import PairTerm
 from sphframe.interfaces import Equation
 
 

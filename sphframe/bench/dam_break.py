@@ -26,7 +26,7 @@ import sys
 import time
 
 
-from . import _table
+from sphframe.bench import _table
 
 DEFAULT_SIZES = [10**4, 10**5]
 #: the largest column resolution the scene takes (about 2.3e7 particles)
@@ -40,7 +40,7 @@ def _config(n: int, T_end: float = 50.0, add: tuple[str, ...] = (), dim: int = 2
         scene["dim"] = dim  # 3D: the scene's default depth w = a/2, walls across it
     cfg = {"scene": scene, "kernel": dict(KERNEL)}
     if add:  # the scene's default equations plus these (with their default parameters)
-        from ..config import defaults_for
+        from sphframe.config import defaults_for
 
         eqs = defaults_for("dam_break", cfg["scene"])["equations"]
         cfg["equations"] = [*eqs, *({"kind": k} for k in add)]
@@ -54,7 +54,7 @@ def pair_passes(sim) -> int:
 
 
 def particles_for(n: int, dim: int = 2) -> int:
-    from ..solver.simulation import Simulation
+    from sphframe.solver.simulation import Simulation
 
     sim = Simulation.from_config(_config(n, dim=dim))
     return sim.scene.build(sim.build_context()).n
@@ -167,7 +167,7 @@ def _timed(sim, steps: int, threads: int | None) -> tuple[float, float, dict]:
 
 def _front_error(n: int, dim: int) -> float:
     """The front RMS against Martin & Moyce of a full run to T = 3 at this resolution."""
-    from ..solver.simulation import Simulation
+    from sphframe.solver.simulation import Simulation
 
     cfg = _config(n, T_end=3.0, dim=dim)
     return float(Simulation.from_config(cfg).run().errors["front_rms"])
@@ -176,7 +176,7 @@ def _front_error(n: int, dim: int) -> float:
 def main(args: argparse.Namespace) -> int:
     import numba
 
-    from ..solver.simulation import Simulation
+    from sphframe.solver.simulation import Simulation
 
     sizes = args.sizes or DEFAULT_SIZES
     steps = getattr(args, "steps", None) or 200
@@ -212,7 +212,7 @@ def main(args: argparse.Namespace) -> int:
          *((name, "right") for name, _ in PARTS), ("other", "right")])
     add = tuple(getattr(args, "add_equations", None) or ())
     if add:
-        from .. import registry
+        from sphframe import registry
 
         for kind in add:
             registry.get("equations", kind)  # an unknown kind: PluginError, reported by the CLI

@@ -19,15 +19,15 @@ import argparse
 import numba
 import numpy as np
 
-from .. import registry
-from . import _table
+from sphframe import registry
+from sphframe.bench import _table
 
 DEFAULT_SIZES = [10**4, 10**5, 10**6]
 RHO0 = 1000.0
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..ops.density import summation_density
+    from sphframe.ops.density import summation_density
 
     sizes = args.sizes or DEFAULT_SIZES
     con = _table.console()

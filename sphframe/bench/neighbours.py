@@ -14,8 +14,8 @@ import argparse
 
 import numba
 
-from .. import registry
-from . import _table
+from sphframe import registry
+from sphframe.bench import _table
 
 DEFAULT_SIZES = [10**4, 10**5, 10**6]
 #: the all-pairs reference is timed only up to this many particles

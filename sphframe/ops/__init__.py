@@ -1,7 +1,7 @@
 r"""The SPH operators as library functions over any kernel and any CSR neighbour list.
 
 Every function takes ``(kernel, x, ..., nl, period=None)``: a
-:class:`~sphframe.kernel_eval.CompiledKernel` (``Kernel.compiled(h, dim)``), positions of
+:class:`~sphframe.compile.kernel_eval.CompiledKernel` (``Kernel.compiled(h, dim)``), positions of
 shape ``(n, dim)``, the fields, a :class:`~sphframe.neighbours.NeighbourList` holding all pairs
 within the kernel support (row i includes i) and optional box lengths (0 = not periodic;
 default ``nl.period``). The pair loops are numba ``parallel`` loops that gather over row i
@@ -29,15 +29,12 @@ Importing this package imports numba (compilation happens on first call). See
 ``docs/operators.md`` for the formulas and their measured accuracy.
 """
 
-from .approximation import approximate
-from .continuity import (CONTINUITY_FORMS, continuity, continuity_difference, continuity_direct,
-                         continuity_monaghan)
-from .density import shepard_density, summation_density
-from .divergence import DIVERGENCE_FORMS, divergence, divergence_difference, divergence_plain
-from .gradient import (GRADIENT_FORMS, gradient, gradient_difference, gradient_plain,
-                       gradient_symmetric)
-from .laplacian import (ETA_DEFAULT, LAPLACIAN_FORMS, laplacian, laplacian_brookshaw,
-                        laplacian_w2, resolve_second_derivative)
+from sphframe.ops.approximation import approximate
+from sphframe.ops.continuity import CONTINUITY_FORMS, continuity, continuity_difference, continuity_direct, continuity_monaghan
+from sphframe.ops.density import shepard_density, summation_density
+from sphframe.ops.divergence import DIVERGENCE_FORMS, divergence, divergence_difference, divergence_plain
+from sphframe.ops.gradient import GRADIENT_FORMS, gradient, gradient_difference, gradient_plain, gradient_symmetric
+from sphframe.ops.laplacian import ETA_DEFAULT, LAPLACIAN_FORMS, laplacian, laplacian_brookshaw, laplacian_w2, resolve_second_derivative
 
 __all__ = [
     "approximate",

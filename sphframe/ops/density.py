@@ -22,17 +22,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..kernel_eval import CompiledKernel
-from ..neighbours import NeighbourList
-from . import _common, terms
+from sphframe.compile.kernel_eval import CompiledKernel
+from sphframe.neighbours import NeighbourList
+from sphframe.ops import _common, terms
 
 __all__ = ["summation_density", "shepard_density"]
 
 
 def _run(kernel, x, fields, term, nl, period):
-    from sphframe.fusion import PairTerm
+    from sphframe.compile.fusion import PairTerm
 
-    from .run import run_terms
+    from sphframe.ops.run import run_terms
 
     x, per, _, _ = _common.positions(kernel, x, nl, period)
     return run_terms(kernel, nl, {"x": x, **fields}, [PairTerm(**term)], out={"rho": 1},

@@ -13,8 +13,8 @@ neighbours move together, uses up its skin up to twice as slowly.
 import numba
 import numpy as np
 
-from ..jit import sized_loop
-from .pairs import min_image
+from sphframe.compile.jit import sized_loop
+from sphframe.ops.pairs import min_image
 
 
 @numba.njit(cache=True, inline="always")

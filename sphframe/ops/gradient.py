@@ -44,11 +44,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..kernel_eval import CompiledKernel
-from ..neighbours import NeighbourList
-from . import _common
-from .pairs import grad_factor, separation
-from sphframe.jit import kernel_loop
+from sphframe.compile.kernel_eval import CompiledKernel
+from sphframe.neighbours import NeighbourList
+from sphframe.ops import _common
+from sphframe.ops.pairs import grad_factor, separation
+from sphframe.compile.jit import kernel_loop
 
 __all__ = ["gradient", "gradient_plain", "gradient_difference", "gradient_symmetric",
            "GRADIENT_FORMS"]

@@ -51,11 +51,11 @@ from typing import Any, Callable
 import numba
 import numpy as np
 
-from ..kernel_eval import Q_TINY, CompiledKernel
-from ..neighbours import NeighbourList
-from . import _common
-from .pairs import separation
-from sphframe.jit import kernel_loop
+from sphframe.compile.kernel_eval import Q_TINY, CompiledKernel
+from sphframe.neighbours import NeighbourList
+from sphframe.ops import _common
+from sphframe.ops.pairs import separation
+from sphframe.compile.jit import kernel_loop
 
 __all__ = ["laplacian", "laplacian_brookshaw", "laplacian_w2", "resolve_second_derivative",
            "LAPLACIAN_FORMS", "ETA_DEFAULT"]
@@ -147,10 +147,10 @@ def laplacian_brookshaw(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList,
     """
     if not eta >= 0:
         raise ValueError(f"eta must be >= 0 (in units of h), got {eta}")
-    from sphframe.fusion import PairTerm
+    from sphframe.compile.fusion import PairTerm
 
-    from . import terms
-    from .run import run_terms
+    from sphframe.ops import terms
+    from sphframe.ops.run import run_terms
 
     x, per, _, _ = _common.positions(kernel, x, nl, period)
     n = x.shape[0]

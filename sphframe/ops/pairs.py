@@ -7,7 +7,7 @@ k, 0 means not periodic.
 import numba
 import numpy as np
 
-from ..kernel_eval import Q_TINY
+from sphframe.compile.kernel_eval import Q_TINY
 
 
 @numba.njit(cache=True, inline="always")
@@ -29,7 +29,7 @@ def separation(x, i, j, period, xij):
     return r2
 
 
-@numba.njit(inline="always")  # called with a kernel function: no cache of its own (see sphframe.jit)
+@numba.njit(inline="always")  # called with a kernel function: no cache of its own (see sphframe.compile.jit)
 def grad_factor(dwdq, r, h, norm):
     r"""F(r) = (1/r) dW/dr = norm / h^2 * w'(q)/q, finite at r = 0, so that
     :math:`\nabla_i W_{ij} = F\,\mathbf{x}_{ij}`."""

@@ -3,7 +3,7 @@ one implementation (:mod:`sphframe.ops.terms`), evaluated by the same generated 
 
 ::
 
-    from sphframe.fusion import PairTerm
+    from sphframe.compile.fusion import PairTerm
     from sphframe.ops import run_terms, terms
     rho = run_terms(ck, nl, {"x": x, "m": m}, [PairTerm(terms.summation_pair, into="rho",
                     assign=True, include_self=True)], out={"rho": 1})["rho"]
@@ -16,10 +16,10 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..fields import FieldSpec
-from ..fusion import FusedLoop, PairTerm
-from ..neighbours import NeighbourList, period_array
-from ..particles import ParticleSet
+from sphframe.fields import FieldSpec
+from sphframe.compile.fusion import FusedLoop, PairTerm
+from sphframe.neighbours import NeighbourList, period_array
+from sphframe.particles import ParticleSet
 
 __all__ = ["run_terms"]
 

@@ -1,10 +1,10 @@
 r"""The pair terms of the lecture's operators and of the first-party equations (imports numba).
 
 One implementation: the equations hand these functions to the framework as
-:class:`~sphframe.fusion.PairTerm` objects, and the public operators of :mod:`sphframe.ops`
+:class:`~sphframe.compile.fusion.PairTerm` objects, and the public operators of :mod:`sphframe.ops`
 (summation and Shepard density, the continuity forms, the Brookshaw Laplacian) run the very same
 functions through :func:`sphframe.ops.run_terms`. Each is a scalar ``@numba.njit`` function of
-named pair quantities (see :mod:`sphframe.fusion`): ``xij``, ``vij`` and ``gradW`` are 3-tuples,
+named pair quantities (see :mod:`sphframe.compile.fusion`): ``xij``, ``vij`` and ``gradW`` are 3-tuples,
 ``F`` is :math:`\frac1r\frac{\partial W}{\partial r}` (so :math:`\nabla_i W_{ij} = F\mathbf
 x_{ij}`), ``vol_j`` the volume :math:`V_j = m_j/\rho_j`, :math:`\eta^2 = 10^{-4}h^2`, and
 ``rho_j``, ``v_i`` ... the values of the fields at i and j (3-tuples for vectors).

@@ -9,7 +9,7 @@ a serial scan find the first offending row for the diagnosis.
 import numba
 import numpy as np
 
-from ..jit import sized_loop
+from sphframe.compile.jit import sized_loop
 
 #: the exponent bits of a float64: all set for an infinity or a NaN
 _EXPONENT = np.uint64(0x7FF0000000000000)

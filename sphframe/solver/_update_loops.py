@@ -13,7 +13,7 @@ Row offsets: ``f``, ``rate`` and ``x`` are whole particle arrays indexed by part
 import numba
 import numpy as np
 
-from ..jit import sized_loop
+from sphframe.compile.jit import sized_loop
 
 
 def rows(a: np.ndarray) -> np.ndarray:

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any, Callable
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .simulation import RunResult, Simulation
+    from sphframe.solver.simulation import RunResult, Simulation
 
 
 class Observer:
@@ -95,7 +95,7 @@ class StabilityGuard(Observer):
 
     # ---- reference scales -----------------------------------------------------------------
     def on_start(self, sim: "Simulation") -> None:
-        from . import _guard_loops  # noqa: F401 - compile/load before the timed loop
+        from sphframe.solver import _guard_loops  # noqa: F401 - compile/load before the timed loop
 
         st = sim.state
         p, f = st.particles, st.free
@@ -135,7 +135,7 @@ class StabilityGuard(Observer):
         if self._limit is None and sim.time_step.config.kind == "fixed" \
                 and not sim.integrator.implicit:
             try:
-                from ..checks import explicit_limit
+                from sphframe.checks import explicit_limit
 
                 self._limit = explicit_limit(sim)
             except Exception:  # noqa: BLE001 - only used to explain a failure
@@ -176,9 +176,7 @@ class StabilityGuard(Observer):
 
     def check(self, sim: "Simulation", label: str = "", force: bool = False) -> None:
         """Raise :class:`SimulationUnstable` if the current state breaks a criterion."""
-        from ._guard_loops import (count_nonfinite, count_outside_box, count_outside_range,
-                                   first_nonfinite, max_row_norm2, max_speed2, outside_box,
-                                   outside_range)
+        from sphframe.solver._guard_loops import count_nonfinite, count_outside_box, count_outside_range, first_nonfinite, max_row_norm2, max_speed2, outside_box, outside_range
 
         st = sim.state
         if st.step == self.checked_step and not force:

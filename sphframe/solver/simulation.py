@@ -24,17 +24,16 @@ from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
-from ..config import AdaptiveTimeStep, FixedTimeStep, load_config
-from ..interfaces import (Boundary, Equation, EquationOfState, Integrator, Kernel,
-                          NeighbourSearch, Scene)
-from ..fields import merge_fields
-from ..fusion import FusedLoop, PairTerm, owner_name, plan_groups
-from ..ordering import SpatialSorter
-from ..recorder import Recorder
-from ..scene_context import BuildContext
-from .observers import Observer, SimulationFinished, SimulationUnstable, StabilityGuard
-from .state import SolverState
-from .timestep import TimeStepPolicy
+from sphframe.config import AdaptiveTimeStep, FixedTimeStep, load_config
+from sphframe.interfaces import Boundary, Equation, EquationOfState, Integrator, Kernel, NeighbourSearch, Scene
+from sphframe.fields import merge_fields
+from sphframe.compile.fusion import FusedLoop, PairTerm, owner_name, plan_groups
+from sphframe.ordering import SpatialSorter
+from sphframe.recorder import Recorder
+from sphframe.scene_context import BuildContext
+from sphframe.solver.observers import Observer, SimulationFinished, SimulationUnstable, StabilityGuard
+from sphframe.solver.state import SolverState
+from sphframe.solver.timestep import TimeStepPolicy
 
 
 @dataclass
@@ -242,7 +241,7 @@ class Simulation:
     @property
     def plan(self) -> tuple[Callable[[SolverState], None], ...]:
         """One rate evaluation, step by step, once set up: the generated pair loops
-        (:class:`~sphframe.fusion.FusedLoop`, with their ``terms``) and the components' own
+        (:class:`~sphframe.compile.fusion.FusedLoop`, with their ``terms``) and the components' own
         ``evaluate``/``apply``, in order."""
         return tuple(self._plan)
 
@@ -298,7 +297,7 @@ class Simulation:
         half_skin = 0.5 * self.neighbour_search.skin * self.state.radius
         if half_skin <= 0.0:
             return True
-        from ..ops.displacement import skin_used_up
+        from sphframe.ops.displacement import skin_used_up
 
         # a common drift of every particle does not use up the skin (ops.displacement)
         return skin_used_up(self.state.particles["x"], self._x_at_build, self.state.period,
@@ -388,7 +387,7 @@ class Simulation:
     def check(self) -> list:
         """The pre-run checks (:mod:`sphframe.checks`) of this composition: a list of
         findings; sets the simulation up (and computes the first rates) to evaluate them."""
-        from ..checks import run_checks
+        from sphframe.checks import run_checks
 
         cfg = self.config
         if cfg is None:  # composed from objects: check what there is
@@ -412,7 +411,7 @@ class Simulation:
         if self.state is not None and self.done():
             raise SimulationFinished(self._finished_message())
         if check:
-            from ..checks import raise_on_errors
+            from sphframe.checks import raise_on_errors
 
             raise_on_errors(self.check())
         extra = list(observers)

@@ -15,11 +15,11 @@ from typing import TYPE_CHECKING, Any, Callable
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..interfaces import Kernel
-    from ..kernel_eval import CompiledKernel
-    from ..neighbours import NeighbourList
-    from ..interfaces import EquationOfState
-    from ..particles import ParticleSet
+    from sphframe.interfaces import Kernel
+    from sphframe.compile.kernel_eval import CompiledKernel
+    from sphframe.neighbours import NeighbourList
+    from sphframe.interfaces import EquationOfState
+    from sphframe.particles import ParticleSet
 
 
 @dataclass

@@ -14,8 +14,8 @@ from __future__ import annotations
 import math
 from typing import Any, Iterable
 
-from ..config import AdaptiveTimeStep
-from .state import SolverState
+from sphframe.config import AdaptiveTimeStep
+from sphframe.solver.state import SolverState
 
 
 class TimeStepPolicy:

@@ -13,8 +13,8 @@ and dask backends), :mod:`.cache`, :mod:`.records` (the table, CSV/JSON/rich), :
 subcommand), :mod:`.docs` (the study behind ``docs/studies.md``).
 """
 
-from .grid import Sweep
-from .records import StudyTable
-from .run import StudyInterrupted, run_study
+from sphframe.study.grid import Sweep
+from sphframe.study.records import StudyTable
+from sphframe.study.run import StudyInterrupted, run_study
 
 __all__ = ["run_study", "StudyTable", "Sweep", "StudyInterrupted"]

@@ -88,8 +88,8 @@ def study_command(args: Any) -> int:
     from rich.console import Console
     from rich.markup import escape
 
-    from ..config import ConfigError
-    from .run import StudyInterrupted, run_study
+    from sphframe.config import ConfigError
+    from sphframe.study.run import StudyInterrupted, run_study
 
     console = Console(highlight=False)
     if not console.is_terminal:  # a file or a pipe: do not squeeze the table into 80 columns
@@ -100,7 +100,7 @@ def study_command(args: Any) -> int:
                            "--sweep scene.n=10,20,40"])
     out = args.out
     if out is None:
-        from ..runner import resolve_config
+        from sphframe.runner import resolve_config
 
         out = f"studies/{resolve_config(args.target, args.overrides).scene.kind}"
     try:

@@ -23,9 +23,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .plots import convergence, families, fitted_order, number, work_precision
-from .records import StudyTable
-from .run import run_study
+from sphframe.study.plots import convergence, families, fitted_order, number, work_precision
+from sphframe.study.records import StudyTable
+from sphframe.study.run import run_study
 
 TARGET = 0.01  # "reaches 1 % error"
 TITLES = {"diffusion": "Diffusion", "taylor_green": "Taylor–Green vortex",
@@ -47,7 +47,7 @@ class DocStudy:
 
 def kernels_for(dim: int) -> list[str]:
     """Every usable kernel with a form in ``dim`` dimensions (``Kernel.dimensions``)."""
-    from .. import registry
+    from sphframe import registry
 
     return [k for k in registry.available("kernels")
             if dim in getattr(registry.get("kernels", k), "dimensions", (1, 2, 3))]
@@ -331,7 +331,7 @@ def main(argv: list[str] | None = None) -> int:
             continue
         sweeps = dict(st.sweeps)
         if st.kernels:
-            from ..runner import resolve_config
+            from sphframe.runner import resolve_config
 
             dim = resolve_config(st.scene, st.overrides).scene.dim
             sweeps = {"kernel.kind": kernels_for(dim), **sweeps}

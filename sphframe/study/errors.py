@@ -47,7 +47,7 @@ PRIMARY_ERRORS = {
 
 def primary_error(scene: str) -> str | None:
     """The scene's declared primary error, else the table above, else None (first reported)."""
-    from .. import registry
+    from sphframe import registry
 
     try:
         declared = getattr(registry.get("scenes", scene), "primary_error", None)

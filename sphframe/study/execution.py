@@ -79,10 +79,10 @@ def mean_neighbours(state: Any) -> float:
 def execute(task: dict[str, Any]) -> dict[str, Any]:
     """Run one configuration (``task["config"]``: a config dict) and return its record."""
     one_numba_thread()
-    from ..config import ConfigError, load_config
-    from ..solver.observers import SimulationUnstable
-    from ..solver.simulation import Simulation
-    from .errors import with_end_aliases
+    from sphframe.config import ConfigError, load_config
+    from sphframe.solver.observers import SimulationUnstable
+    from sphframe.solver.simulation import Simulation
+    from sphframe.study.errors import with_end_aliases
 
     started = time.perf_counter()
     rec: dict[str, Any] = {"outcome": "ok", "reason": "", "errors": {},
@@ -163,7 +163,7 @@ Done = Callable[[int, dict[str, Any]], None]
 def connect(scheduler: str, jobs: int, timeout: float | None = None):
     """A dask ``Client`` (and the ``LocalCluster`` it owns, or None); ``ConfigError`` when the
     scheduler cannot be reached within ``timeout`` seconds."""
-    from ..config import ConfigError
+    from sphframe.config import ConfigError
 
     timeout = CONNECT_TIMEOUT if timeout is None else timeout
     try:

@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Sequence
 
-from ..config import ConfigError
+from sphframe.config import ConfigError
 
 #: a study larger than this is refused unless ``max_runs`` is raised
 DEFAULT_MAX_RUNS = 1000
@@ -153,8 +153,8 @@ def resolver(base: Any, base_overrides: Sequence[str] = ()):
     path, a (sparse) config dict or a validated config model."""
     from pydantic import BaseModel
 
-    from ..config import to_dict
-    from ..runner import resolve_config, resolve_data
+    from sphframe.config import to_dict
+    from sphframe.runner import resolve_config, resolve_data
 
     sets = list(base_overrides)
     if isinstance(base, str):

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from .records import StudyTable, _short
+from sphframe.study.records import StudyTable, _short
 
 #: at most this many left-out runs are listed under a figure; the rest are counted
 LIST_LEFT_OUT = 8

@@ -107,7 +107,7 @@ class StudyTable:
         return buf.getvalue()
 
     def json_data(self) -> dict[str, Any]:
-        from ..output import _jsonable
+        from sphframe.output import _jsonable
 
         return _jsonable({
             "scene": self.scene, "sweeps": self.sweeps, "error_name": self.error_name,

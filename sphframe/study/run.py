@@ -20,11 +20,11 @@ import time
 from pathlib import Path
 from typing import Any, Sequence
 
-from . import execution
-from .cache import RunCache, run_key, versions
-from .errors import pick, primary_error
-from .grid import Plan, plan
-from .records import StudyTable
+from sphframe.study import execution
+from sphframe.study.cache import RunCache, run_key, versions
+from sphframe.study.errors import pick, primary_error
+from sphframe.study.grid import Plan, plan
+from sphframe.study.records import StudyTable
 
 #: swept paths read as "resolution" (the x of the convergence plot, the labels of points)
 RESOLUTION_PATHS = ("scene.n", "scene.nx", "scene.resolution", "scene.dx")
@@ -62,7 +62,7 @@ def run_study(base_config: Any, sweeps: Any, *, zip: bool = False, repeat: int =
     """
     import os
 
-    from ..config import ConfigError
+    from sphframe.config import ConfigError
 
     if not isinstance(repeat, int) or repeat < 1:
         raise ConfigError([f"--repeat {repeat}: must be a whole number of at least 1"])
@@ -102,7 +102,7 @@ def run_study(base_config: Any, sweeps: Any, *, zip: bool = False, repeat: int =
     if out is not None:
         table.write(out)
         if figures:
-            from .plots import write_figures
+            from sphframe.study.plots import write_figures
 
             table.meta["figures"] = [str(p) for p in write_figures(table, out)]
     return table
@@ -115,7 +115,7 @@ def _protocol(repeat: int, warmup_steps: int) -> dict[str, Any]:
 def _run(pl: Plan, repeat: int, warmup_steps: int, jobs: int, client: Any, force: bool,
          cache_dir: Path | None, error_name: str | None, progress: bool,
          console: Any) -> list[dict[str, Any]]:
-    from ..config import to_dict
+    from sphframe.config import to_dict
 
     store = RunCache(cache_dir) if cache_dir is not None else None
     proto = _protocol(repeat, warmup_steps)
@@ -149,7 +149,7 @@ def _run(pl: Plan, repeat: int, warmup_steps: int, jobs: int, client: Any, force
     res = next((p for p in RESOLUTION_PATHS if p in pl.points[0].settings), None)
     if res is not None and res != "scene.dx":
         # the finest runs first: the longest ones then do not finish alone at the end
-        from .plots import number
+        from sphframe.study.plots import number
 
         todo.sort(key=lambda t: -(number(pl.points[t[0]].settings[res]) or 0.0))
     tasks = [t for _, _, t in todo]
@@ -174,8 +174,8 @@ def _run(pl: Plan, repeat: int, warmup_steps: int, jobs: int, client: Any, force
 
 def _meta(pl: Plan, repeat: int, warmup_steps: int, jobs: int, scheduler: str | None,
           command: str) -> dict[str, Any]:
-    from ..config import to_dict
-    from ..output import environment, plugin_info
+    from sphframe.config import to_dict
+    from sphframe.output import environment, plugin_info
 
     env = environment()
     env["versions"].update(versions())

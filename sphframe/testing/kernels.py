@@ -55,7 +55,7 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover
     from rich.console import Console
 
-    from ..interfaces import Kernel
+    from sphframe.interfaces import Kernel
 
 __all__ = [
     "CheckResult", "check_kernel", "check_kernel_report", "assert_kernel_conforms",
@@ -145,7 +145,7 @@ def _q_grid(kernel: "Kernel", n: int = 997) -> np.ndarray:
 
 
 def _eval(f: Callable[[float], float], q: np.ndarray) -> np.ndarray:
-    from ..kernel_eval import eval_w
+    from sphframe.compile.kernel_eval import eval_w
 
     return eval_w(f, np.ascontiguousarray(q, dtype=float))
 
@@ -329,7 +329,7 @@ def check_gradient_at_origin(kernel: "Kernel", dim: int, h: float = 1.0,
     if not ok and dwdq(0.0) != 0.0:
         msg += f" (dw/dq(0) = {dwdq(0.0):.6g} ≠ 0: the kernel has a cusp at r = 0)"
     elif not ok:
-        from ..kernel_eval import Q_TINY
+        from sphframe.compile.kernel_eval import Q_TINY
 
         msg += (" (dw/dq loses its relative accuracy as q → 0, as when terms of O(1) cancel to "
                 f"O(q); F(0) is evaluated as dw/dq(q)/q at q = {Q_TINY:g}: write dw/dq as "
@@ -410,7 +410,7 @@ def _hessian_norm(kernel: "Kernel", dim: int, q: np.ndarray) -> np.ndarray:
     r"""Largest |eigenvalue| of the Hessian of w(|x|) at q: :math:`\max(|w''|, |w'/q|)` (the
     Hessian of a radial function has eigenvalues w'' and, for d > 1, w'/q); w'' from
     ``second_derivative()`` or central differences of w'."""
-    from ..kernel_eval import eval_f
+    from sphframe.compile.kernel_eval import eval_f
 
     _, dwdq = kernel.shape_functions()
     d2 = kernel.second_derivative()

@@ -33,7 +33,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..neighbours import NeighbourList, period_array
+from sphframe.neighbours import NeighbourList, period_array
 
 __all__ = ["Cloud", "check_csr", "check_search", "clouds", "reference", "CLOUD_KINDS"]
 
@@ -66,7 +66,7 @@ class Cloud:
 # ---------------------------------------------------------------------------------------------
 def reference(x, radius, period=None, lo=None) -> NeighbourList:
     """The all-pairs reference list (the ``all_pairs`` plugin from the registry)."""
-    from .. import registry
+    from sphframe import registry
 
     return registry.get("neighbour_search", "all_pairs")().build(x, radius, period, lo)
 

@@ -94,14 +94,14 @@ def periodic_boxes(draw: st.DrawFn, dim: int, radius: float,
 
 def kernel_names() -> st.SearchStrategy[str]:
     """The names of the usable registered kernels."""
-    from .. import registry
+    from sphframe import registry
 
     return st.sampled_from(registry.available("kernels"))
 
 
 def kernels(h_factor: st.SearchStrategy[float] | None = None) -> st.SearchStrategy[Any]:
     """Instances of the registered kernels (default parameters, or ``h_factor`` drawn)."""
-    from .. import registry
+    from sphframe import registry
 
     def build(name: str, hf: float | None) -> Any:
         cls = registry.get("kernels", name)

@@ -1,7 +1,7 @@
 r"""Naive numpy oracles of the first-party pair terms, over all pairs (O(n²)).
 
 Written from the formulas in the equations' docstrings, with nothing from the generated loops:
-no import of :mod:`sphframe.fusion`, :mod:`sphframe.ops` or of the njit pair functions, and the
+no import of :mod:`sphframe.compile.fusion`, :mod:`sphframe.ops` or of the njit pair functions, and the
 cubic spline written out again here (:func:`cubic_w`, :func:`cubic_f`; checked against
 ``Kernel.W``/``Kernel.F`` in the tests). Every pair (i, j) with :math:`r_{ij} < R = 2h` is
 visited, with the minimum image along periodic axes.

@@ -15,7 +15,7 @@ import numba
 from pydantic import Field
 
 from sphframe.fields import FieldSpec
-from sphframe.fusion import PairTerm
+from sphframe.compile.fusion import PairTerm
 from sphframe.interfaces import Equation
 
 

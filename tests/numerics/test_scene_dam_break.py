@@ -102,7 +102,7 @@ def test_fused_rates_equal_the_separate_loops():
     # the framework fuses continuity, delta-SPH, momentum and artificial viscosity into one
     # generated pass over the pairs: the rates must equal those of one loop per term
 
-    from sphframe.fusion import FusedLoop
+    from sphframe.compile.fusion import FusedLoop
 
     sim = Simulation.from_config({"scene": {"kind": "dam_break", "n": 8}})
     st = sim.setup()

@@ -70,6 +70,6 @@ def test_the_example_package_imports_only_the_public_api():
 
 def test_a_private_import_is_caught(tmp_path):
     f = tmp_path / "m.py"
-    f.write_text("from sphframe.fusion import PairTerm\nimport sphframe.solver.state\n"
+    f.write_text("from sphframe.compile.fusion import PairTerm\nimport sphframe.solver.state\n"
                  "from sphframe.api import Equation\n")
-    assert _sphframe_imports(f) == ["sphframe.fusion", "sphframe.solver.state", "sphframe.api"]
+    assert _sphframe_imports(f) == ["sphframe.compile.fusion", "sphframe.solver.state", "sphframe.api"]

@@ -21,7 +21,7 @@ from sphframe import Simulation
 from sphframe.cli import main
 from sphframe.config import FixedTimeStep
 from sphframe.fields import FieldConflict
-from sphframe.fusion import FusedLoop, PairTermError
+from sphframe.compile.fusion import FusedLoop, PairTermError
 from sphframe.solver.simulation import CompositionError
 from sphframe_plugins.equations.momentum import Momentum
 from sphframe_plugins.equations.shifting import ParticleShifting

@@ -6,7 +6,7 @@ import numba
 import numpy as np
 import pytest
 
-from sphframe.fusion import PairTerm, PairTermError
+from sphframe.compile.fusion import PairTerm, PairTermError
 from sphframe.neighbours import NeighbourList
 from sphframe.ops.run import run_terms
 from sphframe_plugins.kernels.cubic_spline import CubicSpline
@@ -57,8 +57,7 @@ def test_pair_loops_go_parallel_by_rows_and_pairs():
     pairs) goes parallel."""
     import numpy as np
 
-    from sphframe import jit
-
+    from sphframe.compile import jit
     def offsets(rows, per_row):
         return np.arange(rows + 1, dtype=np.int64) * per_row
 

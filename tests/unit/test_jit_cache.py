@@ -1,5 +1,5 @@
 """The generated-module cache: last use recorded, stale modules removed with their numba
-files, the rest kept (sphframe.jit_cache, ``sphframe cache``)."""
+files, the rest kept (sphframe.compile.cache, ``sphframe cache``)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,9 @@ import uuid
 
 import pytest
 
-from sphframe import cli, jit
-from sphframe.jit_cache import clear, entries
+from sphframe import cli
+from sphframe.compile import jit
+from sphframe.compile.cache import clear, entries
 
 DAY = 86400.0
 
@@ -86,7 +87,7 @@ def test_cache_command_reports_and_clears(tmp_path, monkeypatch, capsys):
 
 
 def test_a_file_that_cannot_be_removed_is_reported_and_its_module_kept(tmp_path, monkeypatch):
-    import sphframe.jit_cache as jc
+    import sphframe.compile.cache as jc
 
     now = 1.8e9
     files = _fake_module(tmp_path, "fused_2d_locked", 40, now)

@@ -1,4 +1,4 @@
-"""The on-disk cache of generated jit modules (:mod:`sphframe.jit`): what is in it, and
+"""The on-disk cache of generated jit modules (:mod:`sphframe.compile.jit`): what is in it, and
 removing what is no longer used.
 
 Every generated module ``NAME.py`` has numba's cache files next to it

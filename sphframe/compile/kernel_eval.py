@@ -11,7 +11,7 @@ from typing import Callable, NamedTuple
 
 import numba
 import numpy as np
-from sphframe.jit import kernel_loop
+from sphframe.compile.jit import kernel_loop
 
 #: q below which dw/dq / q is evaluated at this q instead (the limit q -> 0 is finite for every
 #: smooth kernel; evaluating at a tiny q avoids 0/0 for coincident particles).
@@ -39,7 +39,7 @@ def eval_w(w, q):
     return out
 
 
-@numba.njit()  # called with a kernel function: no cache of its own (see sphframe.jit)
+@numba.njit()  # called with a kernel function: no cache of its own (see sphframe.compile.jit)
 def f_of_q(dwdq, q):
     """dw/dq / q, with the q -> 0 limit taken at ``Q_TINY``."""
     qe = q if q > Q_TINY else Q_TINY

@@ -21,7 +21,7 @@ imported by name (defined in ``__main__`` or a notebook) still works, compiled p
 The generated modules live in ``$SPHFRAME_CACHE_DIR`` (default ``~/.cache/sphframe/jit``);
 their names carry a hash of the loop's module, the kernel's module and numba's version, so a
 change to any of them makes a new module instead of reusing a stale cache. The stale ones stay
-until ``sphframe cache clear`` removes them (:mod:`sphframe.jit_cache`).
+until ``sphframe cache clear`` removes them (:mod:`sphframe.compile.cache`).
 """
 
 from __future__ import annotations
@@ -137,7 +137,7 @@ def import_generated(name: str, src: str) -> types.ModuleType:
         mod = importlib.util.module_from_spec(spec)
         sys.modules[full] = mod
         spec.loader.exec_module(mod)
-        from .jit_cache import mark_used
+        from sphframe.compile.cache import mark_used
 
         mark_used(path)
     return mod
