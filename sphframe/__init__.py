@@ -5,7 +5,7 @@ Public API (what scripts, the TUI and third-party plugins use)::
     from sphframe import registry, load_config, Simulation
     from sphframe.interfaces import Kernel, NeighbourSearch, Equation, Boundary, Integrator, Scene
     from sphframe.interfaces import BuildContext, Recorder   # what a scene builds from / records in
-    from sphframe.plotting import Figure, LinePanel, FieldPanel, Curve, draw   # figure data
+    from sphframe.io.plotting import Figure, LinePanel, FieldPanel, Curve, draw   # figure data
 
 Plugin authors: everything a plugin uses is listed in one place, :mod:`sphframe.api`
 (``from sphframe.api import Equation, FieldSpec, PairTerm``).
@@ -13,16 +13,11 @@ Plugin authors: everything a plugin uses is listed in one place, :mod:`sphframe.
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
-
 from sphframe import registry
-from sphframe.config import ConfigError, json_schema
-from sphframe.configapi import defaults_for, load_config, load_toml, save_toml
-
-try:
-    __version__ = version("sphframe")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0+unknown"
+from sphframe.version import __version__
+from sphframe.config.models import json_schema
+from sphframe.errors import ConfigError
+from sphframe.config.pipeline import defaults_for, load_config, load_toml, save_toml
 
 
 def __getattr__(name: str):

@@ -14,7 +14,7 @@ import time
 from typing import Sequence
 
 from sphframe import registry
-from sphframe.config import ConfigError
+from sphframe.errors import ConfigError
 
 EXIT_USAGE = 2
 
@@ -57,7 +57,7 @@ def cmd_plugins(args: argparse.Namespace) -> int:
 
 
 def cmd_schema(args: argparse.Namespace) -> int:
-    from sphframe.config import json_schema
+    from sphframe.config.models import json_schema
 
     print(json.dumps(json_schema(args.scene), indent=2))
     return 0
@@ -84,13 +84,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from sphframe.runner import run_command
+    from sphframe.session.runner import run_command
 
     return run_command(args)
 
 
 def cmd_tui(args: argparse.Namespace) -> int:
-    from sphframe.config import ConfigError
+    from sphframe.errors import ConfigError
 
     try:
         from sphframe_tui import main as tui_main

@@ -22,25 +22,21 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from importlib import metadata
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
-from sphframe.plugin import PluginSpec
+from sphframe.errors import PluginError
+from sphframe.interfaces import INTERFACES
+from sphframe.interfaces.plugin import PluginSpec
 
-#: interface name -> entry-point group
-GROUPS: dict[str, str] = {
-    "kernels": "sphframe.kernels",
-    "neighbour_search": "sphframe.neighbour_search",
-    "equations": "sphframe.equations",
-    "boundaries": "sphframe.boundaries",
-    "integrators": "sphframe.integrators",
-    "scenes": "sphframe.scenes",
-}
+#: group -> its interface, built once from the interfaces (each ABC names its group)
+INTERFACE_OF: dict[str, type[PluginSpec]] = {cls.group: cls for cls in INTERFACES}
+#: group -> entry-point group
+GROUPS: dict[str, str] = {group: f"sphframe.{group}" for group in INTERFACE_OF}
+#: config section -> group, for the groups whose plugins are chosen in a config section
+SECTION_GROUPS: dict[str, str] = {cls.section: cls.group for cls in INTERFACES
+                                  if cls.group != "scenes"}
 AUTOLOAD_ENV = "SPHFRAME_DISABLE_PLUGIN_AUTOLOAD"
 OWN_DISTRIBUTION = "sphframe"
-
-
-class PluginError(LookupError):
-    """A plugin that is unknown, broken or ambiguous was asked for."""
 
 
 @dataclass
@@ -103,16 +99,7 @@ def _load(ep: Any, group: str, dist: str, version: str) -> PluginInfo:
 
 
 def _check_class(obj: Any, group: str, name: str) -> str | None:
-    from sphframe import interfaces
-
-    base = {
-        "kernels": interfaces.Kernel,
-        "neighbour_search": interfaces.NeighbourSearch,
-        "equations": interfaces.Equation,
-        "boundaries": interfaces.Boundary,
-        "integrators": interfaces.Integrator,
-        "scenes": interfaces.Scene,
-    }[group]
+    base = INTERFACE_OF[group]
     if not (isinstance(obj, type) and issubclass(obj, base)):
         return f"entry point does not name a subclass of sphframe.interfaces.{base.__name__}"
     try:
@@ -216,12 +203,22 @@ def unregister(group: str, name: str) -> None:
     refresh()
 
 
-def refresh() -> None:
-    """Forget cached discovery results (and the config models built from them)."""
-    _cache.clear()
-    from sphframe import config
+#: what is built from discovery results, forgotten with them (the config models register theirs)
+_on_refresh: list[Callable[[], None]] = []
 
-    config.clear_cache()
+
+def on_refresh(forget: Callable[[], None]) -> None:
+    """Call ``forget`` at every :func:`refresh`: a higher layer that caches what it built from
+    the registry (the config models) registers here, so the registry never imports it."""
+    if forget not in _on_refresh:
+        _on_refresh.append(forget)
+
+
+def refresh() -> None:
+    """Forget cached discovery results, and everything built from them."""
+    _cache.clear()
+    for forget in _on_refresh:
+        forget()
 
 
 def all_plugins() -> list[PluginInfo]:

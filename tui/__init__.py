@@ -11,7 +11,7 @@ def main(target: str | None = None, write_output: bool = True) -> int:
     """Open the app on a scene's defaults or a TOML config; returns the exit status.
 
     A target that cannot be read (an unknown scene, a file that is not TOML) raises
-    :class:`sphframe.config.ConfigError` before the screen is taken over; a config that reads
+    :class:`sphframe.config.models.ConfigError` before the screen is taken over; a config that reads
     but does not validate opens with its problems marked at their fields.
     """
     from .draft import Draft

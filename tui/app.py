@@ -21,7 +21,7 @@ from textual.widgets import Button, Footer, Header, TabbedContent, TabPane
 from textual.worker import Worker, WorkerState
 from textual_plot import PlotWidget
 
-from sphframe.config import ConfigError
+from sphframe.errors import ConfigError
 
 from .draft import Draft
 from .screens.config import ConfigPane
@@ -219,7 +219,7 @@ class SphApp(App[None]):
             return
         folder = None
         if self.write_output:
-            from sphframe.output import resolve_folder
+            from sphframe.io.folder import resolve_folder
 
             try:
                 folder = resolve_folder(d.cfg.output.folder, d.scene)

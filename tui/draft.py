@@ -1,9 +1,9 @@
 """The config being edited: a sparse dict of what the user changed, over the scene's defaults.
 
-Every edit goes through :mod:`sphframe.configapi`, the functions ``sphframe run`` uses: a field
-edit is the override ``PATH=VALUE`` (:func:`~sphframe.configapi.apply_overrides`), so changing
+Every edit goes through :mod:`sphframe.config.pipeline`, the functions ``sphframe run`` uses: a field
+edit is the override ``PATH=VALUE`` (:func:`~sphframe.config.pipeline.apply_overrides`), so changing
 a ``kind`` starts that plugin from its own defaults exactly as ``--set section.kind=...`` does,
-and validation is :func:`~sphframe.configapi.validate_data`, whose ``path: message`` lines are
+and validation is :func:`~sphframe.config.pipeline.validate_data`, whose ``path: message`` lines are
 what the CLI prints. The edits made are kept as the equivalent ``--set`` items.
 """
 
@@ -13,8 +13,9 @@ import copy
 from pathlib import Path
 from typing import Any
 
-from sphframe import configapi, registry
-from sphframe.config import ConfigError
+from sphframe import registry
+from sphframe.config import pipeline
+from sphframe.errors import ConfigError
 
 
 def toml_value(value: Any) -> str:
@@ -72,14 +73,14 @@ class Draft:
     # ---- construction -------------------------------------------------------------------
     @classmethod
     def for_scene(cls, scene: str) -> "Draft":
-        return cls(configapi.read_target(scene))
+        return cls(pipeline.read_target(scene))
 
     @classmethod
     def open(cls, target: str | Path) -> "Draft":
         """A scene name or a TOML file (read as ``sphframe run FILE`` reads it)."""
         t = str(target)
-        data = configapi.read_target(t)
-        path = Path(t) if configapi._looks_like_file(t) else None
+        data = pipeline.read_target(t)
+        path = Path(t) if pipeline._looks_like_file(t) else None
         return cls(data, path)
 
     # ---- what it is ---------------------------------------------------------------------
@@ -100,8 +101,8 @@ class Draft:
     def effective(self) -> dict[str, Any]:
         """Defaults with the edits over them (validated or not): what the form shows."""
         if self.cfg is not None:
-            return configapi.to_dict(self.cfg)
-        return configapi.merged(self.data)
+            return pipeline.to_dict(self.cfg)
+        return pipeline.merged(self.data)
 
     def value(self, dotted: str) -> Any:
         node: Any = self.effective()
@@ -119,7 +120,7 @@ class Draft:
         """The override ``dotted=raw`` (raw is a TOML value, or taken as a string)."""
         item = f"{dotted}={raw}"
         try:
-            configapi.apply_overrides(self.data, [item])
+            pipeline.apply_overrides(self.data, [item])
         except ConfigError as exc:
             self.cfg, self.problems = None, list(exc.problems)
             return
@@ -182,7 +183,7 @@ class Draft:
     # ---- validation ---------------------------------------------------------------------
     def validate(self) -> bool:
         try:
-            self.cfg = configapi.validate_data(copy.deepcopy(self.data))
+            self.cfg = pipeline.validate_data(copy.deepcopy(self.data))
             self.problems = []
         except ConfigError as exc:
             self.cfg, self.problems = None, list(exc.problems)
@@ -215,19 +216,19 @@ class Draft:
     def toml(self) -> str:
         if self.cfg is None:
             raise ConfigError(self.problems)
-        return configapi.to_toml(self.cfg)
+        return pipeline.to_toml(self.cfg)
 
     def defaults_toml(self) -> str:
         """The scene's defaults (its default parameters), as ``sphframe run SCENE`` has them."""
-        return configapi.to_toml(configapi.validate_data({"scene": {"kind": self.scene}}))
+        return pipeline.to_toml(pipeline.validate_data({"scene": {"kind": self.scene}}))
 
     def diff(self) -> str:
-        return configapi.diff_toml(self.defaults_toml(), self.toml())
+        return pipeline.diff_toml(self.defaults_toml(), self.toml())
 
     def snapshot(self) -> str:
         """What 'unsaved changes' compares: the resolved TOML, or the raw edits if invalid."""
         if self.cfg is not None:
-            return configapi.to_toml(self.cfg)
+            return pipeline.to_toml(self.cfg)
         return repr(self.data)
 
     @property
@@ -243,7 +244,7 @@ class Draft:
             raise ConfigError([f"{path}: is a folder"])
         if not path.parent.exists():
             raise ConfigError([f"{path}: folder {path.parent} does not exist"])
-        configapi.save_toml(self.cfg, path)
+        pipeline.save_toml(self.cfg, path)
         self.path = path
         self.source, self.overrides = str(path), []
         self.saved_text = self.snapshot()

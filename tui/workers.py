@@ -36,7 +36,7 @@ class RunCancelled(Exception):
 
 
 class RunRefused(Exception):
-    """The pre-run checks (:mod:`sphframe.checks`) refused the run: nothing was started."""
+    """The pre-run checks (:mod:`sphframe.solver.checks`) refused the run: nothing was started."""
 
 
 @dataclass
@@ -129,7 +129,7 @@ class RunJob:
 
     def __init__(self, number: int, cfg: Any, folder: Path | None, command: str = "",
                  log: Callable[[str], None] | None = None):
-        from sphframe.configapi import to_dict, to_toml
+        from sphframe.config.pipeline import to_dict, to_toml
 
         self.cfg = cfg
         self.folder = folder
@@ -158,7 +158,7 @@ class RunJob:
             rec.message = f"refused by the pre-run checks: {exc}"
             self.log(f"[red]{_esc(rec.message)}[/]; nothing written")
         except Exception as exc:  # noqa: BLE001 - reported in the UI, never a crash of the app
-            from sphframe.solver.observers import SimulationUnstable
+            from sphframe.errors import SimulationUnstable
 
             if isinstance(exc, SimulationUnstable):
                 self._stopped(rec, "unstable", f"the run became unstable: {exc}")
@@ -180,7 +180,7 @@ class RunJob:
 
     def _execute(self, rec: RunRecord) -> None:
         from sphframe import Simulation
-        from sphframe.output import OutputWriter
+        from sphframe.io.output import OutputWriter
 
         self.log(f"run #{rec.number}: {rec.scene}: building the particles")
         sim = Simulation.from_config(rec.config)  # fresh plugin objects for every run

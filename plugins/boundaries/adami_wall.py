@@ -6,7 +6,7 @@ from typing import ClassVar, Literal
 
 from pydantic import Field
 
-from sphframe.fields import FieldSpec
+from sphframe.data.fields import FieldSpec
 from sphframe.compile.fusion import PairTerm
 from sphframe.interfaces import Boundary
 

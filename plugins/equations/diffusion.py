@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import ClassVar, Literal
 
-from sphframe.fields import FieldSpec
+from sphframe.data.fields import FieldSpec
 from sphframe.compile.fusion import PairTerm
 from sphframe.interfaces import Equation
 

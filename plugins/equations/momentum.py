@@ -7,7 +7,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import Field, PrivateAttr
 
-from sphframe.fields import FieldSpec
+from sphframe.data.fields import FieldSpec
 from sphframe.compile.fusion import PairTerm
 from sphframe.interfaces import Equation
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sphframe.neighbours import NeighbourList, period_array
+from sphframe.data.neighbours import NeighbourList, period_array
 
 
 def prepare(x, radius, period, lo) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:

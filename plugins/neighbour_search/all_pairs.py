@@ -22,7 +22,7 @@ from typing import Literal
 import numpy as np
 
 from sphframe.interfaces import NeighbourSearch
-from sphframe.neighbours import NeighbourList
+from sphframe.data.neighbours import NeighbourList
 
 from ._common import prepare, trivial
 

@@ -21,7 +21,7 @@ import numpy as np
 from pydantic import Field
 
 from sphframe.interfaces import NeighbourSearch
-from sphframe.neighbours import NeighbourList
+from sphframe.data.neighbours import NeighbourList
 
 from ._common import prepare, trivial
 

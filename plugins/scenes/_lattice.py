@@ -1,5 +1,5 @@
 """Lattice helpers shared by the scenes (numpy only); they take a scene's
-:class:`~sphframe.scene_context.BuildContext`."""
+:class:`~sphframe.interfaces.context.BuildContext`."""
 
 from __future__ import annotations
 

@@ -9,8 +9,8 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from sphframe.interfaces import Scene
-from sphframe.particles import ParticleSet
-from sphframe.recorder import Recorder
+from sphframe.data.particles import ParticleSet
+from sphframe.interfaces.recorder import Recorder
 
 
 def volume_change(state, rho0: float) -> float:
@@ -357,7 +357,7 @@ class DamBreak(Scene):
     # ---- figures ------------------------------------------------------------------------------
     def figures(self, state, record: DamBreakRecord) -> list:
         """Front Z(T) and column height H*(tau) against the experiments; the final particles."""
-        from sphframe.plotting import Curve, FieldPanel, Figure, LinePanel
+        from sphframe.io.plotting import Curve, FieldPanel, Figure, LinePanel
         from sphframe.reference import dam_break as ref
 
         h = self.history(record)

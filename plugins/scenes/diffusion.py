@@ -8,8 +8,8 @@ import numpy as np
 from pydantic import Field
 
 from sphframe.interfaces import Scene
-from sphframe.particles import ParticleSet
-from sphframe.recorder import Recorder, TimeSamples
+from sphframe.data.particles import ParticleSet
+from sphframe.interfaces.recorder import Recorder, TimeSamples
 
 
 class DiffusionRecord(Recorder):
@@ -151,7 +151,7 @@ class Diffusion(Scene):
         temperature, the analytic field and their difference over the free particles) and
         ``diffusion_profile`` (:math:`T(y)` along the particle column nearest to x = 0.5, SPH
         markers against the analytic curve on a fine grid)."""
-        from sphframe.plotting import FieldPanel, Figure, comparison
+        from sphframe.io.plotting import FieldPanel, Figure, comparison
 
         f = state.free
         x = np.asarray(state.particles["x"][f], float)

@@ -9,8 +9,8 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from sphframe.interfaces import EquationOfState, Scene
-from sphframe.particles import ParticleSet
-from sphframe.recorder import Recorder
+from sphframe.data.particles import ParticleSet
+from sphframe.interfaces.recorder import Recorder
 
 
 class HydrostaticRecord(Recorder):
@@ -333,7 +333,7 @@ class Hydrostatic(Scene):
     # ---- figures ------------------------------------------------------------------------------
     def figures(self, state, record: HydrostaticRecord) -> list:
         """The centre-line pressure against the reference; the particles coloured by pressure."""
-        from sphframe.plotting import FieldPanel, Figure, comparison
+        from sphframe.io.plotting import FieldPanel, Figure, comparison
 
         dx = state.dx
         y = np.linspace(0.5 * dx, self.H0 - 0.5 * dx, max(self.probes, 2 * self.n))

@@ -8,8 +8,8 @@ import numpy as np
 from pydantic import Field
 
 from sphframe.interfaces import Scene
-from sphframe.particles import ParticleSet
-from sphframe.recorder import Recorder, TimeSamples
+from sphframe.data.particles import ParticleSet
+from sphframe.interfaces.recorder import Recorder, TimeSamples
 
 from ._lattice import lattice_volume, wall_layers
 
@@ -189,7 +189,7 @@ class Poiseuille(Scene):
     def figures(self, state, record: PoiseuilleRecord) -> list:
         """``poiseuille_profiles``: u(y) of every fluid particle at the report times and at the
         end (markers) against the series solution (lines), in units of u_max."""
-        from sphframe.plotting import Curve, Figure, LinePanel
+        from sphframe.io.plotting import Curve, Figure, LinePanel
 
         f = state.free
         profiles = dict(record.profiles())

@@ -8,8 +8,8 @@ import numpy as np
 from pydantic import Field
 
 from sphframe.interfaces import Scene
-from sphframe.particles import ParticleSet
-from sphframe.recorder import Recorder, TimeSamples
+from sphframe.data.particles import ParticleSet
+from sphframe.interfaces.recorder import Recorder, TimeSamples
 
 from ._lattice import lattice_volume
 
@@ -207,7 +207,7 @@ class TaylorGreen(Scene):
         """``taylor_green_decay``: the mode amplitude and the peak particle speed against
         :math:`Ue^{bt}`, and their relative errors; ``taylor_green_speed_error``: the velocity
         error of every particle at the end."""
-        from sphframe.plotting import Curve, FieldPanel, Figure, LinePanel
+        from sphframe.io.plotting import Curve, FieldPanel, Figure, LinePanel
         from sphframe.reference import taylor_green as ref
 
         out = []

@@ -40,7 +40,7 @@ def _config(n: int, T_end: float = 50.0, add: tuple[str, ...] = (), dim: int = 2
         scene["dim"] = dim  # 3D: the scene's default depth w = a/2, walls across it
     cfg = {"scene": scene, "kernel": dict(KERNEL)}
     if add:  # the scene's default equations plus these (with their default parameters)
-        from sphframe.config import defaults_for
+        from sphframe.config.pipeline import defaults_for
 
         eqs = defaults_for("dam_break", cfg["scene"])["equations"]
         cfg["equations"] = [*eqs, *({"kind": k} for k in add)]

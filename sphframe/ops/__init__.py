@@ -2,7 +2,7 @@ r"""The SPH operators as library functions over any kernel and any CSR neighbour
 
 Every function takes ``(kernel, x, ..., nl, period=None)``: a
 :class:`~sphframe.compile.kernel_eval.CompiledKernel` (``Kernel.compiled(h, dim)``), positions of
-shape ``(n, dim)``, the fields, a :class:`~sphframe.neighbours.NeighbourList` holding all pairs
+shape ``(n, dim)``, the fields, a :class:`~sphframe.data.neighbours.NeighbourList` holding all pairs
 within the kernel support (row i includes i) and optional box lengths (0 = not periodic;
 default ``nl.period``). The pair loops are numba ``parallel`` loops that gather over row i
 (no writes to j) with the kernel's njit shape functions passed in as first-class functions, so

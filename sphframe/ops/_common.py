@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from sphframe.neighbours import NeighbourList, period_array
+from sphframe.data.neighbours import NeighbourList, period_array
 
 
 def positions(kernel: Any, x: Any, nl: NeighbourList, period: Any):

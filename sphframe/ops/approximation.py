@@ -21,7 +21,7 @@ import numba
 import numpy as np
 
 from sphframe.compile.kernel_eval import CompiledKernel
-from sphframe.neighbours import NeighbourList
+from sphframe.data.neighbours import NeighbourList
 from sphframe.ops import _common
 from sphframe.ops.pairs import min_image
 from sphframe.compile.jit import kernel_loop

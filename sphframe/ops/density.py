@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from sphframe.compile.kernel_eval import CompiledKernel
-from sphframe.neighbours import NeighbourList
+from sphframe.data.neighbours import NeighbourList
 from sphframe.ops import _common, terms
 
 __all__ = ["summation_density", "shepard_density"]

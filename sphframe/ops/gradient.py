@@ -45,7 +45,7 @@ import numba
 import numpy as np
 
 from sphframe.compile.kernel_eval import CompiledKernel
-from sphframe.neighbours import NeighbourList
+from sphframe.data.neighbours import NeighbourList
 from sphframe.ops import _common
 from sphframe.ops.pairs import grad_factor, separation
 from sphframe.compile.jit import kernel_loop

@@ -16,10 +16,10 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from sphframe.fields import FieldSpec
+from sphframe.data.fields import FieldSpec
 from sphframe.compile.fusion import FusedLoop, PairTerm
-from sphframe.neighbours import NeighbourList, period_array
-from sphframe.particles import ParticleSet
+from sphframe.data.neighbours import NeighbourList, period_array
+from sphframe.data.particles import ParticleSet
 
 __all__ = ["run_terms"]
 

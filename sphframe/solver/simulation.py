@@ -11,7 +11,7 @@ Data flow::
 Only what was composed is computed: fields nobody reads or writes are not allocated, fixed
 particles get one neighbour list, and a moving set rebuilds its list only when some pair
 may have closed in by more than the Verlet skin (:mod:`sphframe.ops.displacement`); before a rebuild the moving particles are re-sorted
-into spatial order (:mod:`sphframe.ordering`), for the cache.
+into spatial order (:mod:`sphframe.solver.ordering`), for the cache.
 """
 
 from __future__ import annotations
@@ -24,14 +24,18 @@ from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
-from sphframe.config import AdaptiveTimeStep, FixedTimeStep, load_config
+from sphframe.config.models import AdaptiveTimeStep, FixedTimeStep
+from sphframe.config.pipeline import load_config
+from sphframe.errors import CompositionError
 from sphframe.interfaces import Boundary, Equation, EquationOfState, Integrator, Kernel, NeighbourSearch, Scene
-from sphframe.fields import merge_fields
+from sphframe.data.fields import merge_fields
 from sphframe.compile.fusion import FusedLoop, PairTerm, owner_name, plan_groups
-from sphframe.ordering import SpatialSorter
-from sphframe.recorder import Recorder
-from sphframe.scene_context import BuildContext
-from sphframe.solver.observers import Observer, SimulationFinished, SimulationUnstable, StabilityGuard
+from sphframe.solver.ordering import SpatialSorter
+from sphframe.interfaces.recorder import Recorder
+from sphframe.interfaces.context import BuildContext
+from sphframe.solver.guard import StabilityGuard
+from sphframe.interfaces.observer import Observer
+from sphframe.errors import SimulationFinished, SimulationUnstable
 from sphframe.solver.state import SolverState
 from sphframe.solver.timestep import TimeStepPolicy
 
@@ -71,11 +75,6 @@ class RunResult:
             "dt_min": self.dt_min, "dt_max": self.dt_max, "dt_limits": self.dt_limits,
             "particle_steps_per_s": self.particle_steps_per_second, **self.extras,
         }
-
-
-class CompositionError(ValueError):
-    """Components that cannot run together (a field nobody provides, two incompatible
-    declarations, a pair term that does not compile); found before the first step."""
 
 
 class Simulation:
@@ -385,9 +384,9 @@ class Simulation:
                 f"raise sim.t_end to continue it, or build a new Simulation to rerun")
 
     def check(self) -> list:
-        """The pre-run checks (:mod:`sphframe.checks`) of this composition: a list of
+        """The pre-run checks (:mod:`sphframe.solver.checks`) of this composition: a list of
         findings; sets the simulation up (and computes the first rates) to evaluate them."""
-        from sphframe.checks import run_checks
+        from sphframe.solver.checks import run_checks
 
         cfg = self.config
         if cfg is None:  # composed from objects: check what there is
@@ -404,14 +403,14 @@ class Simulation:
         """Run to ``t_end`` (or the scene's end condition) and return the result.
 
         ``check``: first run the pre-run checks and raise
-        :class:`~sphframe.checks.CheckFailed` if any refuses the run (nothing is started).
+        :class:`~sphframe.solver.checks.CheckFailed` if any refuses the run (nothing is started).
         A run stopped by ``max_steps`` continues where it stopped when ``run()`` is called
         again; a finished one raises :class:`~.observers.SimulationFinished`.
         """
         if self.state is not None and self.done():
             raise SimulationFinished(self._finished_message())
         if check:
-            from sphframe.checks import raise_on_errors
+            from sphframe.solver.checks import raise_on_errors
 
             raise_on_errors(self.check())
         extra = list(observers)
@@ -457,7 +456,7 @@ class Simulation:
 
     # ---- checkpoints ----------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
-        """Everything needed to continue this run bit for bit (see :mod:`sphframe.checkpoint`):
+        """Everything needed to continue this run bit for bit (see :mod:`sphframe.io.checkpoint`):
         every particle array (and the particles' ids once re-sorted), t, step, the last dt and its criterion, the counters, the dt
         history, the reference positions of the neighbour list (``x_at_build``), whether the
         rates in the arrays are current (first-same-as-last integrators), and the picklable

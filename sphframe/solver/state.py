@@ -17,9 +17,9 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover
     from sphframe.interfaces import Kernel
     from sphframe.compile.kernel_eval import CompiledKernel
-    from sphframe.neighbours import NeighbourList
+    from sphframe.data.neighbours import NeighbourList
     from sphframe.interfaces import EquationOfState
-    from sphframe.particles import ParticleSet
+    from sphframe.data.particles import ParticleSet
 
 
 @dataclass

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from typing import Any, Iterable
 
-from sphframe.config import AdaptiveTimeStep
+from sphframe.config.models import AdaptiveTimeStep
 from sphframe.solver.state import SolverState
 
 

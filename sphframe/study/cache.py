@@ -40,8 +40,8 @@ def versions() -> dict[str, str]:
 
 def run_key(cfg: Any, protocol: dict[str, Any]) -> str:
     """The cache key of one run: a hex SHA-256."""
-    from sphframe.config import to_dict
-    from sphframe.output import plugin_info
+    from sphframe.config.pipeline import to_dict
+    from sphframe.io.manifest import plugin_info
 
     data = to_dict(cfg)
     data.pop("output", None)

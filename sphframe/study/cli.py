@@ -88,7 +88,7 @@ def study_command(args: Any) -> int:
     from rich.console import Console
     from rich.markup import escape
 
-    from sphframe.config import ConfigError
+    from sphframe.errors import ConfigError
     from sphframe.study.run import StudyInterrupted, run_study
 
     console = Console(highlight=False)
@@ -100,7 +100,7 @@ def study_command(args: Any) -> int:
                            "--sweep scene.n=10,20,40"])
     out = args.out
     if out is None:
-        from sphframe.runner import resolve_config
+        from sphframe.config.pipeline import resolve_config
 
         out = f"studies/{resolve_config(args.target, args.overrides).scene.kind}"
     try:

@@ -331,7 +331,7 @@ def main(argv: list[str] | None = None) -> int:
             continue
         sweeps = dict(st.sweeps)
         if st.kernels:
-            from sphframe.runner import resolve_config
+            from sphframe.config.pipeline import resolve_config
 
             dim = resolve_config(st.scene, st.overrides).scene.dim
             sweeps = {"kernel.kind": kernels_for(dim), **sweeps}

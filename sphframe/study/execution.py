@@ -79,8 +79,9 @@ def mean_neighbours(state: Any) -> float:
 def execute(task: dict[str, Any]) -> dict[str, Any]:
     """Run one configuration (``task["config"]``: a config dict) and return its record."""
     one_numba_thread()
-    from sphframe.config import ConfigError, load_config
-    from sphframe.solver.observers import SimulationUnstable
+    from sphframe.config.pipeline import load_config
+    from sphframe.errors import ConfigError
+    from sphframe.errors import SimulationUnstable
     from sphframe.solver.simulation import Simulation
     from sphframe.study.errors import with_end_aliases
 
@@ -163,7 +164,7 @@ Done = Callable[[int, dict[str, Any]], None]
 def connect(scheduler: str, jobs: int, timeout: float | None = None):
     """A dask ``Client`` (and the ``LocalCluster`` it owns, or None); ``ConfigError`` when the
     scheduler cannot be reached within ``timeout`` seconds."""
-    from sphframe.config import ConfigError
+    from sphframe.errors import ConfigError
 
     timeout = CONNECT_TIMEOUT if timeout is None else timeout
     try:

@@ -4,7 +4,7 @@ A sweep is one config path and the values it takes, written as ``--set`` takes t
 (``scene.n=10,20,40``, ``kernel.kind=cubic_spline,quintic_spline``). The grid is their
 Cartesian product, or with ``zip`` the sweeps paired item by item. Each point's config is the
 base config with the base overrides and the point's overrides applied by the same code as
-``sphframe run --set`` (:func:`sphframe.runner.resolve_config` / ``resolve_data``), so a path
+``sphframe run --set`` (:func:`sphframe.session.runner.resolve_config` / ``resolve_data``), so a path
 means the same thing in both commands.
 
 Before anything runs, every point is validated. A sweep value that fails in *every* point it
@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Sequence
 
-from sphframe.config import ConfigError
+from sphframe.errors import ConfigError
 
 #: a study larger than this is refused unless ``max_runs`` is raised
 DEFAULT_MAX_RUNS = 1000
@@ -153,8 +153,8 @@ def resolver(base: Any, base_overrides: Sequence[str] = ()):
     path, a (sparse) config dict or a validated config model."""
     from pydantic import BaseModel
 
-    from sphframe.config import to_dict
-    from sphframe.runner import resolve_config, resolve_data
+    from sphframe.config.pipeline import to_dict
+    from sphframe.config.pipeline import resolve_config, resolve_data
 
     sets = list(base_overrides)
     if isinstance(base, str):

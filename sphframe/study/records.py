@@ -107,9 +107,9 @@ class StudyTable:
         return buf.getvalue()
 
     def json_data(self) -> dict[str, Any]:
-        from sphframe.output import _jsonable
+        from sphframe.io.manifest import jsonable
 
-        return _jsonable({
+        return jsonable({
             "scene": self.scene, "sweeps": self.sweeps, "error_name": self.error_name,
             "resolution": self.resolution, "dt_path": self.dt_path, **self.meta,
             "runs": self.records,

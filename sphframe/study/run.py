@@ -10,7 +10,7 @@
     table.to_pandas()          # with pandas installed; table.rows() without
 
 Everything the user got wrong (a sweep's path or value, an empty sweep, a grid over the limit,
-an unreachable scheduler) raises :class:`sphframe.config.ConfigError` before any run.
+an unreachable scheduler) raises :class:`sphframe.config.models.ConfigError` before any run.
 """
 
 from __future__ import annotations
@@ -62,7 +62,7 @@ def run_study(base_config: Any, sweeps: Any, *, zip: bool = False, repeat: int =
     """
     import os
 
-    from sphframe.config import ConfigError
+    from sphframe.errors import ConfigError
 
     if not isinstance(repeat, int) or repeat < 1:
         raise ConfigError([f"--repeat {repeat}: must be a whole number of at least 1"])
@@ -115,7 +115,7 @@ def _protocol(repeat: int, warmup_steps: int) -> dict[str, Any]:
 def _run(pl: Plan, repeat: int, warmup_steps: int, jobs: int, client: Any, force: bool,
          cache_dir: Path | None, error_name: str | None, progress: bool,
          console: Any) -> list[dict[str, Any]]:
-    from sphframe.config import to_dict
+    from sphframe.config.pipeline import to_dict
 
     store = RunCache(cache_dir) if cache_dir is not None else None
     proto = _protocol(repeat, warmup_steps)
@@ -174,8 +174,8 @@ def _run(pl: Plan, repeat: int, warmup_steps: int, jobs: int, client: Any, force
 
 def _meta(pl: Plan, repeat: int, warmup_steps: int, jobs: int, scheduler: str | None,
           command: str) -> dict[str, Any]:
-    from sphframe.config import to_dict
-    from sphframe.output import environment, plugin_info
+    from sphframe.config.pipeline import to_dict
+    from sphframe.io.manifest import environment, plugin_info
 
     env = environment()
     env["versions"].update(versions())

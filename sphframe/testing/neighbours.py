@@ -11,7 +11,7 @@ fixed clouds or on the hypothesis strategy :func:`clouds`::
         check_search(MySearch(), cloud.x, cloud.radius, cloud.period, cloud.lo)
 
 The checks, in order: ``build`` leaves ``x`` unchanged and returns a
-:class:`~sphframe.neighbours.NeighbourList`; the CSR arrays are well formed (``offsets`` has
+:class:`~sphframe.data.neighbours.NeighbourList`; the CSR arrays are well formed (``offsets`` has
 n + 1 entries, starts at 0, never decreases and ends at ``len(indices)``; indices lie in
 ``[0, n)``; no row repeats an index; every row holds its own particle); and every row holds the
 same set as the reference's row. Failures raise ``AssertionError`` with the offending rows and
@@ -33,7 +33,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from sphframe.neighbours import NeighbourList, period_array
+from sphframe.data.neighbours import NeighbourList, period_array
 
 __all__ = ["Cloud", "check_csr", "check_search", "clouds", "reference", "CLOUD_KINDS"]
 
@@ -89,7 +89,7 @@ def _row_of(offsets: np.ndarray) -> np.ndarray:
 def check_csr(nl: Any, n: int, name: str = "search") -> None:
     """Assert that ``nl`` is a well-formed CSR list for ``n`` particles, self pairs included."""
     assert isinstance(nl, NeighbourList), (
-        f"{name}.build returned {type(nl).__name__}, not a sphframe.neighbours.NeighbourList")
+        f"{name}.build returned {type(nl).__name__}, not a sphframe.data.neighbours.NeighbourList")
     off, idx = nl.offsets, nl.indices
     assert off.ndim == 1 and off.shape[0] == n + 1, (
         f"{name}: offsets has shape {off.shape}, expected ({n + 1},) for {n} particles")

@@ -6,7 +6,7 @@ suite takes well under a minute); :func:`run_case` turns whatever happens into a
 final state is finite (no silent NaN). The cases:
 
 * ``diffusion[KERNEL-F]``: forward Euler on the diffusion scene at F = 0.5, 0.9, 1.1, 2 times
-  the exact explicit limit :math:`2/\rho(A)` (:mod:`sphframe.checks`), for every kernel:
+  the exact explicit limit :math:`2/\rho(A)` (:mod:`sphframe.solver.checks`), for every kernel:
   stable below (the solution stays in [0, T_b]); refused by the pre-run check above, and, run
   anyway, stopped by the guard (maximum principle) before t_end.
 * ``implicit[INTEGRATOR]``: backward Euler and Crank-Nicolson at 100 times the explicit limit:
@@ -85,15 +85,15 @@ def _diffusion_cfg(kernel: str, n: int = 10, **scene) -> dict[str, Any]:
 
 
 def _exact_limit(kernel: str) -> float:
-    from sphframe.checks import explicit_limit
+    from sphframe.solver.checks import explicit_limit
 
     return explicit_limit(_sim(_diffusion_cfg(kernel))).exact
 
 
 # ---- the cases ------------------------------------------------------------------------------
 def _explicit_diffusion(kernel: str, factor: float) -> Outcome:
-    from sphframe.checks import CheckFailed
-    from sphframe.solver.observers import SimulationUnstable
+    from sphframe.solver.checks import CheckFailed
+    from sphframe.errors import SimulationUnstable
 
     limit = _exact_limit(kernel)
     dt = factor * limit
@@ -244,9 +244,9 @@ def _coincident() -> Outcome:
 def _ballistic() -> Outcome:
     from pydantic import Field
 
-    from sphframe.config import AdaptiveTimeStep
+    from sphframe.config.models import AdaptiveTimeStep
     from sphframe.interfaces import Scene
-    from sphframe.particles import ParticleSet
+    from sphframe.data.particles import ParticleSet
     from sphframe.solver.simulation import Simulation
     from sphframe_plugins.equations.continuity import Continuity
     from sphframe_plugins.equations.eos import Tait
@@ -297,7 +297,7 @@ def _ballistic() -> Outcome:
 
 
 def _fast_particle() -> Outcome:
-    from sphframe.solver.observers import SimulationUnstable
+    from sphframe.errors import SimulationUnstable
 
     sim = _sim(_dam(T_end=0.2, n=6))
     st = sim.setup()
@@ -324,7 +324,7 @@ def _disordered() -> Outcome:
 
 
 def _h_small() -> Outcome:
-    from sphframe.checks import CheckFailed
+    from sphframe.solver.checks import CheckFailed
 
     cfg = _diffusion_cfg("cubic_spline", t_end=1e-3)
     cfg["kernel"]["h_factor"] = 0.5
@@ -336,7 +336,7 @@ def _h_small() -> Outcome:
 
 
 def _h_large() -> Outcome:
-    from sphframe.checks import explicit_limit
+    from sphframe.solver.checks import explicit_limit
 
     cfg = _diffusion_cfg("cubic_spline")
     cfg["kernel"]["h_factor"] = 4.0

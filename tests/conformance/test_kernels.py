@@ -471,7 +471,7 @@ def test_kernel_strategy_builds_registered_kernels(k: Kernel) -> None:
 
 
 def test_a_gradient_factor_that_is_not_compiled_is_refused_by_name() -> None:
-    from sphframe.registry import PluginError
+    from sphframe.errors import PluginError
 
     class PythonFactor(CubicSpline):
         kind: str = "python_factor"

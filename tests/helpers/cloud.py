@@ -15,9 +15,9 @@ from typing import Any, Literal, Sequence
 import numpy as np
 from pydantic import PrivateAttr
 
-from sphframe.config import FixedTimeStep
+from sphframe.config.models import FixedTimeStep
 from sphframe.interfaces import Scene
-from sphframe.particles import ParticleSet
+from sphframe.data.particles import ParticleSet
 from sphframe.solver.simulation import Simulation
 
 H_FACTOR = 1.3

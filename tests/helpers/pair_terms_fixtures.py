@@ -14,7 +14,7 @@ from typing import ClassVar, Literal
 import numba
 from pydantic import Field
 
-from sphframe.fields import FieldSpec
+from sphframe.data.fields import FieldSpec
 from sphframe.compile.fusion import PairTerm
 from sphframe.interfaces import Equation
 

@@ -36,7 +36,7 @@ from scipy.spatial import cKDTree
 from sphframe import ops
 from sphframe.interfaces import Kernel
 from sphframe.compile.kernel_eval import eval_w
-from sphframe.neighbours import NeighbourList
+from sphframe.data.neighbours import NeighbourList
 from sphframe_plugins.kernels.cubic_spline import CubicSpline
 
 RHO0 = 1000.0

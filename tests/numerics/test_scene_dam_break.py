@@ -72,7 +72,7 @@ def test_column_height_follows_martin_moyce(coarse):
 def test_end_time_follows_T_end():
     # t_end is derived from T_end (t = T sqrt(a / 2g)) unless given, and not frozen into the
     # saved parameters, so changing a or T_end changes it.
-    from sphframe.config import load_config
+    from sphframe.config.pipeline import load_config
 
     cfg = load_config({"scene": {"kind": "dam_break", "T_end": 2.0, "a": 0.1}})
     assert math.isclose(cfg.scene.t_end, 2.0 * math.sqrt(0.1 / (2 * 9.81)))

@@ -67,8 +67,8 @@ def test_implicit_integrators_are_stable_far_beyond_the_explicit_limit(integrato
 
 
 def test_explicit_euler_beyond_its_limit_is_caught():
-    from sphframe.checks import CheckFailed
-    from sphframe.solver.observers import SimulationUnstable
+    from sphframe.solver.checks import CheckFailed
+    from sphframe.errors import SimulationUnstable
 
     with pytest.raises(CheckFailed, match="explicit stability limit"):  # refused before
         run(20, "euler", dt=0.01, t_end=1.0)

@@ -86,7 +86,7 @@ def test_initial_rows_weigh_the_column():
 
 
 def _with_modified_pressure(**momentum):
-    from sphframe.config import defaults_for
+    from sphframe.config.pipeline import defaults_for
 
     eqs = defaults_for("hydrostatic")["equations"]
     for e in eqs:

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from sphframe import Simulation
-from sphframe.config import ConfigError, load_config
+from sphframe.config.pipeline import load_config
+from sphframe.errors import ConfigError
 from sphframe.reference import poiseuille as ref
 from sphframe_plugins.scenes.poiseuille import Poiseuille
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from sphframe import Simulation
-from sphframe.config import load_config
+from sphframe.config.pipeline import load_config
 
 # per scene: a small config and a second composition of the same scene (another time step)
 CASES = {

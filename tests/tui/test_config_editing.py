@@ -10,7 +10,7 @@ from pydantic import Field
 from textual.widgets import Button, OptionList, Static
 
 from sphframe import cli
-from sphframe.configapi import load_toml, to_dict
+from sphframe.config.pipeline import load_toml, to_dict
 from sphframe_plugins.kernels.cubic_spline import CubicSpline
 from sphframe_tui.app import SphApp
 from sphframe_tui.draft import Draft

@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sphframe import checkpoint
+from sphframe.io import checkpoint
+from sphframe.io.folder import has_checkpoint
 from sphframe.cli import main
 
 DAM = ["dam_break", "--set", "scene.n=12", "--set", "scene.T_end=3.0",
@@ -39,7 +40,7 @@ def _killed_run(folder: Path) -> Path:
                              str(folder)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     tmp = folder.with_name(f".{folder.name}.tmp-{proc.pid}")
     t0 = time.monotonic()
-    while not checkpoint.has_checkpoint(tmp):
+    while not has_checkpoint(tmp):
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() - t0 < 120
         time.sleep(0.02)
@@ -117,7 +118,7 @@ def test_a_bad_checkpoint_interval_is_refused(value):
 
 
 def test_checkpoints_in_simulated_time_are_written_atomically(tmp_path, monkeypatch):
-    from sphframe.checkpoint import Checkpointer
+    from sphframe.io.checkpoint import Checkpointer
 
     seen = []
     real = Checkpointer.write
@@ -141,7 +142,7 @@ def _fake_killed(tmp_path: Path) -> Path:
     """A temporary folder with a checkpoint, as a killed run leaves it (made in-process by
     interrupting at step 60 with a checkpoint every 50 steps, then renaming it to a dead
     process's name)."""
-    from sphframe.output import OutputWriter
+    from sphframe.io.output import OutputWriter
 
     real = OutputWriter.discard
     OutputWriter.discard = lambda self: None  # keep the folder as SIGKILL would
@@ -168,5 +169,5 @@ def _fake_killed(tmp_path: Path) -> Path:
     p.wait()
     dead = tmp.with_name(f".run.tmp-{p.pid}")
     tmp.rename(dead)
-    assert checkpoint.has_checkpoint(dead)
+    assert has_checkpoint(dead)
     return dead

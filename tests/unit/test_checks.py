@@ -1,4 +1,4 @@
-"""Pre-run checks (sphframe.checks): each refused command of issue 8 exits 2, writes nothing,
+"""Pre-run checks (sphframe.solver.checks): each refused command of issue 8 exits 2, writes nothing,
 and names the field, the value and the bound."""
 
 from __future__ import annotations
@@ -10,7 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from sphframe import Simulation, checks
+from sphframe import Simulation
+from sphframe.solver import checks
 from sphframe.cli import main
 
 
@@ -168,7 +169,7 @@ def test_findings_are_plain_data_for_the_tui():
     assert (f.severity, f.field, f.check) == ("warning", "scene.c0_factor", "sound_speed")
     assert f.suggestion and f.message
     # the config-only checks need no simulation
-    from sphframe.config import load_config
+    from sphframe.config.pipeline import load_config
 
     cfg = load_config({"scene": {"kind": "diffusion", "n": 10},
                        "kernel": {"kind": "cubic_spline", "h_factor": 0.5}})

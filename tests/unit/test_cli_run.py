@@ -18,8 +18,8 @@ import pytest
 
 from sphframe import registry
 from sphframe.cli import main
-from sphframe.config import load_toml, to_dict
-from sphframe.runner import apply_overrides, resolve_config
+from sphframe.config.pipeline import load_toml, to_dict
+from sphframe.config.pipeline import apply_overrides, resolve_config
 
 SMALL = ["--set", "scene.n=8", "--set", "scene.t_end=0.01", "--set", "scene.steady_tol=0",
          "--set", "time_step.dt=1e-4"]  # 100 steps; stable (dx^2 / D = 0.016)

@@ -19,10 +19,10 @@ from helpers import pair_terms_fixtures as fx
 from helpers.cloud import H_FACTOR, CloudScene, particle_set
 from sphframe import Simulation
 from sphframe.cli import main
-from sphframe.config import FixedTimeStep
-from sphframe.fields import FieldConflict
+from sphframe.config.models import FixedTimeStep
+from sphframe.data.fields import FieldConflict
 from sphframe.compile.fusion import FusedLoop, PairTermError
-from sphframe.solver.simulation import CompositionError
+from sphframe.errors import CompositionError
 from sphframe_plugins.equations.momentum import Momentum
 from sphframe_plugins.equations.shifting import ParticleShifting
 from sphframe_plugins.integrators.explicit import Euler
@@ -196,7 +196,7 @@ def test_a_third_party_pair_term_joins_the_fused_rates_loop(fake_plugins):
                      dist="acme-dye")
     fake_plugins.add("equations", "test_density_source", value=f"{FIXTURES}:DensitySource",
                      dist="acme-dye")
-    from sphframe.config import defaults_for
+    from sphframe.config.pipeline import defaults_for
 
     eqs = defaults_for("dam_break", {"n": 4})["equations"]
     eqs += [{"kind": "test_scalar", "kappa": 0.01}, {"kind": "test_density_source", "gain": 0.5}]

@@ -11,21 +11,23 @@ from typing import Any, ClassVar, Literal
 import pytest
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
-from sphframe import config, registry
-from sphframe.config import AdaptiveTimeStep, ConfigError, FixedTimeStep, OutputConfig
+from sphframe import registry
+from sphframe.config import models, pipeline
+from sphframe.config.models import AdaptiveTimeStep, FixedTimeStep, OutputConfig
+from sphframe.errors import ConfigError
 from sphframe.interfaces import Kernel
 
 
 def _holder() -> type[BaseModel]:
     """A one-field model ``kernel: <union of registered kernels>``, as a scene config has."""
     return create_model("Holder", __config__=ConfigDict(extra="forbid"),
-                        kernel=(config.plugin_union("kernels"), ...))
+                        kernel=(models.plugin_union("kernels"), ...))
 
 
 def _errors(model: type[BaseModel], data: dict[str, Any]) -> list[str]:
     with pytest.raises(ValidationError) as info:
         model.model_validate(data)
-    return config._format_errors(info.value, data)
+    return pipeline._format_errors(info.value, data)
 
 
 class AcmeGauss(Kernel):
@@ -138,7 +140,7 @@ def test_union_of_an_empty_group_is_a_config_error(fake_plugins) -> None:
     fake_plugins.keep_installed = False
     registry.refresh()
     with pytest.raises(ConfigError, match="kernels: no plugins installed"):
-        config.plugin_union("kernels")
+        models.plugin_union("kernels")
 
 
 def test_union_of_a_single_plugin_is_that_plugin(fake_plugins) -> None:
@@ -146,13 +148,13 @@ def test_union_of_a_single_plugin_is_that_plugin(fake_plugins) -> None:
 
     fake_plugins.keep_installed = False
     fake_plugins.add("kernels", "cubic_spline", CubicSpline, dist="sphframe")
-    assert config.plugin_union("kernels") is CubicSpline
+    assert models.plugin_union("kernels") is CubicSpline
 
 
 # ---- time step and output sections --------------------------------------------------------
 def test_time_step_union_and_ranges() -> None:
     holder = create_model("T", __config__=ConfigDict(extra="forbid"),
-                          time_step=(config.TimeStep, ...))
+                          time_step=(models.TimeStep, ...))
     assert isinstance(holder.model_validate({"time_step": {"kind": "fixed"}}).time_step,
                       FixedTimeStep)
     ts = holder.model_validate({"time_step": {"kind": "adaptive", "cfl": 0.2}}).time_step
@@ -175,35 +177,35 @@ def test_output_config_defaults_and_strictness() -> None:
 # ---- overrides and merging ----------------------------------------------------------------
 def test_set_value_parses_toml_values() -> None:
     data: dict[str, Any] = {"kernel": {"kind": "cubic_spline"}}
-    config.set_value(data, "kernel.h_factor", "1.5")
-    config.set_value(data, "output.vtk", "false")
-    config.set_value(data, "output.folder", "runs/a b")  # not TOML: taken as a string
-    config.set_value(data, "scene.n", "20")
+    pipeline.set_value(data, "kernel.h_factor", "1.5")
+    pipeline.set_value(data, "output.vtk", "false")
+    pipeline.set_value(data, "output.folder", "runs/a b")  # not TOML: taken as a string
+    pipeline.set_value(data, "scene.n", "20")
     assert data == {"kernel": {"kind": "cubic_spline", "h_factor": 1.5},
                     "output": {"vtk": False, "folder": "runs/a b"}, "scene": {"n": 20}}
 
 
 def test_set_value_changing_kind_drops_the_old_plugins_parameters() -> None:
     data = {"kernel": {"kind": "cubic_spline", "h_factor": 1.5}}
-    config.set_value(data, "kernel.kind", "quintic_spline")
+    pipeline.set_value(data, "kernel.kind", "quintic_spline")
     assert data == {"kernel": {"kind": "quintic_spline"}}
-    config.set_value(data, "kernel.kind", "quintic_spline")
+    pipeline.set_value(data, "kernel.kind", "quintic_spline")
     assert data == {"kernel": {"kind": "quintic_spline"}}
 
 
 def test_set_value_into_lists_and_through_values() -> None:
     data: dict[str, Any] = {"equations": [{"kind": "a", "c": 1}], "dim": 2}
-    config.set_value(data, "equations.0.c", "3")
+    pipeline.set_value(data, "equations.0.c", "3")
     assert data["equations"][0]["c"] == 3
     with pytest.raises(ConfigError, match="dim: is a value, cannot set dim.x"):
-        config.set_value(data, "dim.x", "1")
+        pipeline.set_value(data, "dim.x", "1")
 
 
 def test_merge_keeps_defaults_unless_the_kind_changes() -> None:
     defaults = {"kernel": {"kind": "cubic_spline", "h_factor": 1.2}, "output": {"vtk": True}}
-    same = config._merge(defaults, {"kernel": {"h_factor": 1.5}})
+    same = pipeline._merge(defaults, {"kernel": {"h_factor": 1.5}})
     assert same["kernel"] == {"kind": "cubic_spline", "h_factor": 1.5}
-    other = config._merge(defaults, {"kernel": {"kind": "lucy_quartic"}})
+    other = pipeline._merge(defaults, {"kernel": {"kind": "lucy_quartic"}})
     assert other["kernel"] == {"kind": "lucy_quartic"}
     assert other["output"] == {"vtk": True}
     assert defaults["kernel"] == {"kind": "cubic_spline", "h_factor": 1.2}  # not mutated
@@ -214,20 +216,20 @@ def test_to_dict_drops_none_values() -> None:
         a: int | None = None
         b: list[dict[str, Any]] = [{"x": None, "y": 1}]
 
-    assert config.to_dict(M()) == {"b": [{"y": 1}]}
+    assert pipeline.to_dict(M()) == {"b": [{"y": 1}]}
 
 
 def test_load_config_and_toml_errors_without_a_scene(tmp_path) -> None:
     with pytest.raises(ConfigError, match="scene.kind: Field required"):
-        config.load_config({"kernel": {"kind": "cubic_spline"}})
+        pipeline.load_config({"kernel": {"kind": "cubic_spline"}})
     with pytest.raises(ConfigError, match="scene.kind: unknown scene 'nope'"):
-        config.load_config({"scene": "nope"})
+        pipeline.load_config({"scene": "nope"})
     with pytest.raises(ConfigError, match="no such file"):
-        config.load_toml(tmp_path / "missing.toml")
+        pipeline.load_toml(tmp_path / "missing.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text("[kernel\nkind = 1")
     with pytest.raises(ConfigError, match="not valid TOML"):
-        config.load_toml(bad)
+        pipeline.load_toml(bad)
 
 
 def test_dumped_config_leaves_derived_scene_values_out():
@@ -236,7 +238,7 @@ def test_dumped_config_leaves_derived_scene_values_out():
     import math
     import tomllib
 
-    from sphframe.config import load_config, to_toml
+    from sphframe.config.pipeline import load_config, to_toml
 
     data = tomllib.loads(to_toml(load_config({"scene": "dam_break"})))
     assert "t_end" not in data["scene"] and data["scene"]["T_end"] == 3.5

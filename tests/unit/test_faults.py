@@ -64,8 +64,7 @@ def test_a_signal_mid_run_exits_128_plus_n_and_leaves_no_folder(tmp_path, sig, c
 
 
 def test_ctrl_c_with_checkpoints_writes_a_final_checkpoint_and_keeps_the_folder(tmp_path):
-    from sphframe import checkpoint
-
+    from sphframe.io import checkpoint
     out = tmp_path / "run"
     proc = _start(out, "--set", 'output.checkpoint_every="100000 steps"')
     tmp = tmp_path / f".run.tmp-{proc.pid}"
@@ -136,8 +135,7 @@ def test_out_where_creating_fails_at_run_time_exits_4(tmp_path):
 
 @pytest.mark.parametrize("where", ["first", "last"])
 def test_a_full_disk_exits_4_with_one_line_and_no_folder(tmp_path, monkeypatch, where):
-    from sphframe import output
-
+    from sphframe.io import output
     real = output.write_npz
     calls = []
 

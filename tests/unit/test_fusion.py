@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sphframe.compile.fusion import PairTerm, PairTermError
-from sphframe.neighbours import NeighbourList
+from sphframe.data.neighbours import NeighbourList
 from sphframe.ops.run import run_terms
 from sphframe_plugins.kernels.cubic_spline import CubicSpline
 

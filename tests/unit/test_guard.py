@@ -10,8 +10,10 @@ import pytest
 
 from sphframe import Simulation
 from sphframe.cli import main
-from sphframe.output import OutputWriter
-from sphframe.solver.observers import Observer, SimulationUnstable, StabilityGuard
+from sphframe.io.output import OutputWriter
+from sphframe.solver.guard import StabilityGuard
+from sphframe.interfaces.observer import Observer
+from sphframe.errors import SimulationUnstable
 
 
 def _main(argv):
@@ -157,7 +159,7 @@ def test_the_guard_looks_at_every_step_and_the_final_state():
 
 
 def test_run_twice_and_step_after_the_end_raise():
-    from sphframe.solver.observers import SimulationFinished
+    from sphframe.errors import SimulationFinished
 
     sim = Simulation.from_config({"scene": {"kind": "diffusion", "n": 8, "t_end": 1e-3,
                                             "steady_tol": 0}})

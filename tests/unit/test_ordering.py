@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sphframe import Simulation
-from sphframe.ordering import SpatialSorter, sweep_axes, sweep_keys
-from sphframe.particles import ParticleSet
+from sphframe.solver.ordering import SpatialSorter, sweep_axes, sweep_keys
+from sphframe.data.particles import ParticleSet
 
 
 @settings(max_examples=30, deadline=None)

@@ -14,9 +14,12 @@ import numpy as np
 import pytest
 
 from sphframe.cli import main
-from sphframe.config import ConfigError, load_config
-from sphframe.output import OutputWriter, expand_folder, resolve_folder, snapshot_times
-from sphframe.solver.observers import Observer, SimulationUnstable
+from sphframe.config.pipeline import load_config
+from sphframe.errors import ConfigError
+from sphframe.io.output import OutputWriter, snapshot_times
+from sphframe.io.folder import expand_folder, resolve_folder
+from sphframe.interfaces.observer import Observer
+from sphframe.errors import SimulationUnstable
 
 
 def _cfg(**scene):
@@ -141,7 +144,7 @@ def test_a_failing_scene_figure_is_a_warning_not_a_lost_run(tmp_path, monkeypatc
 
 
 def test_a_figure_that_fails_to_draw_costs_only_itself(tmp_path, monkeypatch):
-    from sphframe.plotting import Curve, Figure, LinePanel
+    from sphframe.io.plotting import Curve, Figure, LinePanel
 
     cfg = _cfg()
     sim = _sim(cfg)
@@ -191,7 +194,7 @@ def test_snapshot_times_include_both_ends(n, expected):
 
 # ---- figures ------------------------------------------------------------------------------
 def test_plot_helpers_write_pngs(tmp_path):
-    from sphframe.plotting import line_compare, main_field, scatter_field
+    from sphframe.io.plotting import line_compare, main_field, scatter_field
 
     x = np.random.default_rng(0).random((50, 2))
     p = scatter_field(x, x[:, 0], tmp_path / "a" / "s.png", title="t", label="v")
@@ -211,7 +214,7 @@ def test_plot_helpers_write_pngs(tmp_path):
 
 
 def test_importing_output_and_plotting_does_not_import_matplotlib_or_meshio():
-    code = ("import sys, sphframe.plotting, sphframe.output, sphframe.runner; "
+    code = ("import sys, sphframe.io.plotting, sphframe.io.output, sphframe.session.runner; "
             "print(sorted(m for m in ('matplotlib', 'meshio') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

@@ -9,9 +9,9 @@ import json
 import numpy as np
 import pytest
 
-from sphframe.output import OutputWriter, write_npz, write_vtu
-from sphframe.particles import ParticleSet
-from sphframe.plotting import FieldPanel, Figure, _render, scatter_field
+from sphframe.io.output import OutputWriter, write_npz, write_vtu
+from sphframe.data.particles import ParticleSet
+from sphframe.io.plotting import FieldPanel, Figure, _render, scatter_field
 
 
 def _particles_3d():
@@ -57,7 +57,7 @@ def test_3d_scatter_is_a_projection_on_x_y(tmp_path):
 def test_a_3d_run_writes_a_complete_folder(kind, tmp_path):
     import meshio
 
-    from sphframe.config import load_config
+    from sphframe.config.pipeline import load_config
     from sphframe.solver.simulation import Simulation
 
     scene = ({"kind": "hydrostatic", "n": 6, "width": 0.5, "depth": 0.5, "t_end": 2e-3}

@@ -67,7 +67,7 @@ def test_guide_scene_runs_twice_and_draws_its_figure(tmp_path, monkeypatch):
     from sph_heatmode.scene import HeatMode  # noqa: E402
 
     from sphframe import Simulation
-    from sphframe.plotting import draw
+    from sphframe.io.plotting import draw
 
     registry.register("scenes", HeatMode)
     try:
@@ -113,7 +113,7 @@ def test_guide_equation_configs_validate():
     import tomllib
 
     from sphframe import load_config
-    from sphframe.configapi import resolve_config
+    from sphframe.config.pipeline import resolve_config
 
     sec = _section("An equation")
     (toml_cfg,) = [b for b in re.findall(r"```toml\n(.*?)```", sec, re.S) if "scene" in b]

@@ -14,7 +14,7 @@ import pytest
 
 from sphframe import cli, interfaces, registry
 from sphframe.interfaces import Kernel
-from sphframe.registry import PluginError
+from sphframe.errors import PluginError
 from sphframe.testing import kernels as kc
 from sphframe_plugins.kernels.cubic_spline import CubicSpline
 from sphframe_plugins.kernels.shapes import cubic_dwdq, cubic_w
@@ -130,7 +130,7 @@ def test_a_built_in_name_claimed_by_a_third_party_keeps_the_built_in(fake_plugin
         registry.refresh()
     assert registry.get("kernels", "cubic_spline") is CubicSpline
     assert registry.info("kernels", "cubic_spline").shadowed[0].startswith("copycat-sph")
-    from sphframe.config import load_config
+    from sphframe.config.pipeline import load_config
 
     assert load_config({"scene": "diffusion"}).kernel.kind == "cubic_spline"  # still works
     assert cli.main(["plugins", "--group", "kernels"]) == 0
@@ -230,7 +230,8 @@ def test_discovery_imports_neither_numba_nor_matplotlib() -> None:
     code = """
 import json, sys
 import sphframe
-from sphframe import config, registry
+from sphframe import registry
+from sphframe.config import models as config
 from pydantic import TypeAdapter
 plugins = registry.all_plugins()
 for group in registry.GROUPS:

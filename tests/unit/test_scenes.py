@@ -1,5 +1,5 @@
 """The scene contract: built from a BuildContext (the composed kernel and equation of state),
-per-run records in a Recorder, figures as data drawn by sphframe.plotting."""
+per-run records in a Recorder, figures as data drawn by sphframe.io.plotting."""
 
 from __future__ import annotations
 
@@ -13,10 +13,11 @@ import numpy as np
 import pytest
 
 from sphframe import Simulation
-from sphframe.config import ConfigError, load_config
+from sphframe.config.pipeline import load_config
+from sphframe.errors import ConfigError
 from sphframe.interfaces import BuildContext, Recorder, Scene
-from sphframe.plotting import Curve, FieldPanel, Figure, LinePanel, draw
-from sphframe.recorder import TimeSamples
+from sphframe.io.plotting import Curve, FieldPanel, Figure, LinePanel, draw
+from sphframe.interfaces.recorder import TimeSamples
 from sphframe_plugins.boundaries.adami_wall import AdamiWall
 from sphframe_plugins.equations.continuity import Continuity
 from sphframe_plugins.equations.eos import LinearEOS, Tait
@@ -127,7 +128,7 @@ def test_each_run_gets_a_fresh_record():
 
 
 def test_the_default_record_is_empty_and_an_observer():
-    from sphframe.solver.observers import Observer
+    from sphframe.interfaces.observer import Observer
 
     assert isinstance(Scene.recorder(DamBreak()), Recorder)
     assert isinstance(Recorder(), Observer)

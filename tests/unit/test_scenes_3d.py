@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from sphframe import Simulation
-from sphframe.config import ConfigError, load_config
-from sphframe.plotting import FieldPanel, draw
+from sphframe.config.pipeline import load_config
+from sphframe.errors import ConfigError
+from sphframe.io.plotting import FieldPanel, draw
 
 HYDRO = {"kind": "hydrostatic", "n": 8, "width": 0.5, "depth": 0.75, "dim": 3}
 DAM = {"kind": "dam_break", "n": 6, "depth": 0.5, "tank_length": 2.0, "tank_height": 2.0,

@@ -3,8 +3,8 @@ scene's default list, e.g. a third-party passive scalar in the dam break)."""
 
 import pytest
 
-from sphframe.config import ConfigError
-from sphframe.configapi import apply_overrides, resolve_config
+from sphframe.errors import ConfigError
+from sphframe.config.pipeline import apply_overrides, resolve_config
 
 
 def test_index_after_the_last_appends_an_equation():

@@ -14,7 +14,7 @@ import math
 import pytest
 
 from sphframe.cli import main
-from sphframe.config import ConfigError
+from sphframe.errors import ConfigError
 from sphframe.study import StudyInterrupted, execution, run_study
 from sphframe.study.grid import Point, Sweep, _refuse_bad_values, combinations, split_values
 from sphframe.study.plots import fitted_order, left_out
@@ -26,7 +26,7 @@ SWEEP = {"scene.n": [10, 20]}
 
 def _direct_errors(n: int) -> dict[str, float]:
     """The same configuration run by hand, without the study machinery."""
-    from sphframe.runner import resolve_config
+    from sphframe.config.pipeline import resolve_config
     from sphframe.solver.simulation import Simulation
 
     cfg = resolve_config("diffusion", [*TINY, f"scene.n={n}"])

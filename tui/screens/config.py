@@ -20,7 +20,7 @@ from textual.widget import Widget
 from textual.widgets import Button, Label, ListItem, ListView, Static
 
 from sphframe import registry
-from sphframe.config import SECTION_GROUPS
+from sphframe.config.models import SECTION_GROUPS
 
 from ..draft import Draft, raw_name
 from ..widgets.form import FieldEdited, FieldRow, model_rows, widget_id
@@ -39,7 +39,7 @@ class OpButton(Button):
 
 def model_for(section: str, kind: str) -> type | None:
     """The pydantic model of one section's plugin (``None`` when ``kind`` is not usable)."""
-    from sphframe.config import AdaptiveTimeStep, FixedTimeStep, OutputConfig
+    from sphframe.config.models import AdaptiveTimeStep, FixedTimeStep, OutputConfig
 
     if section == "output":
         return OutputConfig

@@ -16,7 +16,7 @@ from textual.containers import Horizontal, Vertical, VerticalScroll
 from textual.screen import ModalScreen
 from textual.widgets import Button, DirectoryTree, Input, Label, Static, TabbedContent, TabPane
 
-from sphframe.configapi import diff_toml
+from sphframe.config.pipeline import diff_toml
 
 from ..workers import RunRecord
 

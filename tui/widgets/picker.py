@@ -52,7 +52,7 @@ def group_entries(group: str) -> list[Entry]:
 
 
 def time_step_entries() -> list[Entry]:
-    from sphframe.config import AdaptiveTimeStep, FixedTimeStep
+    from sphframe.config.models import AdaptiveTimeStep, FixedTimeStep
 
     import sphframe
 

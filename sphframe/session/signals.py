@@ -15,7 +15,7 @@ import signal
 import threading
 from typing import Any
 
-from sphframe.solver.observers import Observer
+from sphframe.interfaces.observer import Observer
 
 SIGNALS = tuple(s for s in (getattr(signal, n, None) for n in ("SIGINT", "SIGTERM", "SIGHUP"))
                 if s is not None)

@@ -1,51 +1,17 @@
-"""Observers hook into the run loop; none is hard-wired into the Simulation.
-
-An observer implements any of ``on_start(sim)``, ``on_step(sim)``, ``on_end(sim, result)``.
-The stability guard, the progress bar and the output writer are observers.
-"""
+"""The stability guard: an observer that stops a run, with a diagnosis, when the state leaves
+what the physics allows."""
 
 from __future__ import annotations
 
-import math
-import time
 from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
+from sphframe.errors import SimulationUnstable
+from sphframe.interfaces.observer import Observer
+
 if TYPE_CHECKING:  # pragma: no cover
     from sphframe.solver.simulation import RunResult, Simulation
-
-
-class Observer:
-    """Base class with no-op hooks."""
-
-    def on_start(self, sim: "Simulation") -> None: ...
-
-    def on_step(self, sim: "Simulation") -> None: ...
-
-    def on_end(self, sim: "Simulation", result: "RunResult") -> None: ...
-
-
-class SimulationUnstable(RuntimeError):
-    """The run blew up. Besides the message (what broke, where, at which step, the active dt
-    criterion and the likely cause) it carries the details as attributes: ``what``,
-    ``particle`` (index or None), ``position``, ``step``, ``t``, ``dt``, ``criterion``,
-    ``cause``."""
-
-    def __init__(self, message: str, **details: Any):
-        super().__init__(message)
-        self.what = details.get("what", "")
-        self.particle = details.get("particle")
-        self.position = details.get("position")
-        self.step = details.get("step")
-        self.t = details.get("t")
-        self.dt = details.get("dt")
-        self.criterion = details.get("criterion", "")
-        self.cause = details.get("cause", "")
-
-
-class SimulationFinished(RuntimeError):
-    """``step()`` or ``run()`` on a simulation that has already reached its end."""
 
 
 class StabilityGuard(Observer):
@@ -135,7 +101,7 @@ class StabilityGuard(Observer):
         if self._limit is None and sim.time_step.config.kind == "fixed" \
                 and not sim.integrator.implicit:
             try:
-                from sphframe.checks import explicit_limit
+                from sphframe.solver.checks import explicit_limit
 
                 self._limit = explicit_limit(sim)
             except Exception:  # noqa: BLE001 - only used to explain a failure
@@ -291,68 +257,3 @@ def ensure_checked(sim: "Simulation") -> None:
         if isinstance(ob, StabilityGuard):
             ob.check(sim, force=True)
             return
-
-
-class ProgressBar(Observer):
-    """A rich progress bar: simulated time, step, dt and its limiting criterion, ETA.
-
-    Redrawn every ``refresh_every`` steps (and after the first, which includes compilation).
-    ``console``: the rich Console to draw on (default: a new one on stdout).
-    """
-
-    def __init__(self, refresh_every: int = 20, console: Any = None,
-                 min_interval: float = 0.25):
-        self.refresh_every = refresh_every
-        self.console = console
-        #: at most one redraw per this many wall seconds. The bar is drawn from the run's own
-        #: thread, not by rich's refresh thread, which would take the GIL ten times a second
-        #: between the step's compiled loops (the difference was within this machine's noise)
-        self.min_interval = min_interval
-        self._progress = None
-        self._drawn = 0.0
-
-    def on_start(self, sim: "Simulation") -> None:
-        from rich.progress import (BarColumn, Progress, TextColumn, TimeElapsedColumn,
-                                   TimeRemainingColumn)
-
-        self._progress = Progress(
-            TextColumn("[bold]{task.description}"), BarColumn(),
-            TextColumn("t = {task.completed:.4g}/{task.total:.4g} s"),
-            TextColumn("{task.fields[info]}"), TimeElapsedColumn(), TextColumn("ETA"),
-            TimeRemainingColumn(), transient=False, console=self.console, auto_refresh=False)
-        self._progress.start()
-        self._task = self._progress.add_task(sim.scene.kind, total=sim.t_end,
-                                             info="first step (compiling) ...")
-        self._progress.refresh()
-        self._drawn = time.monotonic()
-
-    def on_step(self, sim: "Simulation") -> None:
-        st = sim.state
-        if self._progress is None or (st.step % self.refresh_every and st.step != 1
-                                      and st.t < sim.t_end):
-            return
-        now = time.monotonic()
-        if st.step != 1 and st.t < sim.t_end and now - self._drawn < self.min_interval:
-            return
-        self._drawn = now
-        self._progress.update(self._task, completed=min(st.t, sim.t_end),
-                              info=f"step {st.step}  dt {st.dt:.2e} ({sim.dt_limit})",
-                              refresh=True)
-
-    def on_end(self, sim: "Simulation", result: "RunResult") -> None:
-        if self._progress is not None:
-            st = sim.state
-            self._progress.update(self._task, completed=min(st.t, sim.t_end),
-                                  info=f"step {st.step}  dt {st.dt:.2e} ({sim.dt_limit})",
-                                  refresh=True)
-            self._progress.stop()
-            self._progress = None
-
-    def close(self) -> None:
-        if self._progress is not None:
-            self._progress.stop()
-            self._progress = None
-
-
-def finite_or_none(v: Any) -> Any:
-    return v if isinstance(v, (int, float)) and math.isfinite(v) else None

@@ -6,36 +6,25 @@ plugin section is a discriminated union (tag ``kind``) over the registered plugi
 so a third-party plugin's parameters validate and appear in the JSON schema with no edit here.
 Sections a scene does not use do not exist in its config ("leave out what a scene does not need").
 
-Reading, overriding, filling in defaults and validating a config (what the CLI and the TUI
-share) live in :mod:`sphframe.configapi`; its functions are still importable from here.
+Reading, overriding, filling in defaults and validating a config (what the CLI, the TUI and
+studies share) live in :mod:`sphframe.config.pipeline`.
 """
 
 from __future__ import annotations
 
 import functools
+import math
+import re
 from typing import Annotated, Any, ClassVar, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, TypeAdapter
 from pydantic import create_model, field_validator, model_validator
 
 from sphframe import registry
+from sphframe.errors import ConfigError
 
-SECTION_GROUPS = {
-    "kernel": "kernels",
-    "neighbour_search": "neighbour_search",
-    "equations": "equations",
-    "boundaries": "boundaries",
-    "integrator": "integrators",
-}
-ALL_SECTIONS = (*SECTION_GROUPS, "time_step")
-
-
-class ConfigError(ValueError):
-    """A config that does not validate; ``problems`` holds one ``path: message`` line each."""
-
-    def __init__(self, problems: list[str]):
-        self.problems = problems
-        super().__init__("invalid configuration:\n  " + "\n  ".join(problems))
+#: config section -> plugin group (from the interfaces, through the registry)
+SECTION_GROUPS = registry.SECTION_GROUPS
 
 
 class _Strict(BaseModel):
@@ -98,10 +87,33 @@ class OutputConfig(_Strict):
     @field_validator("checkpoint_every")
     @classmethod
     def _every(cls, v):
-        from sphframe.checkpoint import parse_every
-
         parse_every(v)
         return v
+
+
+def parse_every(value: Any) -> tuple[float | None, int | None]:
+    """``checkpoint_every`` as (seconds, steps); (None, None) when off."""
+    if value is None or value == 0:
+        return None, None
+    if isinstance(value, bool):
+        raise ValueError("checkpoint_every must be a time in seconds or 'N steps'")
+    if isinstance(value, (int, float)):
+        if not math.isfinite(value) or value <= 0:
+            raise ValueError(f"checkpoint_every = {value!r} must be a positive time [s]")
+        return float(value), None
+    m = re.fullmatch(r"\s*(\d+)\s*steps?\s*", str(value))
+    if m and int(m[1]) > 0:
+        return None, int(m[1])
+    m = re.fullmatch(r"\s*([0-9.eE+-]+)\s*s\s*", str(value))
+    if m:
+        try:
+            t = float(m[1])
+        except ValueError:
+            t = math.nan
+        if math.isfinite(t) and t > 0:
+            return t, None
+    raise ValueError(f"checkpoint_every = {value!r}: give a time in seconds (0.05, "
+                     f"'0.05 s') or a number of steps ('200 steps')")
 
 
 def plugin_union(group: str) -> Any:
@@ -115,6 +127,7 @@ def plugin_union(group: str) -> Any:
 
 
 def clear_cache() -> None:
+    """Forget the config models (the registry calls this when its plugins change)."""
     config_model.cache_clear()
     _union_adapter.cache_clear()
 
@@ -171,14 +184,4 @@ def json_schema(scene: str | None = None) -> dict[str, Any]:
     return _union_adapter().json_schema()
 
 
-#: moved to :mod:`sphframe.configapi` (the one config API); still importable from here
-_MOVED = ("_merge", "_format_errors", "defaults_for", "load_config", "load_toml", "to_dict",
-          "_drop_none", "to_toml", "save_toml", "set_value")
-
-
-def __getattr__(name: str) -> Any:
-    if name in _MOVED:
-        from sphframe import configapi
-
-        return getattr(configapi, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+registry.on_refresh(clear_cache)

@@ -11,9 +11,9 @@ A config goes from what a user wrote to a validated model in four steps, all her
 3. **fill in** the scene's defaults under what the user wrote (:func:`defaults_for`,
    :func:`_merge`): a section whose ``kind`` changed is replaced, not merged;
 4. **validate** the whole model (:func:`validate_data`, :func:`load_config`); problems are
-   ``path: message`` lines (:class:`~sphframe.config.ConfigError`), the same text everywhere.
+   ``path: message`` lines (:class:`~sphframe.config.models.ConfigError`), the same text everywhere.
 
-The models themselves (one per scene, built from the registry) live in :mod:`sphframe.config`;
+The models themselves (one per scene, built from the registry) live in :mod:`sphframe.config.models`;
 the terminal UI edits a sparse dict with exactly these functions, so its config for a set of
 edits is the one ``sphframe run SCENE --set ... --dump-config`` prints.
 """
@@ -29,7 +29,8 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from sphframe import registry
-from sphframe.config import ConfigError, OutputConfig, config_model
+from sphframe.config.models import OutputConfig, config_model
+from sphframe.errors import ConfigError
 
 __all__ = [
     "ConfigError", "read_target", "apply_overrides", "set_value", "defaults_for", "merged",
@@ -118,7 +119,7 @@ def load_config(data: dict[str, Any] | BaseModel) -> BaseModel:
 
 def load_toml(path: str | Path) -> BaseModel:
     """Read and validate a TOML config file."""
-    from sphframe.safe_read import read_toml
+    from sphframe.config.read import read_toml
 
     return load_config(read_toml(path))
 
@@ -193,7 +194,7 @@ def _looks_like_file(target: str) -> bool:
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
-    from sphframe.safe_read import read_toml
+    from sphframe.config.read import read_toml
 
     return read_toml(path)
 

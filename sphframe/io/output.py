@@ -23,10 +23,7 @@ A scene that stops early (steady state) writes its final state as the last snaps
 from __future__ import annotations
 
 import json
-import math
 import os
-import platform
-import re
 import shutil
 import sys
 import time
@@ -37,183 +34,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from sphframe.solver.observers import Observer, ensure_checked
+from sphframe.io.folder import nonempty_dir
+from sphframe.io.manifest import environment, jsonable, plugin_info
+from sphframe.solver.guard import ensure_checked
+from sphframe.interfaces.observer import Observer
 
 if TYPE_CHECKING:  # pragma: no cover
     from sphframe.solver.simulation import RunResult, Simulation
 
 MANIFEST_VERSION = 1
-TIME_FORMAT = "%Y%m%d-%H%M%S"
-
-
-def expand_folder(template: str, scene: str, now: datetime | None = None) -> Path:
-    """``output.folder`` with ``{scene}`` and ``{time}`` (local time, YYYYmmdd-HHMMSS) filled."""
-    now = now or datetime.now()
-    try:
-        return Path(template.format(scene=scene, time=now.strftime(TIME_FORMAT)))
-    except (KeyError, IndexError, ValueError) as exc:
-        from sphframe.config import ConfigError
-
-        raise ConfigError([f"output.folder: cannot expand {template!r} ({exc}); "
-                           "only {scene} and {time} are known"]) from None
-
-
-def _nonempty_dir(p: Path) -> bool:
-    return p.is_dir() and any(p.iterdir())
-
-
-def resolve_folder(template: str, scene: str, explicit: bool = False,
-                   now: datetime | None = None) -> Path:
-    """The folder a run will write: ``template`` with ``{scene}`` and ``{time}`` expanded.
-
-    A folder that exists and is not empty is refused (``ConfigError``) before the run, unless
-    the template has ``{time}`` and was not given explicitly (``--out``): then it gets a
-    ``-2``, ``-3`` ... suffix (two runs started in the same second).
-    """
-    from sphframe.config import ConfigError
-
-    folder = expand_folder(template, scene, now)
-    unique = "{time}" in template and not explicit
-    out = template if explicit else None
-    where = "--out" if out is not None else "output.folder"
-    if folder.exists() and not folder.is_dir():
-        raise ConfigError([f"{where}: {folder} exists and is not a folder"])
-    _check_writable(folder, where)
-    if _nonempty_dir(folder):
-        if not unique:
-            where = "--out" if out is not None else "output.folder"
-            raise ConfigError([f"{where}: {folder} exists and is not empty; remove it or "
-                               "choose another folder"])
-        base, k = folder, 2
-        while folder.exists():
-            folder = base.with_name(f"{base.name}-{k}")
-            k += 1
-    return folder
-
-
-def _check_writable(folder: Path, where: str) -> None:
-    """Refuse, before the run, a folder that cannot be created: under a regular file, or
-    in a place this user may not write (a read-only file system included)."""
-    from sphframe.config import ConfigError
-
-    anc = folder.absolute().parent
-    while not anc.exists() and anc != anc.parent:
-        if anc.is_symlink():
-            raise ConfigError([f"{where}: {anc} is a broken symbolic link"])
-        anc = anc.parent
-    if not anc.is_dir():
-        raise ConfigError([f"{where}: cannot create {folder}: {anc} is a file, not a folder"])
-    if not os.access(anc, os.W_OK | os.X_OK):
-        raise ConfigError([f"{where}: cannot create {folder}: {anc} is not writable"])
-
-
-TMP_PATTERN = re.compile(r"^\.(?P<name>.+)\.tmp-(?P<pid>\d+)$")
-
-
-def _pid_alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # another user's live process
-        return True
-    except OverflowError:
-        return False
-    return True
-
-
-def stale_temporaries(parent: Path) -> list[Path]:
-    """The temporary run folders (``.NAME.tmp-PID``) in ``parent`` whose process is gone."""
-    out = []
-    try:
-        entries = list(Path(parent).iterdir())
-    except OSError:
-        return []
-    for p in entries:
-        m = TMP_PATTERN.match(p.name)
-        if m and p.is_dir() and not p.is_symlink() and not _pid_alive(int(m["pid"])):
-            out.append(p)
-    return sorted(out)
-
-
-def sweep_stale(parent: Path) -> tuple[list[Path], list[Path]]:
-    """Remove the stale temporary folders of dead runs in ``parent``; those that hold a
-    checkpoint are kept (``sphframe run --resume`` continues them). Returns (removed, kept)."""
-    from sphframe.checkpoint import has_checkpoint
-
-    removed, kept = [], []
-    for p in stale_temporaries(parent):
-        if has_checkpoint(p):
-            kept.append(p)
-            continue
-        shutil.rmtree(p, ignore_errors=True)
-        (kept if p.exists() else removed).append(p)
-    return removed, kept
-
-
-def _jsonable(obj: Any) -> Any:
-    """Plain JSON: non-finite floats become null, numpy scalars and arrays become Python."""
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return _jsonable(obj.item())
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, Path):
-        return str(obj)
-    return obj
-
-
-def plugin_info(cfg: Any) -> dict[str, Any]:
-    """Each composed plugin with the distribution and version that provided it."""
-    from sphframe import registry
-    from sphframe.config import SECTION_GROUPS
-
-    def one(group: str, kind: str) -> dict[str, str]:
-        try:
-            pi = registry.info(group, kind)
-            return {"kind": kind, "distribution": pi.distribution, "version": pi.version,
-                    "class": pi.value}
-        except registry.PluginError:
-            return {"kind": kind, "distribution": "<unknown>", "version": "", "class": ""}
-
-    out: dict[str, Any] = {"scene": one("scenes", cfg.scene.kind)}
-    for section, group in SECTION_GROUPS.items():
-        if section not in type(cfg).model_fields:
-            continue
-        value = getattr(cfg, section)
-        if isinstance(value, list):
-            out[section] = [one(group, v.kind) for v in value]
-        else:
-            out[section] = one(group, value.kind)
-    return out
-
-
-def environment() -> dict[str, Any]:
-    """Versions of what computed the numbers, and the machine they ran on."""
-    import numba
-
-    import sphframe
-
-    try:
-        threads = int(numba.get_num_threads())
-    except Exception:  # noqa: BLE001 - informational only
-        threads = None
-    return {
-        "versions": {"sphframe": sphframe.__version__, "numba": numba.__version__,
-                     "numpy": np.__version__, "python": platform.python_version()},
-        "machine": {"platform": platform.platform(), "machine": platform.machine(),
-                    "processor": platform.processor(), "cpu_count": os.cpu_count(),
-                    "numba_threads": threads, "hostname": platform.node()},
-    }
-
-
 def snapshot_times(n: int, t_end: float) -> list[float]:
     """The simulated times of ``n`` evenly spaced snapshots (both ends included)."""
     if n <= 0:
@@ -382,7 +211,7 @@ class OutputWriter(Observer):
 
     def _commit(self) -> None:
         target = self.folder
-        if _nonempty_dir(target):  # appeared during the run: do not overwrite it
+        if nonempty_dir(target):  # appeared during the run: do not overwrite it
             base, k = target, 2
             while target.exists():
                 target = base.with_name(f"{base.name}-{k}")
@@ -443,7 +272,7 @@ class OutputWriter(Observer):
     def _figures(self, sim: "Simulation") -> None:
         """Draw the scene's figure data (``scene.figures(state, record)``) and the generic
         final-state scatter; a figure that fails is a warning, not a lost run."""
-        from sphframe.plotting import draw, main_field, scatter_field
+        from sphframe.io.plotting import draw, main_field, scatter_field
 
         st = sim.state
         folder = self.tmp / "plots"
@@ -482,11 +311,11 @@ class OutputWriter(Observer):
             return str(p)
 
     def manifest(self, sim: "Simulation", result: "RunResult") -> dict[str, Any]:
-        from sphframe.config import to_dict
+        from sphframe.config.pipeline import to_dict
 
         cfg = self.config if self.config is not None else sim.config
         env = environment()
-        return _jsonable({
+        return jsonable({
             "manifest_version": MANIFEST_VERSION,
             "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "command": self.command or " ".join(sys.argv),
@@ -514,7 +343,7 @@ class OutputWriter(Observer):
             self._figures(sim)
         cfg = self.config if self.config is not None else sim.config
         if cfg is not None:
-            from sphframe.config import to_toml
+            from sphframe.config.pipeline import to_toml
 
             (self.tmp / "config.toml").write_text(to_toml(cfg))
         self.output_time += time.perf_counter() - t0

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, Callable, Iterable
 
-from sphframe.solver.observers import Observer
+from sphframe.interfaces.observer import Observer
 
 if TYPE_CHECKING:  # pragma: no cover
     from sphframe.solver.simulation import Simulation

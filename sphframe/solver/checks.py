@@ -34,7 +34,7 @@ The checks
     A fixed dt with an explicit integrator must not exceed the explicit limit of the
     composition: the limits the equations report (``Equation.dt_limits``) evaluated on the
     set-up state (first rates computed) with the coefficients of the adaptive policy's
-    defaults (:class:`~sphframe.config.AdaptiveTimeStep`). Where every equation is linear
+    defaults (:class:`~sphframe.config.models.AdaptiveTimeStep`). Where every equation is linear
     (provides ``linear_operator``), :math:`\dot T = A T + b`, the exact bound is known and used
     instead: an explicit integrator whose stability region contains the real interval
     :math:`[-\beta, 0]` (:math:`\beta` = 2 for forward Euler and every first-party explicit
@@ -62,7 +62,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from sphframe.config import ConfigError
+from sphframe.errors import ConfigError
 
 #: fewest neighbours (self excluded) in the kernel support on the scene's lattice, by dimension
 MIN_NEIGHBOURS = {1: 2, 2: 8, 3: 18}

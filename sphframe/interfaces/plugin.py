@@ -3,7 +3,7 @@
 A plugin *is* its configuration. Its class is a pydantic model (parameters, units and ranges in
 ``Field`` descriptions) that also implements one of the interfaces in :mod:`sphframe.interfaces`.
 The ``kind`` field is a ``Literal`` equal to the plugin's entry-point name; it is the tag of the
-discriminated unions in :mod:`sphframe.config`.
+discriminated unions in :mod:`sphframe.config.models`.
 """
 
 from __future__ import annotations
@@ -20,6 +20,8 @@ class PluginSpec(BaseModel):
 
     #: The interface group this plugin belongs to (set by each interface ABC).
     group: ClassVar[str] = ""
+    #: The config section its plugins appear in (``kernel``, ``equations``, ...; set by each ABC).
+    section: ClassVar[str] = ""
 
     kind: str
 

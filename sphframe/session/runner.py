@@ -8,12 +8,12 @@
     sphframe run dam_break --dump-config dam.toml           # the full resolved config, no run
 
 Exit status: 0 done; 2 the user's error (a bad config or override, an unknown scene, an output
-folder in the way, a run refused by the pre-run checks of :mod:`sphframe.checks`; printed as
+folder in the way, a run refused by the pre-run checks of :mod:`sphframe.solver.checks`; printed as
 ``path: message`` lines, never a traceback); 3 the run became unstable (the stability guard);
 4 the output could not be written (a full disk); 130, 143, 129 interrupted by SIGINT (Ctrl-C),
-SIGTERM, SIGHUP (:mod:`sphframe.signals`). After 3, 4 or an interrupt no output folder is left
+SIGTERM, SIGHUP (:mod:`sphframe.session.signals`). After 3, 4 or an interrupt no output folder is left
 behind, except that an interrupted run with checkpoints keeps its hidden temporary folder for
-``--resume`` (:mod:`sphframe.checkpoint`).
+``--resume`` (:mod:`sphframe.io.checkpoint`).
 """
 
 from __future__ import annotations
@@ -25,8 +25,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from sphframe.config import ConfigError
-from sphframe.configapi import load_config, save_toml, to_toml
+from sphframe.errors import ConfigError
+from sphframe.config.pipeline import load_config, resolve_config, save_toml, to_toml
 
 EXIT_OK = 0
 EXIT_USAGE = 2
@@ -35,9 +35,6 @@ EXIT_OUTPUT = 4
 EXIT_INTERRUPTED = 130
 
 
-# ---- resolving the config -------------------------------------------------------------------
-# moved to sphframe.configapi (the one config API of the CLI and the TUI); re-exported here
-from sphframe.configapi import _check_scene_params, _looks_like_file, _prefill_lists, _read_toml, apply_overrides, check_scene, resolve_config, resolve_data
 
 
 def command_line(args: Any) -> str:
@@ -160,8 +157,7 @@ def run_command(args: Any) -> int:
     resume = getattr(args, "resume", None)
     ck_dir = ck_data = None
     if resume is not None:
-        from sphframe import checkpoint
-
+        from sphframe.io import checkpoint
         ck_dir = checkpoint.locate(resume)
         ck_data = checkpoint.load(ck_dir)
         if args.out is not None:
@@ -182,9 +178,11 @@ def run_command(args: Any) -> int:
     if args.dump_config is not None:
         return dump_config(cfg, args.dump_config)
 
-    from sphframe.output import OutputWriter, resolve_folder, sweep_stale
-    from sphframe.signals import StopOnSignal
-    from sphframe.solver.observers import ProgressBar, SimulationUnstable
+    from sphframe.io.output import OutputWriter
+    from sphframe.io.folder import resolve_folder, sweep_stale
+    from sphframe.session.signals import StopOnSignal
+    from sphframe.session.progress import ProgressBar
+    from sphframe.errors import SimulationUnstable
     from sphframe.solver.simulation import Simulation
 
     console = Console(highlight=False)
@@ -213,7 +211,7 @@ def run_command(args: Any) -> int:
     for f in findings:
         if f.severity == "warning":
             err.print(f"[yellow]warning:[/] {_esc(f.line())}", soft_wrap=True)
-    from sphframe.checks import raise_on_errors
+    from sphframe.solver.checks import raise_on_errors
 
     raise_on_errors(findings)  # exit 2, nothing written
 
@@ -239,7 +237,7 @@ def run_command(args: Any) -> int:
         writer = OutputWriter(folder, config=cfg, command=command)
         observers.append(writer)
         if every is not None:
-            from sphframe.checkpoint import Checkpointer
+            from sphframe.io.checkpoint import Checkpointer
 
             checkpointer = Checkpointer(writer, every, cfg, command=command)
             observers.append(checkpointer)
@@ -286,7 +284,7 @@ def _interrupted(sim: Any, exc: BaseException, writer: Any, checkpointer: Any, s
                  err: Any) -> int:
     """Ctrl-C, SIGTERM or SIGHUP: a message, a final checkpoint when checkpoints are on and
     the state is whole (between steps), else no folder; exit 128 + the signal number."""
-    from sphframe.signals import Interrupted
+    from sphframe.session.signals import Interrupted
 
     code = exc.exit_code if isinstance(exc, Interrupted) else EXIT_INTERRUPTED
     name = exc.name if isinstance(exc, Interrupted) else "SIGINT"

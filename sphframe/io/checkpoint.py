@@ -3,7 +3,7 @@
 With ``output.checkpoint_every`` set (simulated seconds, e.g. ``0.05``, or a number of steps,
 ``"200 steps"``) a run writes ``checkpoint/checkpoint.pkl`` into its output folder while it
 runs. Until the run ends, that folder is the hidden temporary sibling of the output folder,
-``.NAME.tmp-PID`` (see :mod:`sphframe.output`); a run that is killed (SIGKILL, a power cut)
+``.NAME.tmp-PID`` (see :mod:`sphframe.io.output`); a run that is killed (SIGKILL, a power cut)
 leaves it there, with its snapshots so far and the last checkpoint, and
 ``sphframe run --resume NAME`` (the output folder it was going to write, or the temporary
 folder itself) continues it into the same output folder. A run stopped by Ctrl-C, SIGTERM or
@@ -29,56 +29,28 @@ from __future__ import annotations
 import math
 import os
 import pickle
-import re
 from pathlib import Path
 from typing import Any
 
-from sphframe.config import ConfigError
-from sphframe.solver.observers import Observer
+from sphframe.config.models import parse_every
+from sphframe.errors import ConfigError
+from sphframe.io.folder import CHECKPOINT_FILE, CHECKPOINT_FOLDER, has_checkpoint
+from sphframe.interfaces.observer import Observer
 
 FORMAT_VERSION = 1
-FOLDER = "checkpoint"
-FILE = "checkpoint.pkl"
-
-
-def has_checkpoint(folder: str | Path) -> bool:
-    return (Path(folder) / FOLDER / FILE).is_file()
-
-
-def parse_every(value: Any) -> tuple[float | None, int | None]:
-    """``checkpoint_every`` as (seconds, steps); (None, None) when off."""
-    if value is None or value == 0:
-        return None, None
-    if isinstance(value, bool):
-        raise ValueError("checkpoint_every must be a time in seconds or 'N steps'")
-    if isinstance(value, (int, float)):
-        if not math.isfinite(value) or value <= 0:
-            raise ValueError(f"checkpoint_every = {value!r} must be a positive time [s]")
-        return float(value), None
-    m = re.fullmatch(r"\s*(\d+)\s*steps?\s*", str(value))
-    if m and int(m[1]) > 0:
-        return None, int(m[1])
-    m = re.fullmatch(r"\s*([0-9.eE+-]+)\s*s\s*", str(value))
-    if m:
-        try:
-            t = float(m[1])
-        except ValueError:
-            t = math.nan
-        if math.isfinite(t) and t > 0:
-            return t, None
-    raise ValueError(f"checkpoint_every = {value!r}: give a time in seconds (0.05, "
-                     f"'0.05 s') or a number of steps ('200 steps')")
+FOLDER = CHECKPOINT_FOLDER
+FILE = CHECKPOINT_FILE
 
 
 def _guard(sim: Any) -> Any:
-    from sphframe.solver.observers import StabilityGuard
+    from sphframe.solver.guard import StabilityGuard
 
     return next((ob for ob in sim.observers if isinstance(ob, StabilityGuard)), None)
 
 
 def _resolved(cfg: Any) -> dict[str, Any]:
     """The config as compared on resume (the output folder aside)."""
-    from sphframe.config import to_dict
+    from sphframe.config.pipeline import to_dict
 
     data = to_dict(cfg)
     data.get("output", {}).pop("folder", None)
@@ -138,8 +110,8 @@ class Checkpointer(Observer):
 
     def write(self, sim: Any) -> Path | None:
         """Write the current state (atomically: a temporary file renamed over the last)."""
-        from sphframe import __version__
-        from sphframe.output import plugin_info
+        from sphframe.version import __version__
+        from sphframe.io.manifest import plugin_info
 
         if self.writer.tmp is None or sim.state is None:
             return None
@@ -171,12 +143,12 @@ class Checkpointer(Observer):
 def locate(run_dir: str | Path) -> Path:
     """The temporary folder holding the checkpoint of ``run_dir``: the folder itself if it
     has one, else the ``.NAME.tmp-PID`` sibling of a dead run that has one (the newest)."""
-    from sphframe.output import TMP_PATTERN, _pid_alive
+    from sphframe.io.folder import TMP_PATTERN, pid_alive
 
     p = Path(run_dir)
     if has_checkpoint(p):
         m = TMP_PATTERN.match(p.name)
-        if m and _pid_alive(int(m["pid"])):
+        if m and pid_alive(int(m["pid"])):
             raise ConfigError([f"--resume: {p} belongs to a run that is still going "
                                f"(process {m['pid']})"])
         return p
@@ -187,7 +159,7 @@ def locate(run_dir: str | Path) -> Path:
         for q in parent.iterdir():
             m = TMP_PATTERN.match(q.name)
             if m and m["name"] == p.name and has_checkpoint(q):
-                (alive if _pid_alive(int(m["pid"])) else found).append(q)
+                (alive if pid_alive(int(m["pid"])) else found).append(q)
     if found:
         return max(found, key=lambda q: (q / FOLDER / FILE).stat().st_mtime)
     if alive:
@@ -231,7 +203,7 @@ def _diff(a: Any, b: Any, path: str = "") -> list[str]:
 
 def verify(data: dict[str, Any], cfg: Any) -> None:
     """Refuse (``ConfigError``) a resume whose config or plugins differ from the checkpoint's."""
-    from sphframe.output import plugin_info
+    from sphframe.io.manifest import plugin_info
 
     problems = [f"--resume: config changed: {d}" for d in _diff(data["config"], _resolved(cfg))]
     now = plugin_info(cfg)

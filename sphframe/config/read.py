@@ -17,7 +17,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from sphframe.config import ConfigError
+from sphframe.errors import ConfigError
 
 #: largest config file read [bytes]
 MAX_BYTES = 16 * 1024 * 1024

@@ -2,7 +2,7 @@
 
 Only the fields that the composed equations, boundaries and scene need are allocated (the
 diffusion scene has no velocity): the components declare their fields
-(:class:`~sphframe.fields.FieldSpec`) and the solver allocates them with :meth:`allocate`.
+(:class:`~sphframe.data.fields.FieldSpec`) and the solver allocates them with :meth:`allocate`.
 Groups (``fluid``, ``wall``, ``dirichlet`` ...) are contiguous index ranges, so a loop over one
 group is a loop over a slice.
 """
@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from sphframe.fields import FieldSpec
+    from sphframe.data.fields import FieldSpec
 
 
 @dataclass

@@ -1,0 +1,108 @@
+"""The equation interfaces: an equation and its special case, a barotropic equation of state."""
+
+from __future__ import annotations
+
+import abc
+from typing import TYPE_CHECKING, Any, Callable, ClassVar
+
+import numpy as np
+
+from sphframe.data.fields import FieldSpec
+
+if TYPE_CHECKING:  # pragma: no cover
+    from sphframe.solver.state import SolverState
+
+from sphframe.interfaces.component import Stage, _Component
+
+_PRESSURE = FieldSpec("p", unit="Pa", description="pressure")
+
+
+class Equation(_Component):
+    """One term of the discretised equations: writes fields or rates from neighbour sums.
+
+    Contract
+    --------
+    Must provide
+        * ``reads`` / ``writes`` (class variables): names of the particle fields used and
+          produced. Rates are accumulated into (the solver zeroes them before each evaluation).
+        * ``fields``: a :class:`~sphframe.data.fields.FieldSpec` for each field it introduces
+          (components, unit, initial value and, for an evolved field, its rate), unless the
+          scene or another component provides it. The solver allocates what is declared and
+          integrates every declared field whose rate is written; it refuses a composition in
+          which a field is read that nothing provides, or declared twice incompatibly.
+        * its work, as :meth:`pair_terms` (sums over neighbours, fused by the framework into
+          one generated loop with the other components' terms) and/or :meth:`evaluate` (a
+          compiled loop of its own, such as an equation of state; no Python call per particle).
+    May provide
+        :meth:`setup`; :meth:`dt_limits` with :attr:`dt_criteria`; ``stage`` (a :class:`Stage`,
+        default ``RATES``); ``optional_reads``.
+    May assume
+        the neighbour list holds all pairs within the kernel support; state fields are up to
+        date; its pair terms see the fields it declares.
+    Must not
+        write a field it does not declare (its pair terms cannot: they only see read-only
+        arrays); refer to another equation by kind or class; keep per-run state in pydantic
+        fields.
+    """
+
+    group: ClassVar[str] = "equations"
+    section: ClassVar[str] = "equations"
+
+    def evaluate(self, state: "SolverState") -> None:
+        """Work of the equation's own (not fused), after its pair terms. Default: nothing."""
+
+    def own_evaluation(self):
+        return self.evaluate if type(self).evaluate is not Equation.evaluate else None
+
+
+# --------------------------------------------------------------------------------------------
+class EquationOfState(Equation):
+    r"""A barotropic closure :math:`p = p(\rho)` of weakly compressible SPH (stage 1: after the
+    density, before the rates), with its inverse and its sound speed.
+
+    Contract
+    --------
+    Must provide
+        :meth:`pressure`, :meth:`density` (its inverse) and :meth:`sound_speed`, vectorised over
+        numpy arrays and taking the reference density :math:`\rho_0` and the (artificial)
+        sound speed :math:`c_0` at :math:`\rho_0` explicitly, so that a scene can build its
+        initial state and a boundary its wall density without a solver state.
+        :meth:`excess_density_function`: a numba ``@njit`` scalar
+        ``drho(p, rho0, c0, k) = rho(p) - rho0`` with one extra constant ``k`` (for pair loops
+        that need the inverse: the hydrostatic correction of delta-SPH, the wall density), and
+        the value of ``k``. The excess rather than the density, so that small hydrostatic
+        differences are computed without cancellation.
+    May provide
+        a faster :meth:`evaluate` (the default applies :meth:`pressure` to the free particles).
+    Must
+        satisfy :math:`p(\rho_0) = 0` and :math:`\rho(p(\rho)) = \rho`, with
+        :math:`dp/d\rho = c_0^2` at :math:`\rho_0` (the conformance tests check these).
+    """
+
+    reads: ClassVar[tuple[str, ...]] = ("rho",)
+    writes: ClassVar[tuple[str, ...]] = ("p",)
+    fields: ClassVar[tuple["FieldSpec", ...]] = (_PRESSURE,)
+    stage: ClassVar[int] = Stage.STATE
+
+    @abc.abstractmethod
+    def pressure(self, rho: Any, rho0: float, c0: float) -> np.ndarray:
+        """:math:`p(\rho)`."""
+
+    @abc.abstractmethod
+    def density(self, p: Any, rho0: float, c0: float) -> np.ndarray:
+        """:math:`\rho(p)`, the inverse of :meth:`pressure`."""
+
+    @abc.abstractmethod
+    def sound_speed(self, rho: Any, rho0: float, c0: float) -> np.ndarray:
+        r""":math:`c(\rho) = \sqrt{dp/d\rho}`."""
+
+    @abc.abstractmethod
+    def excess_density_function(self) -> tuple[Callable[..., float], float]:
+        """``(drho, k)``: an njit scalar function ``drho(p, rho0, c0, k)`` giving
+        :math:`\rho(p) - \rho_0`, and its constant ``k``."""
+
+    def evaluate(self, state: "SolverState") -> None:
+        p, f = state.particles, state.free
+        rho0, c0 = float(state.constant("rho0")), float(state.constant("c0"))
+        p["p"][f] = self.pressure(p["rho"][f], rho0, c0)
+

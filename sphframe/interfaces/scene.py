@@ -1,0 +1,114 @@
+"""The scene interface: particles, reference solution, errors and figures of one problem."""
+
+from __future__ import annotations
+
+import abc
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+from pydantic import Field
+
+from sphframe.interfaces.plugin import PluginSpec
+
+if TYPE_CHECKING:  # pragma: no cover
+    from sphframe.data.particles import ParticleSet
+    from sphframe.io.plotting import Figure
+    from sphframe.solver.state import SolverState
+
+from sphframe.interfaces.context import BuildContext
+from sphframe.interfaces.recorder import Recorder
+
+
+class Scene(PluginSpec, abc.ABC):
+    """A problem to simulate: geometry, initial state, default components and a reference.
+
+    A scene is a builder: its pydantic fields are its parameters and it holds no per-run state,
+    so one scene object can be built and run any number of times (the TUI and studies do). What
+    a run records lives in the :class:`~sphframe.interfaces.recorder.Recorder` that :meth:`recorder` makes
+    for that run, and the figures are data (:class:`~sphframe.io.plotting.Figure`) that the output
+    layer draws.
+
+    Contract
+    --------
+    Must provide
+        * ``sections`` (class variable): which config sections the scene uses, among
+          ``kernel, neighbour_search, equations, boundaries, integrator, time_step``. A section
+          not listed does not exist in the scene's config.
+        * :meth:`defaults`: the default contents of those sections (a dict, as in TOML).
+        * :meth:`spacing`: the initial particle spacing.
+        * :meth:`build`: the initial :class:`~sphframe.data.particles.ParticleSet`, from a
+          :class:`~sphframe.interfaces.context.BuildContext` (spacing, h, dimension, kernel and the
+          composed equation of state; use ``ctx.eos.density(p, rho0, c0)`` for an initial
+          state at rest, never a formula of one particular equation of state).
+        * :meth:`errors`: named errors of the final state (and of what the run's record holds)
+          against the scene's reference (analytic solution or experiment).
+    May provide
+        :meth:`constants` (named physical constants equations may read, e.g. ``rho0``, ``c0``,
+        ``g``); :meth:`recorder` (a fresh :class:`~sphframe.interfaces.recorder.Recorder` that records
+        what ``errors`` or ``figures`` need while the run advances: probes, a front position,
+        errors at given times); :meth:`finished` (an end condition besides ``t_end``);
+        :meth:`figures` (figure data comparing with the reference: no matplotlib in a scene).
+    Must not
+        hard-code its kernel, integrator or equations except as defaults; keep per-run state on
+        the scene (in fields or private attributes): it goes in the recorder; cache anything
+        from the composition while the config is validated (``validate_composition`` checks,
+        ``build`` receives the composition).
+    """
+
+    group: ClassVar[str] = "scenes"
+    section: ClassVar[str] = "scene"
+    sections: ClassVar[tuple[str, ...]] = (
+        "kernel", "neighbour_search", "equations", "boundaries", "integrator", "time_step",
+    )
+
+    dim: int = Field(2, ge=1, le=3, description="spatial dimension [-]")
+    t_end: float = Field(1.0, gt=0, description="simulated end time [s]")
+
+    @abc.abstractmethod
+    def defaults(self) -> dict[str, Any]:
+        """Default contents of the config sections the scene uses."""
+
+    @abc.abstractmethod
+    def spacing(self) -> float:
+        """Initial particle spacing dx [m]; the kernel's h is ``h_factor * dx``."""
+
+    @abc.abstractmethod
+    def build(self, ctx: "BuildContext") -> "ParticleSet":
+        """The initial particles for the composition described by ``ctx``."""
+
+    @abc.abstractmethod
+    def errors(self, state: "SolverState", record: "Recorder") -> dict[str, float]:
+        """Errors against the reference for the current state and this run's record."""
+
+    def recorder(self) -> "Recorder":
+        """A new, empty record for one run (the default records nothing)."""
+        from sphframe.interfaces.recorder import Recorder
+
+        return Recorder()
+
+    def box(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The domain box (lo, hi); needed when a boundary makes an axis periodic."""
+        return None
+
+    def free_group(self) -> str:
+        """The particle group the integrator moves/updates (the rest stay fixed)."""
+        return "fluid"
+
+    def validate_composition(self, config: Any) -> None:
+        """Reject a composed config this scene cannot run (raise ``ValueError`` with the field
+        and the rule); called when the config is validated. Checks only: it must not store
+        anything on the scene."""
+
+    def constants(self) -> dict[str, float]:
+        """Physical constants the composed equations may use (``rho0``, ``c0``, ``g`` ...)."""
+        return {}
+
+    def finished(self, state: "SolverState", record: "Recorder") -> bool:
+        """An end condition besides ``t >= t_end`` (e.g. steady state)."""
+        return False
+
+    def figures(self, state: "SolverState", record: "Recorder") -> list["Figure"]:
+        """Figures comparing the run with the reference, as data
+        (:class:`~sphframe.io.plotting.Figure`); the output layer draws them."""
+        return []
+
