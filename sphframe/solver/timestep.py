@@ -39,13 +39,6 @@ class TimeStepPolicy:
                 out[name] = source.coefficient(name, float(default))
         return out
 
-    def unknown_criteria(self) -> list[str]:
-        """Criteria configured by name that no composed component declares."""
-        if not self.adaptive:
-            return []
-        declared = {n for c in self.components for n in getattr(c, "dt_criteria", {})}
-        return sorted(set(self.config.criteria) - declared)
-
     def limits(self, state: SolverState) -> dict[str, float]:
         """Every stability limit by name, whatever the policy."""
         out: dict[str, float] = {}

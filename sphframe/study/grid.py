@@ -143,9 +143,6 @@ class Plan:
     zipped: bool = False
     base_overrides: list[str] = field(default_factory=list)
 
-    @property
-    def runnable(self) -> list[Point]:
-        return [p for p in self.points if p.refused is None]
 
 
 def resolver(base: Any, base_overrides: Sequence[str] = ()):

@@ -15,7 +15,6 @@ Rows post :class:`FieldEdited` with the override to apply; the form never edits 
 from __future__ import annotations
 
 import enum
-import math
 import types
 import typing
 from dataclasses import dataclass
@@ -218,7 +217,3 @@ def model_rows(model: type, values: dict[str, Any], prefix: str) -> list[FieldRo
     for spec in editable_fields(model):
         rows.append(FieldRow(f"{prefix}.{spec.name}", spec, values.get(spec.name, spec.default)))
     return rows
-
-
-def fmt_number(v: float) -> str:
-    return "n/a" if not isinstance(v, (int, float)) or not math.isfinite(v) else f"{v:.4g}"
