@@ -57,7 +57,8 @@ class Kernel(PluginSpec, abc.ABC):
           (``non_negative = False`` declares a kernel negative somewhere on its support.)
         * :meth:`sigma`: the normalisation constant :math:`\sigma_d` such that
           :math:`\int W\,dV = 1` in dimension d. It belongs with the shape function it normalises.
-        * :meth:`shape_functions`: two numba ``@njit`` scalar functions ``w(q)`` and ``dwdq(q)``.
+        * the shape functions: two numba ``@njit`` scalar functions ``w(q)`` and ``dwdq(q)``,
+          either declared once in ``shapes`` (below) or returned by :meth:`shape_functions`.
           They are compiled into every pair loop (no Python call per pair); they must be pure
           float -> float functions valid for every ``q >= 0`` and return 0 beyond the support.
     May provide
@@ -70,6 +71,16 @@ class Kernel(PluginSpec, abc.ABC):
         kernel's does near 0). The generated pair loops then take the force factor
         :math:`F = \sigma_d h^{-d-2} f(q)` from it instead of dividing ``dwdq(q)`` by q for
         every pair (7 % of the dam break's pair loop).
+    Declaring the shape functions
+        ``shapes = "module:prefix"`` (class variable) names the module of the njit functions
+        ``<prefix>_w``, ``<prefix>_dwdq`` and, where the module has them, ``<prefix>_f``
+        (:meth:`gradient_factor`) and ``<prefix>_d2wdq2`` (:meth:`second_derivative`);
+        ``shapes = "module"`` names plain ``w``, ``dwdq``, ``f``, ``d2wdq2``. A module name
+        starting with a dot is relative to the package of the class that declares it
+        (``".shapes:cubic"``). The class then has the three methods, which import that module
+        on first use, not when the spec module is imported (so discovery stays free of numba);
+        a method the class writes itself takes precedence, and a subclass may still override
+        :meth:`shape_functions` and the others by hand.
     May assume
         ``q >= 0``; h > 0 and constant across particles.
     Must not
@@ -85,6 +96,9 @@ class Kernel(PluginSpec, abc.ABC):
     #: False for a kernel that is negative somewhere on its support (Liu's quartic); the
     #: conformance check of w >= 0 is then skipped
     non_negative: ClassVar[bool] = True
+    #: where the njit shape functions are, ``"module:prefix"`` or ``"module"`` (see the
+    #: contract above); ``None``: the class writes :meth:`shape_functions` itself
+    shapes: ClassVar[str | None] = None
 
     h_factor: float = Field(
         1.3, gt=0, le=10, description="smoothing length h in units of the particle spacing dx [-]"
@@ -96,7 +110,8 @@ class Kernel(PluginSpec, abc.ABC):
 
     @abc.abstractmethod
     def shape_functions(self) -> tuple[Callable[[float], float], Callable[[float], float]]:
-        """The numba-compiled scalar functions ``(w, dwdq)`` of q = r/h."""
+        """The numba-compiled scalar functions ``(w, dwdq)`` of q = r/h (given by a ``shapes``
+        declaration, or written by the kernel)."""
 
     def second_derivative(self) -> Callable[[float], float] | None:
         """Optional: the numba-compiled scalar function ``d2wdq2(q)`` (0 beyond the support),
@@ -110,6 +125,69 @@ class Kernel(PluginSpec, abc.ABC):
         """Optional: the numba-compiled scalar function ``f(q) = dwdq(q) / q`` (finite at
         q = 0, 0 beyond the support), or ``None`` (the default: pair loops divide ``dwdq``)."""
         return None
+
+    # ---- a ``shapes`` declaration -----------------------------------------------------------
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """A class that declares ``shapes`` gets :meth:`shape_functions`, :meth:`gradient_factor`
+        and :meth:`second_derivative` resolved from it, unless it writes them itself. They are
+        set on the declaring class (before the ABC counts its abstract methods), so that the
+        class that gives each of them is the one that declared the shapes, as if it had
+        written them (:meth:`gradient_factor_in_use` relies on that)."""
+        super().__init_subclass__(**kwargs)
+        import re
+
+        declared = vars(cls).get("shapes")
+        if declared is None:
+            return
+        if not isinstance(declared, str) or not re.fullmatch(r"\.*\w+(\.\w+)*(:\w+)?", declared):
+            raise TypeError(f"{cls.__qualname__}.shapes must be 'module:prefix' or 'module', "
+                            f"not {declared!r}")
+        for name in ("shape_functions", "gradient_factor", "second_derivative"):
+            if name not in vars(cls):
+                setattr(cls, name, getattr(Kernel, f"_declared_{name}"))
+
+    def _declared(self, *suffixes: str) -> list[Callable[[float], float] | None]:
+        """The functions ``<prefix>_<suffix>`` of the module named by ``shapes``, imported now
+        (relative to the package of the class that declares it); ``None`` for one the module
+        does not have."""
+        import importlib
+        import sys
+
+        owner = next(k for k in type(self).__mro__ if vars(k).get("shapes") is not None)
+        declared = owner.shapes
+        assert declared is not None
+        module, _, prefix = declared.partition(":")
+        package = getattr(sys.modules.get(owner.__module__), "__package__", None)
+        try:
+            found = importlib.import_module(module, package or None)
+        except ImportError as exc:
+            from sphframe.registry import PluginError
+
+            raise PluginError(f"kernel {self.kind!r}: shapes = {declared!r}: cannot import "
+                              f"{module!r}: {exc}") from exc
+        return [getattr(found, f"{prefix}_{s}" if prefix else s, None) for s in suffixes]
+
+    def _declared_shape_functions(self) -> tuple[Callable[[float], float],
+                                                 Callable[[float], float]]:
+        """The numba-compiled scalar functions ``(w, dwdq)`` of q = r/h, from ``shapes``
+        (``<prefix>_w``, ``<prefix>_dwdq``)."""
+        w, dwdq = self._declared("w", "dwdq")
+        if w is None or dwdq is None:
+            from sphframe.registry import PluginError
+
+            raise PluginError(f"kernel {self.kind!r}: shapes = {self.shapes!r} names no "
+                              f"{'w' if w is None else 'dwdq'} function in its module")
+        return w, dwdq
+
+    def _declared_gradient_factor(self) -> Callable[[float], float] | None:
+        """The njit ``f(q) = dwdq(q) / q`` from ``shapes`` (``<prefix>_f``), or ``None`` if its
+        module has none (the pair loops then divide ``dwdq``)."""
+        return self._declared("f")[0]
+
+    def _declared_second_derivative(self) -> Callable[[float], float] | None:
+        """The njit ``d2wdq2(q)`` from ``shapes`` (``<prefix>_d2wdq2``), or ``None`` if its
+        module has none (then :math:`\\nabla^2 W` is not available)."""
+        return self._declared("d2wdq2")[0]
 
     # ---- provided -------------------------------------------------------------------------
     def gradient_factor_in_use(self) -> Callable[[float], float] | None:

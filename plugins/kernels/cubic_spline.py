@@ -25,22 +25,8 @@ class CubicSpline(Kernel):
     kind: Literal["cubic_spline"] = "cubic_spline"
     support: ClassVar[float] = 2.0
     dimensions: ClassVar[tuple[int, ...]] = (1, 2, 3)
+    shapes: ClassVar[str] = ".shapes:cubic"
 
     def sigma(self, dim: int) -> float:
         self.check_dimension(dim)
         return {1: 2.0 / 3.0, 2: 10.0 / (7.0 * math.pi), 3: 1.0 / math.pi}[dim]
-
-    def shape_functions(self):
-        from .shapes import cubic_dwdq, cubic_w
-
-        return cubic_w, cubic_dwdq
-
-    def gradient_factor(self):
-        from .shapes import cubic_f
-
-        return cubic_f
-
-    def second_derivative(self):
-        from .shapes import cubic_d2wdq2
-
-        return cubic_d2wdq2

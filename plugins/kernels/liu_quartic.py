@@ -30,24 +30,10 @@ class LiuQuartic(Kernel):
     kind: Literal["liu_quartic"] = "liu_quartic"
     support: ClassVar[float] = 2.0
     dimensions: ClassVar[tuple[int, ...]] = (1, 2, 3)
+    shapes: ClassVar[str] = ".shapes:liu"
     #: read by :func:`sphframe.testing.kernels.check_non_negative`
     non_negative: ClassVar[bool] = False
 
     def sigma(self, dim: int) -> float:
         self.check_dimension(dim)
         return {1: 1.0, 2: 15.0 / (7.0 * math.pi), 3: 315.0 / (208.0 * math.pi)}[dim]
-
-    def shape_functions(self):
-        from .shapes import liu_dwdq, liu_w
-
-        return liu_w, liu_dwdq
-
-    def gradient_factor(self):
-        from .shapes import liu_f
-
-        return liu_f
-
-    def second_derivative(self):
-        from .shapes import liu_d2wdq2
-
-        return liu_d2wdq2

@@ -30,6 +30,7 @@ class LucyQuartic(Kernel):
     kind: Literal["lucy_quartic"] = "lucy_quartic"
     support: ClassVar[float] = 1.0
     dimensions: ClassVar[tuple[int, ...]] = (1, 2, 3)
+    shapes: ClassVar[str] = ".shapes:lucy"
 
     h_factor: float = Field(
         2.6, gt=0, le=10,
@@ -40,18 +41,3 @@ class LucyQuartic(Kernel):
     def sigma(self, dim: int) -> float:
         self.check_dimension(dim)
         return {1: 5.0 / 4.0, 2: 5.0 / math.pi, 3: 105.0 / (16.0 * math.pi)}[dim]
-
-    def shape_functions(self):
-        from .shapes import lucy_dwdq, lucy_w
-
-        return lucy_w, lucy_dwdq
-
-    def gradient_factor(self):
-        from .shapes import lucy_f
-
-        return lucy_f
-
-    def second_derivative(self):
-        from .shapes import lucy_d2wdq2
-
-        return lucy_d2wdq2

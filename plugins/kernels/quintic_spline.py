@@ -31,6 +31,7 @@ class QuinticSpline(Kernel):
     kind: Literal["quintic_spline"] = "quintic_spline"
     support: ClassVar[float] = 3.0
     dimensions: ClassVar[tuple[int, ...]] = (1, 2, 3)
+    shapes: ClassVar[str] = ".shapes:quintic"
 
     h_factor: float = Field(
         1.0, gt=0, le=10, description="smoothing length h in units of the particle spacing dx [-]"
@@ -39,18 +40,3 @@ class QuinticSpline(Kernel):
     def sigma(self, dim: int) -> float:
         self.check_dimension(dim)
         return {1: 1.0 / 120.0, 2: 7.0 / (478.0 * math.pi), 3: 1.0 / (120.0 * math.pi)}[dim]
-
-    def shape_functions(self):
-        from .shapes import quintic_dwdq, quintic_w
-
-        return quintic_w, quintic_dwdq
-
-    def gradient_factor(self):
-        from .shapes import quintic_f
-
-        return quintic_f
-
-    def second_derivative(self):
-        from .shapes import quintic_d2wdq2
-
-        return quintic_d2wdq2

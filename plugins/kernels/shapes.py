@@ -1,7 +1,8 @@
 """Scalar shape functions w(q), dw/dq and d²w/dq² of the first-party kernels, compiled with numba.
 
-Imported lazily by the kernel specs' ``shape_functions()`` / ``second_derivative()`` so that
-plugin discovery stays free of numba. Every function is unnormalised and returns exactly 0 for
+Each kernel spec names its functions here by their prefix (``shapes = ".shapes:cubic"``:
+``cubic_w``, ``cubic_dwdq``, ``cubic_f``, ``cubic_d2wdq2``); :class:`sphframe.interfaces.Kernel`
+imports this module on first use, so that plugin discovery stays free of numba. Every function is unnormalised and returns exactly 0 for
 q at or beyond its kernel's support; the constants :math:`\\sigma_d` live with the spec classes
 and are checked by integration in :mod:`sphframe.testing.kernels`.
 

@@ -30,6 +30,7 @@ class WendlandC2(Kernel):
     kind: Literal["wendland_c2"] = "wendland_c2"
     support: ClassVar[float] = 2.0
     dimensions: ClassVar[tuple[int, ...]] = (2, 3)
+    shapes: ClassVar[str] = ".shapes:wendland_c2"
 
     def check_dimension(self, dim: int) -> None:
         """As :meth:`Kernel.check_dimension`, pointing 1D users at ``lucy_quartic``."""
@@ -44,18 +45,3 @@ class WendlandC2(Kernel):
     def sigma(self, dim: int) -> float:
         self.check_dimension(dim)
         return {2: 7.0 / (4.0 * math.pi), 3: 21.0 / (16.0 * math.pi)}[dim]
-
-    def shape_functions(self):
-        from .shapes import wendland_c2_dwdq, wendland_c2_w
-
-        return wendland_c2_w, wendland_c2_dwdq
-
-    def gradient_factor(self):
-        from .shapes import wendland_c2_f
-
-        return wendland_c2_f
-
-    def second_derivative(self):
-        from .shapes import wendland_c2_d2wdq2
-
-        return wendland_c2_d2wdq2
