@@ -160,7 +160,7 @@ class Kernel(PluginSpec, abc.ABC):
         package = getattr(sys.modules.get(owner.__module__), "__package__", None)
         try:
             found = importlib.import_module(module, package or None)
-        except ImportError as exc:
+        except (ImportError, TypeError) as exc:  # TypeError: relative, outside a package
             from sphframe.registry import PluginError
 
             raise PluginError(f"kernel {self.kind!r}: shapes = {declared!r}: cannot import "

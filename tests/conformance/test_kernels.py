@@ -482,3 +482,113 @@ def test_a_gradient_factor_that_is_not_compiled_is_refused_by_name() -> None:
     with pytest.raises(PluginError, match="kernel 'python_factor': gradient_factor\\(\\) must "
                                           "return a numba @njit function"):
         PythonFactor().compiled(0.1, 2)
+
+
+# ---- shape functions declared once (``shapes``) or written by hand -----------------------
+FIRST_PARTY_PREFIXES = {"cubic_spline": "cubic", "lucy_quartic": "lucy", "liu_quartic": "liu",
+                        "quintic_spline": "quintic", "wendland_c2": "wendland_c2"}
+
+
+@pytest.mark.parametrize("name", sorted(FIRST_PARTY_PREFIXES))
+def test_first_party_kernels_resolve_their_declared_shapes(name: str) -> None:
+    from sphframe_plugins.kernels import shapes
+
+    prefix = FIRST_PARTY_PREFIXES[name]
+    k = _first_party(name)
+    assert type(k).shapes == f".shapes:{prefix}"
+    assert k.shape_functions() == (getattr(shapes, f"{prefix}_w"),
+                                   getattr(shapes, f"{prefix}_dwdq"))
+    assert k.gradient_factor() is getattr(shapes, f"{prefix}_f")
+    assert k.gradient_factor_in_use() is getattr(shapes, f"{prefix}_f")
+    assert k.second_derivative() is getattr(shapes, f"{prefix}_d2wdq2")
+
+
+class HandWrittenCubic(Kernel):
+    """A kernel that writes its methods itself, as a third-party package may (no ``shapes``)."""
+
+    kind: str = "hand_written_cubic"
+
+    def sigma(self, dim: int) -> float:
+        return CubicSpline().sigma(dim)
+
+    def shape_functions(self):
+        return CUBIC_W, CUBIC_DWDQ
+
+    def gradient_factor(self):
+        return CubicSpline().gradient_factor()
+
+    def second_derivative(self):
+        return CubicSpline().second_derivative()
+
+
+def test_a_kernel_writing_its_shape_functions_by_hand_conforms_and_uses_its_factor() -> None:
+    k = HandWrittenCubic()
+    assert HandWrittenCubic.shapes is None
+    assert k.gradient_factor_in_use() is CubicSpline().gradient_factor()
+    failures = [c for c in kc.check_kernel(k, dims=[2]) if not c.passed]
+    assert not failures, failures
+
+
+class DeclaredSpiky(HandWrittenCubic):
+    """New shapes declared below a parent that wrote a gradient factor and d2w/dq2 by hand: the
+    declaration gives all three methods, and this module has no ``_spiky_f``/``_spiky_d2wdq2``."""
+
+    kind: str = "declared_spiky"
+    shapes = f"{__name__}:_spiky"
+
+
+def test_declared_shapes_replace_a_parents_hand_written_methods() -> None:
+    k = DeclaredSpiky()
+    assert k.shape_functions() == (_spiky_w, _spiky_dwdq)
+    assert k.gradient_factor() is None and k.gradient_factor_in_use() is None
+    assert k.second_derivative() is None
+
+
+def test_a_subclass_writing_new_shapes_does_not_inherit_the_declared_factor() -> None:
+    # Spiky (above) derives from CubicSpline, whose three methods come from its declaration
+    assert Spiky().gradient_factor() is CubicSpline().gradient_factor()
+    assert Spiky().gradient_factor_in_use() is None
+    assert WrongGradientFactor().gradient_factor_in_use() is LucyQuartic().gradient_factor()
+
+
+@pytest.mark.parametrize("declared", ["", "x:", ":cubic", "a b:c", "shapes:cubic:w", 3])
+def test_a_malformed_shapes_declaration_is_refused_when_the_class_is_made(declared) -> None:
+    with pytest.raises(TypeError, match="shapes must be 'module:prefix' or 'module'"):
+        type("Malformed", (CubicSpline,), {"__module__": __name__, "shapes": declared,
+                                           "__annotations__": {"kind": str}, "kind": "m"})
+
+
+def test_a_declaration_naming_missing_functions_is_refused_by_name() -> None:
+    from sphframe.registry import PluginError
+
+    class NoSuchPrefix(CubicSpline):
+        kind: str = "no_such_prefix"
+        shapes = f"{__name__}:_nothing"
+
+    class NoSuchModule(CubicSpline):
+        kind: str = "no_such_module"
+        shapes = "sphframe_plugins.kernels.no_such_module:cubic"
+
+    class RelativeOutsideAPackage(CubicSpline):
+        kind: str = "relative_outside"
+        shapes = ".shapes:cubic"  # relative to this test module, which is in no package
+
+    with pytest.raises(PluginError, match="kernel 'no_such_prefix': shapes = .* names no w "):
+        NoSuchPrefix().compiled(0.1, 2)
+    assert NoSuchPrefix().second_derivative() is None
+    with pytest.raises(PluginError, match="kernel 'no_such_module': .*cannot import "
+                                          "'sphframe_plugins.kernels.no_such_module'"):
+        NoSuchModule().shape_functions()
+    with pytest.raises(PluginError, match="kernel 'relative_outside': .*cannot import"):
+        RelativeOutsideAPackage().gradient_factor()
+
+
+def test_a_kernel_with_neither_shapes_nor_shape_functions_cannot_be_made() -> None:
+    class Shapeless(Kernel):
+        kind: str = "shapeless"
+
+        def sigma(self, dim: int) -> float:
+            return 1.0
+
+    with pytest.raises(TypeError, match="abstract method shape_functions"):
+        Shapeless()
