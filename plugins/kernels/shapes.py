@@ -2,9 +2,10 @@
 
 Each kernel spec names its functions here by their prefix (``shapes = ".shapes:cubic"``:
 ``cubic_w``, ``cubic_dwdq``, ``cubic_f``, ``cubic_d2wdq2``); :class:`sphframe.interfaces.Kernel`
-imports this module on first use, so that plugin discovery stays free of numba. Every function is unnormalised and returns exactly 0 for
-q at or beyond its kernel's support; the constants :math:`\\sigma_d` live with the spec classes
-and are checked by integration in :mod:`sphframe.testing.kernels`.
+imports this module on first use, so that plugin discovery stays free of numba. Every function
+is unnormalised and returns exactly 0 for q at or beyond its kernel's support; the constants
+:math:`\\sigma_d` live with the spec classes and are checked by integration in
+:mod:`sphframe.testing.kernels`.
 
 The derivatives were obtained symbolically from w(q) (and are checked against finite differences
 of w by the conformance suite).
