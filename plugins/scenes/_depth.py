@@ -6,9 +6,17 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from pydantic import Field
 
 #: the periodic boundary a depth-periodic 3D tank adds to its defaults
 PERIODIC_Z = {"kind": "periodic", "axes": [2]}
+
+
+def depth_boundary_field(depth: str) -> Any:
+    """The 3D scenes' ``depth_boundary`` parameter, ``Literal["walls", "periodic"]``, default
+    ``"walls"``; ``depth`` is the scene's name for its depth in the description."""
+    return Field("walls", description=f"3D only: walls at z = 0 and z = {depth}, or periodic in "
+                                      "z (then the boundaries need 'periodic' with axes = [2])")
 
 
 def depth_defaults(scene, defaults: dict[str, Any]) -> dict[str, Any]:

@@ -1,12 +1,50 @@
-"""Geometry and probes shared by the free-surface scenes (hydrostatic column, dam break).
+"""Geometry, composition and probes shared by the free-surface scenes (hydrostatic column, dam
+break).
 
 Numpy only (no numba): the tank's wall particles, the hydrostatic initial state of a column in
-weakly compressible SPH, and the interpolation of particle fields onto probe points.
+weakly compressible SPH and the particle set made of the two, the composition both scenes
+default to, and the interpolation of particle fields onto probe points.
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+from pydantic import model_validator
+
+from sphframe.interfaces import Scene
+from sphframe.particles import ParticleSet
+
+
+class TankScene(Scene):
+    """What the tank scenes (hydrostatic column, dam break) share besides these helpers: water
+    under gravity :math:`-y` in 2D or 3D, whose ``depth_boundary = 'periodic'`` needs
+    ``dim = 3`` (checked when the scene is validated), and the constants its equations read.
+
+    A subclass declares the fields ``dim``, ``rho0``, ``g``, ``nu`` and ``depth_boundary``
+    (:func:`._depth.depth_boundary_field`) and the sound speed ``c0``."""
+
+    if TYPE_CHECKING:  # declared by each subclass, in its own order
+        dim: int
+        rho0: float
+        g: float
+        nu: float
+        depth_boundary: str
+        c0: float
+
+    @model_validator(mode="after")
+    def _depth_needs_3d(self):
+        from ._depth import require_3d_for_periodic_depth
+
+        require_3d_for_periodic_depth(self)
+        return self
+
+    def constants(self) -> dict[str, Any]:
+        """``rho0``, ``c0``, ``nu`` and the gravity vector :math:`(0, -g)` or
+        :math:`(0, -g, 0)`."""
+        g = [0.0, -self.g] if self.dim == 2 else [0.0, -self.g, 0.0]
+        return {"rho0": self.rho0, "c0": self.c0, "g": g, "nu": self.nu}
 
 
 def tank_walls(dx: float, nx: int, ny: int, layers: int,
@@ -84,6 +122,70 @@ def hydrostatic_rows(ny: int, dx: float, rho0: float, g: float, inverse_eos) -> 
     top = np.cumsum(thick)
     y = top - 0.5 * thick
     return y, rho, p, float(top[-1])
+
+
+def column_fluid(dx: float, nx: int, y: np.ndarray, rho: np.ndarray, p: np.ndarray,
+                 nz: int = 0) -> dict[str, np.ndarray]:
+    r"""The fluid particles of a column of rows at heights ``y`` with densities ``rho`` and
+    pressures ``p`` (:func:`hydrostatic_rows`): ``nx`` columns at :math:`x = (i + \tfrac12)
+    \Delta x`, and in 3D (``nz`` > 0) ``nz`` layers at :math:`z = (k + \tfrac12)\Delta x`.
+    Returns the group's ``x``, ``rho`` and ``p``, ordered by x, then y, then z."""
+    xs = (np.arange(nx) + 0.5) * dx
+    if nz:
+        X, Y, Z = np.meshgrid(xs, y, (np.arange(nz) + 0.5) * dx, indexing="ij")
+        cols, row = [X, Y, Z], (None, slice(None), None)
+    else:
+        X, Y = np.meshgrid(xs, y, indexing="ij")
+        cols, row = [X, Y], (None, slice(None))
+    return {"x": np.column_stack([c.ravel() for c in cols]),
+            "rho": np.broadcast_to(np.asarray(rho)[row], X.shape).ravel().copy(),
+            "p": np.broadcast_to(np.asarray(p)[row], X.shape).ravel().copy()}
+
+
+def tank_particles(fluid: dict[str, np.ndarray], xw: np.ndarray, rho0: float, dx: float,
+                   rho_w: np.ndarray | None = None) -> ParticleSet:
+    r"""The particle set of a tank: the ``fluid`` group (:func:`column_fluid`) and the wall
+    particles at ``xw`` (:func:`tank_walls`, :func:`tank_walls_3d`), with densities ``rho_w``
+    (:math:`\rho_0` if not given) and pressure 0; every particle at rest, of mass
+    :math:`\rho_0\Delta x^d`."""
+    dim = xw.shape[1]
+    wall = {"x": xw, "rho": np.full(len(xw), rho0) if rho_w is None else rho_w,
+            "p": np.zeros(len(xw))}
+    for part in (fluid, wall):
+        k = part["x"].shape[0]
+        # rho0 dx dx in 2D, rho0 dx**3 in 3D: written as the scenes always have, to the bit
+        part["m"] = np.full(k, rho0 * dx * dx if dim == 2 else rho0 * dx**3)
+        part["v"] = np.zeros((k, dim))
+    return ParticleSet.from_groups(dim, {"fluid": fluid, "wall": wall})
+
+
+def tank_defaults(scene, kernel: dict[str, Any], alpha: float, cfl: float,
+                  momentum: dict[str, Any] | None = None,
+                  wall: dict[str, Any] | None = None) -> dict[str, Any]:
+    r"""The composition the tank scenes default to: weakly compressible SPH with continuity
+    (form 3), the density diffusion of Molteni & Colagrossi (2009, :math:`\delta` = 0.1) with
+    the hydrostatic correction of Fourtakas et al. (2019), Tait's equation (:math:`\gamma` =
+    7), the momentum equation with viscosity and gravity, Monaghan's (1992) artificial
+    viscosity :math:`\alpha`, free-slip Adami walls, kick-drift-kick leapfrog with the adaptive
+    time step (Courant number ``cfl``, force coefficient 0.125) and a cell list; a depth-periodic
+    3D tank adds its periodic z axis (:func:`._depth.depth_defaults`). ``kernel`` is the kernel
+    section; ``momentum`` and ``wall`` are further parameters of those two sections."""
+    from ._depth import depth_defaults
+
+    return depth_defaults(scene, {
+        "kernel": kernel,
+        "neighbour_search": {"kind": "cell_list", "skin": 0.2},
+        "equations": [
+            {"kind": "continuity", "form": 3},
+            {"kind": "delta_sph", "delta": 0.1, "hydrostatic_correction": True},
+            {"kind": "tait", "gamma": 7.0},
+            {"kind": "momentum", "viscosity": True, "gravity": True, **(momentum or {})},
+            {"kind": "artificial_viscosity", "alpha": alpha},
+        ],
+        "boundaries": [{"kind": "adami_wall", "no_slip": False, **(wall or {})}],
+        "integrator": {"kind": "kdk"},
+        "time_step": {"kind": "adaptive", "cfl": cfl, "force": 0.125},
+    })
 
 
 def hydrostatic_pressure(depth, density, g: float, p_scale: float,

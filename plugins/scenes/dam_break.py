@@ -8,9 +8,11 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from sphframe.interfaces import Scene
 from sphframe.particles import ParticleSet
 from sphframe.recorder import Recorder
+
+from ._depth import depth_boundary_field
+from ._tank import TankScene
 
 
 def volume_change(state, rho0: float) -> float:
@@ -78,7 +80,7 @@ class DamBreakRecord(Recorder):
         return float(seen.mean()), ymax
 
 
-class DamBreak(Scene):
+class DamBreak(TankScene):
     r"""Collapse of a water column of width :math:`a` and height :math:`2a` over a dry bed.
 
     **Geometry.** The column :math:`[0, a]\times[0, 2a]` rests against the back wall of an
@@ -179,16 +181,7 @@ class DamBreak(Scene):
     depth: float = Field(0.5, gt=0, le=100, description="3D only: depth w of the column and "
                                                         "the tank along z, in units of a [-] "
                                                         "(ignored in 2D)")
-    depth_boundary: Literal["walls", "periodic"] = Field(
-        "walls", description="3D only: walls at z = 0 and z = w, or periodic in z (then the "
-                             "boundaries need 'periodic' with axes = [2])")
-
-    @model_validator(mode="after")
-    def _depth_needs_3d(self):
-        from ._depth import require_3d_for_periodic_depth
-
-        require_3d_for_periodic_depth(self)
-        return self
+    depth_boundary: Literal["walls", "periodic"] = depth_boundary_field("w")
 
     @model_validator(mode="after")
     def _end_time(self):
@@ -205,24 +198,13 @@ class DamBreak(Scene):
 
     # ---- composition ------------------------------------------------------------------------
     def defaults(self) -> dict[str, Any]:
-        from ._depth import depth_defaults
+        from ._tank import tank_defaults
 
-        return depth_defaults(self, {
-            "kernel": {"kind": "cubic_spline", "h_factor": 1.3},
-            "neighbour_search": {"kind": "cell_list", "skin": 0.2},
-            "equations": [
-                {"kind": "continuity", "form": 3},
-                {"kind": "delta_sph", "delta": 0.1, "hydrostatic_correction": True},
-                {"kind": "tait", "gamma": 7.0},
-                {"kind": "momentum", "viscosity": True, "gravity": True, "wall_suction": False},
-                {"kind": "artificial_viscosity", "alpha": 0.05},
-            ],
-            "boundaries": [{"kind": "adami_wall", "no_slip": False, "negative_pressure": False}],
-            "integrator": {"kind": "kdk"},
-            # C_a = 0.25: the front error of 0.125 to 0.03 % with half the steps, stable to
-            # T = 3 at a/dx = 25, 50, 100 and 200; 0.3 fails at 50 and 100 (performance.md)
-            "time_step": {"kind": "adaptive", "cfl": 0.25, "force": 0.125},
-        })
+        # C_a = 0.25: the front error of 0.125 to 0.03 % with half the steps, stable to
+        # T = 3 at a/dx = 25, 50, 100 and 200; 0.3 fails at 50 and 100 (performance.md)
+        return tank_defaults(self, kernel={"kind": "cubic_spline", "h_factor": 1.3},
+                             alpha=0.05, cfl=0.25, momentum={"wall_suction": False},
+                             wall={"negative_pressure": False})
 
     def validate_composition(self, config) -> None:
         from ._tank import check_tank_composition
@@ -257,55 +239,26 @@ class DamBreak(Scene):
             return np.zeros(3), np.array([nx * dx, ny * dx, self.layers_z() * dx])
         return np.zeros(2), np.array([nx * dx, ny * dx])
 
-    def constants(self) -> dict[str, Any]:
-        g = [0.0, -self.g] if self.dim == 2 else [0.0, -self.g, 0.0]
-        return {"rho0": self.rho0, "c0": self.c0, "g": g, "nu": self.nu}
-
     def build(self, ctx) -> ParticleSet:
+        r"""The column of :math:`n \times 2n` compressed rows (:func:`._tank.hydrostatic_rows`)
+        at the back wall of the tank, on an n by nz plan in 3D (z the depth); walls from
+        :func:`._tank.tank_walls` (:func:`._tank.tank_walls_3d`) on the lattice; mass
+        :math:`\rho_0\Delta x^d`."""
         from ._lattice import wall_layers
-        from ._tank import hydrostatic_rows, tank_walls
+        from ._tank import column_fluid, hydrostatic_rows, tank_particles, tank_walls, tank_walls_3d
 
         eos = ctx.require_eos("the dam break")
         dx = ctx.dx
         y, rho, p, _ = hydrostatic_rows(2 * self.n, dx, self.rho0, self.g,
                                         lambda q: eos.density(q, self.rho0, self.c0))
-        if self.dim == 3:
-            return self._build_3d(ctx, y, rho, p)
-        X, Y = np.meshgrid((np.arange(self.n) + 0.5) * dx, y, indexing="ij")
-        fluid = {"x": np.column_stack([X.ravel(), Y.ravel()]),
-                 "rho": np.broadcast_to(rho, X.shape).ravel().copy(),
-                 "p": np.broadcast_to(p, X.shape).ravel().copy()}
         nx, ny = self.tank()
-        xw = tank_walls(dx, nx, ny, wall_layers(ctx))
-        wall = {"x": xw, "rho": np.full(len(xw), self.rho0), "p": np.zeros(len(xw))}
-        for part in (fluid, wall):
-            k = part["x"].shape[0]
-            part["m"] = np.full(k, self.rho0 * dx * dx)
-            part["v"] = np.zeros((k, 2))
-        return ParticleSet.from_groups(2, {"fluid": fluid, "wall": wall})
-
-    def _build_3d(self, ctx, y, rho, p) -> ParticleSet:
-        r"""The 3D tank: the compressed column rows on an n by nz plan (z the depth), walls
-        from :func:`._tank.tank_walls_3d` on the lattice; mass :math:`\rho_0\Delta x^3`."""
-        from ._lattice import wall_layers
-        from ._tank import tank_walls_3d
-
-        dx, nz = ctx.dx, self.layers_z()
-        X, Y, Z = np.meshgrid((np.arange(self.n) + 0.5) * dx, y, (np.arange(nz) + 0.5) * dx,
-                              indexing="ij")
-        shape = X.shape
-        fluid = {"x": np.column_stack([X.ravel(), Y.ravel(), Z.ravel()]),
-                 "rho": np.broadcast_to(rho[None, :, None], shape).ravel().copy(),
-                 "p": np.broadcast_to(p[None, :, None], shape).ravel().copy()}
-        nx, ny = self.tank()
-        xw, _ = tank_walls_3d(dx, nx, nz, wall_layers(ctx), (np.arange(ny) + 0.5) * dx,
-                              depth_walls=self.depth_boundary == "walls")
-        wall = {"x": xw, "rho": np.full(len(xw), self.rho0), "p": np.zeros(len(xw))}
-        for part in (fluid, wall):
-            k = part["x"].shape[0]
-            part["m"] = np.full(k, self.rho0 * dx**3)
-            part["v"] = np.zeros((k, 3))
-        return ParticleSet.from_groups(3, {"fluid": fluid, "wall": wall})
+        nz = self.layers_z() if self.dim == 3 else 0
+        if nz:
+            xw, _ = tank_walls_3d(dx, nx, nz, wall_layers(ctx), (np.arange(ny) + 0.5) * dx,
+                                  depth_walls=self.depth_boundary == "walls")
+        else:
+            xw = tank_walls(dx, nx, ny, wall_layers(ctx))
+        return tank_particles(column_fluid(dx, self.n, y, rho, p, nz), xw, self.rho0, dx)
 
     # ---- measurements -------------------------------------------------------------------------
     def recorder(self) -> DamBreakRecord:

@@ -6,11 +6,14 @@ import math
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field
 
-from sphframe.interfaces import EquationOfState, Scene
+from sphframe.interfaces import EquationOfState
 from sphframe.particles import ParticleSet
 from sphframe.recorder import Recorder
+
+from ._depth import depth_boundary_field
+from ._tank import TankScene
 
 
 class HydrostaticRecord(Recorder):
@@ -33,7 +36,7 @@ class HydrostaticRecord(Recorder):
         return p["x"][f] - self.x0[p.ids[f] - f.start]
 
 
-class Hydrostatic(Scene):
+class Hydrostatic(TankScene):
     r"""Water at rest in an open tank: a column of height :math:`H_0` and width :math:`W`.
 
     **Model.** Weakly compressible SPH: continuity (form 3), Tait's equation of state
@@ -135,35 +138,14 @@ class Hydrostatic(Scene):
     probes: int = Field(40, ge=2, le=10000, description="probe points on the centre line [-]")
     depth: float = Field(0.25, gt=0, le=1e3, description="3D only: tank (and column) depth D "
                                                          "along z [m] (ignored in 2D)")
-    depth_boundary: Literal["walls", "periodic"] = Field(
-        "walls", description="3D only: walls at z = 0 and z = D, or periodic in z (then the "
-                             "boundaries need 'periodic' with axes = [2])")
-
-    @model_validator(mode="after")
-    def _depth_needs_3d(self):
-        from ._depth import require_3d_for_periodic_depth
-
-        require_3d_for_periodic_depth(self)
-        return self
+    depth_boundary: Literal["walls", "periodic"] = depth_boundary_field("D")
 
     # ---- composition ------------------------------------------------------------------------
     def defaults(self) -> dict[str, Any]:
-        from ._depth import depth_defaults
+        from ._tank import tank_defaults
 
-        return depth_defaults(self, {
-            "kernel": {"kind": "quintic_spline", "h_factor": 1.0},
-            "neighbour_search": {"kind": "cell_list", "skin": 0.2},
-            "equations": [
-                {"kind": "continuity", "form": 3},
-                {"kind": "delta_sph", "delta": 0.1, "hydrostatic_correction": True},
-                {"kind": "tait", "gamma": 7.0},
-                {"kind": "momentum", "viscosity": True, "gravity": True},
-                {"kind": "artificial_viscosity", "alpha": 0.3},
-            ],
-            "boundaries": [{"kind": "adami_wall", "no_slip": False}],
-            "integrator": {"kind": "kdk"},
-            "time_step": {"kind": "adaptive", "cfl": 0.125, "force": 0.125},
-        })
+        return tank_defaults(self, kernel={"kind": "quintic_spline", "h_factor": 1.0},
+                             alpha=0.3, cfl=0.125)
 
     def validate_composition(self, config) -> None:
         from ._tank import check_tank_composition
@@ -176,10 +158,6 @@ class Hydrostatic(Scene):
 
     def spacing(self) -> float:
         return self.H0 / self.n
-
-    def constants(self) -> dict[str, Any]:
-        g = [0.0, -self.g] if self.dim == 2 else [0.0, -self.g, 0.0]
-        return {"rho0": self.rho0, "c0": self.c0, "g": g, "nu": self.nu}
 
     def layers_z(self) -> int:
         r"""Particle layers across the depth (3D): :math:`\max(1, \mathrm{round}(D/\Delta x))`."""
@@ -195,16 +173,11 @@ class Hydrostatic(Scene):
 
     def build(self, ctx) -> ParticleSet:
         from ._lattice import wall_layers
-        from ._tank import tank_walls
+        from ._tank import column_fluid, tank_particles, tank_walls
 
         dx = ctx.dx
         nx = max(1, int(round(self.width / dx)))
         y, rho, p, H = self.rows(ctx.require_eos("the hydrostatic scene"))
-        X, Y = np.meshgrid((np.arange(nx) + 0.5) * dx, y, indexing="ij")
-        R = np.broadcast_to(rho, X.shape)
-        P = np.broadcast_to(p, X.shape)
-        fluid = {"x": np.column_stack([X.ravel(), Y.ravel()]), "rho": R.ravel().copy(),
-                 "p": P.ravel().copy()}
         # side walls follow the compressed fluid rows, then continue at dx above the surface:
         # a wall lattice offset from the rows leaves a small net vertical force on the fluid
         # next to the wall, which slides along a free-slip wall with nothing to stop it
@@ -221,35 +194,19 @@ class Hydrostatic(Scene):
         rho_w = np.full(len(xw), self.rho0)
         n_bottom = (nx + 2 * layers) * layers
         rho_w[n_bottom:] = np.tile(side_rho, 2 * layers)
-        wall = {"x": xw, "rho": rho_w, "p": np.zeros(len(xw))}
-        for part in (fluid, wall):
-            k = part["x"].shape[0]
-            part["m"] = np.full(k, self.rho0 * dx * dx)
-            part["v"] = np.zeros((k, 2))
-        return ParticleSet.from_groups(2, {"fluid": fluid, "wall": wall})
+        return tank_particles(column_fluid(dx, nx, y, rho, p), xw, self.rho0, dx, rho_w)
 
     def _build_3d(self, dx, nx, y, rho, p, side_y, side_rho, layers) -> ParticleSet:
         r"""The 3D tank: the compressed rows of :meth:`rows` on an nx by nz plan, walls from
         :func:`._tank.tank_walls_3d` (side walls beside the rows, as in 2D); mass
         :math:`\rho_0\Delta x^3`."""
-        from ._tank import tank_walls_3d
+        from ._tank import column_fluid, tank_particles, tank_walls_3d
 
         nz = self.layers_z()
-        X, Y, Z = np.meshgrid((np.arange(nx) + 0.5) * dx, y, (np.arange(nz) + 0.5) * dx,
-                              indexing="ij")
-        shape = X.shape
-        fluid = {"x": np.column_stack([X.ravel(), Y.ravel(), Z.ravel()]),
-                 "rho": np.broadcast_to(rho[None, :, None], shape).ravel().copy(),
-                 "p": np.broadcast_to(p[None, :, None], shape).ravel().copy()}
         xw, row = tank_walls_3d(dx, nx, nz, layers, side_y,
                                 depth_walls=self.depth_boundary == "walls")
         rho_w = np.where(row < 0, self.rho0, side_rho[np.maximum(row, 0)])
-        wall = {"x": xw, "rho": rho_w, "p": np.zeros(len(xw))}
-        for part in (fluid, wall):
-            k = part["x"].shape[0]
-            part["m"] = np.full(k, self.rho0 * dx**3)
-            part["v"] = np.zeros((k, 3))
-        return ParticleSet.from_groups(3, {"fluid": fluid, "wall": wall})
+        return tank_particles(column_fluid(dx, nx, y, rho, p, nz), xw, self.rho0, dx, rho_w)
 
     def box(self):
         dx = self.spacing()

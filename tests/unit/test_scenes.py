@@ -142,14 +142,15 @@ def test_time_samples_take_each_time_once_at_the_first_step_that_reaches_it():
 
 def test_scenes_keep_no_run_state_draw_nothing_and_name_no_equation_of_state():
     # scene modules: no private attributes (per-run state), no matplotlib, and no kind string
-    # of an equation of state outside their default composition
+    # of an equation of state outside their default composition (a scene's defaults(), or the
+    # tank scenes' shared _tank.tank_defaults)
     for path in sorted(SCENES_DIR.glob("*.py")):
         src = path.read_text()
         assert "PrivateAttr" not in src, path.name
         assert "matplotlib" not in src, path.name
         tree = ast.parse(src)
         skip = {id(n) for f in ast.walk(tree) if isinstance(f, ast.FunctionDef)
-                and f.name == "defaults" for n in ast.walk(f)}
+                and f.name in ("defaults", "tank_defaults") for n in ast.walk(f)}
         kinds = [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)
                  and n.value in ("tait", "linear_eos") and id(n) not in skip]
         assert not kinds, (path.name, kinds)
