@@ -22,10 +22,11 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from importlib import metadata
-from typing import Any, Callable, Iterable
+from typing import Any, Callable, Iterable, Literal, overload
 
 from sphframe.errors import PluginError
-from sphframe.interfaces import INTERFACES
+from sphframe.interfaces import (INTERFACES, Boundary, Equation, Integrator, Kernel,
+                                 NeighbourSearch, Scene)
 from sphframe.interfaces.plugin import PluginSpec
 
 #: group -> its interface, built once from the interfaces (each ABC names its group)
@@ -167,6 +168,23 @@ def info(group: str, name: str) -> PluginInfo:
     return plugins[name]
 
 
+# the class of a known group implements that group's interface (_check_class)
+@overload
+def get(group: Literal["kernels"], name_or_cls: str | type[PluginSpec]) -> type[Kernel]: ...
+@overload
+def get(group: Literal["neighbour_search"],
+        name_or_cls: str | type[PluginSpec]) -> type[NeighbourSearch]: ...
+@overload
+def get(group: Literal["equations"], name_or_cls: str | type[PluginSpec]) -> type[Equation]: ...
+@overload
+def get(group: Literal["boundaries"], name_or_cls: str | type[PluginSpec]) -> type[Boundary]: ...
+@overload
+def get(group: Literal["integrators"],
+        name_or_cls: str | type[PluginSpec]) -> type[Integrator]: ...
+@overload
+def get(group: Literal["scenes"], name_or_cls: str | type[PluginSpec]) -> type[Scene]: ...
+@overload
+def get(group: str, name_or_cls: str | type[PluginSpec]) -> type[PluginSpec]: ...
 def get(group: str, name_or_cls: str | type[PluginSpec]) -> type[PluginSpec]:
     """The plugin class registered as ``name`` (a class is returned as it is, after checking
     that it implements the group's interface)."""

@@ -13,9 +13,12 @@ import platform
 import statistics
 import time
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from rich.console import JustifyMethod
 
 #: radius / spacing for about 21 neighbours per particle in 2D: pi * 2.6^2 = 21.2
 RADIUS_OVER_DX = 2.6
@@ -60,6 +63,7 @@ def machine_line() -> str:
     """Thread and core counts, for the header of every table."""
     import numba
 
+    usable: int | None
     try:
         usable = len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover - not on Linux
@@ -92,7 +96,7 @@ def console():
     return con if con.is_terminal else Console(width=120)
 
 
-def table(title: str, columns: list[tuple[str, str]], caption: str | None = None):
+def table(title: str, columns: list[tuple[str, JustifyMethod]], caption: str | None = None):
     """A rich table; ``columns`` are ``(header, justify)``."""
     from rich.table import Table
 

@@ -24,6 +24,7 @@ import os
 import subprocess
 import sys
 import time
+from typing import Any
 
 
 from sphframe.bench import _table
@@ -38,7 +39,7 @@ def _config(n: int, T_end: float = 50.0, add: tuple[str, ...] = (), dim: int = 2
     scene = {"kind": "dam_break", "n": n, "T_end": T_end}
     if dim != 2:
         scene["dim"] = dim  # 3D: the scene's default depth w = a/2, walls across it
-    cfg = {"scene": scene, "kernel": dict(KERNEL)}
+    cfg: dict[str, Any] = {"scene": scene, "kernel": dict(KERNEL)}
     if add:  # the scene's default equations plus these (with their default parameters)
         from sphframe.config.pipeline import defaults_for
 
@@ -150,7 +151,7 @@ def _timed(sim, steps: int, threads: int | None) -> tuple[float, float, dict]:
 
     before = numba.get_num_threads()
     if threads is not None:
-        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]  # set at run time
     st = sim.state
     st.timings.clear()
     t_sim0 = st.t
@@ -182,7 +183,8 @@ def main(args: argparse.Namespace) -> int:
     steps = getattr(args, "steps", None) or 200
     dim = getattr(args, "dim", None) or 2
     front = bool(getattr(args, "front", False))
-    threads = numba.config.NUMBA_NUM_THREADS if args.threads is None else args.threads
+    threads = (numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]  # set at run time
+               if args.threads is None else args.threads)
     con = _table.console()
     label3 = " 3D (depth a/2, walls across it)" if dim == 3 else ""
     t = _table.table(
@@ -226,6 +228,7 @@ def main(args: argparse.Namespace) -> int:
         wall1, _, _ = _timed(sim, max(steps // 4, 5), 1)
         wall1 *= steps / max(steps // 4, 5)
         st = sim.state
+        assert st is not None, "set up above"
         su = startup_time(n, extra, dim)
         label = "defaults" + "".join(f" + {k}" for k in extra)
         ms_step = 1e3 * wall / steps

@@ -15,6 +15,7 @@ work. Prints a table; asserts nothing.
 from __future__ import annotations
 
 import argparse
+import functools
 
 import numba
 import numpy as np
@@ -32,8 +33,8 @@ def main(args: argparse.Namespace) -> int:
     sizes = args.sizes or DEFAULT_SIZES
     con = _table.console()
     threads = numba.get_num_threads()
-    kernel = registry.get("kernels", "cubic_spline")()
-    search = registry.get("neighbour_search", "cell_list")()
+    kernel = registry.get("kernels", "cubic_spline")()  # type: ignore[call-arg]  # a registered plugin declares its kind
+    search = registry.get("neighbour_search", "cell_list")()  # type: ignore[call-arg]  # a registered plugin declares its kind
     t = _table.table(
         "summation density, cubic spline compiled in, CSR list from cell_list (2D lattice)",
         [("threads", "right"), ("N", "right"), ("pairs/particle", "right"),
@@ -50,7 +51,7 @@ def main(args: argparse.Namespace) -> int:
         for nthreads in sorted({threads, 1}):
             numba.set_num_threads(nthreads)
             try:
-                tm = _table.timeit(lambda nl=nl: summation_density(ck, x, m, nl), args.repeat)
+                tm = _table.timeit(functools.partial(summation_density, ck, x, m, nl), args.repeat)
             finally:
                 numba.set_num_threads(threads)
             if serial is None:

@@ -48,7 +48,7 @@ def main(args: argparse.Namespace) -> int:
         base = None
         ref_pairs = None
         for label, name, nthreads in _runs(x.shape[0]):
-            search = registry.get("neighbour_search", name)()
+            search = registry.get("neighbour_search", name)()  # type: ignore[call-arg]  # a registered plugin declares its kind
             numba.set_num_threads(nthreads or threads)
             try:
                 tm = _table.timeit(lambda: search.build(x, radius), args.repeat)

@@ -141,7 +141,9 @@ def config_model(scene: str) -> type[BaseModel]:
         if section == "time_step":
             fields[section] = (TimeStep, Field(description="time-step policy"))
         elif section in ("equations", "boundaries"):
-            fields[section] = (list[plugin_union(SECTION_GROUPS[section])], Field(default_factory=list))
+            union = plugin_union(SECTION_GROUPS[section])
+            fields[section] = (list[union],  # type: ignore[valid-type]  # made at run time
+                               Field(default_factory=list))
         elif section in SECTION_GROUPS:
             fields[section] = (plugin_union(SECTION_GROUPS[section]), ...)
         else:
@@ -158,7 +160,8 @@ def config_model(scene: str) -> type[BaseModel]:
     model = create_model(
         f"{scene_cls.__name__}Config",
         __config__=ConfigDict(extra="forbid", validate_assignment=False),
-        __validators__={"_check": model_validator(mode="after")(_check)},
+        # pydantic accepts the decorated validator, though its annotation says a plain callable
+        __validators__={"_check": model_validator(mode="after")(_check)},  # type: ignore[dict-item]
         **fields,
     )
     model.__doc__ = f"Configuration of the {scene!r} scene."
@@ -174,7 +177,8 @@ def _union_adapter() -> TypeAdapter:
         sc = v.get("scene") if isinstance(v, dict) else getattr(v, "scene", None)
         return sc.get("kind") if isinstance(sc, dict) else getattr(sc, "kind", None)
 
-    return TypeAdapter(Annotated[Union[members], Discriminator(scene_kind)])
+    # a union of the scenes' config models, built at run time
+    return TypeAdapter(Annotated[Union[members], Discriminator(scene_kind)])  # type: ignore[arg-type]
 
 
 def json_schema(scene: str | None = None) -> dict[str, Any]:

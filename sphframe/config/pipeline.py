@@ -24,7 +24,7 @@ import copy
 import difflib
 import tomllib
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 from pydantic import BaseModel, ValidationError
 
@@ -128,7 +128,7 @@ def to_dict(cfg: BaseModel) -> dict[str, Any]:
     """A config as plain data (TOML-ready: no None values)."""
     data = cfg.model_dump(mode="json", by_alias=True)
     if "scene" in data:  # a scene may leave derived values out (dam_break's t_end from T_end)
-        data["scene"] = cfg.scene.parameters()
+        data["scene"] = cfg.scene.parameters()  # type: ignore[attr-defined]  # run-time model
     return _drop_none(data)
 
 
@@ -306,12 +306,12 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
     return data
 
 
-def resolve_config(target: str, overrides: list[str] = (), out: str | None = None):
+def resolve_config(target: str, overrides: Sequence[str] = (), out: str | None = None):
     """The validated config of ``sphframe run TARGET [--set ...] [--out DIR]``."""
     return resolve_data(read_target(target), overrides, out)
 
 
-def resolve_data(data: dict[str, Any], overrides: list[str] = (), out: str | None = None):
+def resolve_data(data: dict[str, Any], overrides: Sequence[str] = (), out: str | None = None):
     """The validated config of a (sparse) config dict with ``--set`` overrides applied to it
     (in place); :func:`resolve_config` after it has read its target (``sphframe study`` calls
     it with a script's dict)."""
@@ -356,8 +356,10 @@ def merged(data: dict[str, Any]) -> dict[str, Any]:
     When the scene's own parameters are invalid, the defaults of its default parameters are
     used, so that every section still has values to show.
     """
-    scene = data.get("scene") if isinstance(data.get("scene"), dict) else {}
-    kind = scene.get("kind")
+    scene = data.get("scene")
+    if not isinstance(scene, dict):
+        scene = {}
+    kind: Any = scene.get("kind")  # unchecked: defaults_for refuses what is not a scene's name
     try:
         defaults = defaults_for(kind, dict(scene))
     except (ConfigError, ValueError, TypeError):

@@ -55,6 +55,7 @@ CORE_FIELDS = (
 
 def rate_spec(spec: FieldSpec) -> FieldSpec:
     """The declaration implied for the rate of an evolved field (same components, unit/s)."""
+    assert spec.rate is not None, f"{spec.name!r} is an evolved field (it names its rate)"
     return FieldSpec(spec.rate, vector=spec.vector, unit=f"({spec.unit})/s",
                      description=f"rate of {spec.name}")
 

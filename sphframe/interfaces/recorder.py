@@ -30,9 +30,11 @@ class Recorder(Observer):
     """
 
     def on_start(self, sim: "Simulation") -> None:
+        assert sim.state is not None, "observers see a set-up simulation"
         self.start(sim.state)
 
     def on_step(self, sim: "Simulation") -> None:
+        assert sim.state is not None, "observers see a set-up simulation"
         self.record(sim.state)
 
     def start(self, state: "SolverState") -> None:

@@ -153,8 +153,8 @@ def locate(run_dir: str | Path) -> Path:
                                f"(process {m['pid']})"])
         return p
     parent = p.parent if str(p.parent) else Path(".")
-    found = []
-    alive = []
+    found: list[Path] = []
+    alive: list[Path] = []
     if parent.is_dir():
         for q in parent.iterdir():
             m = TMP_PATTERN.match(q.name)

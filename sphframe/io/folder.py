@@ -119,7 +119,8 @@ def stale_temporaries(parent: Path) -> list[Path]:
 def sweep_stale(parent: Path) -> tuple[list[Path], list[Path]]:
     """Remove the stale temporary folders of dead runs in ``parent``; those that hold a
     checkpoint are kept (``sphframe run --resume`` continues them). Returns (removed, kept)."""
-    removed, kept = [], []
+    removed: list[Path] = []
+    kept: list[Path] = []
     for p in stale_temporaries(parent):
         if has_checkpoint(p):
             kept.append(p)

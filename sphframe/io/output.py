@@ -60,7 +60,7 @@ def write_npz(path: Path, particles: Any, t: float, step: int) -> Path:
     group = np.full(particles.n, -1, dtype=np.int16)
     for i, g in enumerate(names):
         group[particles.groups[g]] = i
-    arrays = {k: np.asarray(v) for k, v in particles.fields.items()}
+    arrays: dict[str, Any] = {k: np.asarray(v) for k, v in particles.fields.items()}
     arrays.update(t=np.float64(t), step=np.int64(step), group=group,
                   group_names=np.array(names, dtype=str), id=np.asarray(particles.ids))
     tmp = path.with_name(path.name + ".part")
@@ -173,6 +173,12 @@ class OutputWriter(Observer):
             shutil.rmtree(self.tmp)
         self.tmp.mkdir()
 
+    @property
+    def _open_tmp(self) -> Path:
+        """The temporary folder being written, from ``on_start`` to the commit."""
+        assert self.tmp is not None, "the folder is open (on_start opens it)"
+        return self.tmp
+
     def discard(self) -> None:
         """Remove the temporary folder (and the parents this writer created, if empty)."""
         if self.tmp is not None and self.tmp.exists():
@@ -219,7 +225,7 @@ class OutputWriter(Observer):
             self.warnings.append(f"{self.folder} appeared during the run; wrote {target}")
         if target.is_dir():
             target.rmdir()  # empty: replace it
-        os.replace(self.tmp, target)
+        os.replace(self._open_tmp, target)
         self.folder = target
         self.tmp = None
         self.committed = True
@@ -227,6 +233,7 @@ class OutputWriter(Observer):
     # ---- snapshots ------------------------------------------------------------------------
     def _snapshot(self, sim: "Simulation") -> None:
         st = sim.state
+        assert st is not None, "observers see a set-up simulation"
         if st.step == self._last_step:
             return
         ensure_checked(sim)  # never write a state the stability guard has not passed
@@ -235,12 +242,12 @@ class OutputWriter(Observer):
         k = len(self.snapshots)
         name = f"snapshot_{k:04d}"
         entry: dict[str, Any] = {"t": float(st.t), "step": int(st.step)}
-        (self.tmp / "snapshots").mkdir(exist_ok=True)
-        write_npz(self.tmp / "snapshots" / f"{name}.npz", st.particles, st.t, st.step)
+        (self._open_tmp / "snapshots").mkdir(exist_ok=True)
+        write_npz(self._open_tmp / "snapshots" / f"{name}.npz", st.particles, st.t, st.step)
         entry["npz"] = f"snapshots/{name}.npz"
         if self.vtk:
-            (self.tmp / "vtk").mkdir(exist_ok=True)
-            write_vtu(self.tmp / "vtk" / f"{name}.vtu", st.particles, st.t, st.step)
+            (self._open_tmp / "vtk").mkdir(exist_ok=True)
+            write_vtu(self._open_tmp / "vtk" / f"{name}.vtu", st.particles, st.t, st.step)
             entry["vtu"] = f"vtk/{name}.vtu"
         self.snapshots.append(entry)
         self.output_time += time.perf_counter() - t0
@@ -257,7 +264,9 @@ class OutputWriter(Observer):
 
     def on_step(self, sim: "Simulation") -> None:
         # the last slot is the final state, written in on_end (the run may stop early)
-        times, t = self._times, sim.state.t
+        st = sim.state
+        assert st is not None, "observers see a set-up simulation"
+        times, t = self._times, st.t
         if self._next >= len(times) - 1:
             return
         if t >= times[self._next] * (1 - 1e-9):
@@ -265,7 +274,7 @@ class OutputWriter(Observer):
                 self._next += 1
             t0 = time.perf_counter()
             self._snapshot(sim)
-            if sim.state.step > 1:  # the first step is timed as startup, not wall time
+            if st.step > 1:  # the first step is timed as startup, not wall time
                 self.loop_time += time.perf_counter() - t0
 
     # ---- the end --------------------------------------------------------------------------
@@ -274,11 +283,12 @@ class OutputWriter(Observer):
         final-state scatter; a figure that fails is a warning, not a lost run."""
         from sphframe.io.plotting import draw, main_field, scatter_field
 
-        st = sim.state
-        folder = self.tmp / "plots"
+        st, record = sim.state, sim.recorder
+        assert st is not None and record is not None, "observers see a set-up simulation"
+        folder = self._open_tmp / "plots"
         folder.mkdir(exist_ok=True)
         try:
-            figures = list(sim.scene.figures(st, sim.recorder) or [])
+            figures = list(sim.scene.figures(st, record) or [])
         except Exception as exc:  # noqa: BLE001 - a figure must not cost the run's data
             figures = []
             self.warnings.append(f"scene {sim.scene.kind!r} figures failed: "
@@ -306,7 +316,7 @@ class OutputWriter(Observer):
 
     def _relative(self, p: str | Path) -> str:
         try:
-            return Path(p).resolve().relative_to(self.tmp.resolve()).as_posix()
+            return Path(p).resolve().relative_to(self._open_tmp.resolve()).as_posix()
         except ValueError:
             return str(p)
 
@@ -337,7 +347,7 @@ class OutputWriter(Observer):
             self._snapshot(sim)  # the final state (no-op if this step was just written)
         t0 = time.perf_counter()
         if self.vtk and self.snapshots:
-            write_pvd(self.tmp / "snapshots.pvd",
+            write_pvd(self._open_tmp / "snapshots.pvd",
                       [(s["t"], s["vtu"]) for s in self.snapshots if "vtu" in s])
         if self.plots:
             self._figures(sim)
@@ -345,12 +355,12 @@ class OutputWriter(Observer):
         if cfg is not None:
             from sphframe.config.pipeline import to_toml
 
-            (self.tmp / "config.toml").write_text(to_toml(cfg))
+            (self._open_tmp / "config.toml").write_text(to_toml(cfg))
         self.output_time += time.perf_counter() - t0
         final = self.folder
         result.output = str(final)
         data = self.manifest(sim, result)
-        (self.tmp / "manifest.json").write_text(json.dumps(data, indent=2) + "\n")
+        (self._open_tmp / "manifest.json").write_text(json.dumps(data, indent=2) + "\n")
         self._commit()
         if self.folder != final:  # renamed to avoid a clash: record where it went
             result.output = str(self.folder)

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence, Union
+from typing import Any, Sequence, Union, cast
 
 import numpy as np
 
@@ -203,7 +203,8 @@ def _render(figure: Figure):
     panels = list(figure.panels)
     if not panels:
         raise ValueError(f"figure {figure.name!r} has no panels")
-    fig = _figure(tuple(figure.size))
+    # tuple(): a plugin may give the (width, height) as a list
+    fig = _figure(cast("tuple[float, float]", tuple(figure.size)))
     axes = [fig.add_subplot()] if len(panels) == 1 else list(fig.subplots(1, len(panels)))
     width_in = float(figure.size[0]) / len(panels) - 1.0
     for ax, panel in zip(axes, panels):

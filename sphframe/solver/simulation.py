@@ -122,7 +122,8 @@ class Simulation:
         kw = {name: getattr(cfg, name) for name in
               ("kernel", "neighbour_search", "equations", "boundaries", "integrator", "time_step")
               if name in type(cfg).model_fields}
-        return cls(cfg.scene, observers=observers, config=cfg, **kw)
+        return cls(cfg.scene,  # type: ignore[attr-defined]  # the scene's model is made at run time
+                   observers=observers, config=cfg, **kw)
 
     @property
     def components(self) -> list[Any]:
@@ -277,6 +278,7 @@ class Simulation:
         run starts from keeps the order its scene built, and a script that changes the
         particles and calls ``compute_rates`` finds them where it left them."""
         st = self.state
+        assert st is not None, "the simulation is set up (setup() sets the state)"
         every = self.neighbour_search.reorder
         if sort and st.moves and every:
             if self._sorter is None:
@@ -293,19 +295,22 @@ class Simulation:
     def _neighbours_stale(self) -> bool:
         if self._x_at_build is None:
             return True
-        half_skin = 0.5 * self.neighbour_search.skin * self.state.radius
+        st = self.state
+        assert st is not None, "the simulation is set up (setup() sets the state)"
+        half_skin = 0.5 * self.neighbour_search.skin * st.radius
         if half_skin <= 0.0:
             return True
         from sphframe.ops.displacement import skin_used_up
 
         # a common drift of every particle does not use up the skin (ops.displacement)
-        return skin_used_up(self.state.particles["x"], self._x_at_build, self.state.period,
+        return skin_used_up(st.particles["x"], self._x_at_build, st.period,
                             half_skin * half_skin)
 
     def compute_rates(self) -> None:
         """The plan of :meth:`_make_plan` (density, state, boundaries, rates); the rates are
         zeroed first."""
         st = self.state
+        assert st is not None, "the simulation is set up (setup() sets the state)"
         clock, timings = time.perf_counter, st.timings
         t0 = clock()
         if st.moves:
@@ -360,6 +365,7 @@ class Simulation:
         st.step += 1
         self._dt_history.append(dt)
         self._limit_counts[self.dt_limit] += 1
+        assert self.recorder is not None, "setup() makes the run's record"
         self.recorder.on_step(self)
         t3 = clock()
         for ob in self.observers:
@@ -374,11 +380,13 @@ class Simulation:
         return dt
 
     def done(self) -> bool:
-        st = self.state
-        return st.t >= self.t_end * (1 - 1e-12) or self.scene.finished(st, self.recorder)
+        st, record = self.state, self.recorder
+        assert st is not None and record is not None, "setup() sets the state and the record"
+        return st.t >= self.t_end * (1 - 1e-12) or self.scene.finished(st, record)
 
     def _finished_message(self) -> str:
         st = self.state
+        assert st is not None, "the simulation is set up (setup() sets the state)"
         why = "t_end" if st.t >= self.t_end * (1 - 1e-12) else "the scene's end condition"
         return (f"the simulation has already reached {why} (t = {st.t:.6g} s, step {st.step}); "
                 f"raise sim.t_end to continue it, or build a new Simulation to rerun")
@@ -417,17 +425,18 @@ class Simulation:
         self.observers.extend(extra)
         t0 = time.perf_counter()
         try:
-            self.setup()
+            st = self.setup()
             for ob in self.observers:
                 ob.on_start(self)
             self.step()
             t1 = time.perf_counter()
             while not self.done():
-                if max_steps is not None and self.state.step >= max_steps:
+                if max_steps is not None and st.step >= max_steps:
                     break
                 self.step()
             t2 = time.perf_counter()
             result = self.result(wall_time=t2 - t1, startup_time=t1 - t0)
+            assert self.recorder is not None, "setup() makes the run's record"
             for ob in [self.recorder, *self.observers]:
                 ob.on_end(self, result)
         finally:
@@ -439,10 +448,11 @@ class Simulation:
         return result
 
     def result(self, wall_time: float = math.nan, startup_time: float = math.nan) -> RunResult:
-        st = self.state
+        st, record = self.state, self.recorder
+        assert st is not None and record is not None, "setup() sets the state and the record"
         dts = np.asarray(self._dt_history)
         return RunResult(
-            scene=self.scene.kind, errors=self.scene.errors(st, self.recorder), wall_time=wall_time,
+            scene=self.scene.kind, errors=self.scene.errors(st, record), wall_time=wall_time,
             startup_time=startup_time, steps=st.step, t=st.t, n_particles=st.particles.n,
             n_free=st.n_free, rate_evaluations=st.rate_evaluations,
             neighbour_builds=st.neighbour_builds,

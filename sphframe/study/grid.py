@@ -67,7 +67,9 @@ class Sweep:
 
 def split_values(raw: str) -> list[str]:
     """Split ``a,b,[1,2],{k = 1, j = 2},"x,y"`` at the commas outside brackets and quotes."""
-    out, depth, quote, cur = [], 0, "", []
+    out: list[str] = []
+    cur: list[str] = []
+    depth, quote = 0, ""
     for ch in raw:
         if quote:
             quote = "" if ch == quote else quote
@@ -219,7 +221,7 @@ def _refuse_bad_values(sweeps: list[Sweep], points: list[Point]) -> None:
         for v in s.values:
             mine = [p for p in points if p.settings[s.path] == v]
             if mine and all(p.refused for p in mine):
-                why = [p.refused for p in mine]
+                why = [p.refused for p in mine if p.refused]  # all of them
                 bad.append((s, v, next((w for w in why if _mentions(w, s.path)), why[0])))
     if not bad:
         return
@@ -228,11 +230,11 @@ def _refuse_bad_values(sweeps: list[Sweep], points: list[Point]) -> None:
     named = [(s, v, why) for s, v, why in bad if _mentions(why, s.path)]
     lines = []
     for s in sweeps:
-        mine = [(v, why) for t, v, why in (named or bad) if t is s]
-        if len(mine) == len(s.values) > 1 and len({why for _, why in mine}) == 1:
-            lines.append(f"{s.text}: every value: {mine[0][1]}")  # e.g. an unknown path
+        failed = [(v, why) for t, v, why in (named or bad) if t is s]
+        if len(failed) == len(s.values) > 1 and len({why for _, why in failed}) == 1:
+            lines.append(f"{s.text}: every value: {failed[0][1]}")  # e.g. an unknown path
         else:
-            lines += [f"{s.text}: value {v}: {why}" for v, why in mine]
+            lines += [f"{s.text}: value {v}: {why}" for v, why in failed]
     raise ConfigError(lines)
 
 

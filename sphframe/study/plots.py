@@ -143,7 +143,7 @@ def work_precision(table: StudyTable, path: str | Path, title: str | None = None
         ax.plot(t, e, "o-", color=f"C{k % 10}", label=name, ms=4, lw=1.2)
         for r in runs:
             lab = r["settings"][along] if along else ""
-            if lab:
+            if along and lab:  # lab is "" without along
                 ax.annotate(f"{_short(along)}={lab}" if len(runs) == 1 else lab,
                             (r["wall_s"], r["error"]), textcoords="offset points",
                             xytext=(4, 3), fontsize=7, color=f"C{k % 10}")

@@ -184,6 +184,7 @@ def check_normalisation(kernel: "Kernel", dim: int, hs: Sequence[float] = (0.37,
         value, _ = _radial_integral(kernel, h, dim, _scalar_W(kernel, h, dim))
         if worst is None or abs(value - 1.0) > abs(worst - 1.0):
             worst_h, worst = h, value
+    assert worst is not None, "hs is not empty (hs[0] above)"
     dev = abs(worst - 1.0)
     ok = dev <= tol
     msg = (f"normalisation {dim}D: ∫W dV = {worst:.10g} (h = {worst_h:g}, |∫W dV − 1| = "

@@ -68,7 +68,8 @@ def reference(x, radius, period=None, lo=None) -> NeighbourList:
     """The all-pairs reference list (the ``all_pairs`` plugin from the registry)."""
     from sphframe import registry
 
-    return registry.get("neighbour_search", "all_pairs")().build(x, radius, period, lo)
+    search = registry.get("neighbour_search", "all_pairs")()  # type: ignore[call-arg]  # a registered plugin declares its kind
+    return search.build(x, radius, period, lo)
 
 
 def _distances(x: np.ndarray, i: np.ndarray, j: np.ndarray, period: np.ndarray) -> np.ndarray:

@@ -38,6 +38,7 @@ final state is finite (no silent NaN). The cases:
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -87,7 +88,9 @@ def _diffusion_cfg(kernel: str, n: int = 10, **scene) -> dict[str, Any]:
 def _exact_limit(kernel: str) -> float:
     from sphframe.solver.checks import explicit_limit
 
-    return explicit_limit(_sim(_diffusion_cfg(kernel))).exact
+    limit = explicit_limit(_sim(_diffusion_cfg(kernel)))
+    assert limit is not None and limit.exact is not None, "explicit and small: an exact limit"
+    return limit.exact
 
 
 # ---- the cases ------------------------------------------------------------------------------
@@ -286,6 +289,7 @@ def _ballistic() -> Outcome:
                      equations=[Continuity(), Tait(), Momentum(viscosity=False)],
                      integrator=KickDriftKick(), time_step=AdaptiveTimeStep(dt_max=1e-3))
     r = sim.run()
+    assert sim.state is not None, "run() sets it up"
     t = sim.state.t
     exact = np.array([0.1 + 1.0 * t, 0.2 + 2.0 * t - 0.5 * 9.81 * t * t])
     vexact = np.array([1.0, 2.0 - 9.81 * t])
@@ -340,7 +344,9 @@ def _h_large() -> Outcome:
 
     cfg = _diffusion_cfg("cubic_spline")
     cfg["kernel"]["h_factor"] = 4.0
-    limit = explicit_limit(_sim(cfg)).exact
+    found = explicit_limit(_sim(cfg))
+    assert found is not None and found.exact is not None, "explicit and small: an exact limit"
+    limit = found.exact
     cfg["scene"]["t_end"] = 100 * 0.5 * limit
     cfg["time_step"] = {"kind": "fixed", "dt": 0.5 * limit}
     sim = _sim(cfg)
@@ -360,10 +366,10 @@ def cases() -> list[Case]:
             exp = ("stable, T in [0, T_b]" if f < 1 else
                    "refused by the check; caught by the guard if run")
             out.append(Case(f"diffusion[{k}-{f:g}x]", f"explicit Euler at {f:g} x 2/rho(A): "
-                            f"{exp}", lambda k=k, f=f: _explicit_diffusion(k, f)))
+                            f"{exp}", functools.partial(_explicit_diffusion, k, f)))
     for integ in ("backward_euler", "crank_nicolson"):
         out.append(Case(f"implicit[{integ}]", "100 x the explicit limit: stable, steady "
-                        "state within 1 %", lambda i=integ: _implicit(i)))
+                        "state within 1 %", functools.partial(_implicit, integ)))
     out += [
         Case("lucy_default_dt", "Lucy kernel (support h), default adaptive dt: stable",
              _lucy_default),
@@ -383,7 +389,7 @@ def cases() -> list[Case]:
     ]
     for k in _kernels():
         out.append(Case(f"dam_break[{k}]", "stable, no wall crossing, volume within 1 %",
-                        lambda k=k: _dam_kernel(k)))
+                        functools.partial(_dam_kernel, k)))
     return out
 
 

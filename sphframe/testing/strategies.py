@@ -105,6 +105,6 @@ def kernels(h_factor: st.SearchStrategy[float] | None = None) -> st.SearchStrate
 
     def build(name: str, hf: float | None) -> Any:
         cls = registry.get("kernels", name)
-        return cls() if hf is None else cls(h_factor=hf)
+        return cls() if hf is None else cls(h_factor=hf)  # type: ignore[call-arg]  # a registered plugin declares its kind
 
     return st.builds(build, kernel_names(), h_factor if h_factor is not None else st.none())
