@@ -1,7 +1,8 @@
 r"""Implicit integrators for linear problems (diffusion), stable at any time step.
 
-Every composed equation must be linear and say so by providing ``linear_operator(state)``,
-returning a sparse matrix A and a vector b with :math:`\dot T = A T + b` over all particles.
+Every composed equation must be linear and say so by providing
+:meth:`~sphframe.interfaces.Equation.linear_operator`, returning a sparse matrix A and a vector b
+with :math:`\dot T = A T + b` over all particles.
 Rows of fixed particles (Dirichlet values) are eliminated: with free (f) and fixed (c) parts,
 :math:`\dot T_f = A_{ff} T_f + A_{fc} T_c + b_f`. The system matrix is factorised once
 (scipy.sparse.linalg.splu) and reused while dt stays the same.
@@ -29,8 +30,8 @@ class _Theta(Integrator):
             import scipy.sparse as sp
 
             eqs = state.equations
-            parts = [e.linear_operator(state) for e in eqs if hasattr(e, "linear_operator")]
-            nonlinear = [e.kind for e in eqs if not hasattr(e, "linear_operator")]
+            nonlinear = [e.kind for e in eqs if not e.is_linear()]
+            parts = [] if nonlinear else [e.linear_operator(state) for e in eqs]
             if nonlinear or not parts:
                 raise ValueError(f"integrator {self.kind!r} needs linear equations; "
                                  f"{', '.join(nonlinear) or 'none'} are not")

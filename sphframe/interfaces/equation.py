@@ -35,7 +35,9 @@ class Equation(_Component):
           compiled loop of its own, such as an equation of state; no Python call per particle).
     May provide
         :meth:`setup`; :meth:`dt_limits` with :attr:`dt_criteria`; ``stage`` (a :class:`Stage`,
-        default ``RATES``); ``optional_reads``.
+        default ``RATES``); ``optional_reads``; :meth:`linear_operator`, for an equation whose
+        rate is linear in its field (implicit integrators, the exact explicit dt limit and the
+        guard's maximum principle use it; default: not linear).
     May assume
         the neighbour list holds all pairs within the kernel support; state fields are up to
         date; its pair terms see the fields it declares.
@@ -53,6 +55,38 @@ class Equation(_Component):
 
     def own_evaluation(self):
         return self.evaluate if type(self).evaluate is not Equation.evaluate else None
+
+    def linear_operator(self, state: "SolverState") -> "tuple[Any, np.ndarray] | None":
+        r"""The equation as an affine map of its field, or None: not linear (the default).
+
+        A linear equation overrides this and returns ``(A, b)`` such that the rate it writes is
+        :math:`\dot u = A u + b` for the one scalar field :math:`u` it evolves (``T`` for
+        diffusion):
+
+        * ``A``: a ``scipy.sparse`` matrix (any format; callers convert), shape ``(n, n)`` over
+          *all* particles in their current order, fixed ones included (their columns carry
+          the boundary values into the free rows; callers eliminate the fixed rows), in units
+          of 1/s (rate units over field units: K/s per K);
+        * ``b``: a numpy vector of length ``n``, the constant part, in the rate's units (K/s);
+          zeros for a source-free equation.
+
+        Equations of one composition are added: ``A`` and ``b`` are each equation's share of
+        the rate. An override must return ``(A, b)`` for every state (``None`` only from the
+        default): whether an equation is linear is decided from the class, without a state
+        (:meth:`is_linear`), by the config checks.
+
+        Called on the set-up state (neighbour list built, constants bound, after
+        :meth:`setup`): once per run by an implicit integrator (which factorises
+        :math:`I - \theta\Delta t A_{ff}` and assumes ``A`` stays the same while the
+        particles do not move) and once by the pre-run dt check (the exact explicit limit
+        :math:`\beta/\rho(A_{ff})`). Never in the stepping loop of an explicit run. It must
+        agree with the pair terms: ``A @ u + b`` is the rate they accumulate.
+        """
+        return None
+
+    def is_linear(self) -> bool:
+        """Whether this equation provides :meth:`linear_operator` (its class overrides it)."""
+        return type(self).linear_operator is not Equation.linear_operator
 
 
 # --------------------------------------------------------------------------------------------

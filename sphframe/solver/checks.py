@@ -29,7 +29,8 @@ The checks
     but its gradient is 15 % wrong.
 ``integrator``
     An implicit integrator (``implicit = True``) assembles the composed equations as a
-    linear operator: every equation must provide ``linear_operator(state)``.
+    linear operator: every equation must provide
+    :meth:`~sphframe.interfaces.Equation.linear_operator` (``Equation.is_linear()``).
 ``dt``
     A fixed dt with an explicit integrator must not exceed the explicit limit of the
     composition: the limits the equations report (``Equation.dt_limits``) evaluated on the
@@ -195,7 +196,7 @@ def check_integrator(cfg: Any) -> list[Finding]:
     eqs = list(getattr(cfg, "equations", []) or [])
     if integ is None or not getattr(integ, "implicit", False):
         return []
-    nonlinear = [e.kind for e in eqs if not hasattr(e, "linear_operator")]
+    nonlinear = [e.kind for e in eqs if not e.is_linear()]
     if not nonlinear and eqs:
         return []
     what = ", ".join(map(repr, nonlinear)) or "no equation"
@@ -254,7 +255,7 @@ def _linear_bounds(sim: Any) -> tuple[float, float, float] | None:
     operator of a linear composition; the bounds are equal where rho was computed."""
     st = sim.state
     eqs = sim.equations
-    if not eqs or not all(hasattr(e, "linear_operator") for e in eqs):
+    if not eqs or not all(e.is_linear() for e in eqs):
         return None
     import scipy.sparse as sp
 
@@ -327,13 +328,12 @@ def check_dt(sim: Any) -> list[Finding]:
     ts = sim.time_step.config
     if ts.kind != "fixed" or getattr(sim.integrator, "implicit", False):
         return []
-    lim = explicit_limit(sim)
-    sim.explicit_limit_info = lim  # the guard explains a blow-up with it
+    lim = sim.find_explicit_limit()  # kept on the simulation for the guard's diagnosis
     if lim is None:
         return []
     dt = float(ts.dt)
     alternatives = ["time_step.kind = 'adaptive'"]
-    if sim.equations and all(hasattr(e, "linear_operator") for e in sim.equations):
+    if sim.equations and all(e.is_linear() for e in sim.equations):
         alternatives.append("an implicit integrator (integrator.kind = 'backward_euler' or "
                             "'crank_nicolson'), stable at any dt")
     alternatives.insert(0, f"time_step.dt <= {_round_down(lim.dt):.3g}")

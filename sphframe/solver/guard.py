@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any, Callable
 import numpy as np
 
 from sphframe.errors import SimulationUnstable
+from sphframe.interfaces.equation import Equation
 from sphframe.interfaces.observer import Observer
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -38,7 +39,7 @@ class StabilityGuard(Observer):
       open side (no wall particles beyond it: the top of a tank) no further than the box's
       own extent along that axis; periodic axes are not checked;
     * the maximum principle for a diffused field: an integrated scalar field (other than the
-      density) whose rate is written only by linear equations (``linear_operator``) with
+      density) whose rate is written only by linear equations (``Equation.is_linear()``) with
       no source stays within [min, max] of its initial and boundary values, widened by
       ``field_tolerance`` (1 %) of that range (by the whole range with an implicit
       integrator: it is unconditionally stable, but Crank-Nicolson's stiff modes oscillate
@@ -57,7 +58,6 @@ class StabilityGuard(Observer):
         self._rho: tuple[float, float] | None = None
         self._box: tuple[np.ndarray, np.ndarray] | None = None
         self._bounded: dict[str, tuple[float, float]] = {}
-        self._limit: Any = None
 
     # ---- reference scales -----------------------------------------------------------------
     def on_start(self, sim: "Simulation") -> None:
@@ -88,7 +88,7 @@ class StabilityGuard(Observer):
             if name in ("x", "v", "rho") or p[name].ndim != 1:
                 continue
             ws = writers.get(rate, [])
-            if ws and all(hasattr(c, "linear_operator") for c in ws):
+            if ws and all(isinstance(c, Equation) and c.is_linear() for c in ws):
                 vals = p[name]
                 lo, hi = float(vals.min()), float(vals.max())
                 # an implicit theta-method on a linear operator cannot blow up, but
@@ -97,15 +97,13 @@ class StabilityGuard(Observer):
                 frac = 1.0 if sim.integrator.implicit else self.field_tolerance
                 tol = frac * max(hi - lo, abs(hi), abs(lo), 1e-300)
                 self._bounded[name] = (lo - tol, hi + tol)
-        self._limit = getattr(sim, "explicit_limit_info", None)
-        if self._limit is None and sim.time_step.config.kind == "fixed" \
-                and not sim.integrator.implicit:
+        if sim.explicit_limit is None:
+            # no pre-run dt check found it (--no-checks, a resumed run); a blow-up's
+            # diagnosis needs it
             try:
-                from sphframe.solver.checks import explicit_limit
-
-                self._limit = explicit_limit(sim)
+                sim.find_explicit_limit()
             except Exception:  # noqa: BLE001 - only used to explain a failure
-                self._limit = None
+                pass
         self.check(sim, "the initial state")
 
     def _domain(self, sim: "Simulation") -> tuple[np.ndarray, np.ndarray]:
@@ -219,7 +217,7 @@ class StabilityGuard(Observer):
 
     def _cause(self, sim: "Simulation", what: str) -> str:
         st = sim.state
-        lim = self._limit
+        lim = sim.explicit_limit
         if sim.time_step.config.kind == "fixed" and lim is not None and st.dt > lim.dt * 1.0001:
             return (f"the fixed dt = {st.dt:.4g} s is {st.dt / lim.dt:.3g} x the explicit "
                     f"stability limit {lim.describe()}; use time_step.kind = 'adaptive' or a "

@@ -35,6 +35,7 @@ from sphframe.interfaces.recorder import Recorder
 from sphframe.interfaces.context import BuildContext
 from sphframe.solver.guard import StabilityGuard
 from sphframe.interfaces.observer import Observer
+from sphframe.solver.checks import ExplicitLimit
 from sphframe.errors import SimulationFinished, SimulationUnstable
 from sphframe.solver.state import SolverState
 from sphframe.solver.timestep import TimeStepPolicy
@@ -108,6 +109,11 @@ class Simulation:
         #: this run's record of the scene (made by ``scene.recorder()`` in ``setup``)
         self.recorder: Recorder | None = None
         self.dt_limit = ""
+        #: the explicit stability limit of a fixed time step on the set-up state
+        #: (:class:`~sphframe.solver.checks.ExplicitLimit`), as :meth:`find_explicit_limit` last
+        #: found it; None before, and for an adaptive step or an implicit integrator. The
+        #: guard explains a blow-up with it.
+        self.explicit_limit: ExplicitLimit | None = None
         self._dt_history: list[float] = []
         self._limit_counts: Counter[str] = Counter()
         self._x_at_build: np.ndarray | None = None
@@ -382,6 +388,22 @@ class Simulation:
         why = "t_end" if st.t >= self.t_end * (1 - 1e-12) else "the scene's end condition"
         return (f"the simulation has already reached {why} (t = {st.t:.6g} s, step {st.step}); "
                 f"raise sim.t_end to continue it, or build a new Simulation to rerun")
+
+    def find_explicit_limit(self) -> ExplicitLimit | None:
+        """Compute the explicit stability limit of the fixed time step on the current state,
+        keep it in :attr:`explicit_limit` (the one place that sets it) and return it.
+
+        None where no such limit applies: an adaptive step (it keeps to the limits by itself)
+        or an implicit integrator. Sets the simulation up and computes the first rates if they
+        are not there yet (:func:`~sphframe.solver.checks.explicit_limit`). The pre-run dt
+        check calls it; the guard calls it at the start of a run that was not checked.
+        """
+        from sphframe.solver.checks import explicit_limit
+
+        fixed = self.time_step.config.kind == "fixed"
+        self.explicit_limit = (explicit_limit(self) if fixed and not self.integrator.implicit
+                               else None)
+        return self.explicit_limit
 
     def check(self) -> list:
         """The pre-run checks (:mod:`sphframe.solver.checks`) of this composition: a list of

@@ -199,3 +199,34 @@ def test_large_linear_problems_bracket_the_limit(monkeypatch):
     assert severity(0.9 * lim.dt) == []
     assert severity(0.5 * (lim.dt + exact)) == ["warning"]
     assert severity(1.05 * lim.unstable_above) == ["error"]
+
+
+def test_linearity_is_declared_on_the_equation_interface():
+    """``Equation.linear_operator`` defaults to None (not linear); ``is_linear`` says whether a
+    class provides it, which the config-only integrator check needs (it has no state)."""
+    from sphframe import registry
+    from sphframe.interfaces import Equation
+
+    diffusion = registry.get("equations", "diffusion")()
+    momentum = registry.get("equations", "momentum")()
+    assert diffusion.is_linear() and not momentum.is_linear()
+    assert Equation.linear_operator(momentum, None) is None
+    sim = Simulation.from_config({"scene": {"kind": "diffusion", "n": 8}})
+    A, b = sim.equations[0].linear_operator(sim.setup())
+    n = sim.state.particles.n
+    assert A.shape == (n, n) and b.shape == (n,)
+
+
+def test_the_checked_limit_is_kept_on_the_simulation_for_the_guard():
+    """The pre-run dt check hands the limit it found to the guard through the simulation's
+    declared ``explicit_limit``; an adaptive step has none."""
+    sim = Simulation.from_config({"scene": {"kind": "diffusion", "n": 10}})
+    assert sim.explicit_limit is None
+    assert sim.check() == []
+    assert isinstance(sim.explicit_limit, checks.ExplicitLimit)
+    again = checks.explicit_limit(Simulation.from_config({"scene": {"kind": "diffusion", "n": 10}}))
+    assert sim.explicit_limit.dt == pytest.approx(again.dt, rel=1e-9)  # ARPACK's own round-off
+    adaptive = Simulation.from_config({"scene": {"kind": "diffusion", "n": 10},
+                                       "time_step": {"kind": "adaptive"}})
+    adaptive.check()
+    assert adaptive.explicit_limit is None and adaptive.find_explicit_limit() is None
