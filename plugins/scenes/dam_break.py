@@ -3,7 +3,7 @@ r"""The lecture's dam break: a water column collapsing over a dry bed (Martin & 
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -157,6 +157,9 @@ class DamBreak(Scene):
     """
 
     kind: Literal["dam_break"] = "dam_break"
+    #: relative RMS of the surge front Z(T) against Martin & Moyce (1952) at the measured
+    #: times T <= min(3, T_end)
+    primary_error: ClassVar[str | None] = "front_rms"
 
     dim: Literal[2, 3] = Field(2, description="spatial dimension: 2 (x-y, y up) or 3 (z is "
                                                "the tank's depth) [-]")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field
@@ -50,6 +50,9 @@ class Diffusion(Scene):
     """
 
     kind: Literal["diffusion"] = "diffusion"
+    #: RMS of T - T_exact(t_end) over the interior (hot corners excluded), in units of T_b,
+    #: against the transient Fourier series (``@end``: the study's alias of the final time)
+    primary_error: ClassVar[str | None] = "L2@end"
 
     dim: Literal[2] = Field(2, description="spatial dimension (this problem is 2D)")
     t_end: float = Field(2.0, gt=0, description="upper bound on the simulated time [s]")

@@ -3,7 +3,7 @@ r"""The lecture's liquid at rest in an open reservoir: a weakly compressible hyd
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -118,6 +118,10 @@ class Hydrostatic(Scene):
     """
 
     kind: Literal["hydrostatic"] = "hydrostatic"
+    #: largest centre-line pressure error against the exact profile of the weakly
+    #: compressible column, in units of rho0 g H0 (``p_profile_rms`` compares with the
+    #: incompressible rho0 g (H0 - y), whose g H0 / 2 c0^2 model error does not converge away)
+    primary_error: ClassVar[str | None] = "p_profile_max_wc"
 
     dim: Literal[2, 3] = Field(2, description="spatial dimension: 2 (x-y, y up) or 3 (z is "
                                                "the tank's depth) [-]")

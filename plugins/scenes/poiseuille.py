@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field
@@ -75,6 +75,8 @@ class Poiseuille(Scene):
     """
 
     kind: Literal["poiseuille"] = "poiseuille"
+    #: largest |u_i - u(y_i, t_end)| over the fluid, in units of u_max, against the series
+    primary_error: ClassVar[str | None] = "Linf"
 
     dim: Literal[2] = Field(2, description="spatial dimension (this problem is 2D)")
     t_end: float = Field(1.0, gt=0, description="simulated end time [s]")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field
@@ -89,6 +89,9 @@ class TaylorGreen(Scene):
     """
 
     kind: Literal["taylor_green"] = "taylor_green"
+    #: mean |v_i - u(x_i, t)| over the particles, relative to U e^(bt) (the decay error, a
+    #: maximum, is not monotone in resolution)
+    primary_error: ClassVar[str | None] = "L1"
 
     dim: Literal[2] = Field(2, description="spatial dimension (this problem is 2D)")
     t_end: float = Field(0.5, gt=0, description="simulated end time [s]")

@@ -47,7 +47,9 @@ class Scene(PluginSpec, abc.ABC):
         ``g``); :meth:`recorder` (a fresh :class:`~sphframe.interfaces.recorder.Recorder` that records
         what ``errors`` or ``figures`` need while the run advances: probes, a front position,
         errors at given times); :meth:`finished` (an end condition besides ``t_end``);
-        :meth:`figures` (figure data comparing with the reference: no matplotlib in a scene).
+        :meth:`figures` (figure data comparing with the reference: no matplotlib in a scene);
+        :attr:`primary_error` (the error a study plots); :meth:`tracked` (the quantity a front
+        end plots live, default: the kinetic energy).
     Must not
         hard-code its kernel, integrator or equations except as defaults; keep per-run state on
         the scene (in fields or private attributes): it goes in the recorder; cache anything
@@ -60,6 +62,13 @@ class Scene(PluginSpec, abc.ABC):
     sections: ClassVar[tuple[str, ...]] = (
         "kernel", "neighbour_search", "equations", "boundaries", "integrator", "time_step",
     )
+
+    #: the name of the error (a key of :meth:`errors`) that a study plots and tabulates unless
+    #: ``--error NAME`` picks another: the one that measures the scene best against its
+    #: reference. A name may end in ``@end`` for an error named by the time it was taken
+    #: (``L2@t=0.4608``), taken at the run's final time. None (the default): the first error
+    #: :meth:`errors` reports.
+    primary_error: ClassVar[str | None] = None
 
     dim: int = Field(2, ge=1, le=3, description="spatial dimension [-]")
     t_end: float = Field(1.0, gt=0, description="simulated end time [s]")

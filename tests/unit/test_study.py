@@ -277,3 +277,36 @@ def test_help_lists_the_options(capsys):
     for opt in ("--sweep", "--zip", "--repeat", "--jobs", "--scheduler", "--out", "--force",
                 "--max-runs", "--error"):
         assert opt in text
+
+
+def test_the_primary_error_is_the_scenes_own_declaration():
+    """Studies plot what ``Scene.primary_error`` names: the first-party scenes' choices, and a
+    third-party scene's without any table in sphframe to extend."""
+    from typing import ClassVar, Literal
+
+    from sphframe import registry
+    from sphframe.study.errors import primary_error
+    from sphframe_plugins.scenes.diffusion import Diffusion
+
+    assert {k: primary_error(k) for k in ("diffusion", "dam_break", "hydrostatic",
+                                          "poiseuille", "taylor_green")} == {
+        "diffusion": "L2@end", "dam_break": "front_rms", "hydrostatic": "p_profile_max_wc",
+        "poiseuille": "Linf", "taylor_green": "L1"}
+
+    class HotSquare(Diffusion):
+        kind: Literal["hot_square"] = "hot_square"
+        primary_error: ClassVar[str | None] = "Linf@end"
+
+    class Undeclared(Diffusion):
+        kind: Literal["undeclared_square"] = "undeclared_square"
+        primary_error: ClassVar[str | None] = None
+
+    registry.register("scenes", HotSquare)
+    registry.register("scenes", Undeclared)
+    try:
+        assert primary_error("hot_square") == "Linf@end"
+        assert primary_error("undeclared_square") is None  # the first reported error
+        assert primary_error("no_such_scene") is None
+    finally:
+        registry.unregister("scenes", "hot_square")
+        registry.unregister("scenes", "undeclared_square")
