@@ -18,6 +18,7 @@ name                        what it is
 ``CONTEXT_NAMES``           the pair quantities a pair function may ask for by name
 ``BuildContext``            what a scene builds its particles from
 ``Recorder``, ``TimeSamples``  what a scene records during one run
+``Tracked``, ``ReferenceCurve``  what a scene is watched by live (``Scene.tracked``)
 ``Figure`` ...              figure data drawn by the output layer (``Figure``, ``LinePanel``,
                             ``FieldPanel``, ``Curve``)
 ``ParticleSet``             structure-of-arrays particles with named groups
@@ -53,6 +54,7 @@ from sphframe.data.neighbours import NeighbourList
 from sphframe.data.particles import ParticleSet
 from sphframe.io.plotting import Curve, FieldPanel, Figure, LinePanel
 from sphframe.interfaces.recorder import TimeSamples
+from sphframe.interfaces.tracked import ReferenceCurve, Tracked
 from sphframe.solver.simulation import RunResult, Simulation
 from sphframe.errors import CompositionError
 from sphframe.solver.state import SolverState
@@ -72,6 +74,7 @@ __all__ = [
     "FieldSpec", "PairTerm", "PairTermError", "CONTEXT_NAMES",
     # scenes
     "BuildContext", "Recorder", "TimeSamples", "Figure", "LinePanel", "FieldPanel", "Curve",
+    "Tracked", "ReferenceCurve",
     # data the components see
     "ParticleSet", "NeighbourList", "SolverState",
     # composing and running

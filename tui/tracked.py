@@ -1,17 +1,11 @@
-r"""The quantity a run is watched by, measured by an observer from the particles alone.
+r"""The quantity a run is watched by, sampled by an observer while the run goes on.
 
-Each scene gets one curve, computed from the particle arrays and the scene's public parameters
-(never from a scene's private recording, which is the scene's business):
-
-* ``dam_break``: the surge front :math:`Z = (\max_{i\in\text{fluid}} x_i + \Delta x/2)/a`
-  against :math:`T = t\sqrt{2g/a}`, with Martin & Moyce's (1952) points
-  (:mod:`sphframe.reference.dam_break`) and Ritter's bound :math:`Z = 1 + 2T`. A particle
-  stands for the square of side :math:`\Delta x` around it, hence the half spacing.
-* ``diffusion``: the temperature of the fluid particle nearest to the centre of the fluid's
-  bounding box (the square's centre), with the analytic Fourier series there
-  (:mod:`sphframe.reference.heat_square`).
-* any other scene: the kinetic energy :math:`E_k = \tfrac12\sum_i m_i|\mathbf v_i|^2` of the
-  free particles (or, for a scene without velocities, nothing to plot).
+The scene says what it is (:meth:`Scene.tracked() <sphframe.interfaces.Scene.tracked>`: a
+:class:`~sphframe.interfaces.tracked.Tracked`, measured from the particle arrays, with the
+reference curves to draw it against); this module knows no scene by name. The dam break tracks
+its surge front against Martin & Moyce, the diffusion scene its centre temperature against the
+Fourier series, and a scene that declares nothing of its own the kinetic energy of its free
+particles (or, without velocities, nothing to plot).
 
 Samples are taken a few times per second of wall time (``every`` seconds) and whenever the
 simulated time passes the next of ``marks`` evenly spaced times, so a short run still draws a
@@ -24,9 +18,7 @@ import math
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Any
-
-import numpy as np
+from typing import Any, Callable
 
 
 @dataclass
@@ -70,97 +62,46 @@ class TrackedQuantity:
         self._measure: Any = None
         self._figure = Figure("", "t [s]", "", [])
         self._sim_curve = Curve("SPH")
-        self._ref_curve: Curve | None = None
-        self._ref_fn: Any = None
+        #: the reference curves computed as the run goes, each with its function of x
+        self._live: list[tuple[Callable[[float], float], Curve]] = []
 
-    # ---- per scene ----------------------------------------------------------------------
+    # ---- from the scene's declaration --------------------------------------------------
     def _setup(self, sim: Any) -> None:
-        scene, st = sim.scene, sim.state
-        kind = scene.kind
-        p = st.particles
-        if kind == "dam_break":
-            from sphframe.reference import dam_break as ref
-
-            a, g = float(scene.a), float(scene.g)
-            fluid = p.group("fluid")
-            T_unit = math.sqrt(2.0 * g / a)
-            dx = st.dx
-
-            def front(sim_: Any) -> tuple[float, float]:
-                x = sim_.state.particles["x"][fluid, 0]
-                return sim_.state.t * T_unit, (float(x.max()) + 0.5 * dx) / a if x.size else 0.0
-
-            self._measure = front
-            self.name = "surge front Z = z/a"
-            Tr, Zr = ref.front(ref.DEFAULT_DATASET)
-            T_end = sim.t_end * T_unit
-            ritter_T = np.linspace(0.0, T_end, 30)
-            curves = [Curve("Martin & Moyce", list(map(float, Tr)),
-                            list(map(float, Zr)), "points", "cyan"),
-                      Curve("Ritter", list(map(float, ritter_T)),
-                            list(map(float, ref.ritter_front(ritter_T))), "line", "grey50"),
-                      self._sim_curve]
-            self._sim_curve.label = f"SPH n={getattr(scene, 'n', '?')}"
-            ylim = (0.0, float(getattr(scene, "tank_length", 6.0)) * 1.05)
-            self._figure = Figure("dam break: surge front", "T = t sqrt(2g/a)", "Z = z/a",
-                                  curves, (0.0, max(T_end, 1e-12)), ylim)
-        elif kind == "diffusion" and "T" in p:
-            fluid = p.group(scene.free_group())
-            x = p["x"][fluid]
-            centre = 0.5 * (x.min(axis=0) + x.max(axis=0))
-            i = int(np.argmin(((x - centre) ** 2).sum(axis=1)))
-            idx = range(p.n)[fluid][i]
-            xc, yc = (float(v) for v in p["x"][idx])
-
-            def centre_T(sim_: Any) -> tuple[float, float]:
-                return sim_.state.t, float(sim_.state.particles["T"][idx])
-
-            self._measure = centre_T
-            self.name = f"centre temperature T({xc:.3g}, {yc:.3g})"
-            D, Tb = float(getattr(scene, "D", 1.0)), float(getattr(scene, "T_bottom", 100.0))
-            from sphframe.reference import heat_square
-
-            self._ref_fn = lambda t: float(heat_square.transient(
-                np.array([xc]), np.array([yc]), t, D, Tb)[0])
-            self._ref_curve = Curve("series", style="line", colour="cyan")
-            self._figure = Figure("diffusion: centre temperature", "t [s]", "T [K]",
-                                  [self._ref_curve, self._sim_curve], None, None,
-                                  "bottomright")
-        elif "v" in p:
-            free = st.free
-
-            def kinetic(sim_: Any) -> tuple[float, float]:
-                q = sim_.state.particles
-                v = q["v"][free]
-                return sim_.state.t, 0.5 * float((q["m"][free] * (v * v).sum(axis=1)).sum())
-
-            self._measure = kinetic
-            self.name = "kinetic energy E_k [J/m]"
-            self._figure = Figure(f"{kind}: kinetic energy", "t [s]", "E_k",
-                                  [self._sim_curve], None, None, "topright")
-        else:
+        spec = sim.scene.tracked(sim.state, sim.t_end)
+        if spec is None:
             self._measure = None
             self.name = "(nothing to track)"
-            self._figure = Figure(kind, "t [s]", "", [], (0.0, sim.t_end), None)
+            self._figure = Figure(sim.scene.kind, "t [s]", "", [], (0.0, sim.t_end), None)
+            return
+        self._measure = spec.measure
+        self.name = spec.name
+        self._sim_curve.label = spec.label
+        curves = []
+        for ref in spec.references:
+            curve = Curve(ref.label, list(map(float, ref.x)), list(map(float, ref.y)), ref.style,
+                          ref.colour)
+            if ref.at is not None:  # computed at each sample, beside the run's point
+                self._live.append((ref.at, curve))
+            curves.append(curve)
+        self._figure = Figure(spec.title, spec.xlabel, spec.ylabel, [*curves, self._sim_curve],
+                              spec.xlim, spec.ylim, spec.legend)
 
     def _sample(self, sim: Any) -> None:
         if self._measure is None:
             return
-        x, y = self._measure(sim)
+        x, y = self._measure(sim.state)
         with self._lock:
             self._sim_curve.x.append(x)
             self._sim_curve.y.append(y)
-            if self._ref_fn is not None and self._ref_curve is not None:
-                t = sim.state.t
-                self._ref_curve.x.append(t)
-                self._ref_curve.y.append(self._ref_fn(t) if t > 0 else 0.0)
+            for at, curve in self._live:
+                curve.x.append(x)
+                curve.y.append(at(x))
 
     # ---- observer hooks -----------------------------------------------------------------
     def on_start(self, sim: Any) -> None:
         with self._lock:
             self._sim_curve = Curve("SPH")
-            self._ref_curve = None
-            self._ref_fn = None
+            self._live = []
             self._setup(sim)
         self._t_end = sim.t_end
         self._next_mark = 0.0

@@ -11,6 +11,7 @@ from pydantic import Field, model_validator
 from sphframe.interfaces import Scene
 from sphframe.data.particles import ParticleSet
 from sphframe.interfaces.recorder import Recorder
+from sphframe.interfaces.tracked import ReferenceCurve, Tracked
 
 
 def volume_change(state, rho0: float) -> float:
@@ -356,6 +357,34 @@ class DamBreak(Scene):
             out["front_spread_max"] = (max(record.spread) / self.a if record.spread
                                        else math.nan)
         return out
+
+    def tracked(self, state, t_end: float) -> Tracked:
+        r"""The surge front :math:`Z = (\max_{i\in\text{fluid}} x_i + \Delta x/2)/a` against
+        :math:`T = t\sqrt{2g/a}`, with Martin & Moyce's points (the reference of ``front_rms``)
+        and Ritter's bound :math:`Z = 1 + 2T`: the recorded front in 2D; in 3D the largest x
+        over the whole depth (the record averages the depth bins' fronts)."""
+        from sphframe.reference import dam_break as ref
+
+        a, dx = float(self.a), state.dx
+        fluid = state.particles.group("fluid")
+        T_unit = math.sqrt(2.0 * float(self.g) / a)
+
+        def front(st) -> tuple[float, float]:
+            x = st.particles["x"][fluid, 0]
+            return st.t * T_unit, (float(x.max()) + 0.5 * dx) / a if x.size else 0.0
+
+        Tr, Zr = ref.front(ref.DEFAULT_DATASET)
+        T_end = t_end * T_unit
+        ritter_T = np.linspace(0.0, T_end, 30)
+        return Tracked(
+            "surge front Z = z/a", front, "dam break: surge front", "T = t sqrt(2g/a)",
+            "Z = z/a", label=f"SPH n={self.n}",
+            references=(
+                ReferenceCurve("Martin & Moyce", tuple(map(float, Tr)), tuple(map(float, Zr)),
+                               style="points", colour="cyan"),
+                ReferenceCurve("Ritter", tuple(map(float, ritter_T)),
+                               tuple(map(float, ref.ritter_front(ritter_T))), colour="grey50")),
+            xlim=(0.0, max(T_end, 1e-12)), ylim=(0.0, float(self.tank_length) * 1.05))
 
     # ---- figures ------------------------------------------------------------------------------
     def figures(self, state, record: DamBreakRecord) -> list:

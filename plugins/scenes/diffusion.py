@@ -10,6 +10,7 @@ from pydantic import Field
 from sphframe.interfaces import Scene
 from sphframe.data.particles import ParticleSet
 from sphframe.interfaces.recorder import Recorder, TimeSamples
+from sphframe.interfaces.tracked import ReferenceCurve, Tracked
 
 
 class DiffusionRecord(Recorder):
@@ -147,6 +148,32 @@ class Diffusion(Scene):
         steady = self._errors_at(state, np.inf)
         out.update({f"{k}_vs_steady": v for k, v in steady.items()})
         return out
+
+    def tracked(self, state, t_end: float) -> Tracked | None:
+        """The temperature of the fluid particle nearest to the centre of the fluid's bounding
+        box (the square's centre) against the analytic solution there (:meth:`reference`, 0 at
+        t = 0, where the series does not converge)."""
+        p = state.particles
+        if "T" not in p:  # composed from objects without the diffusion equation
+            return super().tracked(state, t_end)
+        fluid = p.group(self.free_group())
+        x = p["x"][fluid]
+        centre = 0.5 * (x.min(axis=0) + x.max(axis=0))
+        i = int(np.argmin(((x - centre) ** 2).sum(axis=1)))
+        idx = range(p.n)[fluid][i]
+        xc, yc = (float(v) for v in p["x"][idx])
+        point = np.array([[xc, yc]])
+
+        def centre_T(st) -> tuple[float, float]:
+            return st.t, float(st.particles["T"][idx])
+
+        def series(t: float) -> float:
+            return float(self.reference(point, t)[0]) if t > 0 else 0.0
+
+        return Tracked(f"centre temperature T({xc:.3g}, {yc:.3g})", centre_T,
+                       "diffusion: centre temperature", "t [s]", "T [K]",
+                       references=(ReferenceCurve("series", at=series, colour="cyan"),),
+                       legend="bottomright")
 
     # ---- figures ------------------------------------------------------------------------------
     def figures(self, state, record: DiffusionRecord) -> list:

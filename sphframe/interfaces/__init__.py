@@ -25,9 +25,10 @@ from sphframe.interfaces.neighbour_search import NeighbourSearch
 from sphframe.interfaces.plugin import PluginSpec  # noqa: F401 - the base of every interface
 from sphframe.interfaces.recorder import Recorder
 from sphframe.interfaces.scene import Scene
+from sphframe.interfaces.tracked import ReferenceCurve, Tracked
 
 #: the plugin interfaces, one per entry-point group, in the order they are listed
 INTERFACES = (Kernel, NeighbourSearch, Equation, Boundary, Integrator, Scene)
 
 __all__ = ["Kernel", "NeighbourSearch", "Equation", "EquationOfState", "Boundary", "Integrator",
-           "Scene", "Stage", "BuildContext", "Recorder"]
+           "Scene", "Stage", "BuildContext", "Recorder", "Tracked", "ReferenceCurve"]

@@ -68,7 +68,8 @@ class Equation(_Component):
           the boundary values into the free rows; callers eliminate the fixed rows), in units
           of 1/s (rate units over field units: K/s per K);
         * ``b``: a numpy vector of length ``n``, the constant part, in the rate's units (K/s);
-          zeros for a source-free equation.
+          zeros for a source-free equation (the guard's maximum-principle check of a field
+          written only by linear equations assumes no source).
 
         Equations of one composition are added: ``A`` and ``b`` are each equation's share of
         the rate. An override must return ``(A, b)`` for every state (``None`` only from the

@@ -11,7 +11,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from sphframe.solver.state import SolverState
 
 
-
 class Integrator(PluginSpec, abc.ABC):
     """Advances the state by one time step.
 
@@ -24,7 +23,8 @@ class Integrator(PluginSpec, abc.ABC):
         leaves ``state.t`` advanced by dt.
     May provide
         ``implicit = True`` with an implementation that needs no stability limit (the solver then
-        ignores the stability limits when choosing an adaptive dt); ``rate_evaluations`` per step.
+        ignores the stability limits when choosing an adaptive dt); an explicit integrator's
+        :attr:`real_stability_bound`.
     Must not
         change dt itself (the time-step policy does).
     """
@@ -32,6 +32,12 @@ class Integrator(PluginSpec, abc.ABC):
     group: ClassVar[str] = "integrators"
     section: ClassVar[str] = "integrator"
     implicit: ClassVar[bool] = False
+    #: :math:`\beta` of an explicit integrator: its stability region contains the real
+    #: interval :math:`[-\beta, 0]` of :math:`\lambda\Delta t`, so on a linear composition
+    #: :math:`\dot u = A u + b` it is stable for :math:`\Delta t \le \beta/\rho(A)` (the
+    #: pre-run dt check's exact bound). 2 (the default) for forward Euler and every
+    #: first-party explicit integrator; e.g. 2.785 for classical Runge-Kutta 4.
+    real_stability_bound: ClassVar[float] = 2.0
 
     @abc.abstractmethod
     def step(self, state: "SolverState", dt: float) -> None:

@@ -17,6 +17,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 from sphframe.interfaces.context import BuildContext
 from sphframe.interfaces.recorder import Recorder
+from sphframe.interfaces.tracked import Tracked
 
 
 class Scene(PluginSpec, abc.ABC):
@@ -112,6 +113,14 @@ class Scene(PluginSpec, abc.ABC):
         """Physical constants the composed equations may use (``rho0``, ``c0``, ``g`` ...)."""
         return {}
 
+    def velocity_scale(self) -> float | None:
+        """The speed U [m/s] the flow is expected to reach, for the pre-run check of the sound
+        speed (weakly compressible SPH needs :math:`c_0 \\ge 10 U`). None (the default): the
+        check estimates it from the set-up state (the initial speeds, the long-wave speed
+        :math:`\\sqrt{aH}` of the acceleration over the fluid's depth, capped by the viscous
+        channel speed; :func:`sphframe.solver.checks.velocity_scale`)."""
+        return None
+
     def finished(self, state: "SolverState", record: "Recorder") -> bool:
         """An end condition besides ``t >= t_end`` (e.g. steady state)."""
         return False
@@ -121,3 +130,24 @@ class Scene(PluginSpec, abc.ABC):
         (:class:`~sphframe.io.plotting.Figure`); the output layer draws them."""
         return []
 
+    def tracked(self, state: "SolverState", t_end: float) -> Tracked | None:
+        r"""The quantity a front end plots while the run goes on, and what to plot it against
+        (:class:`~sphframe.interfaces.tracked.Tracked`); None: nothing to track.
+
+        Called once per run on the initial, set-up state, with the run's end time (the
+        simulation's, which a script may have raised above the scene's ``t_end``). Measure from
+        the particle arrays the returned ``measure`` is given (fix indices and scales here);
+        the record is the scene's business and is not read. The default tracks the kinetic
+        energy :math:`E_k = \tfrac12\sum_i m_i|\mathbf v_i|^2` of the free particles against
+        time, for particles with a velocity, and nothing for particles without one.
+        """
+        if "v" not in state.particles:
+            return None
+
+        def kinetic(st: "SolverState") -> tuple[float, float]:
+            q, free = st.particles, st.free
+            v = q["v"][free]
+            return st.t, 0.5 * float((q["m"][free] * (v * v).sum(axis=1)).sum())
+
+        return Tracked("kinetic energy E_k [J/m]", kinetic, f"{self.kind}: kinetic energy",
+                       ylabel="E_k", legend="topright")

@@ -39,7 +39,7 @@ The checks
     (provides ``linear_operator``), :math:`\dot T = A T + b`, the exact bound is known and used
     instead: an explicit integrator whose stability region contains the real interval
     :math:`[-\beta, 0]` (:math:`\beta` = 2 for forward Euler and every first-party explicit
-    integrator; an integrator may declare its own ``real_stability_bound``) is stable iff
+    integrator; an integrator declares its own ``Integrator.real_stability_bound``) is stable iff
     :math:`\Delta t \le \beta/\rho(A_{ff})`, :math:`\rho` the spectral radius over the free
     particles (computed with ARPACK; Gershgorin's :math:`\max_i\sum_j|A_{ij}|` where that
     fails). Above :data:`EXACT_BELOW` free particles :math:`\rho` is bracketed instead (ARPACK
@@ -52,7 +52,7 @@ The checks
     399): a warning below. The expected speed U is the largest of the initial speeds and,
     for an acceleration :math:`a` (gravity plus body force) over a fluid of depth H along it,
     the long-wave speed :math:`\sqrt{a H}`, capped by the viscous channel speed
-    :math:`a H^2 / 8\nu`. A scene may give its own ``velocity_scale()``.
+    :math:`a H^2 / 8\nu`. A scene may give its own (``Scene.velocity_scale()``).
 """
 
 from __future__ import annotations
@@ -194,7 +194,7 @@ def _smallest_h_factor(kernel: Any, dim: int) -> float | None:
 def check_integrator(cfg: Any) -> list[Finding]:
     integ = getattr(cfg, "integrator", None)
     eqs = list(getattr(cfg, "equations", []) or [])
-    if integ is None or not getattr(integ, "implicit", False):
+    if integ is None or not integ.implicit:
         return []
     nonlinear = [e.kind for e in eqs if not e.is_linear()]
     if not nonlinear and eqs:
@@ -302,7 +302,7 @@ def explicit_limit(sim: Any) -> ExplicitLimit | None:
     scheme is certainly unstable.
     """
     st = sim.setup()
-    if getattr(sim.integrator, "implicit", False):
+    if sim.integrator.implicit:
         return None
     if not st.rates_valid:
         sim.compute_rates()
@@ -310,7 +310,7 @@ def explicit_limit(sim: Any) -> ExplicitLimit | None:
     lin = _linear_bounds(sim)
     if lin is not None:
         low, high, diag = lin
-        beta = float(getattr(sim.integrator, "real_stability_bound", 2.0))
+        beta = float(sim.integrator.real_stability_bound)
         if high > 0:
             lim = ExplicitLimit(dt=beta / high, criterion="exact" if low == high else
                                 "gershgorin", limits=limits,
@@ -326,7 +326,7 @@ def explicit_limit(sim: Any) -> ExplicitLimit | None:
 
 def check_dt(sim: Any) -> list[Finding]:
     ts = sim.time_step.config
-    if ts.kind != "fixed" or getattr(sim.integrator, "implicit", False):
+    if ts.kind != "fixed" or sim.integrator.implicit:
         return []
     lim = sim.find_explicit_limit()  # kept on the simulation for the guard's diagnosis
     if lim is None:
@@ -368,9 +368,9 @@ def _round_down(x: float) -> float:
 def velocity_scale(sim: Any) -> float:
     """The expected speed U of the flow (see the module docstring)."""
     scene, st = sim.scene, sim.state
-    own = getattr(scene, "velocity_scale", None)
-    if callable(own):
-        return float(own())
+    own = scene.velocity_scale()
+    if own is not None:
+        return float(own)
     p, f = st.particles, st.free
     u = 0.0
     if "v" in p.fields and st.n_free:

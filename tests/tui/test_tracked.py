@@ -57,3 +57,54 @@ def test_diffusion_centre_temperature_against_the_series_and_sampling_is_sparse(
     # itself reports against the same series at that time (L-infinity, in units of T_b)
     assert abs(sph.y[-1] - series.y[-1]) <= result.errors["Linf@t=0.05"] * 100.0
     assert series.y[-1] > 5.0  # the heat has reached the centre: the comparison means something
+
+
+def test_a_scene_of_its_own_is_tracked_as_it_declares_with_no_name_known_to_the_ui() -> None:
+    from sphframe.interfaces import ReferenceCurve, Scene, Tracked
+    from sphframe_plugins.scenes.diffusion import Diffusion
+
+    class MeanHeat(Diffusion):
+        def tracked(self, state, t_end):
+            def mean_T(st):
+                return 2.0 * st.t, float(st.particles["T"][st.free].mean())
+
+            return Tracked("mean temperature", mean_T, "mean T", "2t [s]", "T [K]",
+                           label="mine", references=(
+                               ReferenceCurve("bound", (0.0, 2.0 * t_end), (0.0, 100.0)),
+                               ReferenceCurve("half", at=lambda x: 0.5 * x, colour="grey50")),
+                           legend="topright")
+
+    class Untracked(Diffusion):
+        def tracked(self, state, t_end):
+            return Scene.tracked(self, state, t_end)  # the default: no velocity, nothing
+
+    sim = Simulation(MeanHeat(n=6, t_end=1e-3, steady_tol=0), **_parts())
+    tq = TrackedQuantity(every=0.0)
+    sim.run([tq])
+    fig = tq.figure()
+    assert tq.name == "mean temperature" and (fig.title, fig.xlabel, fig.legend) == (
+        "mean T", "2t [s]", "topright")
+    bound, half, mine = fig.curves
+    assert bound.x == [0.0, 2e-3] and mine.label == "mine" and mine.x[-1] == 2.0 * sim.state.t
+    assert half.x == mine.x and half.y == [0.5 * x for x in mine.x] and half.colour == "grey50"
+
+    quiet = TrackedQuantity()
+    Simulation(Untracked(n=6, t_end=1e-4, steady_tol=0), **_parts()).run([quiet])
+    assert quiet.name == "(nothing to track)" and quiet.last() is None
+
+
+def _parts() -> dict:
+    """The diffusion scene's default components, as objects."""
+    cfg = Simulation.from_config({"scene": {"kind": "diffusion", "n": 6}}).config
+    return {k: getattr(cfg, k) for k in ("kernel", "neighbour_search", "equations",
+                                        "boundaries", "integrator", "time_step")}
+
+
+def test_a_scene_with_velocities_and_nothing_of_its_own_tracks_the_kinetic_energy() -> None:
+    sim = Simulation.from_config({"scene": {"kind": "hydrostatic", "n": 6}})
+    st = sim.setup()
+    spec = sim.scene.tracked(st, sim.t_end)
+    assert (spec.name, spec.title, spec.legend) == ("kinetic energy E_k [J/m]",
+                                                    "hydrostatic: kinetic energy", "topright")
+    st.particles["v"][st.free] = 2.0  # |v|^2 = 8 in 2D
+    assert spec.measure(st) == (0.0, pytest.approx(4.0 * st.particles["m"][st.free].sum()))

@@ -230,3 +230,39 @@ def test_the_checked_limit_is_kept_on_the_simulation_for_the_guard():
                                        "time_step": {"kind": "adaptive"}})
     adaptive.check()
     assert adaptive.explicit_limit is None and adaptive.find_explicit_limit() is None
+
+
+def test_a_scene_and_an_integrator_declare_their_own_scales_on_the_interface():
+    """``Scene.velocity_scale()`` (default None: estimated) sets the sound-speed check's U;
+    ``Integrator.real_stability_bound`` (default 2) the exact explicit bound beta / rho(A)."""
+    from typing import ClassVar
+
+    from sphframe_plugins.integrators.explicit import Euler
+    from sphframe_plugins.scenes.dam_break import DamBreak
+
+    class Fast(DamBreak):
+        def velocity_scale(self):
+            return self.c0  # c0 = 1 x U: far below 10 U
+
+    sim = Simulation.from_config({"scene": {"kind": "dam_break", "n": 6}})
+    sim.setup()
+    assert sim.scene.velocity_scale() is None and checks.check_sound_speed(sim) == []
+    fast = Simulation(Fast(n=6), kernel=sim.kernel, neighbour_search=sim.neighbour_search,
+                      equations=sim.equations, boundaries=sim.boundaries,
+                      integrator=sim.integrator, time_step=sim.time_step.config)
+    fast.setup()
+    [f] = checks.check_sound_speed(fast)
+    assert f.check == "sound_speed" and "is 1 x the expected speed" in f.message
+
+    class Narrow(Euler):
+        real_stability_bound: ClassVar[float] = 1.0
+
+    cfg = {"scene": {"kind": "diffusion", "n": 10}}
+    wide = checks.explicit_limit(Simulation.from_config(cfg))
+    base = Simulation.from_config(cfg)
+    narrow = checks.explicit_limit(Simulation(
+        base.scene, kernel=base.kernel, neighbour_search=base.neighbour_search,
+        equations=base.equations, boundaries=base.boundaries, integrator=Narrow(),
+        time_step=base.time_step.config))
+    assert Euler.real_stability_bound == 2.0
+    assert narrow.exact == pytest.approx(0.5 * wide.exact, rel=1e-9)

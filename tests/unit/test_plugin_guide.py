@@ -79,6 +79,15 @@ def test_guide_scene_runs_twice_and_draws_its_figure(tmp_path, monkeypatch):
         assert errors[0] == errors[1] and errors[0]["amplitude"] < 0.005, errors
         (fig,) = sims[0].scene.figures(sims[0].state, sims[0].recorder)
         assert draw(fig, tmp_path).name == "heat_mode_decay.png"
+        # what studies plot and the terminal UI tracks, declared by the scene
+        from sphframe.study.errors import primary_error
+
+        assert primary_error("heat_mode") == "amplitude"
+        sim, rec = sims[0], sims[0].recorder
+        spec = sim.scene.tracked(sim.state, sim.t_end)
+        (exact,) = spec.references
+        assert spec.measure(sim.state) == (rec.t[-1], rec.a[-1])
+        assert exact.at(rec.t[-1]) == pytest.approx(rec.a[-1], rel=0.005)
     finally:
         registry.unregister("scenes", "heat_mode")
         for mod in [m for m in sys.modules if m.startswith("sph_heatmode")]:
