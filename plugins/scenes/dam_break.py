@@ -3,13 +3,14 @@ r"""The lecture's dam break: a water column collapsing over a dry bed (Martin & 
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
 
 from sphframe.data.particles import ParticleSet
 from sphframe.interfaces.recorder import Recorder
+from sphframe.interfaces.tracked import ReferenceCurve, Tracked
 
 from ._depth import depth_boundary_field
 from ._tank import TankScene
@@ -159,6 +160,9 @@ class DamBreak(TankScene):
     """
 
     kind: Literal["dam_break"] = "dam_break"
+    #: relative RMS of the surge front Z(T) against Martin & Moyce (1952) at the measured
+    #: times T <= min(3, T_end)
+    primary_error: ClassVar[str | None] = "front_rms"
 
     dim: Literal[2, 3] = Field(2, description="spatial dimension: 2 (x-y, y up) or 3 (z is "
                                                "the tank's depth) [-]")
@@ -306,6 +310,34 @@ class DamBreak(TankScene):
             out["front_spread_max"] = (max(record.spread) / self.a if record.spread
                                        else math.nan)
         return out
+
+    def tracked(self, state, t_end: float) -> Tracked:
+        r"""The surge front :math:`Z = (\max_{i\in\text{fluid}} x_i + \Delta x/2)/a` against
+        :math:`T = t\sqrt{2g/a}`, with Martin & Moyce's points (the reference of ``front_rms``)
+        and Ritter's bound :math:`Z = 1 + 2T`: the recorded front in 2D; in 3D the largest x
+        over the whole depth (the record averages the depth bins' fronts)."""
+        from sphframe.reference import dam_break as ref
+
+        a, dx = float(self.a), state.dx
+        fluid = state.particles.group("fluid")
+        T_unit = math.sqrt(2.0 * float(self.g) / a)
+
+        def front(st) -> tuple[float, float]:
+            x = st.particles["x"][fluid, 0]
+            return st.t * T_unit, (float(x.max()) + 0.5 * dx) / a if x.size else 0.0
+
+        Tr, Zr = ref.front(ref.DEFAULT_DATASET)
+        T_end = t_end * T_unit
+        ritter_T = np.linspace(0.0, T_end, 30)
+        return Tracked(
+            "surge front Z = z/a", front, "dam break: surge front", "T = t sqrt(2g/a)",
+            "Z = z/a", label=f"SPH n={self.n}",
+            references=(
+                ReferenceCurve("Martin & Moyce", tuple(map(float, Tr)), tuple(map(float, Zr)),
+                               style="points", colour="cyan"),
+                ReferenceCurve("Ritter", tuple(map(float, ritter_T)),
+                               tuple(map(float, ref.ritter_front(ritter_T))), colour="grey50")),
+            xlim=(0.0, max(T_end, 1e-12)), ylim=(0.0, float(self.tank_length) * 1.05))
 
     # ---- figures ------------------------------------------------------------------------------
     def figures(self, state, record: DamBreakRecord) -> list:

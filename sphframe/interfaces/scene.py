@@ -17,6 +17,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 from sphframe.interfaces.context import BuildContext
 from sphframe.interfaces.recorder import Recorder
+from sphframe.interfaces.tracked import Tracked
 
 
 class Scene(PluginSpec, abc.ABC):
@@ -47,7 +48,9 @@ class Scene(PluginSpec, abc.ABC):
         ``g``); :meth:`recorder` (a fresh :class:`~sphframe.interfaces.recorder.Recorder` that records
         what ``errors`` or ``figures`` need while the run advances: probes, a front position,
         errors at given times); :meth:`finished` (an end condition besides ``t_end``);
-        :meth:`figures` (figure data comparing with the reference: no matplotlib in a scene).
+        :meth:`figures` (figure data comparing with the reference: no matplotlib in a scene);
+        :attr:`primary_error` (the error a study plots); :meth:`tracked` (the quantity a front
+        end plots live, default: the kinetic energy).
     Must not
         hard-code its kernel, integrator or equations except as defaults; keep per-run state on
         the scene (in fields or private attributes): it goes in the recorder; cache anything
@@ -60,6 +63,13 @@ class Scene(PluginSpec, abc.ABC):
     sections: ClassVar[tuple[str, ...]] = (
         "kernel", "neighbour_search", "equations", "boundaries", "integrator", "time_step",
     )
+
+    #: the name of the error (a key of :meth:`errors`) that a study plots and tabulates unless
+    #: ``--error NAME`` picks another: the one that measures the scene best against its
+    #: reference. A name may end in ``@end`` for an error named by the time it was taken
+    #: (``L2@t=0.4608``), taken at the run's final time. None (the default): the first error
+    #: :meth:`errors` reports.
+    primary_error: ClassVar[str | None] = None
 
     dim: int = Field(2, ge=1, le=3, description="spatial dimension [-]")
     t_end: float = Field(1.0, gt=0, description="simulated end time [s]")
@@ -103,6 +113,14 @@ class Scene(PluginSpec, abc.ABC):
         """Physical constants the composed equations may use (``rho0``, ``c0``, ``g`` ...)."""
         return {}
 
+    def velocity_scale(self) -> float | None:
+        """The speed U [m/s] the flow is expected to reach, for the pre-run check of the sound
+        speed (weakly compressible SPH needs :math:`c_0 \\ge 10 U`). None (the default): the
+        check estimates it from the set-up state (the initial speeds, the long-wave speed
+        :math:`\\sqrt{aH}` of the acceleration over the fluid's depth, capped by the viscous
+        channel speed; :func:`sphframe.solver.checks.velocity_scale`)."""
+        return None
+
     def finished(self, state: "SolverState", record: "Recorder") -> bool:
         """An end condition besides ``t >= t_end`` (e.g. steady state)."""
         return False
@@ -112,3 +130,24 @@ class Scene(PluginSpec, abc.ABC):
         (:class:`~sphframe.io.plotting.Figure`); the output layer draws them."""
         return []
 
+    def tracked(self, state: "SolverState", t_end: float) -> Tracked | None:
+        r"""The quantity a front end plots while the run goes on, and what to plot it against
+        (:class:`~sphframe.interfaces.tracked.Tracked`); None: nothing to track.
+
+        Called once per run on the initial, set-up state, with the run's end time (the
+        simulation's, which a script may have raised above the scene's ``t_end``). Measure from
+        the particle arrays the returned ``measure`` is given (fix indices and scales here);
+        the record is the scene's business and is not read. The default tracks the kinetic
+        energy :math:`E_k = \tfrac12\sum_i m_i|\mathbf v_i|^2` of the free particles against
+        time, for particles with a velocity, and nothing for particles without one.
+        """
+        if "v" not in state.particles:
+            return None
+
+        def kinetic(st: "SolverState") -> tuple[float, float]:
+            q, free = st.particles, st.free
+            v = q["v"][free]
+            return st.t, 0.5 * float((q["m"][free] * (v * v).sum(axis=1)).sum())
+
+        return Tracked("kinetic energy E_k [J/m]", kinetic, f"{self.kind}: kinetic energy",
+                       ylabel="E_k", legend="topright")

@@ -199,3 +199,70 @@ def test_large_linear_problems_bracket_the_limit(monkeypatch):
     assert severity(0.9 * lim.dt) == []
     assert severity(0.5 * (lim.dt + exact)) == ["warning"]
     assert severity(1.05 * lim.unstable_above) == ["error"]
+
+
+def test_linearity_is_declared_on_the_equation_interface():
+    """``Equation.linear_operator`` defaults to None (not linear); ``is_linear`` says whether a
+    class provides it, which the config-only integrator check needs (it has no state)."""
+    from sphframe import registry
+    from sphframe.interfaces import Equation
+
+    diffusion = registry.get("equations", "diffusion")()
+    momentum = registry.get("equations", "momentum")()
+    assert diffusion.is_linear() and not momentum.is_linear()
+    assert Equation.linear_operator(momentum, None) is None
+    sim = Simulation.from_config({"scene": {"kind": "diffusion", "n": 8}})
+    A, b = sim.equations[0].linear_operator(sim.setup())
+    n = sim.state.particles.n
+    assert A.shape == (n, n) and b.shape == (n,)
+
+
+def test_the_checked_limit_is_kept_on_the_simulation_for_the_guard():
+    """The pre-run dt check hands the limit it found to the guard through the simulation's
+    declared ``explicit_limit``; an adaptive step has none."""
+    sim = Simulation.from_config({"scene": {"kind": "diffusion", "n": 10}})
+    assert sim.explicit_limit is None
+    assert sim.check() == []
+    assert isinstance(sim.explicit_limit, checks.ExplicitLimit)
+    again = checks.explicit_limit(Simulation.from_config({"scene": {"kind": "diffusion", "n": 10}}))
+    assert sim.explicit_limit.dt == pytest.approx(again.dt, rel=1e-9)  # ARPACK's own round-off
+    adaptive = Simulation.from_config({"scene": {"kind": "diffusion", "n": 10},
+                                       "time_step": {"kind": "adaptive"}})
+    adaptive.check()
+    assert adaptive.explicit_limit is None and adaptive.find_explicit_limit() is None
+
+
+def test_a_scene_and_an_integrator_declare_their_own_scales_on_the_interface():
+    """``Scene.velocity_scale()`` (default None: estimated) sets the sound-speed check's U;
+    ``Integrator.real_stability_bound`` (default 2) the exact explicit bound beta / rho(A)."""
+    from typing import ClassVar
+
+    from sphframe_plugins.integrators.explicit import Euler
+    from sphframe_plugins.scenes.dam_break import DamBreak
+
+    class Fast(DamBreak):
+        def velocity_scale(self):
+            return self.c0  # c0 = 1 x U: far below 10 U
+
+    sim = Simulation.from_config({"scene": {"kind": "dam_break", "n": 6}})
+    sim.setup()
+    assert sim.scene.velocity_scale() is None and checks.check_sound_speed(sim) == []
+    fast = Simulation(Fast(n=6), kernel=sim.kernel, neighbour_search=sim.neighbour_search,
+                      equations=sim.equations, boundaries=sim.boundaries,
+                      integrator=sim.integrator, time_step=sim.time_step.config)
+    fast.setup()
+    [f] = checks.check_sound_speed(fast)
+    assert f.check == "sound_speed" and "is 1 x the expected speed" in f.message
+
+    class Narrow(Euler):
+        real_stability_bound: ClassVar[float] = 1.0
+
+    cfg = {"scene": {"kind": "diffusion", "n": 10}}
+    wide = checks.explicit_limit(Simulation.from_config(cfg))
+    base = Simulation.from_config(cfg)
+    narrow = checks.explicit_limit(Simulation(
+        base.scene, kernel=base.kernel, neighbour_search=base.neighbour_search,
+        equations=base.equations, boundaries=base.boundaries, integrator=Narrow(),
+        time_step=base.time_step.config))
+    assert Euler.real_stability_bound == 2.0
+    assert narrow.exact == pytest.approx(0.5 * wide.exact, rel=1e-9)
