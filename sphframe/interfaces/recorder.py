@@ -30,12 +30,10 @@ class Recorder(Observer):
     """
 
     def on_start(self, sim: "Simulation") -> None:
-        assert sim.state is not None, "observers see a set-up simulation"
-        self.start(sim.state)
+        self.start(sim.current_state)
 
     def on_step(self, sim: "Simulation") -> None:
-        assert sim.state is not None, "observers see a set-up simulation"
-        self.record(sim.state)
+        self.record(sim.current_state)
 
     def start(self, state: "SolverState") -> None:
         """Called once with the initial state (after setup, before the first step)."""

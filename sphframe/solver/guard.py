@@ -3,7 +3,7 @@ what the physics allows."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, NoReturn
 
 import numpy as np
 
@@ -63,7 +63,7 @@ class StabilityGuard(Observer):
     def on_start(self, sim: "Simulation") -> None:
         from sphframe.solver import _guard_loops  # noqa: F401 - compile/load before the timed loop
 
-        st = sim.state
+        st = sim.current_state
         p, f = st.particles, st.free
         self._dt0 = None
         self.checked_step = -1
@@ -107,7 +107,7 @@ class StabilityGuard(Observer):
         self.check(sim, "the initial state")
 
     def _domain(self, sim: "Simulation") -> tuple[np.ndarray, np.ndarray]:
-        st = sim.state
+        st = sim.current_state
         x = st.particles["x"]
         f = st.free
         fixed = np.ones(x.shape[0], dtype=bool)
@@ -142,7 +142,7 @@ class StabilityGuard(Observer):
         """Raise :class:`SimulationUnstable` if the current state breaks a criterion."""
         from sphframe.solver._guard_loops import count_nonfinite, count_outside_box, count_outside_range, first_nonfinite, max_row_norm2, max_speed2, outside_box, outside_range
 
-        st = sim.state
+        st = sim.current_state
         if st.step == self.checked_step and not force:
             return
         self.checks += 1
@@ -154,18 +154,19 @@ class StabilityGuard(Observer):
                 if k >= 0:
                     i = k // (flat.shape[0] // max(arr.shape[0], 1))
                     self._fail(sim, f"field {name!r} became non-finite ({flat[k]})", i, label)
+        bounded = dict(self._bounded)
         if self._rho is not None:
-            lo, hi = self._rho
-            i = _first(count_outside_range, outside_range, p["rho"], f.start, f.stop, lo, hi)
-            if i >= 0:
+            bounded = {"rho": self._rho, **bounded}
+        for name, (lo, hi) in bounded.items():
+            i = _first(count_outside_range, outside_range, p[name], f.start, f.stop, lo, hi)
+            if i < 0:
+                continue
+            if name == "rho":
                 self._fail(sim, f"density {p['rho'][i]:.4g} kg/m^3 left [{lo:.4g}, {hi:.4g}] "
                                 f"(rho0 = {st.constants['rho0']:g})", i, label)
-        for name, (lo, hi) in self._bounded.items():
-            i = _first(count_outside_range, outside_range, p[name], f.start, f.stop, lo, hi)
-            if i >= 0:
-                self._fail(sim, f"field {name!r} = {p[name][i]:.6g} left [{lo:.6g}, {hi:.6g}], "
-                                f"the range of its initial and boundary values (maximum "
-                                f"principle of diffusion)", i, label)
+            self._fail(sim, f"field {name!r} = {p[name][i]:.6g} left [{lo:.6g}, {hi:.6g}], "
+                            f"the range of its initial and boundary values (maximum "
+                            f"principle of diffusion)", i, label)
         if st.moves:
             c0 = st.constants.get("c0")
             if c0 and "v" in p.fields and max_row_norm2(p["v"], f.start, f.stop) > float(c0)**2:
@@ -174,11 +175,11 @@ class StabilityGuard(Observer):
                     self._fail(sim, f"speed {np.sqrt(s2):.4g} m/s exceeded the artificial sound "
                                     f"speed c0 = {float(c0):.4g} m/s", i, label)
             if self._box is not None:
-                lo, hi = self._box
-                i = _first(count_outside_box, outside_box, p["x"], f.start, f.stop, lo, hi)
+                box_lo, box_hi = self._box
+                i = _first(count_outside_box, outside_box, p["x"], f.start, f.stop, box_lo, box_hi)
                 if i >= 0:
-                    self._fail(sim, f"particle left the domain [{_vec(lo)}, {_vec(hi)}] (or "
-                                    f"went through a wall)", i, label)
+                    self._fail(sim, f"particle left the domain [{_vec(box_lo)}, {_vec(box_hi)}] "
+                                    f"(or went through a wall)", i, label)
         if sim.time_step.adaptive and st.step > 0:
             if self._dt0 is None:
                 self._dt0 = st.dt
@@ -197,8 +198,8 @@ class StabilityGuard(Observer):
         self._bounded = dict(data["bounded"])
 
     # ---- the diagnosis --------------------------------------------------------------------
-    def _fail(self, sim: "Simulation", what: str, i: int | None, label: str) -> None:
-        st = sim.state
+    def _fail(self, sim: "Simulation", what: str, i: int | None, label: str) -> NoReturn:
+        st = sim.current_state
         p = st.particles
         pos = None
         where = ""
@@ -216,7 +217,7 @@ class StabilityGuard(Observer):
                                  t=st.t, dt=st.dt, criterion=criterion, cause=cause)
 
     def _cause(self, sim: "Simulation", what: str) -> str:
-        st = sim.state
+        st = sim.current_state
         lim = sim.explicit_limit
         if sim.time_step.config.kind == "fixed" and lim is not None and st.dt > lim.dt * 1.0001:
             return (f"the fixed dt = {st.dt:.4g} s is {st.dt / lim.dt:.3g} x the explicit "

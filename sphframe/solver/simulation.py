@@ -198,6 +198,14 @@ class Simulation:
                                    + " are both equations of state; compose one")
         return BuildContext.for_scene(self.scene, self.kernel, eos[0] if eos else None)
 
+    @property
+    def current_state(self) -> SolverState:
+        """The state of the set-up simulation: what observers, checks and the guard look at
+        (``state`` is None until :meth:`setup`)."""
+        if self.state is None:
+            raise RuntimeError("the simulation is not set up: call setup() or run() first")
+        return self.state
+
     def setup(self) -> SolverState:
         """Build the particles, allocate what the composition needs, compile, first rates."""
         if self.state is not None:
