@@ -8,6 +8,7 @@ default to, and the interpolation of particle fields onto probe points.
 
 from __future__ import annotations
 
+import abc
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -31,7 +32,11 @@ class TankScene(Scene):
         g: float
         nu: float
         depth_boundary: str
-        c0: float
+
+    @property
+    @abc.abstractmethod
+    def c0(self) -> float:
+        """The artificial sound speed [m/s], from the scene's own velocity scale."""
 
     @model_validator(mode="after")
     def _depth_needs_3d(self):
@@ -131,6 +136,7 @@ def column_fluid(dx: float, nx: int, y: np.ndarray, rho: np.ndarray, p: np.ndarr
     \Delta x`, and in 3D (``nz`` > 0) ``nz`` layers at :math:`z = (k + \tfrac12)\Delta x`.
     Returns the group's ``x``, ``rho`` and ``p``, ordered by x, then y, then z."""
     xs = (np.arange(nx) + 0.5) * dx
+    row: tuple[slice | None, ...]  # the profile along y, broadcast over the other axes
     if nz:
         X, Y, Z = np.meshgrid(xs, y, (np.arange(nz) + 0.5) * dx, indexing="ij")
         cols, row = [X, Y, Z], (None, slice(None), None)

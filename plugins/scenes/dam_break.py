@@ -70,6 +70,7 @@ class DamBreakRecord(Recorder):
         """The depth-averaged front (its bins' spread recorded) and the back-wall height."""
         from ._probes import front_probe_3d
 
+        assert self.depth is not None, "the 3D probe is used only when a depth is given"
         bins = np.empty(self.layers)
         ymax = front_probe_3d(x, 2.0 * dx, self.length, self.depth, self.depth / self.layers,
                               self.depth_walls, self.left, bins)
@@ -166,8 +167,9 @@ class DamBreak(TankScene):
 
     dim: Literal[2, 3] = Field(2, description="spatial dimension: 2 (x-y, y up) or 3 (z is "
                                                "the tank's depth) [-]")
-    t_end: float | None = Field(None, gt=0, description="simulated time [s]; when not given, "
-                                                        "T_end sqrt(a / 2g)")
+    # None only until the validator derives it from T_end
+    t_end: float | None = Field(  # type: ignore[assignment]
+        None, gt=0, description="simulated time [s]; when not given, T_end sqrt(a / 2g)")
     T_end: float = Field(3.5, gt=0, le=50, description="simulated time in units of "
                                                        "sqrt(a / 2g): T = t sqrt(2g/a) [-]")
     a: float = Field(0.05715, gt=0, le=100, description="column width a (height 2a) [m] "
@@ -279,7 +281,7 @@ class DamBreak(TankScene):
                 "tau": t * math.sqrt(self.g / self.a),
                 "Hstar": np.asarray(record.height) / (2.0 * self.a)}
 
-    def errors(self, state, record: DamBreakRecord) -> dict[str, float]:
+    def errors(self, state, record: DamBreakRecord) -> dict[str, float]:  # type: ignore[override]  # handed the record its own recorder() made
         from sphframe.reference import dam_break as ref
 
         h = self.history(record)
@@ -340,7 +342,7 @@ class DamBreak(TankScene):
             xlim=(0.0, max(T_end, 1e-12)), ylim=(0.0, float(self.tank_length) * 1.05))
 
     # ---- figures ------------------------------------------------------------------------------
-    def figures(self, state, record: DamBreakRecord) -> list:
+    def figures(self, state, record: DamBreakRecord) -> list:  # type: ignore[override]  # handed the record its own recorder() made
         """Front Z(T) and column height H*(tau) against the experiments; the final particles."""
         from sphframe.io.plotting import Curve, FieldPanel, Figure, LinePanel
         from sphframe.reference import dam_break as ref

@@ -136,10 +136,10 @@ class Diffusion(Scene):
         return DiffusionRecord(TimeSamples(self.report_times,
                                            lambda state: self._errors_at(state, state.t)))
 
-    def finished(self, state, record: DiffusionRecord) -> bool:
+    def finished(self, state, record: DiffusionRecord) -> bool:  # type: ignore[override]  # handed the record its own recorder() made
         return self.steady_tol > 0 and record.change < self.steady_tol
 
-    def errors(self, state, record: DiffusionRecord) -> dict[str, float]:
+    def errors(self, state, record: DiffusionRecord) -> dict[str, float]:  # type: ignore[override]  # handed the record its own recorder() made
         out = {}
         for tr, e in record.at_times.items():
             out.update({f"{k}@t={tr:g}": v for k, v in e.items()})
@@ -176,7 +176,7 @@ class Diffusion(Scene):
                        legend="bottomright")
 
     # ---- figures ------------------------------------------------------------------------------
-    def figures(self, state, record: DiffusionRecord) -> list:
+    def figures(self, state, record: DiffusionRecord) -> list:  # type: ignore[override]  # handed the record its own recorder() made
         r"""Against the analytic solution at the final time: ``diffusion_field`` (SPH
         temperature, the analytic field and their difference over the free particles) and
         ``diffusion_profile`` (:math:`T(y)` along the particle column nearest to x = 0.5, SPH
@@ -192,7 +192,7 @@ class Diffusion(Scene):
         lo = float(min(T.min(), T_ref.min()))
         hi = float(max(T.max(), T_ref.max()))
         amp = float(np.abs(diff).max()) or 1.0
-        cells = {"marker": "s", "panel_width": 3.6}
+        cells: dict[str, Any] = {"marker": "s", "panel_width": 3.6}
         field = Figure("diffusion_field", size=(13.0, 4.2), panels=[
             FieldPanel(x, T, "T [K]", f"SPH, t = {t:.4g} s", vmin=lo, vmax=hi, **cells),
             FieldPanel(x, T_ref, "T [K]", "analytic (Fourier series)", vmin=lo, vmax=hi,

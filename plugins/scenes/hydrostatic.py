@@ -259,7 +259,7 @@ class Hydrostatic(TankScene):
 
         return shepard(state, self.centre_line(y), "p", state.free)
 
-    def errors(self, state, record: HydrostaticRecord) -> dict[str, float]:
+    def errors(self, state, record: HydrostaticRecord) -> dict[str, float]:  # type: ignore[override]  # handed the record its own recorder() made
         from ._tank import linear_fit, shepard
 
         dx, R = state.dx, state.radius
@@ -292,7 +292,7 @@ class Hydrostatic(TankScene):
         return out
 
     # ---- figures ------------------------------------------------------------------------------
-    def figures(self, state, record: HydrostaticRecord) -> list:
+    def figures(self, state, record: HydrostaticRecord) -> list:  # type: ignore[override]  # handed the record its own recorder() made
         """The centre-line pressure against the reference; the particles coloured by pressure."""
         from sphframe.io.plotting import FieldPanel, Figure, comparison
 

@@ -179,7 +179,7 @@ class Poiseuille(Scene):
     def recorder(self) -> PoiseuilleRecord:
         return PoiseuilleRecord(TimeSamples(self.report_times, self._sample))
 
-    def errors(self, state, record: PoiseuilleRecord) -> dict[str, float]:
+    def errors(self, state, record: PoiseuilleRecord) -> dict[str, float]:  # type: ignore[override]  # handed the record its own recorder() made
         out = {}
         for tr, e in record.errors_at():
             out.update({f"{k}@t={tr:g}": val for k, val in e.items() if k != "Linf_vy"})
@@ -188,7 +188,7 @@ class Poiseuille(Scene):
         out.update({f"{k}_vs_steady": val for k, val in steady.items() if k != "Linf_vy"})
         return out
 
-    def figures(self, state, record: PoiseuilleRecord) -> list:
+    def figures(self, state, record: PoiseuilleRecord) -> list:  # type: ignore[override]  # handed the record its own recorder() made
         """``poiseuille_profiles``: u(y) of every fluid particle at the report times and at the
         end (markers) against the series solution (lines), in units of u_max."""
         from sphframe.io.plotting import Curve, Figure, LinePanel

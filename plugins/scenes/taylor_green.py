@@ -190,7 +190,7 @@ class TaylorGreen(Scene):
     def recorder(self) -> TaylorGreenRecord:
         return TaylorGreenRecord(self.L, TimeSamples(self.report_times, self._errors_at))
 
-    def errors(self, state, record: TaylorGreenRecord) -> dict[str, float]:
+    def errors(self, state, record: TaylorGreenRecord) -> dict[str, float]:  # type: ignore[override]  # handed the record its own recorder() made
         from sphframe.reference import taylor_green as ref
 
         out = {}
@@ -206,7 +206,7 @@ class TaylorGreen(Scene):
                 out["decay_rate_error"] = float(abs(b_fit / ref.decay_rate(self.L, self.nu) - 1))
         return out
 
-    def figures(self, state, record: TaylorGreenRecord) -> list:
+    def figures(self, state, record: TaylorGreenRecord) -> list:  # type: ignore[override]  # handed the record its own recorder() made
         """``taylor_green_decay``: the mode amplitude and the peak particle speed against
         :math:`Ue^{bt}`, and their relative errors; ``taylor_green_speed_error``: the velocity
         error of every particle at the end."""

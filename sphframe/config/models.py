@@ -178,7 +178,7 @@ def _union_adapter() -> TypeAdapter:
         return sc.get("kind") if isinstance(sc, dict) else getattr(sc, "kind", None)
 
     # a union of the scenes' config models, built at run time
-    return TypeAdapter(Annotated[Union[members], Discriminator(scene_kind)])  # type: ignore[arg-type]
+    return TypeAdapter(Annotated[Union[members], Discriminator(scene_kind)])
 
 
 def json_schema(scene: str | None = None) -> dict[str, Any]:

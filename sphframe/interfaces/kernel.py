@@ -124,8 +124,7 @@ class Kernel(PluginSpec, abc.ABC):
         (relative to the package of the class that declares it); ``None`` for one the module
         does not have."""
         owner = next(k for k in type(self).__mro__ if vars(k).get("shapes") is not None)
-        declared = owner.shapes
-        assert declared is not None
+        declared = vars(owner)["shapes"]
         module, _, prefix = declared.partition(":")
         package = getattr(sys.modules.get(owner.__module__), "__package__", None)
         try:

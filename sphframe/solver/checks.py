@@ -259,10 +259,12 @@ def _linear_bounds(sim: Any) -> tuple[float, float, float] | None:
         return None
     import scipy.sparse as sp
 
-    A = None
+    parts = []
     for e in eqs:
-        part = sp.csr_matrix(e.linear_operator(st)[0])
-        A = part if A is None else A + part
+        operator = e.linear_operator(st)
+        assert operator is not None, "only linear equations are summed"
+        parts.append(sp.csr_matrix(operator[0]))
+    A = sum(parts[1:], parts[0])
     free = np.zeros(st.particles.n, dtype=bool)
     free[st.free] = True
     Aff = A[free][:, free].tocsr()
