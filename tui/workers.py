@@ -1,27 +1,35 @@
-"""A run as the TUI launches it: built from a config dict, observed, cancellable between steps.
+"""A run as the TUI launches it: one :class:`~sphframe.session.session.RunSession`, observed,
+cancellable between steps.
 
 :meth:`RunJob.execute` runs in a Textual thread worker (so the UI never freezes) and returns a
-:class:`RunRecord`. The UI reads :attr:`RunJob.progress` and :attr:`RunJob.tracked` a few
-times a second; both are written by observers in the worker thread.
+:class:`RunRecord`: the session's outcome in the TUI's words (:data:`STATUS`). The UI reads
+:attr:`RunJob.progress` and :attr:`RunJob.tracked` a few times a second; both are written by
+observers in the worker thread.
 
-Cancelling sets a flag that an observer checks after every step and answers by raising
-:class:`RunCancelled`: ``Simulation.run`` then closes its observers, and the output writer,
-which assembles the run folder aside, removes it, so a cancelled run leaves nothing behind.
-A step takes milliseconds, so a cancel takes effect at once; only the first step, which
-compiles (or loads from numba's cache) the pair loops, cannot be cut short.
+Cancelling asks the session to stop after the step in progress: ``Simulation.run`` then closes
+its observers, and the output writer, which assembles the run folder aside, removes it, so a
+cancelled run leaves nothing behind. A step takes milliseconds, so a cancel takes effect at
+once; only the first step, which compiles (or loads from numba's cache) the pair loops, cannot
+be cut short.
 """
 
 from __future__ import annotations
 
 import math
-import threading
 import time
-import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
+from sphframe.session.session import Outcome, RunSession, Status
+
 from .tracked import Figure, TrackedQuantity
+
+#: a session's status as a run's status in the TUI (whose words predate the session's: a run
+#: that could not write its files is one more failure there)
+STATUS = {Status.DONE: "done", Status.REFUSED: "refused", Status.UNSTABLE: "unstable",
+          Status.CANCELLED: "cancelled", Status.OUTPUT_FAILED: "failed",
+          Status.FAILED: "failed"}
 
 
 def _esc(text: Any) -> str:
@@ -29,14 +37,6 @@ def _esc(text: Any) -> str:
     from rich.markup import escape
 
     return escape(str(text))
-
-
-class RunCancelled(Exception):
-    """Raised between two steps when the user cancelled the run."""
-
-
-class RunRefused(Exception):
-    """The pre-run checks (:mod:`sphframe.solver.checks`) refused the run: nothing was started."""
 
 
 @dataclass
@@ -57,7 +57,7 @@ class Progress:
 
 
 class _Watch:
-    """Observer: progress samples (every ``every`` s of wall time) and the cancel check."""
+    """Observer: progress samples (every ``every`` s of wall time)."""
 
     def __init__(self, job: "RunJob", every: float = 0.1):
         self.job, self.every = job, every
@@ -72,8 +72,6 @@ class _Watch:
                                      sim.t_end, st.step, n=st.particles.n)
 
     def on_step(self, sim: Any) -> None:
-        if self.job.cancel_event.is_set():
-            raise RunCancelled()
         now = time.perf_counter()
         st = sim.state
         if self._t1 is None:
@@ -116,6 +114,8 @@ class RunRecord:
     t_end: float = math.nan
     started: float = field(default_factory=time.time)
     warnings: list[str] = field(default_factory=list)
+    #: the session's outcome, as it came (None while running)
+    outcome: Outcome | None = None
 
     @property
     def label(self) -> str:
@@ -135,83 +135,67 @@ class RunJob:
         self.folder = folder
         self.command = command
         self.log = log or (lambda msg: None)
-        self.cancel_event = threading.Event()
         self.progress = Progress()
         self.tracked = TrackedQuantity()
         self.record = RunRecord(number, cfg.scene.kind, to_toml(cfg), to_dict(cfg))
+        # from the config dict: fresh plugin objects for every run. The TUI cannot resume a
+        # run, so its runs write no checkpoints (a cancelled run leaves nothing behind)
+        self.session = RunSession(self.record.config, folder=folder, command=command,
+                                  checkpoints=False)
 
     def cancel(self) -> None:
-        self.cancel_event.set()
+        self.session.cancel()
 
     @property
     def cancelled(self) -> bool:
-        return self.cancel_event.is_set()
+        return self.session.cancelled
 
     def execute(self) -> RunRecord:
-        rec = self.record
-        try:
-            self._execute(rec)
-        except RunCancelled:
-            self._stopped(rec, "cancelled", "cancelled")
-        except RunRefused as exc:
-            rec.status = "refused"
-            rec.message = f"refused by the pre-run checks: {exc}"
-            self.log(f"[red]{_esc(rec.message)}[/]; nothing written")
-        except Exception as exc:  # noqa: BLE001 - reported in the UI, never a crash of the app
-            from sphframe.errors import SimulationUnstable
-
-            if isinstance(exc, SimulationUnstable):
-                self._stopped(rec, "unstable", f"the run became unstable: {exc}")
-            else:
-                rec.status = "failed"
-                rec.message = f"{type(exc).__name__}: {exc}"
-                self.log(f"[red]failed:[/] {_esc(rec.message)}")
-                self.log(traceback.format_exc().rstrip())
+        rec, session = self.record, self.session
+        self.log(f"run #{rec.number}: {rec.scene}: building the particles")
+        for f in session.prepare():  # the pre-run checks (sets the simulation up)
+            self.log(f"[{'red' if f.severity == 'error' else 'yellow'}]{f.severity}:[/] "
+                     f"{_esc(f.line())}")
+        if session.ready:
+            sim = session.simulation
+            rec.t_end = sim.t_end
+            st = sim.state
+            self.log(f"{st.particles.n:,} particles ({st.n_free:,} free), "
+                     f"t_end = {sim.t_end:g} s"
+                     + (f" -> {self.folder}" if self.folder else " (no output)"))
+        self._record(session.execute([_Watch(self), self.tracked]))
         rec.figure = self.tracked.figure()
         return rec
 
-    def _stopped(self, rec: RunRecord, status: str, message: str) -> None:
-        rec.status = status
-        p = self.progress
-        rec.message = f"{message} at step {p.step}, t = {p.t:.6g} s"
-        tail = "no output written" if self.folder is not None else "nothing written"
-        self.log(f"[{'yellow' if status == 'cancelled' else 'red'}]{_esc(rec.message)}[/]; "
-                 f"{tail}")
-
-    def _execute(self, rec: RunRecord) -> None:
-        from sphframe import Simulation
-        from sphframe.io.output import OutputWriter
-
-        self.log(f"run #{rec.number}: {rec.scene}: building the particles")
-        sim = Simulation.from_config(rec.config)  # fresh plugin objects for every run
-        findings = sim.check()  # the pre-run checks (sets the simulation up)
-        for f in findings:
-            self.log(f"[{'red' if f.severity == 'error' else 'yellow'}]{f.severity}:[/] "
-                     f"{_esc(f.line())}")
-        refused = [f for f in findings if f.severity == "error"]
-        if refused:
-            raise RunRefused("; ".join(f.line() for f in refused))
-        rec.t_end = sim.t_end
-        st = sim.state
-        self.log(f"{st.particles.n:,} particles ({st.n_free:,} free), t_end = {sim.t_end:g} s"
-                 + (f" -> {self.folder}" if self.folder else " (no output)"))
-        if self.cancelled:
-            raise RunCancelled()
-        observers: list[Any] = [_Watch(self), self.tracked]
-        writer = None
-        if self.folder is not None:  # last: it opens its folder after the others started
-            writer = OutputWriter(self.folder, config=sim.config, command=self.command)
-            observers.append(writer)
-        result = sim.run(observers, check=False)  # checked above
-        rec.result = result
-        rec.status = "done"
-        stopped = result.t < sim.t_end * (1 - 1e-9)
-        rec.message = "scene stopped (end condition)" if stopped else "t_end reached"
-        if writer is not None:
-            rec.folder = writer.folder
-            rec.figures = [writer.folder / f for f in writer.figures]
-            rec.warnings = list(writer.warnings)
-            for w in writer.warnings:
+    def _record(self, outcome: Outcome) -> None:
+        """The outcome as the TUI shows it: the record's status and message, the log."""
+        rec = self.record
+        rec.outcome = outcome
+        rec.status = STATUS[outcome.status]
+        status = outcome.status
+        if status is Status.DONE:
+            rec.result = outcome.result
+            rec.message = outcome.reason
+            rec.folder = outcome.folder
+            rec.figures = list(outcome.figures)
+            rec.warnings = list(outcome.warnings)
+            for w in outcome.warnings:
                 self.log(f"[yellow]warning:[/] {_esc(w)}")
-        self.log(f"[green]done[/]: {result.steps:,} steps, wall time {result.wall_time:.3g} s"
-                 + (f"; output: {rec.folder}" if rec.folder else ""))
+            result = outcome.result
+            self.log(f"[green]done[/]: {result.steps:,} steps, wall time "
+                     f"{result.wall_time:.3g} s"
+                     + (f"; output: {rec.folder}" if rec.folder else ""))
+        elif status is Status.REFUSED:
+            rec.message = f"refused by the pre-run checks: {outcome.reason}"
+            self.log(f"[red]{_esc(rec.message)}[/]; nothing written")
+        elif status in (Status.CANCELLED, Status.UNSTABLE):
+            what = "cancelled" if status is Status.CANCELLED else \
+                f"the run became unstable: {outcome.diagnosis}"
+            rec.message = f"{what} at step {outcome.step}, t = {outcome.t:.6g} s"
+            tail = "no output written" if self.folder is not None else "nothing written"
+            colour = "yellow" if status is Status.CANCELLED else "red"
+            self.log(f"[{colour}]{_esc(rec.message)}[/]; {tail}")
+        else:
+            rec.message = outcome.reason
+            self.log(f"[red]failed:[/] {_esc(rec.message)}")
+            self.log(outcome.traceback())

@@ -26,9 +26,11 @@ The file is a pickle: load only checkpoints your own runs wrote.
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 import pickle
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -70,7 +72,14 @@ class Checkpointer(Observer):
         self.written = 0
         self.last_step = -1
         self._next_t = math.inf
-        self._restore: dict[str, Any] | None = None
+        self._guard_state: dict[str, Any] | None = None
+
+    def restore(self, data: dict[str, Any]) -> None:
+        """Continue the run that wrote checkpoint ``data`` (what :func:`load` returns): at
+        ``on_start`` the stability guard gets back the reference scales it took at the run's
+        real start. That happens here, not in the guard, because the guard looks first (it is
+        the first observer) and would take new scales from the resumed state."""
+        self._guard_state = data.get("guard")
 
     @property
     def enabled(self) -> bool:
@@ -80,11 +89,11 @@ class Checkpointer(Observer):
         t = sim.state.t
         if self.every_t is not None:
             self._next_t = (math.floor(t / self.every_t * (1 + 1e-12)) + 1) * self.every_t
-        if self._restore is not None:
+        if self._guard_state is not None:
             guard = _guard(sim)
-            if guard is not None and self._restore.get("guard"):
-                guard.load_state_dict(self._restore["guard"])
-            self._restore = None
+            if guard is not None:
+                guard.load_state_dict(self._guard_state)
+            self._guard_state = None
 
     def on_step(self, sim: Any) -> None:
         st = sim.state
@@ -140,6 +149,42 @@ class Checkpointer(Observer):
 
 
 # ---- resuming -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Resume:
+    """A killed or interrupted run to continue: ``folder`` is the temporary folder that holds
+    its checkpoint (and its snapshots so far), ``data`` what :func:`load` read from it.
+    :class:`sphframe.session.session.RunSession` takes one and restores the simulation, the
+    output writer and the guard from it."""
+
+    folder: Path
+    data: dict[str, Any]
+
+    @classmethod
+    def find(cls, run_dir: str | Path) -> "Resume":
+        """The checkpoint of ``run_dir`` (see :func:`locate`), read; ``ConfigError`` when there
+        is none or it cannot be read."""
+        folder = locate(run_dir)
+        return cls(Path(folder), load(folder))
+
+    @property
+    def output_folder(self) -> Path:
+        """The folder the run was writing (and a resumed run writes)."""
+        return Path(self.data["folder"])
+
+    @property
+    def command(self) -> str:
+        """The command that started the run (the manifest records it, not the resume)."""
+        return self.data["command"]
+
+    def config(self) -> dict[str, Any]:
+        """The run's resolved config (a copy: validating it must not change the checkpoint)."""
+        return copy.deepcopy(self.data["config"])
+
+    def verify(self, cfg: Any) -> None:
+        """Refuse (``ConfigError``) continuing it with a config or plugins other than its own."""
+        verify(self.data, cfg)
+
+
 def locate(run_dir: str | Path) -> Path:
     """The temporary folder holding the checkpoint of ``run_dir``: the folder itself if it
     has one, else the ``.NAME.tmp-PID`` sibling of a dead run that has one (the newest)."""

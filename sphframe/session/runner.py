@@ -14,27 +14,30 @@ folder in the way, a run refused by the pre-run checks of :mod:`sphframe.solver.
 SIGTERM, SIGHUP (:mod:`sphframe.session.signals`). After 3, 4 or an interrupt no output folder is left
 behind, except that an interrupted run with checkpoints keeps its hidden temporary folder for
 ``--resume`` (:mod:`sphframe.io.checkpoint`).
+
+The run itself is a :class:`~sphframe.session.session.RunSession`, as in the terminal UI and in
+studies; this module resolves the arguments and maps the session's outcome to these exit
+statuses and messages.
 """
 
 from __future__ import annotations
 
-import copy
-import math
 import shlex
 import sys
 from pathlib import Path
+from signal import Signals
 from typing import Any
 
-from sphframe.errors import ConfigError
 from sphframe.config.pipeline import load_config, resolve_config, save_toml, to_toml
+from sphframe.errors import ConfigError
+from sphframe.session.report import result_table
+from sphframe.session.session import Outcome, RunSession, Status
 
 EXIT_OK = 0
 EXIT_USAGE = 2
 EXIT_UNSTABLE = 3
 EXIT_OUTPUT = 4
 EXIT_INTERRUPTED = 130
-
-
 
 
 def command_line(args: Any) -> str:
@@ -49,63 +52,6 @@ def command_line(args: Any) -> str:
     if getattr(args, "quiet", False):
         parts.append("--quiet")
     return shlex.join(parts)
-
-
-# ---- reporting ------------------------------------------------------------------------------
-def _fmt_s(v: float) -> str:
-    return "n/a" if not math.isfinite(v) else f"{v:.3f} s" if v >= 0.01 else f"{v * 1e3:.3g} ms"
-
-
-def _dt_limit_text(counts: dict[str, int]) -> str:
-    total = sum(counts.values())
-    if not total:
-        return "n/a"
-    parts = [f"{name} {100.0 * c / total:.0f}%" for name, c in
-             sorted(counts.items(), key=lambda kv: -kv[1])]
-    return ", ".join(parts[:3]) + (", ..." if len(parts) > 3 else "")
-
-
-def _format_value(value: float) -> str:
-    """Counts (crossings, violations, data points) as integers, errors in scientific form."""
-    v = float(value)
-    if v == v and v.is_integer() and abs(v) < 1e9:
-        return f"{int(v):,}"
-    return f"{v:.4e}"
-
-
-def result_table(result: Any, t_end: float, stopped_early: bool = False,
-                 writing: float = 0.0):
-    """The end-of-run report: errors against the reference, then the cost."""
-    from rich.markup import escape
-    from rich.table import Table
-
-    table = Table(title=f"sphframe run {result.scene}", title_justify="left",
-                  show_header=True, header_style="bold")
-    table.add_column("quantity")
-    table.add_column("value", justify="right")
-    table.add_column("", style="dim")
-    for i, (name, value) in enumerate(result.errors.items()):
-        table.add_row(f"error {escape(name)}", _format_value(value), "" if i else "vs reference")
-    why = "scene stopped (end condition)" if stopped_early else "t_end reached"
-    table.add_row("simulated time", f"{result.t:.6g} s", escape(why) if stopped_early else
-                  f"t_end = {t_end:g} s")
-    table.add_row("wall time", _fmt_s(result.wall_time), "stepping, excl. first step",
-                  style="bold")
-    if writing > 0.0:
-        table.add_row("  of which output", _fmt_s(writing), "writing snapshots")
-    table.add_row("startup", _fmt_s(result.startup_time), "setup, compile, first step")
-    table.add_row("steps", f"{result.steps:,}", "")
-    table.add_row("particles", f"{result.n_particles:,}", f"{result.n_free:,} free")
-    pss = result.particle_steps_per_second
-    table.add_row("particle-steps/s", "n/a" if not math.isfinite(pss) else f"{pss:.3g}", "")
-    if math.isfinite(result.dt_min):
-        rng = (f"{result.dt_min:.3g} s" if math.isclose(result.dt_min, result.dt_max, rel_tol=1e-6)
-               else f"{result.dt_min:.3g} - {result.dt_max:.3g} s")
-    else:
-        rng = "n/a"
-    table.add_row("dt", rng, "")
-    table.add_row("dt limit", escape(_dt_limit_text(result.dt_limits)), "share of steps")
-    return table
 
 
 class _Announce:
@@ -154,164 +100,118 @@ def run_command(args: Any) -> int:
     """``sphframe run``; returns the exit status (``ConfigError`` propagates to ``cli.main``)."""
     from rich.console import Console
 
-    resume = getattr(args, "resume", None)
-    ck_dir = ck_data = None
-    if resume is not None:
-        from sphframe.io import checkpoint
-        ck_dir = checkpoint.locate(resume)
-        ck_data = checkpoint.load(ck_dir)
-        if args.out is not None:
-            raise ConfigError(["--resume: a resumed run writes the folder it was writing; "
-                               "--out cannot change it"])
-        if args.target is not None:
-            cfg = resolve_config(args.target, args.overrides or [])
-        else:
-            if args.overrides:
-                raise ConfigError(["--resume: --set needs the TARGET it applies to; a resumed "
-                                   "run takes its config from the checkpoint"])
-            cfg = load_config(copy.deepcopy(ck_data["config"]))
-        checkpoint.verify(ck_data, cfg)
-    else:
-        if args.target is None:
-            raise ConfigError(["TARGET: give a scene name or a TOML file (or --resume DIR)"])
-        cfg = resolve_config(args.target, args.overrides or [], out=args.out)
+    cfg, resume = _resolve(args)
     if args.dump_config is not None:
         return dump_config(cfg, args.dump_config)
-
-    from sphframe.io.output import OutputWriter
-    from sphframe.io.folder import resolve_folder, sweep_stale
-    from sphframe.session.signals import StopOnSignal
-    from sphframe.session.progress import ProgressBar
-    from sphframe.errors import SimulationUnstable
-    from sphframe.solver.simulation import Simulation
-
-    console = Console(highlight=False)
-    err = Console(stderr=True, highlight=False)
-
     folder = None
-    if ck_data is not None:
+    if resume is not None:
         if args.no_output:
             raise ConfigError(["--resume: --no-output cannot continue a run's folder"])
-        folder = Path(ck_data["folder"])
     elif not args.no_output:
+        from sphframe.io.folder import resolve_folder
+
         folder = resolve_folder(cfg.output.folder, cfg.scene.kind,
                                 explicit=args.out is not None)
-
-    sim = Simulation.from_config(cfg)
-    try:
-        findings = [] if (resume or getattr(args, "no_checks", False)) else sim.check()
-        if ck_data is not None:
-            sim.load_state_dict(ck_data["sim"])
-    except ConfigError:
-        raise
-    except ValueError as exc:
-        if sim.state is None:  # the composition cannot be built: the user's error
-            raise ConfigError([f"(composition): {exc}"]) from None
-        raise
-    for f in findings:
+    session = RunSession(cfg, folder=folder, command=command_line(args), resume=resume,
+                         checks=not getattr(args, "no_checks", False), signals=True)
+    console = Console(highlight=False)
+    err = Console(stderr=True, highlight=False)
+    for f in session.prepare():
         if f.severity == "warning":
             err.print(f"[yellow]warning:[/] {_esc(f.line())}", soft_wrap=True)
-    from sphframe.solver.checks import raise_on_errors
-
-    raise_on_errors(findings)  # exit 2, nothing written
-
-    if folder is not None:
-        removed, kept = sweep_stale(folder.absolute().parent)
-        for p in removed:
-            err.print(f"removed the temporary folder of a dead run: {_esc(p)}", soft_wrap=True)
-        for p in kept:
-            if ck_dir is None or p.resolve() != Path(ck_dir).resolve():
-                err.print(f"[yellow]note:[/] {_esc(p)} holds the checkpoint of a killed run; "
-                          f"continue it with: sphframe run --resume {_esc(p)}", soft_wrap=True)
-
     observers: list[Any] = []
-    interactive = console.is_terminal and not args.quiet
-    if not args.quiet:
-        observers.append(_Announce(console, folder))
-    if interactive:
-        observers.append(ProgressBar(console=console))
-    writer = checkpointer = None
-    every = cfg.output.checkpoint_every
-    if folder is not None:
-        command = ck_data["command"] if ck_data is not None else command_line(args)
-        writer = OutputWriter(folder, config=cfg, command=command)
-        observers.append(writer)
-        if every is not None:
-            from sphframe.io.checkpoint import Checkpointer
+    if session.ready:  # else the outcome says why at once: nothing is swept or started
+        _sweep(session.folder, resume, err)
+        if not args.quiet:
+            observers.append(_Announce(console, session.folder))
+        if console.is_terminal and not args.quiet:
+            from sphframe.session.progress import ProgressBar
 
-            checkpointer = Checkpointer(writer, every, cfg, command=command)
-            observers.append(checkpointer)
-            writer.keep_on_failure = True  # decided below: kept only with a final checkpoint
-        if ck_data is not None:
-            writer.restore(ck_data["writer"], tmp=Path(ck_dir))
-            if checkpointer is not None:
-                checkpointer._restore = {"guard": ck_data.get("guard")}
-    elif every is not None:
-        err.print("[yellow]warning:[/] output.checkpoint_every needs an output folder; "
-                  "no checkpoints are written with --no-output")
-    stop = StopOnSignal()
-    observers.append(stop)
+            observers.append(ProgressBar(console=console))
+        if session.folder is None and cfg.output.checkpoint_every is not None:
+            err.print("[yellow]warning:[/] output.checkpoint_every needs an output folder; "
+                      "no checkpoints are written with --no-output")
+    return _report(session.execute(observers), session.folder is not None, console, err)
 
-    with stop:
-        try:
-            result = sim.run(observers, check=False)
-        except SimulationUnstable as exc:
-            _discard(writer)
-            err.print(f"[bold red]sphframe: the run became unstable:[/] {_esc(exc)}")
-            err.print("no output written" if folder is not None else "")
-            return EXIT_UNSTABLE
-        except KeyboardInterrupt as exc:
-            return _interrupted(sim, exc, writer, checkpointer, stop, err)
-        except OSError as exc:
-            _discard(writer)
-            where = exc.filename or (writer.tmp if writer is not None else "")
-            err.print(f"sphframe: cannot write the output: {_esc(exc.strerror or exc)}"
-                      f"{': ' + _esc(where) if where else ''}; nothing written", soft_wrap=True)
-            return EXIT_OUTPUT
-    stopped_early = result.t < sim.t_end * (1 - 1e-9)
-    console.print(result_table(result, sim.t_end, stopped_early,
-                               writing=writer.loop_time if writer is not None else 0.0))
-    if writer is not None:
-        for w in writer.warnings:
+
+def _resolve(args: Any) -> tuple[Any, Any]:
+    """The run's config, and the checkpoint it continues (``--resume``) or None."""
+    resume = getattr(args, "resume", None)
+    if resume is None:
+        if args.target is None:
+            raise ConfigError(["TARGET: give a scene name or a TOML file (or --resume DIR)"])
+        return resolve_config(args.target, args.overrides or [], out=args.out), None
+    from sphframe.io.checkpoint import Resume
+
+    ck = Resume.find(resume)
+    if args.out is not None:
+        raise ConfigError(["--resume: a resumed run writes the folder it was writing; "
+                           "--out cannot change it"])
+    if args.target is not None:
+        cfg = resolve_config(args.target, args.overrides or [])
+    else:
+        if args.overrides:
+            raise ConfigError(["--resume: --set needs the TARGET it applies to; a resumed "
+                               "run takes its config from the checkpoint"])
+        cfg = load_config(ck.config())
+    ck.verify(cfg)
+    return cfg, ck
+
+
+def _sweep(folder: Path | None, resume: Any, err: Any) -> None:
+    """Remove the temporary folders of dead runs beside ``folder``; name those that hold a
+    checkpoint (other than the one being resumed)."""
+    if folder is None:
+        return
+    from sphframe.io.folder import sweep_stale
+
+    removed, kept = sweep_stale(folder.absolute().parent)
+    for p in removed:
+        err.print(f"removed the temporary folder of a dead run: {_esc(p)}", soft_wrap=True)
+    for p in kept:
+        if resume is None or p.resolve() != resume.folder.resolve():
+            err.print(f"[yellow]note:[/] {_esc(p)} holds the checkpoint of a killed run; "
+                      f"continue it with: sphframe run --resume {_esc(p)}", soft_wrap=True)
+
+
+def _report(outcome: Outcome, output: bool, console: Any, err: Any) -> int:
+    """The outcome as ``sphframe run`` reports it: its messages and its exit status.
+    ``output``: whether the run had an output folder."""
+    status = outcome.status
+    if status in (Status.REFUSED, Status.FAILED):
+        # a refusal is a ConfigError (cli.main prints it, exit 2); a failure is a bug in
+        # sphframe or a plugin, and a traceback says where
+        raise outcome.error
+    if status is Status.UNSTABLE:
+        err.print(f"[bold red]sphframe: the run became unstable:[/] {_esc(outcome.diagnosis)}")
+        err.print("no output written" if output else "")
+        return EXIT_UNSTABLE
+    if status is Status.CANCELLED:
+        where = f" at step {outcome.step}, t = {outcome.t:.6g} s" if outcome.step is not None \
+            else ""
+        if outcome.checkpoint is not None:
+            tail = (f"checkpoint written; continue with: sphframe run --resume "
+                    f"{shlex.quote(str(outcome.checkpoint))}")
+        else:
+            tail = "no output written" if output else "nothing written"
+        sig = Signals(outcome.signal).name if outcome.signal is not None else "SIGINT"
+        err.print(f"sphframe: interrupted{where} ({sig}); {_esc(tail)}", soft_wrap=True)
+        return 128 + outcome.signal if outcome.signal is not None else EXIT_INTERRUPTED
+    if status is Status.OUTPUT_FAILED:
+        exc = outcome.error
+        where = getattr(exc, "filename", None)
+        err.print(f"sphframe: cannot write the output: {_esc(exc.strerror or exc)}"
+                  f"{': ' + _esc(where) if where else ''}; nothing written", soft_wrap=True)
+        return EXIT_OUTPUT
+    console.print(result_table(outcome.result, outcome.t_end, outcome.stopped_early,
+                               writing=outcome.writing))
+    if output:
+        for w in outcome.warnings:
             err.print(f"[yellow]warning:[/] {_esc(w)}")
-        console.print(f"output: {_esc(writer.folder)}", highlight=False, soft_wrap=True)
+        console.print(f"output: {_esc(outcome.folder)}", highlight=False, soft_wrap=True)
     else:
         console.print("output: none (--no-output)")
     return EXIT_OK
-
-
-def _interrupted(sim: Any, exc: BaseException, writer: Any, checkpointer: Any, stop: Any,
-                 err: Any) -> int:
-    """Ctrl-C, SIGTERM or SIGHUP: a message, a final checkpoint when checkpoints are on and
-    the state is whole (between steps), else no folder; exit 128 + the signal number."""
-    from sphframe.session.signals import Interrupted
-
-    code = exc.exit_code if isinstance(exc, Interrupted) else EXIT_INTERRUPTED
-    name = exc.name if isinstance(exc, Interrupted) else "SIGINT"
-    st = sim.state
-    where = f" at step {st.step}, t = {st.t:.6g} s" if st is not None else ""
-    tail = "no output written" if writer is not None else "nothing written"
-    between_steps = isinstance(exc, Interrupted) and st is not None and st.step > 0 \
-        and stop.pending is None
-    if checkpointer is not None and writer is not None and between_steps:
-        try:
-            path = checkpointer.write(sim) if writer.tmp is not None and writer.tmp.exists() \
-                else None
-        except OSError:
-            path = None
-        if path is not None:
-            tail = (f"checkpoint written; continue with: sphframe run --resume "
-                    f"{shlex.quote(str(writer.tmp))}")
-    err.print(f"sphframe: interrupted{where} ({name}); {_esc(tail)}", soft_wrap=True)
-    if "checkpoint written" not in tail:
-        _discard(writer)
-    return code
-
-
-def _discard(writer: Any) -> None:
-    if writer is not None and not writer.committed:
-        writer.keep_on_failure = False
-        writer.discard()
 
 
 def _esc(obj: Any) -> str:

@@ -21,13 +21,15 @@ Backends, none of them written here:
 
 from __future__ import annotations
 
-import copy
 import math
 import os
 import signal
 import sys
 import time
 from typing import Any, Callable, Iterable
+
+# the session imports no numba: one_numba_thread() still acts before numba is loaded
+from sphframe.session.session import RunSession, Status
 
 #: steps of the warm-up run (enough to compile every loop of a step)
 WARMUP_STEPS = 3
@@ -76,53 +78,53 @@ def mean_neighbours(state: Any) -> float:
     return float(inside.sum() / state.n_free)
 
 
+#: a session's status as a study row's ``outcome`` (``cancelled`` has none: it stops the study)
+ROW_OUTCOME = {Status.DONE: "ok", Status.REFUSED: "refused", Status.UNSTABLE: "unstable",
+               Status.OUTPUT_FAILED: "error", Status.FAILED: "error"}
+
+
 def execute(task: dict[str, Any]) -> dict[str, Any]:
-    """Run one configuration (``task["config"]``: a config dict) and return its record."""
+    """Run one configuration (``task["config"]``: a config dict) and return its record.
+
+    Every run is a :class:`~sphframe.session.session.RunSession` of its own (a simulation
+    built afresh from the config, its pre-run checks, no output); the first that does not end
+    ``done`` decides the row. A cancelled run (Ctrl-C in this process) raises
+    ``KeyboardInterrupt``: the study stops, it does not record a row.
+    """
     one_numba_thread()
-    from sphframe.config.pipeline import load_config
-    from sphframe.errors import ConfigError
-    from sphframe.errors import SimulationUnstable
-    from sphframe.solver.simulation import Simulation
     from sphframe.study.errors import with_end_aliases
 
     started = time.perf_counter()
     rec: dict[str, Any] = {"outcome": "ok", "reason": "", "errors": {},
                            "pid": os.getpid(), "host": _host()}
-    sim = None
-    walls: list[float] = []
-    try:
-        cfg = load_config(copy.deepcopy(task["config"]))
-        sim = Simulation.from_config(cfg)
-        t0 = time.perf_counter()
-        warm = sim.run(max_steps=task.get("warmup_steps", WARMUP_STEPS))
-        rec["startup_s"] = warm.startup_time
+    t0 = time.perf_counter()
+    outcome = RunSession(task["config"]).execute(
+        max_steps=task.get("warmup_steps", WARMUP_STEPS))
+    if outcome.status is Status.DONE:
+        rec["startup_s"] = outcome.result.startup_time
         rec["warmup_s"] = time.perf_counter() - t0
+        walls: list[float] = []
         first = None
         for _ in range(max(1, int(task.get("repeat", 1)))):
-            # a new simulation from the config each time: nothing carries over between runs
-            sim = Simulation.from_config(load_config(copy.deepcopy(task["config"])))
-            res = sim.run()
-            walls.append(res.wall_time)
+            # a new session, so a new simulation from the config: nothing carries over
+            session = RunSession(task["config"])
+            outcome = session.execute()
+            if outcome.status is not Status.DONE:
+                break
+            walls.append(outcome.result.wall_time)
             if first is None:
-                first = res
-                rec["mean_neighbours"] = mean_neighbours(sim.state)
-        rec.update(_figures(first, walls))
-        rec["errors"] = with_end_aliases(first.errors, first.t)
-    except SimulationUnstable as exc:
-        rec.update(outcome="unstable", reason=str(exc))
-    except ConfigError as exc:
-        rec.update(outcome="refused", reason="; ".join(exc.problems))
-    except ValueError as exc:
-        built = sim is not None and sim.state is not None
-        rec.update(outcome="refused" if not built else "error",
-                   reason=str(exc) if not built else f"ValueError: {exc}")
-    except KeyboardInterrupt:
-        raise
-    except Exception as exc:  # noqa: BLE001 - a failed run is a row, never a crashed study
-        rec.update(outcome="error", reason=f"{type(exc).__name__}: {exc}")
-    if rec["outcome"] != "ok" and sim is not None and sim.state is not None:
-        rec.update(steps=sim.state.step, t=sim.state.t, particles=sim.state.particles.n,
-                   free_particles=sim.state.n_free)
+                first = outcome.result
+                rec["mean_neighbours"] = mean_neighbours(session.simulation.state)
+        else:
+            rec.update(_figures(first, walls))
+            rec["errors"] = with_end_aliases(first.errors, first.t)
+    if outcome.status is Status.CANCELLED:
+        raise KeyboardInterrupt(outcome.reason)
+    if outcome.status is not Status.DONE:
+        rec.update(outcome=ROW_OUTCOME[outcome.status], reason=outcome.reason)
+        if outcome.step is not None:
+            rec.update(steps=outcome.step, t=outcome.t, particles=outcome.n_particles,
+                       free_particles=outcome.n_free)
     rec["numba_threads"] = _numba_threads()
     rec["elapsed_s"] = time.perf_counter() - started  # all of it: warm-up, repeats, errors
     return rec

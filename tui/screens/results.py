@@ -40,7 +40,7 @@ def main_error(rec: RunRecord) -> str:
 
 def end_table(rec: RunRecord) -> Any:
     """The CLI's end-of-run table, or the reason there is none."""
-    from sphframe.session.runner import result_table
+    from sphframe.session.report import result_table
 
     if rec.result is None:
         style = STATUS_STYLE.get(rec.status, "bold")
