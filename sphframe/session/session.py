@@ -33,12 +33,13 @@ import contextlib
 import copy
 import math
 import threading
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
 from signal import Signals
 from traceback import format_exception
-from typing import TYPE_CHECKING, Any, Iterable
+from typing import TYPE_CHECKING, Any
 
 from sphframe.errors import ConfigError, SimulationUnstable
 from sphframe.interfaces.observer import Observer
