@@ -67,7 +67,8 @@ def cmd_check(args: argparse.Namespace) -> int:
     from sphframe.testing.kernels import check_kernel_report
 
     cls = registry.get("kernels", args.name)
-    ok = check_kernel_report(cls(), console=_console(), dims=args.dim)
+    kernel = cls()  # type: ignore[call-arg]  # a registered plugin declares its kind
+    ok = check_kernel_report(kernel, console=_console(), dims=args.dim)
     return 0 if ok else 1
 
 

@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING, Any
 from sphframe.interfaces.observer import Observer
 
 if TYPE_CHECKING:  # pragma: no cover
+    from rich.progress import Progress
+
     from sphframe.solver.simulation import RunResult, Simulation
 
 
@@ -26,26 +28,26 @@ class ProgressBar(Observer):
         #: thread, not by rich's refresh thread, which would take the GIL ten times a second
         #: between the step's compiled loops (the difference was within this machine's noise)
         self.min_interval = min_interval
-        self._progress = None
+        self._progress: Progress | None = None
         self._drawn = 0.0
 
     def on_start(self, sim: "Simulation") -> None:
         from rich.progress import (BarColumn, Progress, TextColumn, TimeElapsedColumn,
                                    TimeRemainingColumn)
 
-        self._progress = Progress(
+        self._progress = progress = Progress(
             TextColumn("[bold]{task.description}"), BarColumn(),
             TextColumn("t = {task.completed:.4g}/{task.total:.4g} s"),
             TextColumn("{task.fields[info]}"), TimeElapsedColumn(), TextColumn("ETA"),
             TimeRemainingColumn(), transient=False, console=self.console, auto_refresh=False)
-        self._progress.start()
-        self._task = self._progress.add_task(sim.scene.kind, total=sim.t_end,
-                                             info="first step (compiling) ...")
-        self._progress.refresh()
+        progress.start()
+        self._task = progress.add_task(sim.scene.kind, total=sim.t_end,
+                                       info="first step (compiling) ...")
+        progress.refresh()
         self._drawn = time.monotonic()
 
     def on_step(self, sim: "Simulation") -> None:
-        st = sim.state
+        st = sim.current_state
         if self._progress is None or (st.step % self.refresh_every and st.step != 1
                                       and st.t < sim.t_end):
             return
@@ -59,7 +61,7 @@ class ProgressBar(Observer):
 
     def on_end(self, sim: "Simulation", result: "RunResult") -> None:
         if self._progress is not None:
-            st = sim.state
+            st = sim.current_state
             self._progress.update(self._task, completed=min(st.t, sim.t_end),
                                   info=f"step {st.step}  dt {st.dt:.2e} ({sim.dt_limit})",
                                   refresh=True)

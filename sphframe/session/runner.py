@@ -181,6 +181,7 @@ def _report(outcome: Outcome, output: bool, console: Any, err: Any) -> int:
     if status in (Status.REFUSED, Status.FAILED):
         # a refusal is a ConfigError (cli.main prints it, exit 2); a failure is a bug in
         # sphframe or a plugin, and a traceback says where
+        assert outcome.error is not None, "a refusal or a failure carries its exception"
         raise outcome.error
     if status is Status.UNSTABLE:
         err.print(f"[bold red]sphframe: the run became unstable:[/] {_esc(outcome.diagnosis)}")
@@ -199,7 +200,8 @@ def _report(outcome: Outcome, output: bool, console: Any, err: Any) -> int:
         return 128 + outcome.signal if outcome.signal is not None else EXIT_INTERRUPTED
     if status is Status.OUTPUT_FAILED:
         exc = outcome.error
-        where = getattr(exc, "filename", None)
+        assert isinstance(exc, OSError), "the output fails with an OSError"
+        where = exc.filename
         err.print(f"sphframe: cannot write the output: {_esc(exc.strerror or exc)}"
                   f"{': ' + _esc(where) if where else ''}; nothing written", soft_wrap=True)
         return EXIT_OUTPUT

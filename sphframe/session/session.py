@@ -272,6 +272,8 @@ class RunSession:
             return self._outcome(Status.FAILED, error=self._failure)
         if self.cancelled:
             return self._outcome(Status.CANCELLED)
+        sim = self.simulation
+        assert sim is not None, "prepare() built it, or the outcome was a refusal or failure"
         writer, checkpointer = self._output()
         stop = StopOnSignal() if self.signals else None
         last = [ob for ob in (writer, checkpointer, _CancelCheck(self._cancel), stop)
@@ -280,7 +282,7 @@ class RunSession:
         # while the final checkpoint is written stops that at once
         with stop if stop is not None else contextlib.nullcontext():
             try:
-                result = self.simulation.run([*observers, *last], max_steps=max_steps,
+                result = sim.run([*observers, *last], max_steps=max_steps,
                                              check=False)  # checked in prepare()
             except SimulationUnstable as exc:
                 _discard(writer)
@@ -325,6 +327,7 @@ class RunSession:
                  checkpointer: Checkpointer | None, stop: Any) -> Outcome:
         """A cancel, a signal or Ctrl-C: a final checkpoint when checkpoints are on and the
         state is whole, else no folder."""
+        assert self.simulation is not None, "only a run that started is stopped"
         st = self.simulation.state
         # whole only at a step boundary: a cancel, or a signal that StopOnSignal held until
         # the step ended (not one raised at once, while compiling or as a second signal, nor

@@ -101,6 +101,7 @@ def execute(task: dict[str, Any]) -> dict[str, Any]:
     outcome = RunSession(task["config"]).execute(
         max_steps=task.get("warmup_steps", WARMUP_STEPS))
     if outcome.status is Status.DONE:
+        assert outcome.result is not None, "a finished run has its result"
         rec["startup_s"] = outcome.result.startup_time
         rec["warmup_s"] = time.perf_counter() - t0
         walls: list[float] = []
@@ -111,11 +112,13 @@ def execute(task: dict[str, Any]) -> dict[str, Any]:
             outcome = session.execute()
             if outcome.status is not Status.DONE:
                 break
+            assert outcome.result is not None and session.simulation is not None, "it ran"
             walls.append(outcome.result.wall_time)
             if first is None:
                 first = outcome.result
-                rec["mean_neighbours"] = mean_neighbours(session.simulation.state)
+                rec["mean_neighbours"] = mean_neighbours(session.simulation.current_state)
         else:
+            assert first is not None, "the loop ran at least once"
             rec.update(_figures(first, walls))
             rec["errors"] = with_end_aliases(first.errors, first.t)
     if outcome.status is Status.CANCELLED:

@@ -82,7 +82,7 @@ def run_study(base_config: Any, sweeps: Any, *, zip: bool = False, repeat: int =
         client, cluster = execution.connect(scheduler, jobs or 1)
     try:
         records = _run(pl, repeat, warmup_steps, jobs, client, force,
-                       cache if cache is not None else (Path(out) / "cache" if out else None),
+                       Path(cache) if cache is not None else (Path(out) / "cache" if out else None),
                        error_name, progress, console)
     finally:
         if client is not None:
