@@ -14,10 +14,10 @@ Plugin authors: everything a plugin uses is listed in one place, :mod:`sphframe.
 from __future__ import annotations
 
 from sphframe import registry
-from sphframe.version import __version__
 from sphframe.config.models import json_schema
-from sphframe.errors import ConfigError
 from sphframe.config.pipeline import defaults_for, load_config, load_toml, save_toml
+from sphframe.errors import ConfigError
+from sphframe.version import __version__
 
 
 def __getattr__(name: str):

@@ -45,18 +45,28 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from sphframe import registry
-from sphframe.errors import ConfigError
+from sphframe.compile.fusion import CONTEXT_NAMES, PairTerm, PairTermError
 from sphframe.config.pipeline import load_config
 from sphframe.data.fields import FieldSpec
-from sphframe.compile.fusion import CONTEXT_NAMES, PairTerm, PairTermError
-from sphframe.interfaces import Boundary, BuildContext, Equation, EquationOfState, Integrator, Kernel, NeighbourSearch, Recorder, Scene, Stage
 from sphframe.data.neighbours import NeighbourList
 from sphframe.data.particles import ParticleSet
-from sphframe.io.plotting import Curve, FieldPanel, Figure, LinePanel
+from sphframe.errors import CompositionError, ConfigError
+from sphframe.interfaces import (
+    Boundary,
+    BuildContext,
+    Equation,
+    EquationOfState,
+    Integrator,
+    Kernel,
+    NeighbourSearch,
+    Recorder,
+    Scene,
+    Stage,
+)
 from sphframe.interfaces.recorder import TimeSamples
 from sphframe.interfaces.tracked import ReferenceCurve, Tracked
+from sphframe.io.plotting import Curve, FieldPanel, Figure, LinePanel
 from sphframe.solver.simulation import RunResult, Simulation
-from sphframe.errors import CompositionError
 from sphframe.solver.state import SolverState
 from sphframe.testing import eos as eos_checks
 from sphframe.testing.kernels import assert_kernel_conforms, check_kernel

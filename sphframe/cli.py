@@ -11,7 +11,7 @@ import argparse
 import json
 import sys
 import time
-from typing import Sequence
+from collections.abc import Sequence
 
 from sphframe import registry
 from sphframe.errors import ConfigError
@@ -112,8 +112,8 @@ def _days(text: str) -> float:
 
 
 def cmd_cache(args: argparse.Namespace) -> int:
-    from sphframe.compile.jit import cache_dir
     from sphframe.compile.cache import clear, entries
+    from sphframe.compile.jit import cache_dir
 
     root = cache_dir()
     if args.action == "clear":

@@ -20,13 +20,21 @@ Set ``SPHFRAME_DISABLE_PLUGIN_AUTOLOAD=1`` to load only the plugins that sphfram
 from __future__ import annotations
 
 import os
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from importlib import metadata
-from typing import Any, Callable, Iterable, Literal, overload
+from typing import Any, Literal, overload
 
 from sphframe.errors import PluginError
-from sphframe.interfaces import (INTERFACES, Boundary, Equation, Integrator, Kernel,
-                                 NeighbourSearch, Scene)
+from sphframe.interfaces import (
+    INTERFACES,
+    Boundary,
+    Equation,
+    Integrator,
+    Kernel,
+    NeighbourSearch,
+    Scene,
+)
 from sphframe.interfaces.plugin import PluginSpec
 
 #: group -> its interface, built once from the interfaces (each ABC names its group)

@@ -9,8 +9,9 @@ shown in the footer and an entry in the command palette (ctrl+p); the mouse work
 from __future__ import annotations
 
 import time
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 from rich.markup import escape
 from textual import on

@@ -72,11 +72,11 @@ class Draft:
 
     # ---- construction -------------------------------------------------------------------
     @classmethod
-    def for_scene(cls, scene: str) -> "Draft":
+    def for_scene(cls, scene: str) -> Draft:
         return cls(pipeline.read_target(scene))
 
     @classmethod
-    def open(cls, target: str | Path) -> "Draft":
+    def open(cls, target: str | Path) -> Draft:
         """A scene name or a TOML file (read as ``sphframe run FILE`` reads it)."""
         t = str(target)
         data = pipeline.read_target(t)

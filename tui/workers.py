@@ -17,9 +17,10 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from sphframe.session.session import Outcome, RunSession, Status
 
@@ -59,7 +60,7 @@ class Progress:
 class _Watch:
     """Observer: progress samples (every ``every`` s of wall time)."""
 
-    def __init__(self, job: "RunJob", every: float = 0.1):
+    def __init__(self, job: RunJob, every: float = 0.1):
         self.job, self.every = job, every
         self._t1 = None  # wall clock when the first (compiling) step ended
         self._t_first = 0.0

@@ -21,8 +21,8 @@ from typing import Literal
 
 import numpy as np
 
-from sphframe.interfaces import NeighbourSearch
 from sphframe.data.neighbours import NeighbourList
+from sphframe.interfaces import NeighbourSearch
 
 from ._common import prepare, trivial
 

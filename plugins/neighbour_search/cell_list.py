@@ -17,12 +17,11 @@ from __future__ import annotations
 import math
 from typing import Literal
 
+import numpy as np
 from pydantic import PrivateAttr
 
-import numpy as np
-
-from sphframe.interfaces import NeighbourSearch
 from sphframe.data.neighbours import NeighbourList
+from sphframe.interfaces import NeighbourSearch
 
 from ._common import prepare, trivial
 

@@ -20,8 +20,8 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from sphframe.interfaces import NeighbourSearch
 from sphframe.data.neighbours import NeighbourList
+from sphframe.interfaces import NeighbourSearch
 
 from ._common import prepare, trivial
 

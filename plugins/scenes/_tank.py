@@ -14,8 +14,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from pydantic import model_validator
 
-from sphframe.interfaces import Scene
 from sphframe.data.particles import ParticleSet
+from sphframe.interfaces import Scene
 
 
 class TankScene(Scene):
@@ -97,11 +97,11 @@ def tank_walls_3d(dx: float, nx: int, nz: int, layers: int, side_y: np.ndarray,
     row = np.concatenate([np.full(layers, -1), np.arange(len(side_y))])
     ix = np.arange(-layers, nx + layers)
     iz = np.arange(-layers, nz + layers) if depth_walls else np.arange(nz)
-    I, R, K = np.meshgrid(ix, np.arange(len(ys)), iz, indexing="ij")
-    inside = (I >= 0) & (I < nx) & (R >= layers) & (K >= 0) & (K < nz)
+    ci, ri, ki = np.meshgrid(ix, np.arange(len(ys)), iz, indexing="ij")
+    inside = (ci >= 0) & (ci < nx) & (ri >= layers) & (ki >= 0) & (ki < nz)
     keep = ~inside
-    x = np.column_stack([(I[keep] + 0.5) * dx, ys[R[keep]], (K[keep] + 0.5) * dx])
-    return x, row[R[keep]]
+    x = np.column_stack([(ci[keep] + 0.5) * dx, ys[ri[keep]], (ki[keep] + 0.5) * dx])
+    return x, row[ri[keep]]
 
 
 def hydrostatic_rows(ny: int, dx: float, rho0: float, g: float, inverse_eos) -> tuple:

@@ -349,7 +349,7 @@ class DamBreak(TankScene):
 
         h = self.history(record)
         front = [Curve(*ref.front(name), label=name, style=mk, hollow=True, reference=True)
-                 for name, mk in zip(ref.FRONT_DATASETS, ("o", "s", "^"))]
+                 for name, mk in zip(ref.FRONT_DATASETS, ("o", "s", "^"), strict=True)]
         T = np.linspace(0, max(3.5, float(h["T"].max()) if h["T"].size else 3.5), 50)
         front.append(Curve(T, ref.ritter_front(T), label="Ritter 1 + 2T", style="k:",
                            reference=True))

@@ -8,8 +8,8 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 from pydantic import Field
 
-from sphframe.interfaces import EquationOfState
 from sphframe.data.particles import ParticleSet
+from sphframe.interfaces import EquationOfState
 from sphframe.interfaces.recorder import Recorder
 
 from ._depth import depth_boundary_field

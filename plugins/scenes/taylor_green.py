@@ -7,8 +7,8 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 from pydantic import Field
 
-from sphframe.interfaces import Scene
 from sphframe.data.particles import ParticleSet
+from sphframe.interfaces import Scene
 from sphframe.interfaces.recorder import Recorder, TimeSamples
 
 from ._lattice import lattice_volume

@@ -26,7 +26,6 @@ import sys
 import time
 from typing import Any
 
-
 from sphframe.bench import _table
 
 DEFAULT_SIZES = [10**4, 10**5]

@@ -11,6 +11,7 @@ build. Prints a table; asserts nothing.
 from __future__ import annotations
 
 import argparse
+import functools
 
 import numba
 
@@ -51,7 +52,7 @@ def main(args: argparse.Namespace) -> int:
             search = registry.get("neighbour_search", name)()  # type: ignore[call-arg]  # a registered plugin declares its kind
             numba.set_num_threads(nthreads or threads)
             try:
-                tm = _table.timeit(lambda: search.build(x, radius), args.repeat)
+                tm = _table.timeit(functools.partial(search.build, x, radius), args.repeat)
             finally:
                 numba.set_num_threads(threads)
             nl = tm.result

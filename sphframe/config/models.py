@@ -17,8 +17,17 @@ import math
 import re
 from typing import Annotated, Any, ClassVar, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, TypeAdapter
-from pydantic import create_model, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    TypeAdapter,
+    create_model,
+    field_validator,
+    model_validator,
+)
 
 from sphframe import registry
 from sphframe.errors import ConfigError
@@ -70,7 +79,7 @@ class AdaptiveTimeStep(_Strict):
         return float(getattr(self, name)) if name else default
 
 
-TimeStep = Annotated[Union[FixedTimeStep, AdaptiveTimeStep], Field(discriminator="kind")]
+TimeStep = Annotated[FixedTimeStep | AdaptiveTimeStep, Field(discriminator="kind")]
 
 
 class OutputConfig(_Strict):
@@ -123,7 +132,8 @@ def plugin_union(group: str) -> Any:
         raise ConfigError([f"{group}: no plugins installed"])
     if len(classes) == 1:
         return classes[0]
-    return Annotated[Union[tuple(classes)], Field(discriminator="kind")]
+    # a union over classes known only at run time: X | Y needs them written out
+    return Annotated[Union[tuple(classes)], Field(discriminator="kind")]  # noqa: UP007
 
 
 def clear_cache() -> None:
@@ -132,7 +142,7 @@ def clear_cache() -> None:
     _union_adapter.cache_clear()
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def config_model(scene: str) -> type[BaseModel]:
     """The config model of one scene: only the sections it uses."""
     scene_cls = registry.get("scenes", scene)
@@ -168,7 +178,7 @@ def config_model(scene: str) -> type[BaseModel]:
     return model
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _union_adapter() -> TypeAdapter:
     scenes = registry.available("scenes")
     members = tuple(Annotated[config_model(s), Tag(s)] for s in scenes)
@@ -178,7 +188,7 @@ def _union_adapter() -> TypeAdapter:
         return sc.get("kind") if isinstance(sc, dict) else getattr(sc, "kind", None)
 
     # a union of the scenes' config models, built at run time
-    return TypeAdapter(Annotated[Union[members], Discriminator(scene_kind)])
+    return TypeAdapter(Annotated[Union[members], Discriminator(scene_kind)])  # noqa: UP007
 
 
 def json_schema(scene: str | None = None) -> dict[str, Any]:

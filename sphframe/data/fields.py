@@ -13,8 +13,9 @@ different rates; otherwise the composition is refused before the run, naming bot
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Any, Iterable
+from typing import Any
 
 __all__ = ["FieldSpec", "CORE_FIELDS", "FieldConflict", "merge_fields", "rate_spec"]
 

@@ -45,7 +45,7 @@ class NeighbourList:
 
     @classmethod
     def from_rows(cls, rows: list[np.ndarray], radius: float,
-                  period: np.ndarray | None = None) -> "NeighbourList":
+                  period: np.ndarray | None = None) -> NeighbourList:
         counts = np.array([len(r) for r in rows], dtype=np.int64)
         offsets = np.zeros(len(rows) + 1, dtype=np.int64)
         np.cumsum(counts, out=offsets[1:])

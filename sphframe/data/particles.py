@@ -64,7 +64,7 @@ class ParticleSet:
     def __contains__(self, name: str) -> bool:
         return name in self.fields
 
-    def allocate(self, spec: "FieldSpec") -> np.ndarray:
+    def allocate(self, spec: FieldSpec) -> np.ndarray:
         """The field declared by ``spec``: allocated with its initial value if absent; if the
         scene provided it, checked to have the declared shape."""
         shape = spec.shape(self.n, self.dim)
@@ -84,7 +84,7 @@ class ParticleSet:
         return max(0, s.stop - s.start)
 
     @classmethod
-    def from_groups(cls, dim: int, parts: dict[str, dict[str, np.ndarray]]) -> "ParticleSet":
+    def from_groups(cls, dim: int, parts: dict[str, dict[str, np.ndarray]]) -> ParticleSet:
         """Concatenate per-group field dicts (same field names in each) into one set."""
         names = None
         for g, f in parts.items():

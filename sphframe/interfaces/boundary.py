@@ -34,7 +34,7 @@ class Boundary(_Component):
     section: ClassVar[str] = "boundaries"
     stage: ClassVar[int] = Stage.BOUNDARY
 
-    def apply(self, state: "SolverState") -> None:
+    def apply(self, state: SolverState) -> None:
         """The boundary's own work per rate evaluation, after its pair terms. Default: none."""
 
     def own_evaluation(self):
@@ -48,7 +48,7 @@ class Boundary(_Component):
         """Axes along which this boundary makes the domain periodic."""
         return ()
 
-    def before_neighbours(self, state: "SolverState") -> None:
+    def before_neighbours(self, state: SolverState) -> None:
         """Called before the neighbour list is checked, for moving particles (e.g. wrap
         positions back into a periodic box)."""
 

@@ -30,12 +30,12 @@ class BuildContext:
     dx: float
     h: float
     dim: int
-    kernel: "Kernel"
-    eos: "EquationOfState | None" = None
+    kernel: Kernel
+    eos: EquationOfState | None = None
 
     @classmethod
-    def for_scene(cls, scene: "Scene", kernel: "Kernel",
-                  eos: "EquationOfState | None" = None) -> "BuildContext":
+    def for_scene(cls, scene: Scene, kernel: Kernel,
+                  eos: EquationOfState | None = None) -> BuildContext:
         """The context of ``scene`` composed with ``kernel`` (and ``eos``)."""
         dx = float(scene.spacing())
         return cls(dx=dx, h=kernel.h_factor * dx, dim=int(scene.dim), kernel=kernel, eos=eos)
@@ -45,7 +45,7 @@ class BuildContext:
         r"""The kernel's support radius :math:`\kappa h`."""
         return self.kernel.radius(self.h)
 
-    def require_eos(self, who: str) -> "EquationOfState":
+    def require_eos(self, who: str) -> EquationOfState:
         """The equation of state, or ``ValueError`` saying that ``who`` needs one."""
         if self.eos is None:
             raise ValueError(f"equations: {who} needs an equation of state (an "

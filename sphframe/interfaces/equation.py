@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import abc
-from typing import TYPE_CHECKING, Any, Callable, ClassVar
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -50,13 +51,13 @@ class Equation(_Component):
     group: ClassVar[str] = "equations"
     section: ClassVar[str] = "equations"
 
-    def evaluate(self, state: "SolverState") -> None:
+    def evaluate(self, state: SolverState) -> None:
         """Work of the equation's own (not fused), after its pair terms. Default: nothing."""
 
     def own_evaluation(self):
         return self.evaluate if type(self).evaluate is not Equation.evaluate else None
 
-    def linear_operator(self, state: "SolverState") -> "tuple[Any, np.ndarray] | None":
+    def linear_operator(self, state: SolverState) -> tuple[Any, np.ndarray] | None:
         r"""The equation as an affine map of its field, or None: not linear (the default).
 
         A linear equation overrides this and returns ``(A, b)`` such that the rate it writes is
@@ -116,7 +117,7 @@ class EquationOfState(Equation):
 
     reads: ClassVar[tuple[str, ...]] = ("rho",)
     writes: ClassVar[tuple[str, ...]] = ("p",)
-    fields: ClassVar[tuple["FieldSpec", ...]] = (_PRESSURE,)
+    fields: ClassVar[tuple[FieldSpec, ...]] = (_PRESSURE,)
     stage: ClassVar[int] = Stage.STATE
 
     @abc.abstractmethod
@@ -136,7 +137,7 @@ class EquationOfState(Equation):
         """``(drho, k)``: an njit scalar function ``drho(p, rho0, c0, k)`` giving
         :math:`\rho(p) - \rho_0`, and its constant ``k``."""
 
-    def evaluate(self, state: "SolverState") -> None:
+    def evaluate(self, state: SolverState) -> None:
         p, f = state.particles, state.free
         rho0, c0 = float(state.constant("rho0")), float(state.constant("c0"))
         p["p"][f] = self.pressure(p["rho"][f], rho0, c0)

@@ -40,6 +40,6 @@ class Integrator(PluginSpec, abc.ABC):
     real_stability_bound: ClassVar[float] = 2.0
 
     @abc.abstractmethod
-    def step(self, state: "SolverState", dt: float) -> None:
+    def step(self, state: SolverState, dt: float) -> None:
         """Advance ``state`` by ``dt``."""
 

@@ -6,7 +6,8 @@ import abc
 import importlib
 import re
 import sys
-from typing import TYPE_CHECKING, Any, Callable, ClassVar
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from pydantic import Field
@@ -188,7 +189,7 @@ class Kernel(PluginSpec, abc.ABC):
         self.check_dimension(dim)
         return self.sigma(dim) / h**dim
 
-    def compiled(self, h: float, dim: int) -> "CompiledKernel":
+    def compiled(self, h: float, dim: int) -> CompiledKernel:
         """What the pair loops take: the njit shape functions and the constants for this h."""
         from sphframe.compile.kernel_eval import CompiledKernel
 

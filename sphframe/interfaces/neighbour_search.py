@@ -50,7 +50,7 @@ class NeighbourSearch(PluginSpec, abc.ABC):
 
     @abc.abstractmethod
     def build(self, x: np.ndarray, radius: float,
-              period: np.ndarray | None = None, lo: np.ndarray | None = None) -> "NeighbourList":
+              period: np.ndarray | None = None, lo: np.ndarray | None = None) -> NeighbourList:
         """All pairs within ``radius``. ``period[k] > 0`` makes direction k periodic with that
         length, the box starting at ``lo[k]`` (0 by default)."""
 

@@ -11,7 +11,8 @@ step. The scene reads it back in ``errors(state, record)``, ``finished(state, re
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Callable, Iterable
+from collections.abc import Callable, Iterable
+from typing import TYPE_CHECKING, Any
 
 from sphframe.interfaces.observer import Observer
 
@@ -29,16 +30,16 @@ class Recorder(Observer):
     keep what they measure in plain attributes that the scene's ``errors``/``figures`` read.
     """
 
-    def on_start(self, sim: "Simulation") -> None:
+    def on_start(self, sim: Simulation) -> None:
         self.start(sim.current_state)
 
-    def on_step(self, sim: "Simulation") -> None:
+    def on_step(self, sim: Simulation) -> None:
         self.record(sim.current_state)
 
-    def start(self, state: "SolverState") -> None:
+    def start(self, state: SolverState) -> None:
         """Called once with the initial state (after setup, before the first step)."""
 
-    def record(self, state: "SolverState") -> None:
+    def record(self, state: SolverState) -> None:
         """Called after every step."""
 
 
@@ -50,12 +51,12 @@ class TimeSamples:
     relative 1e-9, so that a run whose steps land on it up to round-off samples it there.
     """
 
-    def __init__(self, times: Iterable[float], take: Callable[["SolverState"], Any]):
+    def __init__(self, times: Iterable[float], take: Callable[[SolverState], Any]):
         self.times = tuple(times)
         self.take = take
         self.values: dict[float, Any] = {}
 
-    def update(self, state: "SolverState") -> None:
+    def update(self, state: SolverState) -> None:
         for tr in self.times:
             if tr not in self.values and state.t >= tr * (1 - 1e-9):
                 self.values[tr] = self.take(state)

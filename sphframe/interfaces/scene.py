@@ -83,14 +83,14 @@ class Scene(PluginSpec, abc.ABC):
         """Initial particle spacing dx [m]; the kernel's h is ``h_factor * dx``."""
 
     @abc.abstractmethod
-    def build(self, ctx: "BuildContext") -> "ParticleSet":
+    def build(self, ctx: BuildContext) -> ParticleSet:
         """The initial particles for the composition described by ``ctx``."""
 
     @abc.abstractmethod
-    def errors(self, state: "SolverState", record: "Recorder") -> dict[str, float]:
+    def errors(self, state: SolverState, record: Recorder) -> dict[str, float]:
         """Errors against the reference for the current state and this run's record."""
 
-    def recorder(self) -> "Recorder":
+    def recorder(self) -> Recorder:
         """A new, empty record for one run (the default records nothing)."""
         from sphframe.interfaces.recorder import Recorder
 
@@ -121,16 +121,16 @@ class Scene(PluginSpec, abc.ABC):
         channel speed; :func:`sphframe.solver.checks.velocity_scale`)."""
         return None
 
-    def finished(self, state: "SolverState", record: "Recorder") -> bool:
+    def finished(self, state: SolverState, record: Recorder) -> bool:
         """An end condition besides ``t >= t_end`` (e.g. steady state)."""
         return False
 
-    def figures(self, state: "SolverState", record: "Recorder") -> list["Figure"]:
+    def figures(self, state: SolverState, record: Recorder) -> list[Figure]:
         """Figures comparing the run with the reference, as data
         (:class:`~sphframe.io.plotting.Figure`); the output layer draws them."""
         return []
 
-    def tracked(self, state: "SolverState", t_end: float) -> Tracked | None:
+    def tracked(self, state: SolverState, t_end: float) -> Tracked | None:
         r"""The quantity a front end plots while the run goes on, and what to plot it against
         (:class:`~sphframe.interfaces.tracked.Tracked`); None: nothing to track.
 
@@ -144,7 +144,7 @@ class Scene(PluginSpec, abc.ABC):
         if "v" not in state.particles:
             return None
 
-        def kinetic(st: "SolverState") -> tuple[float, float]:
+        def kinetic(st: SolverState) -> tuple[float, float]:
             q, free = st.particles, st.free
             v = q["v"][free]
             return st.t, 0.5 * float((q["m"][free] * (v * v).sum(axis=1)).sum())

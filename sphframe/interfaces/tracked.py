@@ -9,8 +9,9 @@ whatever a scene, first- or third-party, returns.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # pragma: no cover
     from sphframe.solver.state import SolverState
@@ -51,7 +52,7 @@ class Tracked:
 
     #: what is tracked, shown beside its latest value (``"surge front Z = z/a"``)
     name: str
-    measure: Callable[["SolverState"], tuple[float, float]]
+    measure: Callable[[SolverState], tuple[float, float]]
     title: str
     xlabel: str = "t [s]"
     ylabel: str = ""

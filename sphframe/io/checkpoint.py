@@ -36,8 +36,8 @@ from typing import Any
 
 from sphframe.config.models import parse_every
 from sphframe.errors import ConfigError
-from sphframe.io.folder import CHECKPOINT_FILE, CHECKPOINT_FOLDER, has_checkpoint
 from sphframe.interfaces.observer import Observer
+from sphframe.io.folder import CHECKPOINT_FILE, CHECKPOINT_FOLDER, has_checkpoint
 
 FORMAT_VERSION = 1
 FOLDER = CHECKPOINT_FOLDER
@@ -119,8 +119,8 @@ class Checkpointer(Observer):
 
     def write(self, sim: Any) -> Path | None:
         """Write the current state (atomically: a temporary file renamed over the last)."""
-        from sphframe.version import __version__
         from sphframe.io.manifest import plugin_info
+        from sphframe.version import __version__
 
         if self.writer.tmp is None or sim.state is None:
             return None
@@ -160,7 +160,7 @@ class Resume:
     data: dict[str, Any]
 
     @classmethod
-    def find(cls, run_dir: str | Path) -> "Resume":
+    def find(cls, run_dir: str | Path) -> Resume:
         """The checkpoint of ``run_dir`` (see :func:`locate`), read; ``ConfigError`` when there
         is none or it cannot be read."""
         folder = locate(run_dir)
@@ -242,7 +242,7 @@ def _diff(a: Any, b: Any, path: str = "") -> list[str]:
                 out += _diff(a[k], b[k], sub)
         return out
     if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
-        return [d for i, (x, y) in enumerate(zip(a, b)) for d in _diff(x, y, f"{path}[{i}]")]
+        return [d for i, (x, y) in enumerate(zip(a, b, strict=True)) for d in _diff(x, y, f"{path}[{i}]")]
     return [] if a == b else [f"{path}: {a!r} in the checkpoint, {b!r} now"]
 
 

@@ -28,16 +28,16 @@ import shutil
 import sys
 import time
 import xml.etree.ElementTree as ET
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from sphframe.interfaces.observer import Observer
 from sphframe.io.folder import nonempty_dir
 from sphframe.io.manifest import environment, jsonable, plugin_info
 from sphframe.solver.guard import ensure_checked
-from sphframe.interfaces.observer import Observer
 
 if TYPE_CHECKING:  # pragma: no cover
     from sphframe.solver.simulation import RunResult, Simulation
@@ -231,7 +231,7 @@ class OutputWriter(Observer):
         self.committed = True
 
     # ---- snapshots ------------------------------------------------------------------------
-    def _snapshot(self, sim: "Simulation") -> None:
+    def _snapshot(self, sim: Simulation) -> None:
         st = sim.state
         assert st is not None, "observers see a set-up simulation"
         if st.step == self._last_step:
@@ -252,7 +252,7 @@ class OutputWriter(Observer):
         self.snapshots.append(entry)
         self.output_time += time.perf_counter() - t0
 
-    def on_start(self, sim: "Simulation") -> None:
+    def on_start(self, sim: Simulation) -> None:
         self._open()
         if getattr(self, "_restored", False):
             return  # resumed: the snapshots so far are in the folder already
@@ -262,7 +262,7 @@ class OutputWriter(Observer):
             self._snapshot(sim)
             self._next = 1
 
-    def on_step(self, sim: "Simulation") -> None:
+    def on_step(self, sim: Simulation) -> None:
         # the last slot is the final state, written in on_end (the run may stop early)
         st = sim.state
         assert st is not None, "observers see a set-up simulation"
@@ -278,7 +278,7 @@ class OutputWriter(Observer):
                 self.loop_time += time.perf_counter() - t0
 
     # ---- the end --------------------------------------------------------------------------
-    def _figures(self, sim: "Simulation") -> None:
+    def _figures(self, sim: Simulation) -> None:
         """Draw the scene's figure data (``scene.figures(state, record)``) and the generic
         final-state scatter; a figure that fails is a warning, not a lost run."""
         from sphframe.io.plotting import draw, main_field, scatter_field
@@ -320,14 +320,14 @@ class OutputWriter(Observer):
         except ValueError:
             return str(p)
 
-    def manifest(self, sim: "Simulation", result: "RunResult") -> dict[str, Any]:
+    def manifest(self, sim: Simulation, result: RunResult) -> dict[str, Any]:
         from sphframe.config.pipeline import to_dict
 
         cfg = self.config if self.config is not None else sim.config
         env = environment()
         return jsonable({
             "manifest_version": MANIFEST_VERSION,
-            "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "created": datetime.now(UTC).isoformat(timespec="seconds"),
             "command": self.command or " ".join(sys.argv),
             "scene": sim.scene.kind,
             "config": to_dict(cfg) if cfg is not None else None,
@@ -342,7 +342,7 @@ class OutputWriter(Observer):
             "warnings": self.warnings,
         })
 
-    def on_end(self, sim: "Simulation", result: "RunResult") -> None:
+    def on_end(self, sim: Simulation, result: RunResult) -> None:
         if self.n_snapshots > 0:
             self._snapshot(sim)  # the final state (no-op if this step was just written)
         t0 = time.perf_counter()

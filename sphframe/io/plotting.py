@@ -21,9 +21,10 @@ Helpers that write one PNG and return its path:
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence, Union, cast
+from typing import Any, cast
 
 import numpy as np
 
@@ -91,7 +92,7 @@ class FieldPanel:
     panel_width: float | None = None
 
 
-Panel = Union[LinePanel, FieldPanel]
+Panel = LinePanel | FieldPanel
 
 
 @dataclass(frozen=True, eq=False)
@@ -207,7 +208,7 @@ def _render(figure: Figure):
     fig = _figure(cast("tuple[float, float]", tuple(figure.size)))
     axes = [fig.add_subplot()] if len(panels) == 1 else list(fig.subplots(1, len(panels)))
     width_in = float(figure.size[0]) / len(panels) - 1.0
-    for ax, panel in zip(axes, panels):
+    for ax, panel in zip(axes, panels, strict=True):
         if isinstance(panel, FieldPanel):
             _draw_field(fig, ax, panel, width_in)
         elif isinstance(panel, LinePanel):

@@ -48,7 +48,7 @@ def header(name: str = "dam_break_front.csv") -> list[str]:
     return [ln[1:].strip() for ln in _lines(name) if ln.startswith("#")]
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _table(name: str) -> tuple[tuple[str, ...], tuple[tuple[str, ...], ...]]:
     rows = list(csv.reader(ln for ln in _lines(name) if ln.strip() and not ln.startswith("#")))
     return tuple(rows[0]), tuple(tuple(r) for r in rows[1:])

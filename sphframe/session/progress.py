@@ -31,9 +31,14 @@ class ProgressBar(Observer):
         self._progress: Progress | None = None
         self._drawn = 0.0
 
-    def on_start(self, sim: "Simulation") -> None:
-        from rich.progress import (BarColumn, Progress, TextColumn, TimeElapsedColumn,
-                                   TimeRemainingColumn)
+    def on_start(self, sim: Simulation) -> None:
+        from rich.progress import (
+            BarColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
 
         self._progress = progress = Progress(
             TextColumn("[bold]{task.description}"), BarColumn(),
@@ -46,7 +51,7 @@ class ProgressBar(Observer):
         progress.refresh()
         self._drawn = time.monotonic()
 
-    def on_step(self, sim: "Simulation") -> None:
+    def on_step(self, sim: Simulation) -> None:
         st = sim.current_state
         if self._progress is None or (st.step % self.refresh_every and st.step != 1
                                       and st.t < sim.t_end):
@@ -59,7 +64,7 @@ class ProgressBar(Observer):
                               info=f"step {st.step}  dt {st.dt:.2e} ({sim.dt_limit})",
                               refresh=True)
 
-    def on_end(self, sim: "Simulation", result: "RunResult") -> None:
+    def on_end(self, sim: Simulation, result: RunResult) -> None:
         if self._progress is not None:
             st = sim.current_state
             self._progress.update(self._task, completed=min(st.t, sim.t_end),

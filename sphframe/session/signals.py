@@ -41,7 +41,7 @@ class StopOnSignal(Observer):
         self.in_loop = False
         self._old: dict[int, Any] = {}
 
-    def install(self) -> "StopOnSignal":
+    def install(self) -> StopOnSignal:
         if threading.current_thread() is threading.main_thread():
             for sig in SIGNALS:
                 self._old[sig] = signal.signal(sig, self._handler)
@@ -52,7 +52,7 @@ class StopOnSignal(Observer):
             signal.signal(sig, old)
         self._old = {}
 
-    def __enter__(self) -> "StopOnSignal":
+    def __enter__(self) -> StopOnSignal:
         return self.install()
 
     def __exit__(self, *exc: Any) -> None:

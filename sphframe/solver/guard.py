@@ -3,7 +3,8 @@ what the physics allows."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Callable, NoReturn
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
@@ -60,7 +61,7 @@ class StabilityGuard(Observer):
         self._bounded: dict[str, tuple[float, float]] = {}
 
     # ---- reference scales -----------------------------------------------------------------
-    def on_start(self, sim: "Simulation") -> None:
+    def on_start(self, sim: Simulation) -> None:
         from sphframe.solver import _guard_loops  # noqa: F401 - compile/load before the timed loop
 
         st = sim.current_state
@@ -106,7 +107,7 @@ class StabilityGuard(Observer):
                 pass
         self.check(sim, "the initial state")
 
-    def _domain(self, sim: "Simulation") -> tuple[np.ndarray, np.ndarray]:
+    def _domain(self, sim: Simulation) -> tuple[np.ndarray, np.ndarray]:
         st = sim.current_state
         x = st.particles["x"]
         f = st.free
@@ -132,15 +133,24 @@ class StabilityGuard(Observer):
         return out_lo, out_hi
 
     # ---- the checks -----------------------------------------------------------------------
-    def on_step(self, sim: "Simulation") -> None:
+    def on_step(self, sim: Simulation) -> None:
         self.check(sim)
 
-    def on_end(self, sim: "Simulation", result: "RunResult") -> None:
+    def on_end(self, sim: Simulation, result: RunResult) -> None:
         self.check(sim, "the final state", force=True)
 
-    def check(self, sim: "Simulation", label: str = "", force: bool = False) -> None:
+    def check(self, sim: Simulation, label: str = "", force: bool = False) -> None:
         """Raise :class:`SimulationUnstable` if the current state breaks a criterion."""
-        from sphframe.solver._guard_loops import count_nonfinite, count_outside_box, count_outside_range, first_nonfinite, max_row_norm2, max_speed2, outside_box, outside_range
+        from sphframe.solver._guard_loops import (
+            count_nonfinite,
+            count_outside_box,
+            count_outside_range,
+            first_nonfinite,
+            max_row_norm2,
+            max_speed2,
+            outside_box,
+            outside_range,
+        )
 
         st = sim.current_state
         if st.step == self.checked_step and not force:
@@ -198,7 +208,7 @@ class StabilityGuard(Observer):
         self._bounded = dict(data["bounded"])
 
     # ---- the diagnosis --------------------------------------------------------------------
-    def _fail(self, sim: "Simulation", what: str, i: int | None, label: str) -> NoReturn:
+    def _fail(self, sim: Simulation, what: str, i: int | None, label: str) -> NoReturn:
         st = sim.current_state
         p = st.particles
         pos = None
@@ -216,7 +226,7 @@ class StabilityGuard(Observer):
         raise SimulationUnstable(msg, what=what, particle=i, position=pos, step=st.step,
                                  t=st.t, dt=st.dt, criterion=criterion, cause=cause)
 
-    def _cause(self, sim: "Simulation", what: str) -> str:
+    def _cause(self, sim: Simulation, what: str) -> str:
         st = sim.current_state
         lim = sim.explicit_limit
         if sim.time_step.config.kind == "fixed" and lim is not None and st.dt > lim.dt * 1.0001:
@@ -248,7 +258,7 @@ def _vec(v: Any) -> str:
     return ", ".join(f"{float(c):.4g}" for c in np.atleast_1d(v))
 
 
-def ensure_checked(sim: "Simulation") -> None:
+def ensure_checked(sim: Simulation) -> None:
     """Run the simulation's stability guard on the current state (the output writer calls this
     before writing a snapshot: an observer between the guard and the writer may have changed
     the state since the guard's look, so it looks again; snapshots are few)."""

@@ -19,24 +19,32 @@ from __future__ import annotations
 import math
 import time
 from collections import Counter
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any
 
 import numpy as np
 
+from sphframe.compile.fusion import FusedLoop, PairTerm, owner_name, plan_groups
 from sphframe.config.models import AdaptiveTimeStep, FixedTimeStep
 from sphframe.config.pipeline import load_config
-from sphframe.errors import CompositionError
-from sphframe.interfaces import Boundary, Equation, EquationOfState, Integrator, Kernel, NeighbourSearch, Scene
 from sphframe.data.fields import merge_fields
-from sphframe.compile.fusion import FusedLoop, PairTerm, owner_name, plan_groups
-from sphframe.solver.ordering import SpatialSorter
-from sphframe.interfaces.recorder import Recorder
+from sphframe.errors import CompositionError, SimulationFinished, SimulationUnstable
+from sphframe.interfaces import (
+    Boundary,
+    Equation,
+    EquationOfState,
+    Integrator,
+    Kernel,
+    NeighbourSearch,
+    Scene,
+)
 from sphframe.interfaces.context import BuildContext
-from sphframe.solver.guard import StabilityGuard
 from sphframe.interfaces.observer import Observer
+from sphframe.interfaces.recorder import Recorder
 from sphframe.solver.checks import ExplicitLimit
-from sphframe.errors import SimulationFinished, SimulationUnstable
+from sphframe.solver.guard import StabilityGuard
+from sphframe.solver.ordering import SpatialSorter
 from sphframe.solver.state import SolverState
 from sphframe.solver.timestep import TimeStepPolicy
 
@@ -122,7 +130,7 @@ class Simulation:
 
     # ---- construction ---------------------------------------------------------------------
     @classmethod
-    def from_config(cls, config: Any, observers: Iterable[Observer] = ()) -> "Simulation":
+    def from_config(cls, config: Any, observers: Iterable[Observer] = ()) -> Simulation:
         """From a config dict, a TOML-loaded model or a validated scene config model."""
         cfg = load_config(config)
         kw = {name: getattr(cfg, name) for name in
@@ -333,7 +341,7 @@ class Simulation:
             if self._neighbours_stale():
                 self._build_neighbours(sort=self._stepping)
         t1 = clock()
-        for f, r in st.integrated:
+        for _, r in st.integrated:
             if r != "v":
                 st.particles[r].fill(0.0)
         for step in self._plan:

@@ -9,24 +9,24 @@ which an integrator evaluates the right-hand side.
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from sphframe.interfaces import Kernel
     from sphframe.compile.kernel_eval import CompiledKernel
     from sphframe.data.neighbours import NeighbourList
-    from sphframe.interfaces import EquationOfState
     from sphframe.data.particles import ParticleSet
+    from sphframe.interfaces import EquationOfState, Kernel
 
 
 @dataclass
 class SolverState:
-    particles: "ParticleSet"
-    kernel: "Kernel"
-    ck: "CompiledKernel"
+    particles: ParticleSet
+    kernel: Kernel
+    ck: CompiledKernel
     dx: float
     period: np.ndarray  # box lengths (0: not periodic)
     lo: np.ndarray  # box origin along periodic axes
@@ -36,12 +36,12 @@ class SolverState:
     #: slice of the particles that the integrator updates (fluid / free particles)
     free: slice
     compute_rates: Callable[[], None] = field(repr=False, default=lambda: None)
-    nl: "NeighbourList | None" = None
+    nl: NeighbourList | None = None
     t: float = 0.0
     step: int = 0
     dt: float = 0.0
     #: the equation of state, when one is composed (boundaries and delta-SPH use its inverse)
-    eos: "EquationOfState | None" = None
+    eos: EquationOfState | None = None
     #: time-step coefficients from the adaptive policy (names as in AdaptiveTimeStep)
     dt_coefficients: dict[str, float] = field(default_factory=dict)
     #: the composed equations, in evaluation order (implicit integrators assemble them)

@@ -12,7 +12,8 @@ criteria's coefficients, and ``criteria = {name = value}`` any other.
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 from sphframe.config.models import AdaptiveTimeStep
 from sphframe.solver.state import SolverState

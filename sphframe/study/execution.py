@@ -26,7 +26,8 @@ import os
 import signal
 import sys
 import time
-from typing import Any, Callable, Iterable
+from collections.abc import Callable, Iterable
+from typing import Any
 
 # the session imports no numba: one_numba_thread() still acts before numba is loaded
 from sphframe.session.session import RunSession, Status

@@ -18,8 +18,9 @@ from __future__ import annotations
 import copy
 import itertools
 import math
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any
 
 from sphframe.errors import ConfigError
 
@@ -39,7 +40,7 @@ class Sweep:
         return f"--sweep {self.path}={','.join(self.values)}"
 
     @classmethod
-    def parse(cls, item: str) -> "Sweep":
+    def parse(cls, item: str) -> Sweep:
         """``PATH=V1,V2,...``; commas inside brackets, braces or quotes do not split."""
         if "=" not in item:
             raise ConfigError([f"--sweep {item}: expected PATH=V1,V2,... "
@@ -48,7 +49,7 @@ class Sweep:
         return cls.make(path, split_values(raw), text=f"--sweep {item}")
 
     @classmethod
-    def make(cls, path: str, values: Iterable[Any], text: str | None = None) -> "Sweep":
+    def make(cls, path: str, values: Iterable[Any], text: str | None = None) -> Sweep:
         vals = tuple(v if isinstance(v, str) else toml_value(v) for v in values)
         vals = tuple(v.strip() for v in vals)
         where = text or f"--sweep {path}={','.join(vals)}"
@@ -152,8 +153,7 @@ def resolver(base: Any, base_overrides: Sequence[str] = ()):
     path, a (sparse) config dict or a validated config model."""
     from pydantic import BaseModel
 
-    from sphframe.config.pipeline import to_dict
-    from sphframe.config.pipeline import resolve_config, resolve_data
+    from sphframe.config.pipeline import resolve_config, resolve_data, to_dict
 
     sets = list(base_overrides)
     if isinstance(base, str):
@@ -174,9 +174,9 @@ def combinations(sweeps: list[Sweep], zipped: bool) -> list[dict[str, str]]:
         if len(lengths) > 1:
             raise ConfigError(["--zip: the sweeps must have as many values each; "
                                + "; ".join(f"{s.text} has {len(s.values)}" for s in sweeps)])
-        return [dict(zip([s.path for s in sweeps], vals))
-                for vals in zip(*[s.values for s in sweeps])]
-    return [dict(zip([s.path for s in sweeps], vals))
+        return [dict(zip([s.path for s in sweeps], vals, strict=True))
+                for vals in zip(*[s.values for s in sweeps], strict=True)]
+    return [dict(zip([s.path for s in sweeps], vals, strict=True))
             for vals in itertools.product(*[s.values for s in sweeps])]
 
 

@@ -175,7 +175,7 @@ def convergence(table: StudyTable, path: str | Path, title: str | None = None) -
     lines = left_out(table)
     fig, axes = _figure(len(axes_for), _footer_lines(lines))
     _footer(fig, table, lines)
-    for ax, along in zip(axes, axes_for):
+    for ax, along in zip(axes, axes_for, strict=True):
         is_step = along == table.dt_path or along.split(".")[-1] in ("dt", "dx", "spacing")
         for k, (name, runs) in enumerate(families(table, along).items()):
             x = np.array([number(r["settings"][along]) for r in runs])

@@ -17,9 +17,10 @@ import csv
 import io
 import json
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 #: the measured figures, in column order (after the settings, outcome and errors)
 FIGURES = ("wall_s", "startup_s", "steps", "t", "particles", "free_particles",

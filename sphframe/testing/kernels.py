@@ -46,9 +46,11 @@ Dehnen, W. & Aly, H. (2012), MNRAS 425, 1068-1082 (smoothness and consistency).
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -116,13 +118,13 @@ def _surface(dim: int, r: float) -> float:
     return (2.0, 2.0 * math.pi * r, 4.0 * math.pi * r * r)[dim - 1]
 
 
-def _breakpoints(kernel: "Kernel", h: float) -> list[float]:
+def _breakpoints(kernel: Kernel, h: float) -> list[float]:
     """Interior points of [0, R] where piecewise kernels usually have knots (multiples of h/4)."""
     kappa = kernel.support
     return [h * q for q in np.arange(0.25, kappa, 0.25) if q < kappa]
 
 
-def _radial_integral(kernel: "Kernel", h: float, dim: int, f: Callable[[float], float],
+def _radial_integral(kernel: Kernel, h: float, dim: int, f: Callable[[float], float],
                      epsabs: float = 0.0) -> tuple[float, float]:
     r""":math:`\int_0^R f(r) S_d(r)\,dr` by adaptive quadrature; returns (value, error estimate)."""
     from scipy.integrate import quad
@@ -133,13 +135,13 @@ def _radial_integral(kernel: "Kernel", h: float, dim: int, f: Callable[[float], 
     return value, err
 
 
-def _scalar_W(kernel: "Kernel", h: float, dim: int) -> Callable[[float], float]:
+def _scalar_W(kernel: Kernel, h: float, dim: int) -> Callable[[float], float]:
     """W(r) for a float r, through the compiled kernel the pair loops use."""
     ck = kernel.compiled(h, dim)
     return lambda r: ck.norm * ck.w(r / h)
 
 
-def _q_grid(kernel: "Kernel", n: int = 997) -> np.ndarray:
+def _q_grid(kernel: Kernel, n: int = 997) -> np.ndarray:
     """n points in (0, κ) offset by an irrational fraction, so none lies on a rational knot."""
     return kernel.support * (np.arange(n) + _GOLDEN) / n
 
@@ -150,7 +152,7 @@ def _eval(f: Callable[[float], float], q: np.ndarray) -> np.ndarray:
     return eval_w(f, np.ascontiguousarray(q, dtype=float))
 
 
-def _max_abs_grad(kernel: "Kernel", h: float, dim: int) -> float:
+def _max_abs_grad(kernel: Kernel, h: float, dim: int) -> float:
     r"""max |∇W| over the support: :math:`\sigma_d h^{-d-1} \max_q |w'(q)|`."""
     _, dwdq = kernel.shape_functions()
     return kernel.norm(h, dim) / h * float(np.max(np.abs(_eval(dwdq, _q_grid(kernel)))))
@@ -176,7 +178,7 @@ def _guard(name: str, dim: int | None, fn: Callable[[], CheckResult]) -> CheckRe
 
 
 # ---- checks -------------------------------------------------------------------------------
-def check_normalisation(kernel: "Kernel", dim: int, hs: Sequence[float] = (0.37, 1.0, 2.9),
+def check_normalisation(kernel: Kernel, dim: int, hs: Sequence[float] = (0.37, 1.0, 2.9),
                         tol: float = NORMALISATION_TOL) -> CheckResult:
     r""":math:`\int W\,dV = 1` in dimension d for every h in ``hs`` (the worst one is reported)."""
     worst_h, worst = hs[0], None
@@ -195,7 +197,7 @@ def check_normalisation(kernel: "Kernel", dim: int, hs: Sequence[float] = (0.37,
                        numbers={"integral": worst, "h": worst_h})
 
 
-def check_symmetry(kernel: "Kernel", dim: int, h: float = 1.0, points: np.ndarray | None = None,
+def check_symmetry(kernel: Kernel, dim: int, h: float = 1.0, points: np.ndarray | None = None,
                    tol: float = ROUNDING_TOL) -> CheckResult:
     r""":math:`W(\mathbf{x}) = W(-\mathbf{x})` and
     :math:`\nabla W(\mathbf{x}) = -\nabla W(-\mathbf{x})` on separation vectors ``points``
@@ -214,7 +216,7 @@ def check_symmetry(kernel: "Kernel", dim: int, h: float = 1.0, points: np.ndarra
                        numbers={"W": dev_w, "gradW": dev_g, "h": h, "points": len(x)})
 
 
-def check_radial_gradient(kernel: "Kernel", dim: int, h: float = 1.0,
+def check_radial_gradient(kernel: Kernel, dim: int, h: float = 1.0,
                           points: np.ndarray | None = None,
                           tol: float = ROUNDING_TOL) -> CheckResult:
     r""":math:`\nabla W(\mathbf{x}) = \frac{\partial W}{\partial r}\,\mathbf{x}/r` (r > 0):
@@ -237,7 +239,7 @@ def check_radial_gradient(kernel: "Kernel", dim: int, h: float = 1.0,
                        numbers={"h": h, "points": len(r)})
 
 
-def _beyond_support(kernel: "Kernel", dim: int, h: float, points: np.ndarray | None) -> np.ndarray:
+def _beyond_support(kernel: Kernel, dim: int, h: float, points: np.ndarray | None) -> np.ndarray:
     """Separation vectors at and beyond the support radius (as ``q = r/h >= κ`` evaluates)."""
     radius = kernel.radius(h)
     rng = np.random.default_rng(1)
@@ -252,7 +254,7 @@ def _beyond_support(kernel: "Kernel", dim: int, h: float, points: np.ndarray | N
     return x[r / h >= kernel.support]
 
 
-def check_compact_support(kernel: "Kernel", dim: int, h: float = 1.0,
+def check_compact_support(kernel: Kernel, dim: int, h: float = 1.0,
                           points: np.ndarray | None = None) -> CheckResult:
     r"""W, ∂W/∂r, F and ∇W are exactly 0 for :math:`r \ge R = \kappa h`, sampled at R, just
     beyond and far beyond (plus any of ``points`` beyond R)."""
@@ -275,7 +277,7 @@ def check_compact_support(kernel: "Kernel", dim: int, h: float = 1.0,
                        numbers={"h": h, "points": len(r), "worst": worst_name})
 
 
-def _fd_check(name: str, f, dfdq, what: str, kernel: "Kernel", tol: float) -> CheckResult:
+def _fd_check(name: str, f, dfdq, what: str, kernel: Kernel, tol: float) -> CheckResult:
     """Compare ``dfdq`` with the central difference of ``f`` (step 1e-6 κ) on a grid in (0, κ)."""
     q = _q_grid(kernel)
     step = 1e-6 * kernel.support
@@ -294,13 +296,13 @@ def _fd_check(name: str, f, dfdq, what: str, kernel: "Kernel", tol: float) -> Ch
                        numbers={"q": float(q[i])})
 
 
-def check_derivative(kernel: "Kernel", tol: float = DERIVATIVE_TOL) -> CheckResult:
+def check_derivative(kernel: Kernel, tol: float = DERIVATIVE_TOL) -> CheckResult:
     """``dwdq`` is the derivative of ``w``: central differences agree to ``tol``."""
     w, dwdq = kernel.shape_functions()
     return _fd_check("derivative", w, dwdq, "dw/dq", kernel, tol)
 
 
-def check_second_derivative(kernel: "Kernel", tol: float = DERIVATIVE_TOL) -> CheckResult:
+def check_second_derivative(kernel: Kernel, tol: float = DERIVATIVE_TOL) -> CheckResult:
     """``second_derivative()`` (if provided) is the derivative of ``dwdq``."""
     d2 = kernel.second_derivative()
     if d2 is None:
@@ -310,7 +312,7 @@ def check_second_derivative(kernel: "Kernel", tol: float = DERIVATIVE_TOL) -> Ch
     return _fd_check("second derivative", dwdq, d2, "d²w/dq²", kernel, tol)
 
 
-def check_gradient_at_origin(kernel: "Kernel", dim: int, h: float = 1.0,
+def check_gradient_at_origin(kernel: Kernel, dim: int, h: float = 1.0,
                              tol: float = ORIGIN_TOL) -> CheckResult:
     r""":math:`F(0) = \lim_{r\to 0} \frac1r\frac{\partial W}{\partial r}` is finite and right.
 
@@ -339,7 +341,7 @@ def check_gradient_at_origin(kernel: "Kernel", dim: int, h: float = 1.0,
                        numbers={"F0": f0, "limit": limit})
 
 
-def check_gradient_factor(kernel: "Kernel", tol: float = 1e-12) -> CheckResult:
+def check_gradient_factor(kernel: Kernel, tol: float = 1e-12) -> CheckResult:
     r"""``gradient_factor()`` (if provided) is :math:`w'(q)/q`: :math:`|q f(q) - w'(q)|` is at
     most ``tol`` of :math:`\max|w'|` on a grid of the support and beyond it (rounding only:
     the two are the same polynomial), and :math:`f(0)` is the Richardson limit of
@@ -367,7 +369,7 @@ def check_gradient_factor(kernel: "Kernel", tol: float = 1e-12) -> CheckResult:
                        tolerance=tol, numbers={"q": float(q[i]), "f0": float(f(0.0))})
 
 
-def _plane_wave_response(kernel: "Kernel", h: float, dim: int, k: float) -> float:
+def _plane_wave_response(kernel: Kernel, h: float, dim: int, k: float) -> float:
     r""":math:`\hat W(k) = \int W(r)\,\phi_d(kr)\,S_d(r)\,dr`: the kernel estimate of
     :math:`\cos(\mathbf{k}\cdot\mathbf{x})` at x = 0."""
     from scipy.special import j0
@@ -378,7 +380,7 @@ def _plane_wave_response(kernel: "Kernel", h: float, dim: int, k: float) -> floa
     return value
 
 
-def check_delta_limit(kernel: "Kernel", dim: int,
+def check_delta_limit(kernel: Kernel, dim: int,
                       radii: Sequence[float] = (0.8, 0.4, 0.2, 0.1), k: float = 1.0,
                       order: float = DELTA_ORDER,
                       slack: float = DELTA_ORDER_SLACK) -> CheckResult:
@@ -387,8 +389,8 @@ def check_delta_limit(kernel: "Kernel", dim: int,
     hs = [R / kernel.support for R in radii]
     errors = [abs(_plane_wave_response(kernel, h, dim, k) - 1.0) for h in hs]
     orders = [math.log2(a / b) if a > 0 and b > 0 else math.nan
-              for a, b in zip(errors, errors[1:])]
-    falling = all(b < a for a, b in zip(errors, errors[1:]))
+              for a, b in itertools.pairwise(errors)]
+    falling = all(b < a for a, b in itertools.pairwise(errors))
     ok = falling and abs(orders[-1] - order) <= slack
     msg = (f"delta limit {dim}D: |⟨f⟩ − f| = {', '.join(f'{e:.3g}' for e in errors)} for "
            f"kR = {', '.join(f'{k * R:g}' for R in radii)} (f = cos(k·x)); observed order "
@@ -407,7 +409,7 @@ def _lattice(dim: int, m: int, dx: float) -> tuple[np.ndarray, np.ndarray]:
     return dx * idx.astype(float), centre
 
 
-def _hessian_norm(kernel: "Kernel", dim: int, q: np.ndarray) -> np.ndarray:
+def _hessian_norm(kernel: Kernel, dim: int, q: np.ndarray) -> np.ndarray:
     r"""Largest |eigenvalue| of the Hessian of w(|x|) at q: :math:`\max(|w''|, |w'/q|)` (the
     Hessian of a radial function has eigenvalues w'' and, for d > 1, w'/q); w'' from
     ``second_derivative()`` or central differences of w'."""
@@ -445,7 +447,7 @@ class _RangeMax:
         return out
 
 
-def _pair_lipschitz(kernel: "Kernel", dim: int, h: float, a: np.ndarray,
+def _pair_lipschitz(kernel: Kernel, dim: int, h: float, a: np.ndarray,
                     b: np.ndarray) -> np.ndarray:
     r"""For each row, a Lipschitz constant of ∇W on the segment from separation a to b: the
     largest Hessian norm :math:`\sigma_d h^{-d-2}\max(|w''|, |w'/q|)` over the q the segment
@@ -462,7 +464,7 @@ def _pair_lipschitz(kernel: "Kernel", dim: int, h: float, a: np.ndarray,
     return (1.0 + _SAMPLING_ALLOWANCE) * kernel.norm(h, dim) / h**2 * table(lo, hi)
 
 
-def _lattice_sums(kernel: "Kernel", dim: int, h: float, x: np.ndarray, centre: np.ndarray,
+def _lattice_sums(kernel: Kernel, dim: int, h: float, x: np.ndarray, centre: np.ndarray,
                   volume: float) -> tuple[np.ndarray, np.ndarray]:
     r"""For each centre particle i: :math:`\sum_j V \nabla W_{ij}` (rows) and
     :math:`\sum_j V |\nabla W_{ij}|`, by brute force over all j."""
@@ -474,7 +476,7 @@ def _lattice_sums(kernel: "Kernel", dim: int, h: float, x: np.ndarray, centre: n
     return np.array(sums), np.array(scales)
 
 
-def check_lattice_consistency(kernel: "Kernel", dim: int, perturbation: float = 0.0,
+def check_lattice_consistency(kernel: Kernel, dim: int, perturbation: float = 0.0,
                               seed: int = 0, dx: float = 0.1,
                               tol: float = ROUNDING_TOL) -> CheckResult:
     r""":math:`\sum_j V_j \nabla W_{ij} \approx 0` at interior particles of a lattice of spacing
@@ -519,7 +521,7 @@ def check_lattice_consistency(kernel: "Kernel", dim: int, perturbation: float = 
                                 "particles": len(x0)})
 
 
-def _perturbation_bound(kernel: "Kernel", dim: int, h: float, x0: np.ndarray, eta: np.ndarray,
+def _perturbation_bound(kernel: Kernel, dim: int, h: float, x0: np.ndarray, eta: np.ndarray,
                         i: int, volume: float) -> float:
     r""":math:`\sum_j V L_{ij} |\boldsymbol\eta_i - \boldsymbol\eta_j|`: how far the sum at i
     can move from its regular-lattice value 0 when the particles move by η (mean-value theorem
@@ -532,7 +534,7 @@ def _perturbation_bound(kernel: "Kernel", dim: int, h: float, x0: np.ndarray, et
     return float(volume * (lip * np.linalg.norm(b - a, axis=1)).sum())
 
 
-def check_laplacian(kernel: "Kernel", dim: int, h: float = 1.0,
+def check_laplacian(kernel: Kernel, dim: int, h: float = 1.0,
                     tol: float = NORMALISATION_TOL) -> CheckResult:
     r""":math:`\int \nabla^2 W\,dV = 0` and :math:`\int r^2\nabla^2 W\,dV = 2d`, through
     :meth:`~sphframe.interfaces.Kernel.lap` (kernels with ``second_derivative()`` only)."""
@@ -554,7 +556,7 @@ def check_laplacian(kernel: "Kernel", dim: int, h: float = 1.0,
                        numbers={"moment0": m0, "moment2": m2})
 
 
-def check_non_negative(kernel: "Kernel") -> CheckResult:
+def check_non_negative(kernel: Kernel) -> CheckResult:
     """w(q) ≥ 0 on the support; skipped for kernels that declare ``non_negative = False``."""
     w, _ = kernel.shape_functions()
     q = np.concatenate([[0.0], _q_grid(kernel, 20011)])
@@ -572,7 +574,7 @@ def check_non_negative(kernel: "Kernel") -> CheckResult:
 
 
 # ---- all checks ---------------------------------------------------------------------------
-def _dimension_checks(kernel: "Kernel", dim: int) -> list[CheckResult]:
+def _dimension_checks(kernel: Kernel, dim: int) -> list[CheckResult]:
     checks: list[tuple[str, Callable[[], CheckResult]]] = [
         ("normalisation", lambda: check_normalisation(kernel, dim)),
         ("symmetry", lambda: check_symmetry(kernel, dim)),
@@ -588,7 +590,7 @@ def _dimension_checks(kernel: "Kernel", dim: int) -> list[CheckResult]:
     return [_guard(name, dim, fn) for name, fn in checks]
 
 
-def check_kernel(kernel: "Kernel", dims: Iterable[int] | None = None) -> list[CheckResult]:
+def check_kernel(kernel: Kernel, dims: Iterable[int] | None = None) -> list[CheckResult]:
     """Every check, for each of ``dims`` (default: every dimension the kernel declares).
 
     A dimension the kernel has no form in gives one failed ``dimension`` result carrying the
@@ -614,7 +616,7 @@ def failures(results: Iterable[CheckResult]) -> list[CheckResult]:
     return [r for r in results if not r.passed]
 
 
-def assert_kernel_conforms(kernel: "Kernel", dims: Iterable[int] | None = None) -> None:
+def assert_kernel_conforms(kernel: Kernel, dims: Iterable[int] | None = None) -> None:
     """Raise ``AssertionError`` listing every failed check (for a plugin author's test suite)."""
     bad = failures(check_kernel(kernel, dims))
     if bad:
@@ -622,7 +624,7 @@ def assert_kernel_conforms(kernel: "Kernel", dims: Iterable[int] | None = None) 
                              + "\n  ".join(r.message for r in bad))
 
 
-def check_kernel_report(kernel: "Kernel", console: "Console | None" = None,
+def check_kernel_report(kernel: Kernel, console: Console | None = None,
                         dims: Iterable[int] | None = None) -> bool:
     """Run :func:`check_kernel`, print a table, return whether every check passed."""
     from rich.console import Console

@@ -28,8 +28,9 @@ hypothesis is needed only by :func:`clouds` (it is imported when that is called)
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -111,7 +112,7 @@ def check_csr(nl: Any, n: int, name: str = "search") -> None:
     dup = uniq[count > 1]
     assert dup.size == 0, (
         f"{name}: rows repeat an index: " + ", ".join(
-            f"row {k // n} holds {k % n} {c}x" for k, c in zip(dup[:_SHOW], count[count > 1])))
+            f"row {k // n} holds {k % n} {c}x" for k, c in zip(dup[:_SHOW], count[count > 1][:_SHOW], strict=True)))
     selfk = np.arange(n, dtype=np.int64) * (n + 1)
     missing = selfk[~np.isin(selfk, uniq)] // max(n, 1)
     assert missing.size == 0, (
@@ -150,7 +151,7 @@ def check_search(search: Any, x, radius: float, period=None, lo=None, rtol: floa
         if rtol > 0:
             keep = np.abs(d - radius) > rtol * radius
             i, j, d = i[keep], j[keep], d[keep]
-        for a, b, dist in list(zip(i.tolist(), j.tolist(), d.tolist()))[:_SHOW]:
+        for a, b, dist in list(zip(i.tolist(), j.tolist(), d.tolist(), strict=True))[:_SHOW]:
             problems.append(f"{label} pair ({a}, {b}) at distance {dist!r} "
                             f"(radius {radius!r}, d - r = {dist - radius:.3g})")
         if i.size > _SHOW:

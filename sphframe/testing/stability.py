@@ -41,8 +41,9 @@ from __future__ import annotations
 import functools
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable, ClassVar, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
@@ -95,8 +96,8 @@ def _exact_limit(kernel: str) -> float:
 
 # ---- the cases ------------------------------------------------------------------------------
 def _explicit_diffusion(kernel: str, factor: float) -> Outcome:
-    from sphframe.solver.checks import CheckFailed
     from sphframe.errors import SimulationUnstable
+    from sphframe.solver.checks import CheckFailed
 
     limit = _exact_limit(kernel)
     dt = factor * limit
@@ -248,8 +249,8 @@ def _ballistic() -> Outcome:
     from pydantic import Field
 
     from sphframe.config.models import AdaptiveTimeStep
-    from sphframe.interfaces import Scene
     from sphframe.data.particles import ParticleSet
+    from sphframe.interfaces import Scene
     from sphframe.solver.simulation import Simulation
     from sphframe_plugins.equations.continuity import Continuity
     from sphframe_plugins.equations.eos import Tait

@@ -14,7 +14,8 @@ Everything here returns float64 NumPy arrays, with no NaN or infinity.
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from hypothesis import strategies as st

@@ -4,8 +4,9 @@ the unsaved-changes prompt on quit, the side-by-side comparison of two runs, a P
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 from rich.syntax import Syntax
 from rich.table import Table

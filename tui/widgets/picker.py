@@ -52,9 +52,8 @@ def group_entries(group: str) -> list[Entry]:
 
 
 def time_step_entries() -> list[Entry]:
-    from sphframe.config.models import AdaptiveTimeStep, FixedTimeStep
-
     import sphframe
+    from sphframe.config.models import AdaptiveTimeStep, FixedTimeStep
 
     return [Entry(cls.model_fields["kind"].default, (cls.__doc__ or "").strip().splitlines()[0],
                   "sphframe", sphframe.__version__) for cls in (FixedTimeStep, AdaptiveTimeStep)]
