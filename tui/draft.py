@@ -1,6 +1,7 @@
 """The config being edited: a sparse dict of what the user changed, over the scene's defaults.
 
-Every edit goes through :mod:`sphframe.config.pipeline`, the functions ``sphframe run`` uses: a field
+Every edit goes through :mod:`sphframe.config.pipeline`, the functions ``sphframe run`` uses: a
+field
 edit is the override ``PATH=VALUE`` (:func:`~sphframe.config.pipeline.apply_overrides`), so changing
 a ``kind`` starts that plugin from its own defaults exactly as ``--set section.kind=...`` does,
 and validation is :func:`~sphframe.config.pipeline.validate_data`, whose ``path: message`` lines are

@@ -17,7 +17,8 @@ import numba
 # ---- cubic B-spline, Monaghan & Lattanzio (1985), support 2 --------------------------------
 @numba.njit(cache=True, inline="always")
 def cubic_w(q):
-    """:math:`1 - \\tfrac32 q^2 + \\tfrac34 q^3` on [0, 1), :math:`\\tfrac14 (2 - q)^3` on [1, 2)."""
+    """:math:`1 - \\tfrac32 q^2 + \\tfrac34 q^3` on [0, 1),
+    :math:`\\tfrac14 (2 - q)^3` on [1, 2)."""
     if q < 1.0:
         return 1.0 - 1.5 * q * q + 0.75 * q * q * q
     if q < 2.0:

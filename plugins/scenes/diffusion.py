@@ -36,8 +36,8 @@ class Diffusion(Scene):
     r"""Heat diffusion on the unit square, hot bottom edge (the lecture's problem).
 
     :math:`T = T_b` (100) on :math:`y = 0` and 0 on the other edges, :math:`T = 0` initially,
-    :math:`D = 1`, spacing 1/``n`` (n = 50; particles at i/n, the edges on particle lines), kernel support
-    2.5 x spacing, dt = 1e-5, forward Euler, stopped when :math:`\max|T^{k+1} - T^k| <`
+    :math:`D = 1`, spacing 1/``n`` (n = 50; particles at i/n, the edges on particle lines), kernel
+    support 2.5 x spacing, dt = 1e-5, forward Euler, stopped when :math:`\max|T^{k+1} - T^k| <`
     ``steady_tol``. Boundary values are held by layers of fixed particles outside the square
     and on its edges (deep enough to fill the kernel support); those on or below
     :math:`y = 0` carry :math:`T_b`, the others 0.

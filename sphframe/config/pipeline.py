@@ -13,7 +13,8 @@ A config goes from what a user wrote to a validated model in four steps, all her
 4. **validate** the whole model (:func:`validate_data`, :func:`load_config`); problems are
    ``path: message`` lines (:class:`~sphframe.config.models.ConfigError`), the same text everywhere.
 
-The models themselves (one per scene, built from the registry) live in :mod:`sphframe.config.models`;
+The models themselves (one per scene, built from the registry) live in
+:mod:`sphframe.config.models`;
 the terminal UI edits a sparse dict with exactly these functions, so its config for a set of
 edits is the one ``sphframe run SCENE --set ... --dump-config`` prints.
 """

@@ -2,7 +2,8 @@
 
 Every numerical ingredient of a simulation is an implementation of one of these abstract classes,
 registered under the matching entry-point group (see :mod:`sphframe.registry`). Each class is a
-pydantic model (:class:`~sphframe.interfaces.plugin.PluginSpec`): its fields are the plugin's parameters.
+pydantic model (:class:`~sphframe.interfaces.plugin.PluginSpec`): its fields are the plugin's
+parameters.
 
 Rules common to all plugins
 ---------------------------

@@ -46,8 +46,8 @@ class _Component(PluginSpec, abc.ABC):
         """Bind constants, allocate private data; called once before the first step."""
 
     def pair_terms(self, state: SolverState) -> Sequence[PairTerm]:
-        """The pair terms (:class:`~sphframe.compile.fusion.PairTerm`) of this component, fused by the
-        framework with the other components' terms into generated loops. Called once, after
+        """The pair terms (:class:`~sphframe.compile.fusion.PairTerm`) of this component, fused by
+        the framework with the other components' terms into generated loops. Called once, after
         :meth:`setup`."""
         return ()
 

@@ -21,7 +21,8 @@ class NeighbourSearch(PluginSpec, abc.ABC):
     Contract
     --------
     Must provide
-        :meth:`build` returning a :class:`~sphframe.data.neighbours.NeighbourList` in which row i holds
+        :meth:`build` returning a :class:`~sphframe.data.neighbours.NeighbourList` in which row i
+        holds
         every j (i itself included) with :math:`|\\mathbf{x}_i - \\mathbf{x}_j| \\le r` — with the
         minimum-image distance along periodic directions. The order within a row is free.
     May assume

@@ -25,7 +25,8 @@ class Scene(PluginSpec, abc.ABC):
 
     A scene is a builder: its pydantic fields are its parameters and it holds no per-run state,
     so one scene object can be built and run any number of times (the TUI and studies do). What
-    a run records lives in the :class:`~sphframe.interfaces.recorder.Recorder` that :meth:`recorder` makes
+    a run records lives in the :class:`~sphframe.interfaces.recorder.Recorder` that
+    :meth:`recorder` makes
     for that run, and the figures are data (:class:`~sphframe.io.plotting.Figure`) that the output
     layer draws.
 
@@ -45,7 +46,8 @@ class Scene(PluginSpec, abc.ABC):
           against the scene's reference (analytic solution or experiment).
     May provide
         :meth:`constants` (named physical constants equations may read, e.g. ``rho0``, ``c0``,
-        ``g``); :meth:`recorder` (a fresh :class:`~sphframe.interfaces.recorder.Recorder` that records
+        ``g``); :meth:`recorder` (a fresh :class:`~sphframe.interfaces.recorder.Recorder` that
+        records
         what ``errors`` or ``figures`` need while the run advances: probes, a front position,
         errors at given times); :meth:`finished` (an end condition besides ``t_end``);
         :meth:`figures` (figure data comparing with the reference: no matplotlib in a scene);

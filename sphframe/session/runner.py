@@ -11,8 +11,8 @@ Exit status: 0 done; 2 the user's error (a bad config or override, an unknown sc
 folder in the way, a run refused by the pre-run checks of :mod:`sphframe.solver.checks`; printed as
 ``path: message`` lines, never a traceback); 3 the run became unstable (the stability guard);
 4 the output could not be written (a full disk); 130, 143, 129 interrupted by SIGINT (Ctrl-C),
-SIGTERM, SIGHUP (:mod:`sphframe.session.signals`). After 3, 4 or an interrupt no output folder is left
-behind, except that an interrupted run with checkpoints keeps its hidden temporary folder for
+SIGTERM, SIGHUP (:mod:`sphframe.session.signals`). After 3, 4 or an interrupt no output folder is
+left behind, except that an interrupted run with checkpoints keeps its hidden temporary folder for
 ``--resume`` (:mod:`sphframe.io.checkpoint`).
 
 The run itself is a :class:`~sphframe.session.session.RunSession`, as in the terminal UI and in

@@ -16,7 +16,8 @@ The session does, in this order and nowhere else:
 2. run with the observers in one order: the stability guard (the simulation's first, so no
    observer sees a state it has not passed), the caller's, the output writer, the checkpointer
    (after the writer, so that its record of the snapshots includes this step's), then the stop
-   checks (:meth:`cancel`, and with ``signals=True`` :class:`~sphframe.session.signals.StopOnSignal`,
+   checks (:meth:`cancel`, and with ``signals=True``
+   :class:`~sphframe.session.signals.StopOnSignal`,
    last, so that every observer has seen the step the run stops after);
 3. end with the output folder committed (``done``) or discarded (any other status), except
    that a run stopped at a step boundary with checkpoints on writes a final checkpoint and keeps

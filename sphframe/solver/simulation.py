@@ -10,7 +10,8 @@ Data flow::
 
 Only what was composed is computed: fields nobody reads or writes are not allocated, fixed
 particles get one neighbour list, and a moving set rebuilds its list only when some pair
-may have closed in by more than the Verlet skin (:mod:`sphframe.ops.displacement`); before a rebuild the moving particles are re-sorted
+may have closed in by more than the Verlet skin (:mod:`sphframe.ops.displacement`); before a
+rebuild the moving particles are re-sorted
 into spatial order (:mod:`sphframe.solver.ordering`), for the cache.
 """
 
@@ -505,7 +506,8 @@ class Simulation:
     # ---- checkpoints ----------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to continue this run bit for bit (see :mod:`sphframe.io.checkpoint`):
-        every particle array (and the particles' ids once re-sorted), t, step, the last dt and its criterion, the counters, the dt
+        every particle array (and the particles' ids once re-sorted), t, step, the last dt and its
+        criterion, the counters, the dt
         history, the reference positions of the neighbour list (``x_at_build``), whether the
         rates in the arrays are current (first-same-as-last integrators), and the picklable
         private state of the scene (what it records) and of the integrator (its history)."""

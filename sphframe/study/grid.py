@@ -4,8 +4,8 @@ A sweep is one config path and the values it takes, written as ``--set`` takes t
 (``scene.n=10,20,40``, ``kernel.kind=cubic_spline,quintic_spline``). The grid is their
 Cartesian product, or with ``zip`` the sweeps paired item by item. Each point's config is the
 base config with the base overrides and the point's overrides applied by the same code as
-``sphframe run --set`` (:func:`sphframe.config.pipeline.resolve_config` / ``resolve_data``), so a path
-means the same thing in both commands.
+``sphframe run --set`` (:func:`sphframe.config.pipeline.resolve_config` / ``resolve_data``), so a
+path means the same thing in both commands.
 
 Before anything runs, every point is validated. A sweep value that fails in *every* point it
 appears in is the user's error and refuses the study (``ConfigError``: exit 2, naming the sweep);
