@@ -26,7 +26,7 @@ name                        what it is
 ``Simulation``, ``RunResult``, ``CompositionError``   composing and running
 ``registry``                discover, available, get, register plugins
 ``load_config``, ``ConfigError``   config validation
-``terms``                   :mod:`sphframe.ops.terms`, the first-party pair functions
+``terms``                   :mod:`sphframe.ops.terms`, the generic pair functions
                             (``brookshaw_weight``, ``laplacian_brookshaw_pair``, ``dot3`` ...),
                             callable from a plugin's own ``@numba.njit`` pair function
 ``run_terms``               evaluate pair terms on plain arrays (scripts, tests)

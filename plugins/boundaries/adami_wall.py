@@ -67,8 +67,9 @@ class AdamiWall(Boundary):
         p["wall_volume"][s] = p["m"][s] / p["rho"][s]
 
     def pair_terms(self, state):
-        from sphframe.ops import terms
         from sphframe_plugins.equations.momentum import gravity_vector
+
+        from . import _adami_wall_terms as terms
 
         excess, k = state.eos.excess_density_function()
         consts = {"grav": gravity_vector(state, pad=3), "no_slip": self.no_slip,

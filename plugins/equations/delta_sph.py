@@ -52,8 +52,8 @@ class DeltaSPH(Equation):
                 "excess_density": excess}
 
     def pair_terms(self, state):
-        from sphframe.ops import terms
-
         if self.delta == 0:
             return []
-        return [PairTerm(terms.delta_sph_pair, into=("drho",), constants=self.constants)]
+        from ._delta_sph_terms import delta_sph_pair
+
+        return [PairTerm(delta_sph_pair, into=("drho",), constants=self.constants)]

@@ -30,9 +30,9 @@ class Diffusion(Equation):
     dt_criteria: ClassVar[dict[str, float]] = {"diffusion": 0.03}
 
     def pair_terms(self, state):
-        from sphframe.ops import terms
+        from ._diffusion_terms import brookshaw_pair
 
-        return [PairTerm(terms.brookshaw_pair, into=("dT",),
+        return [PairTerm(brookshaw_pair, into=("dT",),
                          constants={"D": float(state.constant("D"))})]
 
     def linear_operator(self, state):

@@ -46,9 +46,9 @@ class Momentum(Equation):
 
     with :math:`\mu = \rho\nu` (the scene's kinematic viscosity ``nu``), :math:`\eta = 0.01h`.
     Monaghan (1992) ARA&A 30, 543 (pressure); Morris, Fox & Zhu (1997) J. Comput. Phys. 136,
-    214 (viscosity). One pair term (:func:`sphframe.ops.terms.momentum_pair`), fused by the
-    framework with whatever else the composition sums over the same pairs (continuity,
-    artificial viscosity, delta-SPH, a third-party term).
+    214 (viscosity). One pair term (:func:`._momentum_terms.momentum_pair`, beside this
+    module), fused by the framework with whatever else the composition sums over the same
+    pairs (continuity, artificial viscosity, delta-SPH, a third-party term).
 
     With ``modified_pressure`` (Filho 2019, *Smoothed Particle Hydrodynamics: Fundamentals
     and Basic Applications in Continuum Mechanics*, Springer; the lecture's reservoir at rest)
@@ -113,7 +113,7 @@ class Momentum(Equation):
         return out
 
     def pair_terms(self, state):
-        from sphframe.ops import terms
+        from . import _momentum_terms as terms
 
         if self.modified_pressure:
             prepare, finish = terms.modified_pressure_prepare, terms.add_body_force_modified_finish
@@ -159,7 +159,7 @@ class ArtificialViscosity(Equation):
     alpha: float = Field(0.02, ge=0, le=10, description="viscosity coefficient alpha [-]")
 
     def pair_terms(self, state):
-        from sphframe.ops import terms
+        from . import _momentum_terms as terms
 
         if self.alpha == 0:
             return []

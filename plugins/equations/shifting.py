@@ -80,7 +80,7 @@ class ParticleShifting(Equation):
                 "n_exp": int(self.n)}
 
     def pair_terms(self, state):
-        from sphframe.ops import terms
+        from . import _shifting_terms as terms
 
         out = [PairTerm(terms.shifting_pair, into=("acc",), vectors=("acc",),
                         finish=terms.shifting_finish, constants=self.constants)]
