@@ -4,9 +4,10 @@ Every function takes ``(kernel, x, ..., nl, period=None)``: a
 :class:`~sphframe.compile.kernel_eval.CompiledKernel` (``Kernel.compiled(h, dim)``), positions of
 shape ``(n, dim)``, the fields, a :class:`~sphframe.neighbours.NeighbourList` holding all pairs
 within the kernel support (row i includes i) and optional box lengths (0 = not periodic;
-default ``nl.period``). The pair loops are numba ``parallel`` loops that gather over row i
-(no writes to j) with the kernel's njit shape functions passed in as first-class functions, so
-a third-party kernel runs in the same loops as a built-in one.
+default ``nl.period``). Each operator is a pair function of :mod:`sphframe.ops.terms` run
+through :func:`sphframe.ops.run.run_terms`: the framework's generated loop, which gathers over
+row i (no writes to j) with the kernel's njit shape functions compiled in, so a third-party
+kernel runs in the same loops as a built-in one, and a simulation runs the same code.
 
 ============================  ====================================================
 module                        functions

@@ -17,37 +17,18 @@ Liu, G.R. & Liu, M.B. (2003), *Smoothed Particle Hydrodynamics*, World Scientifi
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from sphframe.compile.fusion import PairTerm
 from sphframe.compile.kernel_eval import CompiledKernel
 from sphframe.neighbours import NeighbourList
-from sphframe.ops import _common
-from sphframe.ops.pairs import min_image
-from sphframe.compile.jit import kernel_loop
+from sphframe.ops import _common, terms
+from sphframe.ops.run import run_components
 
 __all__ = ["approximate"]
 
-
-@kernel_loop(parallel=True)
-def _approximation_loop(w, h, norm, x, f, vol, offsets, indices, period, out):
-    """out[i, c] = sum_j vol_j f[j, c] W_ij."""
-    n, dim = x.shape
-    nc = f.shape[1]
-    inv_h = 1.0 / h
-    for i in numba.prange(n):
-        for c in range(nc):
-            out[i, c] = 0.0
-        for p in range(offsets[i], offsets[i + 1]):
-            j = indices[p]
-            r2 = 0.0
-            for k in range(dim):
-                d = min_image(x[i, k] - x[j, k], period[k])
-                r2 += d * d
-            s = norm * vol[j] * w(np.sqrt(r2) * inv_h)
-            for c in range(nc):
-                out[i, c] += s * f[j, c]
-    return out
+#: the pair (i, i) is part of the sum: W(0) carries the largest weight
+_TERM = PairTerm(terms.approximation_pair, into=("out",), include_self=True)
 
 
 def approximate(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList,
@@ -65,10 +46,6 @@ def approximate(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList,
 
     Monaghan (1992), ARA&A 30, 543.
     """
-    x, per, off, idx = _common.positions(kernel, x, nl, period)
-    n = x.shape[0]
-    f2, scalar = _common.field(f, n)
-    vol = _common.per_particle(m, n, "m") / _common.per_particle(rho, n, "rho")
-    out = np.empty_like(f2)
-    _approximation_loop(kernel.w, kernel.h, kernel.norm, x, f2, vol, off, idx, per, out)
+    fields, f2, scalar, per = _common.operands(kernel, x, f, m, rho, nl, period)
+    out = run_components(kernel, nl, fields, f2, _TERM, 1, per, "approximation")
     return out[:, 0] if scalar else out

@@ -32,9 +32,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from sphframe.compile.fusion import PairTerm
 from sphframe.compile.kernel_eval import CompiledKernel
 from sphframe.neighbours import NeighbourList
 from sphframe.ops import _common, terms
+from sphframe.ops.run import run_terms
 
 __all__ = ["continuity", "continuity_direct", "continuity_difference", "continuity_monaghan",
            "CONTINUITY_FORMS"]
@@ -50,10 +52,6 @@ def continuity(kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList, period=N
     2 / ``"difference"`` :math:`\rho_i\sum_j V_j\mathbf{v}_{ij}\cdot\nabla_i W_{ij}`,
     3 / ``"monaghan"`` (default) :math:`\sum_j m_j\mathbf{v}_{ij}\cdot\nabla_i W_{ij}`.
     """
-    from sphframe.compile.fusion import PairTerm
-
-    from sphframe.ops.run import run_terms
-
     name = _common.pick_form(form, CONTINUITY_FORMS, "continuity")
     x, per, _, _ = _common.positions(kernel, x, nl, period)
     n, dim = x.shape

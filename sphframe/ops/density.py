@@ -22,18 +22,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from sphframe.compile.fusion import PairTerm
 from sphframe.compile.kernel_eval import CompiledKernel
 from sphframe.neighbours import NeighbourList
 from sphframe.ops import _common, terms
+from sphframe.ops.run import run_terms
 
 __all__ = ["summation_density", "shepard_density"]
 
 
 def _run(kernel, x, fields, term, nl, period):
-    from sphframe.compile.fusion import PairTerm
-
-    from sphframe.ops.run import run_terms
-
     x, per, _, _ = _common.positions(kernel, x, nl, period)
     return run_terms(kernel, nl, {"x": x, **fields}, [PairTerm(**term)], out={"rho": 1},
                      period=per, name="density")["rho"]

@@ -24,53 +24,18 @@ Liu, G.R. & Liu, M.B. (2003), *Smoothed Particle Hydrodynamics*, World Scientifi
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from sphframe.compile.fusion import PairTerm
 from sphframe.compile.kernel_eval import CompiledKernel
 from sphframe.neighbours import NeighbourList
-from sphframe.ops import _common
-from sphframe.ops.pairs import grad_factor, separation
-from sphframe.compile.jit import kernel_loop
+from sphframe.ops import _common, terms
+from sphframe.ops.run import run_terms
 
 __all__ = ["divergence", "divergence_difference", "divergence_plain", "DIVERGENCE_FORMS"]
 
 DIVERGENCE_FORMS = {1: "plain", 2: "difference"}
-
-
-@kernel_loop(parallel=True)
-def _divergence_loop(dwdq, h, norm, x, v, wgt, offsets, indices, period, subtract_i, out):
-    """out_i = sum_j wgt_j (v_j - s v_i) . grad_i W_ij with s = 1 if ``subtract_i`` else 0.
-
-    ``wgt`` is the volume m/rho for the divergence, the mass for Monaghan's continuity form."""
-    n, dim = x.shape
-    sep = np.empty((n, dim))
-    s = 1.0 if subtract_i else 0.0
-    for i in numba.prange(n):
-        xij = sep[i]
-        acc = 0.0
-        for p in range(offsets[i], offsets[i + 1]):
-            j = indices[p]
-            if j == i:
-                continue
-            r2 = separation(x, i, j, period, xij)
-            fr = grad_factor(dwdq, np.sqrt(r2), h, norm)
-            dot = 0.0
-            for k in range(dim):
-                dot += (v[j, k] - s * v[i, k]) * xij[k]
-            acc += wgt[j] * fr * dot
-        out[i] = acc
-    return out
-
-
-def _div(kernel, x, v, wgt, nl, period, subtract_i):
-    """Shared driver: ``sum_j wgt_j (v_j - [v_i]) . grad_i W_ij``; ``wgt`` is a callable of n."""
-    x, per, off, idx = _common.positions(kernel, x, nl, period)
-    n, dim = x.shape
-    v = _common.vector_field(v, n, dim)
-    out = np.empty(n)
-    return _divergence_loop(kernel.dwdq, kernel.h, kernel.norm, x, v, wgt(n), off, idx, per,
-                            subtract_i, out)
+_PAIRS = {"plain": terms.divergence_plain_pair, "difference": terms.divergence_difference_pair}
 
 
 def divergence(kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList, period=None,
@@ -82,11 +47,12 @@ def divergence(kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList, period=N
     :math:`\sum_j V_j\mathbf{v}_j\cdot\nabla_i W_{ij}`, with :math:`V_j = m_j/\rho_j`.
     """
     name = _common.pick_form(form, DIVERGENCE_FORMS, "divergence")
-
-    def vol(n):
-        return _common.per_particle(m, n, "m") / _common.per_particle(rho, n, "rho")
-
-    return _div(kernel, x, v, vol, nl, period, name == "difference")
+    x, per, _, _ = _common.positions(kernel, x, nl, period)
+    n, dim = x.shape
+    fields = {"x": x, "v": _common.vector_field(v, n, dim), "m": _common.per_particle(m, n, "m"),
+              "rho": _common.per_particle(rho, n, "rho")}
+    return run_terms(kernel, nl, fields, [PairTerm(_PAIRS[name], into=("div",))],
+                     out={"div": 1}, period=per, name=f"divergence ({name})")["div"]
 
 
 def divergence_difference(kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList,

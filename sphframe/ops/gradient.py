@@ -41,51 +41,21 @@ Bonet, J. & Lok, T.-S.L. (1999), Comput. Methods Appl. Mech. Engrg. 180, 97-115.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from sphframe.compile.fusion import PairTerm
 from sphframe.compile.kernel_eval import CompiledKernel
 from sphframe.neighbours import NeighbourList
-from sphframe.ops import _common
-from sphframe.ops.pairs import grad_factor, separation
-from sphframe.compile.jit import kernel_loop
+from sphframe.ops import _common, terms
+from sphframe.ops.run import VECTOR, run_components
 
 __all__ = ["gradient", "gradient_plain", "gradient_difference", "gradient_symmetric",
            "GRADIENT_FORMS"]
 
 #: form number -> name; ``gradient(form=...)`` takes either.
 GRADIENT_FORMS = {1: "plain", 2: "difference", 3: "symmetric"}
-_FORM_CODE = {"plain": 1, "difference": 2, "symmetric": 3}
-
-
-@kernel_loop(parallel=True)
-def _gradient_loop(dwdq, h, norm, x, f, m, rho, offsets, indices, period, form, out):
-    """out[i, c, :] = sum_j s_ijc grad_i W_ij with s given by ``form`` (1, 2 or 3)."""
-    n, dim = x.shape
-    nc = f.shape[1]
-    sep = np.empty((n, dim))
-    for i in numba.prange(n):
-        xij = sep[i]
-        for c in range(nc):
-            for k in range(dim):
-                out[i, c, k] = 0.0
-        for p in range(offsets[i], offsets[i + 1]):
-            j = indices[p]
-            if j == i:  # grad W_ii = 0
-                continue
-            r2 = separation(x, i, j, period, xij)
-            fr = grad_factor(dwdq, np.sqrt(r2), h, norm)
-            for c in range(nc):
-                if form == 1:
-                    s = m[j] / rho[j] * f[j, c]
-                elif form == 2:
-                    s = m[j] / rho[j] * (f[j, c] - f[i, c])
-                else:
-                    s = rho[i] * m[j] * (f[i, c] / (rho[i] * rho[i]) + f[j, c] / (rho[j] * rho[j]))
-                s *= fr
-                for k in range(dim):
-                    out[i, c, k] += s * xij[k]
-    return out
+_PAIRS = {"plain": terms.gradient_plain_pair, "difference": terms.gradient_difference_pair,
+          "symmetric": terms.gradient_symmetric_pair}
 
 
 def gradient(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList, period=None,
@@ -103,14 +73,9 @@ def gradient(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList, period=Non
     Monaghan (1992), ARA&A 30, 543; Monaghan (2005), Rep. Prog. Phys. 68, 1703.
     """
     name = _common.pick_form(form, GRADIENT_FORMS, "gradient")
-    x, per, off, idx = _common.positions(kernel, x, nl, period)
-    n, dim = x.shape
-    f2, scalar = _common.field(f, n)
-    m = _common.per_particle(m, n, "m")
-    rho = _common.per_particle(rho, n, "rho")
-    out = np.empty((n, f2.shape[1], dim))
-    _gradient_loop(kernel.dwdq, kernel.h, kernel.norm, x, f2, m, rho, off, idx, per,
-                   _FORM_CODE[name], out)
+    fields, f2, scalar, per = _common.operands(kernel, x, f, m, rho, nl, period)
+    out = run_components(kernel, nl, fields, f2, PairTerm(_PAIRS[name], into=("grad",)),
+                         VECTOR, per, f"gradient ({name})")
     return out[:, 0, :] if scalar else out
 
 

@@ -48,14 +48,13 @@ from __future__ import annotations
 
 from typing import Any, Callable
 
-import numba
 import numpy as np
 
-from sphframe.compile.kernel_eval import Q_TINY, CompiledKernel
+from sphframe.compile.fusion import PairTerm
+from sphframe.compile.kernel_eval import CompiledKernel
 from sphframe.neighbours import NeighbourList
-from sphframe.ops import _common
-from sphframe.ops.pairs import separation
-from sphframe.compile.jit import kernel_loop
+from sphframe.ops import _common, terms
+from sphframe.ops.run import run_components
 
 __all__ = ["laplacian", "laplacian_brookshaw", "laplacian_w2", "resolve_second_derivative",
            "LAPLACIAN_FORMS", "ETA_DEFAULT"]
@@ -64,31 +63,6 @@ LAPLACIAN_FORMS = {"a": "w2", "b": "brookshaw", 1: "w2", 2: "brookshaw", "filho"
 
 #: Brookshaw's regulariser in units of h.
 ETA_DEFAULT = 0.01
-
-
-@kernel_loop(parallel=True)
-def _w2_loop(dwdq, d2wdq2, h, norm, x, f, vol, offsets, indices, period, out):
-    """out[i, c] = sum_j vol_j (f_jc - f_ic) lap W_ij,
-    lap W = norm / h^2 (w''(q) + (d - 1) w'(q) / q)."""
-    n, dim = x.shape
-    nc = f.shape[1]
-    sep = np.empty((n, dim))
-    inv_h = 1.0 / h
-    c2 = norm * inv_h * inv_h
-    for i in numba.prange(n):
-        xij = sep[i]
-        for c in range(nc):
-            out[i, c] = 0.0
-        for p in range(offsets[i], offsets[i + 1]):
-            j = indices[p]
-            if j == i:
-                continue
-            q = np.sqrt(separation(x, i, j, period, xij)) * inv_h
-            qe = q if q > Q_TINY else Q_TINY
-            s = vol[j] * c2 * (d2wdq2(q) + (dim - 1) * dwdq(qe) / qe)
-            for c in range(nc):
-                out[i, c] += s * (f[j, c] - f[i, c])
-    return out
 
 
 def _kernel_name(kernel: Any) -> str:
@@ -126,14 +100,6 @@ def resolve_second_derivative(kernel: Any, second_derivative: Any = None) -> Cal
     return d2
 
 
-def _prepare(kernel, x, f, m, rho, nl, period):
-    x, per, off, idx = _common.positions(kernel, x, nl, period)
-    n = x.shape[0]
-    f2, scalar = _common.field(f, n)
-    vol = _common.per_particle(m, n, "m") / _common.per_particle(rho, n, "rho")
-    return x, per, off, idx, f2, scalar, vol
-
-
 def laplacian_brookshaw(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList,
                         period=None, eta: float = ETA_DEFAULT) -> np.ndarray:
     r"""Brookshaw (1985) Laplacian
@@ -147,23 +113,11 @@ def laplacian_brookshaw(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList,
     """
     if not eta >= 0:
         raise ValueError(f"eta must be >= 0 (in units of h), got {eta}")
-    from sphframe.compile.fusion import PairTerm
-
-    from sphframe.ops import terms
-    from sphframe.ops.run import run_terms
-
-    x, per, _, _ = _common.positions(kernel, x, nl, period)
-    n = x.shape[0]
-    f2, scalar = _common.field(f, n)
-    base = {"x": x, "m": _common.per_particle(m, n, "m"),
-            "rho": _common.per_particle(rho, n, "rho")}
+    fields, f2, scalar, per = _common.operands(kernel, x, f, m, rho, nl, period)
     # the same pair function as the diffusion equation, one component at a time
     term = PairTerm(terms.laplacian_brookshaw_pair, into=("lap",),
                     constants={"eta2": (eta * kernel.h) ** 2})
-    out = np.empty_like(f2)
-    for c in range(f2.shape[1]):
-        out[:, c] = run_terms(kernel, nl, {**base, "f": f2[:, c]}, [term], out={"lap": 1},
-                              period=per, name="laplacian (brookshaw)")["lap"]
+    out = run_components(kernel, nl, fields, f2, term, 1, per, "laplacian (brookshaw)")
     return out[:, 0] if scalar else out
 
 
@@ -178,9 +132,10 @@ def laplacian_w2(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList, period
     ``ValueError`` naming the kernel when it has none.
     """
     d2 = resolve_second_derivative(kernel, second_derivative)
-    x, per, off, idx, f2, scalar, vol = _prepare(kernel, x, f, m, rho, nl, period)
-    out = np.empty_like(f2)
-    _w2_loop(kernel.dwdq, d2, kernel.h, kernel.norm, x, f2, vol, off, idx, per, out)
+    fields, f2, scalar, per = _common.operands(kernel, x, f, m, rho, nl, period)
+    term = PairTerm(terms.laplacian_w2_pair, into=("lap",),
+                    constants={"norm": kernel.norm, "d2wdq2": d2})
+    out = run_components(kernel, nl, fields, f2, term, 1, per, "laplacian (w2)")
     return out[:, 0] if scalar else out
 
 

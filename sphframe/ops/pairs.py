@@ -18,17 +18,6 @@ def min_image(d, length):
     return d
 
 
-@numba.njit(cache=True, inline="always")
-def separation(x, i, j, period, xij):
-    """Fill ``xij = x_i - x_j`` (minimum image) and return ``|x_ij|^2``."""
-    r2 = 0.0
-    for k in range(x.shape[1]):
-        d = min_image(x[i, k] - x[j, k], period[k])
-        xij[k] = d
-        r2 += d * d
-    return r2
-
-
 @numba.njit(inline="always")  # called with a kernel function: no cache of its own (see sphframe.compile.jit)
 def grad_factor(dwdq, r, h, norm):
     r"""F(r) = (1/r) dW/dr = norm / h^2 * w'(q)/q, finite at r = 0, so that

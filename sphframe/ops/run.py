@@ -4,7 +4,8 @@ one implementation (:mod:`sphframe.ops.terms`), evaluated by the same generated 
 ::
 
     from sphframe.compile.fusion import PairTerm
-    from sphframe.ops import run_terms, terms
+    from sphframe.ops import terms
+    from sphframe.ops.run import run_terms
     rho = run_terms(ck, nl, {"x": x, "m": m}, [PairTerm(terms.summation_pair, into="rho",
                     assign=True, include_self=True)], out={"rho": 1})["rho"]
 """
@@ -21,7 +22,10 @@ from sphframe.compile.fusion import FusedLoop, PairTerm
 from sphframe.neighbours import NeighbourList, period_array
 from sphframe.particles import ParticleSet
 
-__all__ = ["run_terms"]
+__all__ = ["run_terms", "run_components", "VECTOR"]
+
+#: ``out`` kind of a vector field, shape ``(n, dim)`` in every dimension (1 is a scalar)
+VECTOR = "vector"
 
 
 class _Operator:
@@ -53,23 +57,42 @@ class _OperatorState:
 
 
 def run_terms(kernel: Any, nl: NeighbourList, fields: Mapping[str, np.ndarray],
-              terms: Sequence[PairTerm], out: Mapping[str, int], period: Any = None,
+              terms: Sequence[PairTerm], out: Mapping[str, int | str], period: Any = None,
               name: str = "operator") -> dict[str, np.ndarray]:
     """Evaluate ``terms`` over every particle (all rows, every particle counted as free) and
-    return the fields named in ``out`` (name -> components: 1 scalar, else one per dimension),
-    allocated zero (or copied from the input of the same name). ``fields`` holds the inputs
-    (``x`` included); they are never modified."""
+    return the fields named in ``out``, allocated zero (or copied from the input of the same
+    name). ``out`` maps a name to its kind: 1 a scalar field ``(n,)``; :data:`VECTOR`
+    (``"vector"``) a vector field ``(n, dim)``, needed in 1D, where 1 means a scalar; any other
+    number, the number of dimensions, also a vector field. ``fields`` holds the inputs (``x``
+    included); they are never modified."""
     x = np.ascontiguousarray(fields["x"], dtype=np.float64)
     n, dim = x.shape
     arrays = {k: np.ascontiguousarray(v, dtype=np.float64) for k, v in fields.items()}
-    for k, comps in out.items():
+    for k, kind in out.items():
         if k in arrays:  # an input updated in place (Shepard density): work on a copy
             arrays[k] = arrays[k].copy()
         else:
-            arrays[k] = np.zeros((n,) if comps == 1 else (n, dim))
+            arrays[k] = np.zeros((n,) if kind == 1 else (n, dim))
     p = ParticleSet(dim=dim, fields=arrays, groups={"all": slice(0, n)})
     owner = _Operator(name, reads=tuple(fields), writes=tuple(out))
     per = period_array(nl.period if period is None else period, dim)
     st = _OperatorState(p, kernel, nl, per, slice(0, n))
     FusedLoop([replace(t, owner=owner) for t in terms], st)(st)
     return {k: arrays[k] for k in out}
+
+
+def run_components(kernel: Any, nl: NeighbourList, fields: Mapping[str, np.ndarray],
+                   f: np.ndarray, term: PairTerm, kind: int | str = 1, period: Any = None,
+                   name: str = "operator") -> np.ndarray:
+    """Run ``term`` once per column of ``f`` (shape ``(n, c)``), offered to its pair function
+    as the scalar field ``f`` (``f_i``, ``f_j``), and stack the results: ``(n, c)`` for a
+    scalar sum (``kind`` 1), ``(n, c, dim)`` for a vector one (:data:`VECTOR`). The term sums
+    into its one name in ``into``.
+
+    A pair function takes a field's value at i and j as a number or a 3-tuple, so a field of
+    any other width is taken one component at a time (the component of a vector field is a
+    scalar field of its own)."""
+    (key,) = term.into
+    return np.stack([run_terms(kernel, nl, {**fields, "f": f[:, c]}, [term], out={key: kind},
+                               period=period, name=name)[key] for c in range(f.shape[1])],
+                    axis=1)

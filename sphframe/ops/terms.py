@@ -53,6 +53,50 @@ def shepard_finish(i, mass, volume, rho):
     rho[i] = mass / volume if volume > 0.0 else rho[i]
 
 
+# ---- approximation, gradient, divergence ----------------------------------------------------
+@numba.njit(cache=True)
+def approximation_pair(W, vol_j, f_j):
+    r"""Particle approximation :math:`\langle f\rangle_i = \sum_j V_j f_j W_{ij}` (the pair
+    (i, i) included)."""
+    return vol_j * f_j * W
+
+
+@numba.njit(cache=True)
+def gradient_plain_pair(gradW, vol_j, f_j):
+    r"""Gradient form 1, :math:`\sum_j V_j f_j\nabla_i W_{ij}` (3-tuple)."""
+    s = vol_j * f_j
+    return (s * gradW[0], s * gradW[1], s * gradW[2])
+
+
+@numba.njit(cache=True)
+def gradient_difference_pair(gradW, vol_j, f_i, f_j):
+    r"""Gradient form 2, :math:`\sum_j V_j (f_j - f_i)\nabla_i W_{ij}`, zero for a constant
+    on any particle set (3-tuple)."""
+    s = vol_j * (f_j - f_i)
+    return (s * gradW[0], s * gradW[1], s * gradW[2])
+
+
+@numba.njit(cache=True)
+def gradient_symmetric_pair(gradW, m_j, rho_i, rho_j, f_i, f_j):
+    r"""Gradient form 3, :math:`\rho_i\sum_j m_j (f_i/\rho_i^2 + f_j/\rho_j^2)\nabla_i
+    W_{ij}`, the pressure-gradient form (Monaghan 1992; 3-tuple)."""
+    s = rho_i * m_j * (f_i / (rho_i * rho_i) + f_j / (rho_j * rho_j))
+    return (s * gradW[0], s * gradW[1], s * gradW[2])
+
+
+@numba.njit(cache=True)
+def divergence_plain_pair(gradW, v_j, vol_j):
+    r"""Divergence, plain form, :math:`\sum_j V_j\mathbf v_j\cdot\nabla_i W_{ij}`."""
+    return vol_j * dot3(v_j, gradW)
+
+
+@numba.njit(cache=True)
+def divergence_difference_pair(gradW, vij, vol_j):
+    r"""Divergence, difference form, :math:`\sum_j V_j(\mathbf v_j - \mathbf v_i)\cdot
+    \nabla_i W_{ij}`, zero for a uniform field on any particle set."""
+    return -vol_j * dot3(vij, gradW)
+
+
 # ---- continuity -----------------------------------------------------------------------------
 @numba.njit(cache=True)
 def continuity_direct_pair(F, xij, v_j, vol_j):
@@ -87,3 +131,13 @@ def laplacian_brookshaw_pair(F, r2, eta2, vol_j, f_i, f_j):
     \cdot\nabla_i W_{ij}}{r_{ij}^2 + \eta^2}` (F < 0, so this approximates
     :math:`+\nabla^2 f`)."""
     return 2.0 * vol_j * (f_i - f_j) * brookshaw_weight(F, r2, eta2)
+
+
+@numba.njit(cache=True)
+def laplacian_w2_pair(r, F, h, dim, vol_j, f_i, f_j, norm, d2wdq2):
+    r"""Second-derivative Laplacian of f, :math:`\sum_j V_j (f_j - f_i)\nabla^2 W_{ij}` with
+    :math:`\nabla^2 W = \frac{\sigma_d}{h^{d+2}}\big(w''(q) + (d - 1)\,w'(q)/q\big)
+    = \frac{\sigma_d}{h^{d+2}} w''(q) + (d - 1) F`; ``norm`` is :math:`\sigma_d/h^d` and
+    ``d2wdq2`` the kernel's njit :math:`w''(q)` (both constants of the term)."""
+    lap_w = norm / (h * h) * d2wdq2(r / h) + (dim - 1) * F
+    return vol_j * (f_j - f_i) * lap_w
