@@ -1,50 +1,16 @@
 """Compiled loops of the first-party equations that are not pair terms (imports numba).
 
-The pair sums themselves are pair terms (:mod:`sphframe.ops.terms`) fused by the framework
-(:mod:`sphframe.compile.fusion`). Here: the sparse assembly of the diffusion operator for implicit
-integrators (from the same pair weight), the equation of state and a norm for the time step.
+The pair sums themselves are pair terms (``_<plugin>_terms`` beside each plugin, and the
+generic :mod:`sphframe.ops.terms`) fused by the framework (:mod:`sphframe.compile.fusion`); so
+is the diffusion operator's sparse assembly (``_diffusion_terms``). Here: the equation of state
+and a norm for the time step.
 """
 
 import numba
 import numpy as np
 
-from sphframe.ops.pairs import grad_factor, min_image
-from sphframe.ops.terms import brookshaw_weight
-from sphframe.compile.jit import kernel_loop, sized_loop
+from sphframe.compile.jit import sized_loop
 from sphframe.solver._guard_loops import max_row_norm2
-
-
-@kernel_loop()
-def diffusion_matrix(dwdq, h, norm, x, m, rho, period, offsets, indices, D):
-    """COO triplets of the linear diffusion operator A (dT/dt = A T), Brookshaw form."""
-    eta2 = 1e-4 * h * h
-    n, dim = x.shape
-    nnz = offsets[n]
-    rows = np.empty(nnz, np.int64)
-    cols = np.empty(nnz, np.int64)
-    vals = np.zeros(nnz)
-    for i in range(n):
-        diag_k = -1
-        diag = 0.0
-        for kk in range(offsets[i], offsets[i + 1]):
-            j = indices[kk]
-            rows[kk] = i
-            cols[kk] = j
-            if j == i:
-                diag_k = kk
-                continue
-            r2 = 0.0
-            for k in range(dim):
-                d = min_image(x[i, k] - x[j, k], period[k])
-                r2 += d * d
-            F = grad_factor(dwdq, np.sqrt(r2), h, norm)
-            # the same pair weight as the explicit term, sphframe.ops.terms.brookshaw_pair
-            c = 2.0 * D * m[j] / rho[j] * brookshaw_weight(F, r2, eta2)
-            vals[kk] = -c
-            diag += c
-        if diag_k >= 0:
-            vals[diag_k] = diag
-    return rows, cols, vals
 
 
 def max_norm(a, i0, i1):

@@ -38,16 +38,10 @@ class Diffusion(Equation):
     def linear_operator(self, state):
         """(A, b) with dT/dt = A T + b over all particles (b = 0)."""
         import numpy as np
-        import scipy.sparse as sp
 
-        from ._loops import diffusion_matrix
+        from ._diffusion_terms import diffusion_matrix
 
-        p, ck, nl = state.particles, state.ck, state.nl
-        rows, cols, vals = diffusion_matrix(ck.dwdq, ck.h, ck.norm, p["x"], p["m"], p["rho"],
-                                            state.period, nl.offsets, nl.indices,
-                                            float(state.constant("D")))
-        n = p.n
-        return sp.csr_matrix((vals, (rows, cols)), shape=(n, n)), np.zeros(n)
+        return diffusion_matrix(state, float(state.constant("D"))), np.zeros(state.particles.n)
 
     def dt_limits(self, state):
         c = state.dt_coefficient("diffusion")

@@ -48,6 +48,15 @@ sums by name and any fields and constants by name, and writes the result: only i
 its component declares in ``writes`` (the others are read-only, so writing one fails to compile
 and is reported). Pair functions never write.
 
+A term with ``per_pair=True`` keeps each pair's value instead of summing it: the value of the
+pair (i, ``indices[kk]``) is stored at the pair's slot ``kk`` of the neighbour list, into an
+array with one entry per listed pair (:func:`sphframe.ops.run.run_terms` allocates one for an
+output of kind ``"pairs"``). With the list's ``offsets`` and ``indices`` that array is a sparse
+matrix in CSR form: the coefficients of a linear operator (the diffusion equation's, for the
+implicit integrators), assembled by the same loop and from the same pair function as its rate.
+Slots the loop skips keep their value (the pair (i, i) without ``include_self``, pairs beyond
+the support); such a term gives scalars, and has no ``finish``.
+
 No term knows another: continuity, delta-SPH, artificial viscosity, momentum and a third-party
 passive scalar each give their own term, and the framework fuses them into one pass.
 """
@@ -112,6 +121,10 @@ class PairTerm:
     #: sum over the free (integrated) neighbours only: the loop skips the others before any
     #: pair quantity is computed (a wall's extrapolation from the fluid)
     free_neighbours_only: bool = False
+    #: store each pair's value at its slot of the neighbour list instead of summing over the
+    #: row (the names in ``into`` are then arrays of one entry per listed pair; see the module
+    #: docstring): the coefficients of a sparse operator
+    per_pair: bool = False
     #: the component that owns the term (set by the framework)
     owner: Any = None
 
@@ -120,6 +133,9 @@ class PairTerm:
             object.__setattr__(self, "into", (self.into,))
         if not self.into:
             raise ValueError("a pair term needs at least one name in `into`")
+        if self.per_pair and (self.finish is not None or self.assign or self.vectors):
+            raise ValueError("a per-pair term stores scalars, one per pair: no `finish`, "
+                             "`assign` or `vectors`")
 
     def constants_for(self, state) -> Mapping[str, Any]:
         c = self.constants
@@ -345,6 +361,7 @@ class FusedLoop:
         self.uses = {a for b in self.bound for a, kind in [*b.pair_args, *b.finish_args]
                      if kind == "context"}
         self.writable = sorted(set().union(*(b.fields_written for b in self.bound)))
+        self._per_pair = tuple(n for b in self.bound if b.term.per_pair for n in b.term.into)
         self.readonly = sorted(set().union(*(b.fields_read for b in self.bound)) | {"x"})
         if "vij" in self.uses:
             self.readonly = sorted(set(self.readonly) | {"v"})
@@ -472,6 +489,8 @@ class FusedLoop:
         sums: dict[int, dict[str, str]] = {}
         for b in self.bound:
             sums[b.index] = {}
+            if b.term.per_pair:  # stored per pair, never summed
+                continue
             for name in b.term.into:
                 var = f"t{b.index}_{name}"
                 if b.vector[name]:
@@ -545,12 +564,16 @@ class FusedLoop:
             for n_k, name in enumerate(into):
                 ref = f"c{b.index}" if len(into) == 1 else f"c{b.index}[{n_k}]"
                 var = f"t{b.index}_{name}"
-                if b.vector[name]:
+                if b.term.per_pair:
+                    body.append(f"{ind}{name}[kk] = {ref}")
+                elif b.vector[name]:
                     for k in range(dim):
                         body.append(f"{ind}{var}_{k} += {ref}[{k}]")
                 else:
                     body.append(f"{ind}{var} += {ref}")
         for b in self.bound:
+            if b.term.per_pair:
+                continue
             if b.term.finish is not None:
                 body.append("        " + self._term_call(b, f"t{b.index}_finish", b.finish_args,
                                                          sums[b.index]))
@@ -606,6 +629,11 @@ class FusedLoop:
                            state.free.start, state.free.stop]
         for name in self.writable:
             args.append(self._array(p, name))
+        for name in self._per_pair:  # the loop writes slot kk unchecked: the array must fit
+            if p.fields[name].shape != nl.indices.shape:
+                raise PairTermError(f"per-pair output {name!r} has shape "
+                                    f"{p.fields[name].shape}, the neighbour list "
+                                    f"{nl.indices.shape} (one entry per listed pair)")
         for name in self.readonly:
             view = self._array(p, name).view()
             view.flags.writeable = False

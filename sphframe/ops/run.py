@@ -22,10 +22,13 @@ from sphframe.compile.fusion import FusedLoop, PairTerm
 from sphframe.neighbours import NeighbourList, period_array
 from sphframe.particles import ParticleSet
 
-__all__ = ["run_terms", "run_components", "VECTOR"]
+__all__ = ["run_terms", "run_components", "VECTOR", "PAIRS"]
 
 #: ``out`` kind of a vector field, shape ``(n, dim)`` in every dimension (1 is a scalar)
 VECTOR = "vector"
+#: ``out`` kind of the values of a per-pair term (``PairTerm(per_pair=True)``): one entry per
+#: listed pair, in the order of ``nl.indices``
+PAIRS = "pairs"
 
 
 class _Operator:
@@ -63,8 +66,10 @@ def run_terms(kernel: Any, nl: NeighbourList, fields: Mapping[str, np.ndarray],
     return the fields named in ``out``, allocated zero (or copied from the input of the same
     name). ``out`` maps a name to its kind: 1 a scalar field ``(n,)``; :data:`VECTOR`
     (``"vector"``) a vector field ``(n, dim)``, needed in 1D, where 1 means a scalar; any other
-    number, the number of dimensions, also a vector field. ``fields`` holds the inputs (``x``
-    included); they are never modified."""
+    number, the number of dimensions, also a vector field; :data:`PAIRS` (``"pairs"``) the
+    values of a per-pair term, one per entry of ``nl.indices`` (row i's at
+    ``nl.offsets[i]:nl.offsets[i + 1]``: a sparse matrix in CSR form). ``fields`` holds the
+    inputs (``x`` included); they are never modified."""
     x = np.ascontiguousarray(fields["x"], dtype=np.float64)
     n, dim = x.shape
     arrays = {k: np.ascontiguousarray(v, dtype=np.float64) for k, v in fields.items()}
@@ -72,7 +77,8 @@ def run_terms(kernel: Any, nl: NeighbourList, fields: Mapping[str, np.ndarray],
         if k in arrays:  # an input updated in place (Shepard density): work on a copy
             arrays[k] = arrays[k].copy()
         else:
-            arrays[k] = np.zeros((n,) if kind == 1 else (n, dim))
+            shape = nl.indices.shape if kind == PAIRS else (n,) if kind == 1 else (n, dim)
+            arrays[k] = np.zeros(shape)
     p = ParticleSet(dim=dim, fields=arrays, groups={"all": slice(0, n)})
     owner = _Operator(name, reads=tuple(fields), writes=tuple(out))
     per = period_array(nl.period if period is None else period, dim)

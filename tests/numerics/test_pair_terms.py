@@ -193,6 +193,30 @@ def test_brookshaw_diffusion(cloud):
     O.assert_close(p["dT"][:nf], want[:nf], scale[:nf], RTOL, "Brookshaw diffusion")
 
 
+
+@EXAMPLES
+@given(cloud=clouds())
+def test_diffusion_matrix(cloud):
+    # the implicit integrators' operator, assembled by a per-pair term: A_ij = -c_ij for the
+    # listed pairs j != i, A_ii = sum_j c_ij, c_ij = 2 D V_j x_ij.grad_i W_ij / (r^2 + eta^2),
+    # over every row (walls too); and A T is the explicit rate of the free particles
+    f = cloud.base_fields()
+    del f["v"]
+    f["T"] = cloud.scalar(-50.0, 150.0)
+    D = float(cloud.rng.uniform(1e-3, 10.0))
+    sim, p = run(cloud, f, [Diffusion()], constants={"D": D})
+    A = sim.equations[0].linear_operator(sim.state)[0]
+    P = cloud.pairs()
+    c = np.where(P.others, 2.0 * D * (f["m"] / f["rho"])[None, :] * P.brook, 0.0)
+    want = np.diag(c.sum(axis=1)) - c
+    scale = np.abs(c) + np.diag(np.abs(c).sum(axis=1))
+    O.assert_close(A.toarray(), want, scale, RTOL, "diffusion matrix")
+    assert A.has_canonical_format
+    nf = cloud.nf
+    rate, rscale = O.brookshaw(P, f["m"], f["rho"], f["T"], D)
+    O.assert_close((A @ f["T"])[:nf], rate[:nf], rscale[:nf], RTOL, "A T against the rate")
+
+
 # ---- momentum ----------------------------------------------------------------------------------
 def _gravity(cloud: Cloud) -> list[float]:
     return list(cloud.rng.uniform(-10.0, 10.0, cloud.dim))

@@ -8,7 +8,7 @@ import pytest
 
 from sphframe.compile.fusion import PairTerm, PairTermError
 from sphframe.neighbours import NeighbourList
-from sphframe.ops.run import run_terms
+from sphframe.ops.run import PAIRS, run_terms
 from sphframe_plugins.kernels.cubic_spline import CubicSpline
 
 
@@ -49,6 +49,50 @@ def test_a_pair_function_that_asks_for_an_unknown_name_is_refused():
     with pytest.raises(PairTermError, match="asks for 'nonsense'"):
         run_terms(ck, _all_pairs(x, ck.radius), {"x": x}, [PairTerm(bad_pair, into=("n",))],
                   out={"n": 1})
+
+
+
+@pytest.mark.parametrize("include_self", [False, True])
+def test_a_per_pair_term_stores_each_pair_at_its_slot(include_self):
+    """``PairTerm(per_pair=True)``: the value of the pair (i, indices[kk]) lands at kk, in the
+    same pass as a summing term; skipped slots keep their value."""
+
+    @numba.njit
+    def distance_pair(r):
+        return r + 1.0
+
+    rng = np.random.default_rng(5)
+    x = rng.uniform(0, 1, (30, 2))
+    ck = CubicSpline().compiled(0.2, 2)
+    nl = _all_pairs(x, ck.radius)
+    out = run_terms(ck, nl, {"x": x},
+                    [PairTerm(distance_pair, into=("d",), per_pair=True,
+                              include_self=include_self),
+                     PairTerm(distance_pair, into=("s",))], out={"d": PAIRS, "s": 1})
+    rows = np.repeat(np.arange(30), np.diff(nl.offsets))
+    r = np.sqrt(((x[rows] - x[nl.indices]) ** 2).sum(-1))
+    inside = r < ck.radius
+    skipped = ~inside | ((rows == nl.indices) & (not include_self))
+    np.testing.assert_allclose(out["d"], np.where(skipped, 0.0, r + 1.0), rtol=1e-14)
+    own = rows != nl.indices
+    sums = np.bincount(rows[inside & own], (r + 1.0)[inside & own], minlength=30)
+    np.testing.assert_allclose(out["s"], sums, rtol=1e-13)
+
+
+def test_a_per_pair_term_is_refused_what_it_cannot_do():
+    @numba.njit
+    def one_pair(r):
+        return 1.0
+
+    with pytest.raises(ValueError, match="per-pair term stores scalars"):
+        PairTerm(one_pair, into=("d",), per_pair=True, assign=True)
+    x = np.random.default_rng(1).uniform(0, 1, (10, 2))
+    ck = CubicSpline().compiled(0.3, 2)
+    nl = _all_pairs(x, ck.radius)
+    # an output of one entry per particle, not per pair: refused before the loop writes past it
+    with pytest.raises(PairTermError, match="one entry per listed pair"):
+        run_terms(ck, nl, {"x": x}, [PairTerm(one_pair, into=("d",), per_pair=True)],
+                  out={"d": 1})
 
 
 def test_pair_loops_go_parallel_by_rows_and_pairs():
