@@ -7,7 +7,7 @@ composed terms that can run together (same stage, same rows, none reading what a
 and generates **one** loop per group, in the manner of PySPH's ``Group`` and its precomputed
 symbols: the pair geometry and the kernel are evaluated once per pair and handed to every term
 of the group, the kernel's shape functions compiled in. The generated module is written to
-:func:`sphframe.compile.jit.cache_dir` and cached on disk by numba, like the kernel-specialised loops.
+:func:`sphframe.compile.jit.cache_dir` and cached on disk by numba.
 
 The pair function
 -----------------

@@ -1,32 +1,26 @@
-"""Kernel-specialised compiled loops that numba can cache on disk.
+"""The compiled-loop helpers: a cache of generated modules that numba can cache on disk, and
+parallel loops with a serial twin for small sizes.
 
-A pair loop is written once, generically, with the kernel's shape functions as parameters
-named ``w``, ``dwdq`` and/or ``d2wdq2``::
-
-    @kernel_loop(parallel=True)
-    def summation_density(w, h, norm, x, m, offsets, indices, rho): ...
-
-and called with the kernel's njit functions: ``summation_density(ck.w, ck.h, ...)``.
-
-Why not pass the functions straight into one ``@njit(cache=True)`` loop (or close over them in
-a factory)? Both compile and run fast, but numba's on-disk cache never hits for them: the type
-of a function argument (or closure cell) is specific to one process, so every process compiles
+The pair loops are generated (:mod:`sphframe.compile.fusion`) with the kernel's shape functions
+and the terms' pair functions compiled in. Why generate a module instead of passing the
+functions straight into one ``@njit(cache=True)`` loop (or closing over them in a factory)?
+Both compile and run fast, but numba's on-disk cache never hits for them: the type of a
+function argument (or closure cell) is specific to one process, so every process compiles
 again and appends another entry to the cache index (past 128 entries saving it fails, numba
-issues #6251 and #9348). Here the first call for a kernel instead writes a tiny module in
-which the loop's source is repeated with ``w``/``dwdq`` bound as *module globals* imported from
-the kernel's own module — the one pattern numba's cache handles — and imports it. Later
-processes find the module and its cache: no compilation. A kernel whose functions cannot be
-imported by name (defined in ``__main__`` or a notebook) still works, compiled per process.
+issues #6251 and #9348). A generated module instead binds the functions as *module globals*
+imported by name from their own modules, the one pattern numba's cache handles
+(:func:`import_generated` writes it once and imports it). Later processes find the module and
+its cache: no compilation. Functions that cannot be imported by name (defined in ``__main__``
+or a notebook) still work, bound when the module is executed and compiled per process.
 
 The generated modules live in ``$SPHFRAME_CACHE_DIR`` (default ``~/.cache/sphframe/jit``);
-their names carry a hash of the loop's module, the kernel's module and numba's version, so a
-change to any of them makes a new module instead of reusing a stale cache. The stale ones stay
-until ``sphframe cache clear`` removes them (:mod:`sphframe.compile.cache`).
+their names carry a hash of their source, of the modules they import from and of numba's
+version, so a change to any of them makes a new module instead of reusing a stale cache. The
+stale ones stay until ``sphframe cache clear`` removes them (:mod:`sphframe.compile.cache`).
 """
 
 from __future__ import annotations
 
-import ast
 import functools
 import hashlib
 import importlib
@@ -35,12 +29,10 @@ import inspect
 import os
 import sys
 import tempfile
-import textwrap
 import types
 from pathlib import Path
 from typing import Any, Callable
 
-KERNEL_PARAMS = ("w", "dwdq", "d2wdq2")
 _PACKAGE = "_sphframe_jit"
 
 #: Below this many particles a ``parallel=True`` loop runs its serial twin. A parallel region
@@ -143,97 +135,6 @@ def import_generated(name: str, src: str) -> types.ModuleType:
     return mod
 
 
-class KernelLoop:
-    """A generic loop; calling it runs the version specialised for the kernel passed in."""
-
-    def __init__(self, py_func: Callable, options: dict[str, Any]):
-        self.py_func = py_func
-        self.options = options
-        self.params = list(inspect.signature(py_func).parameters)
-        self.kernel_pos = tuple(i for i, p in enumerate(self.params) if p in KERNEL_PARAMS)
-        if not self.kernel_pos:
-            raise TypeError(f"{py_func.__qualname__} has no kernel parameter "
-                            f"({', '.join(KERNEL_PARAMS)})")
-        self._rest_pos = tuple(i for i in range(len(self.params)) if i not in self.kernel_pos)
-        self._specialised: dict[tuple[int, ...], tuple[Any, tuple]] = {}
-        functools.update_wrapper(self, py_func)
-
-    def __call__(self, *args):
-        kf = tuple(args[i] for i in self.kernel_pos)
-        key = tuple(map(id, kf))
-        hit = self._specialised.get(key)
-        if hit is None:
-            hit = (*self.specialise(kf), kf)  # keep kf alive so its ids stay unique
-            self._specialised[key] = hit
-        rest = [args[i] for i in self._rest_pos]
-        fn = hit[1] if hit[1] is not None and _size(rest) < SERIAL_BELOW else hit[0]
-        return fn(*rest)
-
-    # ---- code generation --------------------------------------------------------------
-    def _body(self, name: str | None = None) -> str:
-        src = textwrap.dedent(inspect.getsource(self.py_func))
-        fdef = ast.parse(src).body[0]
-        assert isinstance(fdef, ast.FunctionDef)
-        fdef.decorator_list = []
-        fdef.args.args = [a for a in fdef.args.args if a.arg not in KERNEL_PARAMS]
-        if name:
-            fdef.name = name
-        return ast.unparse(fdef)
-
-    @property
-    def has_serial_twin(self) -> bool:
-        return bool(self.options.get("parallel"))
-
-    def source(self, kernel_funcs: tuple, cache: bool) -> str:
-        template = self.py_func.__module__
-        opts = ", ".join(f"{k}={v!r}" for k, v in sorted(self.options.items()))
-        lines = [
-            f"# generated by sphframe.jit from {template}.{self.py_func.__name__}",
-            "import importlib",
-            "import numba",
-            # import_module, not `import a.b as t`: a package may shadow a submodule's name
-            f"_template = importlib.import_module({template!r})",
-            "globals().update({k: v for k, v in vars(_template).items() if not k.startswith('__')})",
-        ]
-        for pos, f in zip(self.kernel_pos, kernel_funcs):
-            name = self.params[pos]
-            path = _import_path(f) if cache else None
-            lines.append(f"from {path[0]} import {path[1]} as {name}" if path else f"{name} = None")
-        lines.append(f"@numba.njit(cache={cache}, {opts})" if opts else f"@numba.njit(cache={cache})")
-        lines.append(self._body())
-        if self.has_serial_twin:
-            serial = {**self.options, "parallel": False}
-            sopts = ", ".join(f"{k}={v!r}" for k, v in sorted(serial.items()))
-            lines.append(f"@numba.njit(cache={cache}, {sopts})")
-            lines.append(self._body(self.py_func.__name__ + "__serial"))
-        return "\n".join(lines) + "\n"
-
-    def specialise(self, kernel_funcs: tuple) -> Any:
-        import numba
-
-        paths = [_import_path(f) for f in kernel_funcs]
-        cache = all(p is not None for p in paths)
-        src = self.source(kernel_funcs, cache)
-        tag = "_".join(p[1] if p else "anon" for p in paths)
-        if not cache:
-            mod = types.ModuleType(f"{_PACKAGE}.uncached")
-            exec(compile(src, f"<sphframe.jit {self.py_func.__qualname__}>", "exec"), mod.__dict__)
-            for pos, f in zip(self.kernel_pos, kernel_funcs):
-                mod.__dict__[self.params[pos]] = f
-            return self._pair(mod)
-        digest = hashlib.sha1("\n".join([
-            src, _module_source_hash(self.py_func.__module__),
-            *[_module_source_hash(p[0]) for p in paths], numba.__version__,
-            _module_source_hash("sphframe.ops.pairs")]).encode()).hexdigest()[:12]
-        name = f"{self.py_func.__module__.replace('.', '_')}__{self.py_func.__name__}__{tag}_{digest}"
-        return self._pair(import_generated(name, src))
-
-    def _pair(self, mod) -> tuple[Any, Any]:
-        """(parallel function, serial twin or None) of a generated module."""
-        name = self.py_func.__name__
-        return getattr(mod, name), getattr(mod, name + "__serial", None)
-
-
 class SizedLoop:
     """A ``parallel=True`` njit loop with a serial twin used below :data:`SERIAL_BELOW`."""
 
@@ -254,15 +155,3 @@ def sized_loop(**options: Any) -> Callable[[Callable], SizedLoop]:
     options.pop("cache", None)
     options.setdefault("parallel", True)
     return lambda py_func: SizedLoop(py_func, options)
-
-
-def kernel_loop(**options: Any) -> Callable[[Callable], KernelLoop]:
-    """Decorator for a loop that takes kernel shape functions (``w``, ``dwdq``, ``d2wdq2``)
-    as parameters; ``options`` are numba.njit's (``parallel``, ``fastmath``, ...), and the
-    specialised versions are always cached."""
-    options.pop("cache", None)
-
-    def deco(py_func: Callable) -> KernelLoop:
-        return KernelLoop(py_func, options)
-
-    return deco

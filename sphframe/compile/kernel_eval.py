@@ -1,8 +1,15 @@
 """Vectorised evaluation of a kernel's compiled shape functions (imports numba).
 
-This module is imported only when a kernel is evaluated, never during plugin discovery.
-Pair loops take a :class:`CompiledKernel`'s ``w`` and ``dwdq`` as first-class numba functions:
-each kernel gets its own specialisation of the loop, cached on disk, with no Python call per pair.
+This module is imported only when a kernel is evaluated, never during plugin discovery. The
+pair loops compile a kernel's functions in (:mod:`sphframe.compile.fusion`); here they are
+evaluated over arrays of q, for the kernel's ``W``/``F``/``lap`` methods, the pre-run checks and
+the conformance suite. The loops take a shape function as a first-class function value of the
+one type ``float64(float64)`` (:data:`SHAPE_FUNCTION`): one compilation serves every kernel,
+including one defined in ``__main__``, and numba's on-disk cache holds it, since the type does
+not depend on which function is passed (a loop typed on the function itself would be compiled
+again in every process; see :mod:`sphframe.compile.jit`). The price, an indirect call per
+entry, is nothing next to the work of a vectorised evaluation; pair loops, which call a kernel
+for every pair, inline it instead.
 """
 
 from __future__ import annotations
@@ -11,11 +18,14 @@ from typing import Callable, NamedTuple
 
 import numba
 import numpy as np
-from sphframe.compile.jit import kernel_loop
+from numba import types
 
 #: q below which dw/dq / q is evaluated at this q instead (the limit q -> 0 is finite for every
 #: smooth kernel; evaluating at a tiny q avoids 0/0 for coincident particles).
 Q_TINY = 1e-12
+
+#: the numba type of a kernel shape function: a float q to a float
+SHAPE_FUNCTION = types.FunctionType(types.float64(types.float64))
 
 
 class CompiledKernel(NamedTuple):
@@ -30,26 +40,30 @@ class CompiledKernel(NamedTuple):
     f: Callable[[float], float] | None = None  # dwdq(q)/q without the division, if given
 
 
-@kernel_loop()
-def eval_w(w, q):
-    """Apply a compiled scalar shape function to every entry of ``q``."""
+@numba.njit(types.float64[::1](SHAPE_FUNCTION, types.float64[::1]), cache=True)
+def _apply(w, q):
     out = np.empty(q.shape[0])
     for i in range(q.shape[0]):
         out[i] = w(q[i])
     return out
 
 
-@numba.njit()  # called with a kernel function: no cache of its own (see sphframe.compile.jit)
-def f_of_q(dwdq, q):
-    """dw/dq / q, with the q -> 0 limit taken at ``Q_TINY``."""
-    qe = q if q > Q_TINY else Q_TINY
-    return dwdq(qe) / qe
-
-
-@kernel_loop()
-def eval_f(dwdq, q):
-    """``dwdq(q) / q`` for every entry of ``q`` (finite at q = 0)."""
+@numba.njit(types.float64[::1](SHAPE_FUNCTION, types.float64[::1]), cache=True)
+def _apply_over_q(dwdq, q):
     out = np.empty(q.shape[0])
     for i in range(q.shape[0]):
-        out[i] = f_of_q(dwdq, q[i])
+        qe = q[i] if q[i] > Q_TINY else Q_TINY
+        out[i] = dwdq(qe) / qe
     return out
+
+
+def eval_w(w: Callable[[float], float], q) -> np.ndarray:
+    """Apply a compiled scalar shape function (``@numba.njit``) to every entry of the 1-D
+    array ``q``."""
+    return _apply(w, np.ascontiguousarray(q, dtype=np.float64))
+
+
+def eval_f(dwdq: Callable[[float], float], q) -> np.ndarray:
+    """``dwdq(q) / q`` for every entry of the 1-D array ``q``, finite at q = 0 (the limit is
+    taken at :data:`Q_TINY`)."""
+    return _apply_over_q(dwdq, np.ascontiguousarray(q, dtype=np.float64))
