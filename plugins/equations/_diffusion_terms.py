@@ -57,7 +57,7 @@ def diffusion_matrix(state, D: float):
     rows = np.repeat(np.arange(n), np.diff(nl.offsets))
     own = nl.indices == rows  # the slot of (i, i): every row lists i itself
     vals[own] = out["diag"][rows[own]]
-    # copies: scipy would share the list's arrays, and sorting the columns would reorder them
-    A = sp.csr_matrix((vals, nl.indices.copy(), nl.offsets.copy()), shape=(n, n))
+    # copied (into scipy's index type): sorting the columns must not reorder the list's own
+    A = sp.csr_matrix((vals, nl.indices, nl.offsets), shape=(n, n), copy=True)
     A.sum_duplicates()  # canonical, as a matrix built from (i, j, value) triplets is
     return A

@@ -14,6 +14,7 @@ for every pair, inline it instead.
 
 from __future__ import annotations
 
+import functools
 from typing import Callable, NamedTuple
 
 import numba
@@ -40,7 +41,6 @@ class CompiledKernel(NamedTuple):
     f: Callable[[float], float] | None = None  # dwdq(q)/q without the division, if given
 
 
-@numba.njit(types.float64[::1](SHAPE_FUNCTION, types.float64[::1]), cache=True)
 def _apply(w, q):
     out = np.empty(q.shape[0])
     for i in range(q.shape[0]):
@@ -48,7 +48,6 @@ def _apply(w, q):
     return out
 
 
-@numba.njit(types.float64[::1](SHAPE_FUNCTION, types.float64[::1]), cache=True)
 def _apply_over_q(dwdq, q):
     out = np.empty(q.shape[0])
     for i in range(q.shape[0]):
@@ -57,13 +56,22 @@ def _apply_over_q(dwdq, q):
     return out
 
 
+@functools.cache
+def _compiled(py_func: Callable) -> Callable:
+    """``py_func`` compiled for (a shape function, a contiguous float64 array), on first use:
+    with a signature numba compiles (or loads from its cache) when it decorates, a cost that
+    importing this module for :class:`CompiledKernel` alone should not pay."""
+    sig = types.float64[::1](SHAPE_FUNCTION, types.float64[::1])
+    return numba.njit(sig, cache=True)(py_func)
+
+
 def eval_w(w: Callable[[float], float], q) -> np.ndarray:
     """Apply a compiled scalar shape function (``@numba.njit``) to every entry of the 1-D
     array ``q``."""
-    return _apply(w, np.ascontiguousarray(q, dtype=np.float64))
+    return _compiled(_apply)(w, np.ascontiguousarray(q, dtype=np.float64))
 
 
 def eval_f(dwdq: Callable[[float], float], q) -> np.ndarray:
     """``dwdq(q) / q`` for every entry of the 1-D array ``q``, finite at q = 0 (the limit is
     taken at :data:`Q_TINY`)."""
-    return _apply_over_q(dwdq, np.ascontiguousarray(q, dtype=np.float64))
+    return _compiled(_apply_over_q)(dwdq, np.ascontiguousarray(q, dtype=np.float64))
