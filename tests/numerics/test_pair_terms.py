@@ -193,18 +193,15 @@ def test_brookshaw_diffusion(cloud):
     O.assert_close(p["dT"][:nf], want[:nf], scale[:nf], RTOL, "Brookshaw diffusion")
 
 
-
 @EXAMPLES
 @given(cloud=clouds())
 def test_diffusion_matrix(cloud):
     # the implicit integrators' operator, assembled by a per-pair term: A_ij = -c_ij for the
     # listed pairs j != i, A_ii = sum_j c_ij, c_ij = 2 D V_j x_ij.grad_i W_ij / (r^2 + eta^2),
     # over every row (walls too); and A T is the explicit rate of the free particles
-    f = cloud.base_fields()
-    del f["v"]
-    f["T"] = cloud.scalar(-50.0, 150.0)
-    D = float(cloud.rng.uniform(1e-3, 10.0))
-    sim, p = run(cloud, f, [Diffusion()], constants={"D": D})
+    f = {k: a for k, a in cloud.base_fields().items() if k != "v"}
+    f["T"], D = cloud.scalar(-50.0, 150.0), float(cloud.rng.uniform(1e-3, 10.0))
+    sim, _ = run(cloud, f, [Diffusion()], constants={"D": D})
     A = sim.equations[0].linear_operator(sim.state)[0]
     P = cloud.pairs()
     c = np.where(P.others, 2.0 * D * (f["m"] / f["rho"])[None, :] * P.brook, 0.0)
