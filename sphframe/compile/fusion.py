@@ -53,7 +53,7 @@ pair (i, ``indices[kk]``) is stored at the pair's slot ``kk`` of the neighbour l
 array with one entry per listed pair (:func:`sphframe.ops.run.run_terms` allocates one for an
 output of kind ``"pairs"``). With the list's ``offsets`` and ``indices`` that array is a sparse
 matrix in CSR form: the coefficients of a linear operator (the diffusion equation's, for the
-implicit integrators), assembled by the same loop and from the same pair function as its rate.
+implicit integrators), assembled by a generated loop from the same pair weight as its rate.
 Slots the loop skips keep their value (the pair (i, i) without ``include_self``, pairs beyond
 the support); such a term gives scalars, and has no ``finish``.
 

@@ -96,8 +96,7 @@ def run_components(kernel: Any, nl: NeighbourList, fields: Mapping[str, np.ndarr
     into its one name in ``into``.
 
     A pair function takes a field's value at i and j as a number or a 3-tuple, so a field of
-    any other width is taken one component at a time (the component of a vector field is a
-    scalar field of its own)."""
+    several components is taken one column at a time, each a scalar field of its own."""
     (key,) = term.into
     return np.stack([run_terms(kernel, nl, {**fields, "f": f[:, c]}, [term], out={key: kind},
                                period=period, name=name)[key] for c in range(f.shape[1])],
