@@ -17,7 +17,8 @@ The build has three parallel stages, none with a Python call per particle:
    row. Positions are read from a copy sorted by cell, so the candidates of a cell lie together
    in memory.
 
-Each stage also exists compiled serially (:data:`serial`), used for small sets.
+Each stage is a :func:`sphframe.compile.jit.sized_loop`, compiled with threads
+(:data:`parallel`) and serially (:data:`serial`, used for small sets).
 
 The grid is padded to three axes (unused ones have one cell). Along a periodic axis the
 neighbouring cells wrap around; with fewer than three cells the wrapped neighbours would repeat
@@ -33,29 +34,10 @@ import numba
 import numpy as np
 from numba import prange
 
+from sphframe.compile.jit import sized_loop
 from sphframe.ops.pairs import min_image
 
-#: below this many particles :func:`CellList.build` uses the serial twins (:data:`serial`):
-#: waking the thread pool six times costs more than the work, and much more on a busy machine
-PARALLEL_MIN = 4096
-
-_serial: dict = {}
-
-
-def _stage(fn):
-    """Compile ``fn`` with ``parallel=True`` and keep a serial twin in :data:`serial` (where
-    ``prange`` runs as ``range``). The twin is a copy of the function under the name
-    ``<name>_serial`` so that numba's on-disk cache keeps the two apart."""
-    twin = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + "_serial",
-                              fn.__defaults__, fn.__closure__)
-    twin.__qualname__ = fn.__qualname__ + "_serial"
-    twin.__module__ = fn.__module__
-    twin.__doc__ = fn.__doc__
-    _serial[fn.__name__] = numba.njit(cache=True)(twin)
-    return numba.njit(cache=True, parallel=True)(fn)
-
-
-@_stage
+@sized_loop()
 def bounds(x, nthreads):
     """Per-axis minimum and maximum of the positions (one chunk of rows per thread)."""
     n, dim = x.shape
@@ -82,7 +64,7 @@ def bounds(x, nthreads):
     return out_lo, out_hi
 
 
-@_stage
+@sized_loop()
 def cell_ids(x, origin, size, ncell, periodic):
     """Linear cell index ``cx + nx (cy + ny cz)`` of every particle.
 
@@ -111,7 +93,7 @@ def cell_ids(x, origin, size, ncell, periodic):
     return out
 
 
-@_stage
+@sized_loop()
 def counting_sort(cid, ncells, nthreads):
     """Stable parallel counting sort by cell: ``order`` (particle at each sorted slot) and
     ``start`` (n_cells + 1; cell c holds slots ``start[c]:start[c + 1]``). The particles are
@@ -147,7 +129,7 @@ def counting_sort(cid, ncells, nthreads):
     return order, start
 
 
-@_stage
+@sized_loop()
 def gather_rows(x, order):
     """``x[order]``, in parallel."""
     n, dim = x.shape
@@ -218,7 +200,7 @@ def _scan(xs, order, start, c, p, ncell, periodic, period, r2max, out, w, limit)
     return w
 
 
-@_stage
+@sized_loop()
 def count_rows(xs, order, start, ncell, periodic, period, r2max):
     """Neighbour count of every particle, indexed by original particle number."""
     n = xs.shape[0]
@@ -232,7 +214,7 @@ def count_rows(xs, order, start, ncell, periodic, period, r2max):
     return counts
 
 
-@_stage
+@sized_loop()
 def fill_rows(xs, order, start, ncell, periodic, period, r2max, offsets):
     """CSR indices for the ``offsets`` that :func:`count_rows` gave (same loop, same test)."""
     n = xs.shape[0]
@@ -246,7 +228,7 @@ def fill_rows(xs, order, start, ncell, periodic, period, r2max, offsets):
     return indices
 
 
-@_stage
+@sized_loop()
 def count_fill_capped(xs, order, start, ncell, periodic, period, r2max, cap):
     """One pass for both :func:`count_rows` and :func:`fill_rows`: every particle's count and
     its first ``cap`` neighbours in a padded ``(n, cap)`` table (rows indexed by original
@@ -264,7 +246,7 @@ def count_fill_capped(xs, order, start, ncell, periodic, period, r2max, cap):
     return counts, table
 
 
-@_stage
+@sized_loop()
 def compress_rows(table, offsets):
     """The CSR indices from the padded table of :func:`count_fill_capped`."""
     n = table.shape[0]
@@ -287,5 +269,13 @@ def prefix_offsets(counts):
     return offsets
 
 
-#: the stages compiled without threads, same names as the parallel ones
-serial = types.SimpleNamespace(prefix_offsets=prefix_offsets, **_serial)
+_STAGES = (bounds, cell_ids, counting_sort, gather_rows, count_rows, fill_rows,
+           count_fill_capped, compress_rows)
+
+#: the stages compiled with threads, and their serial twins
+#: (:func:`~sphframe.compile.jit.sized_loop`), under the same names: a build runs all of the one
+#: or all of the other
+parallel = types.SimpleNamespace(prefix_offsets=prefix_offsets,
+                                 **{s.__name__: s.parallel for s in _STAGES})
+serial = types.SimpleNamespace(prefix_offsets=prefix_offsets,
+                               **{s.__name__: s.serial for s in _STAGES})

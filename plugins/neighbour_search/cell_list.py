@@ -21,6 +21,7 @@ from pydantic import PrivateAttr
 
 import numpy as np
 
+from sphframe.compile.jit import runs_serial
 from sphframe.interfaces import NeighbourSearch
 from sphframe.neighbours import NeighbourList
 
@@ -89,7 +90,10 @@ class CellList(NeighbourSearch):
         from . import _cells
 
         nthreads = numba.get_num_threads()
-        k = _cells if n >= _cells.PARALLEL_MIN and nthreads > 1 else _cells.serial
+        # all stages threaded, or all serial: waking the thread pool for each of them costs more
+        # than the work of a small set, and much more on a busy machine
+        serial = nthreads == 1 or runs_serial(n)
+        k = _cells.serial if serial else _cells.parallel
         xmin, xmax = k.bounds(x, nthreads)
         origin, size, ncell, periodic = grid(n, xmin, xmax, radius, per, lo)
         cid = k.cell_ids(x, origin, size, ncell, periodic)

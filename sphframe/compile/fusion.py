@@ -627,7 +627,8 @@ class FusedLoop:
                                 "generated; compose a new Simulation for the new domain")
         args = self.arguments(state)
         rows = state.free if self.rows is None else state.particles.group(self.rows)
-        serial = jit.serial_pair_loop(state.nl.offsets, rows.start, rows.stop)
+        serial = jit.runs_serial(rows.stop - rows.start,
+                                 int(state.nl.offsets[rows.stop]) - int(state.nl.offsets[rows.start]))
         fn = self._serial if serial else self._fn
         if self._compiled:
             fn(*args)

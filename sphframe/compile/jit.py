@@ -38,16 +38,16 @@ import tempfile
 import textwrap
 import types
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
 KERNEL_PARAMS = ("w", "dwdq", "d2wdq2")
 _PACKAGE = "_sphframe_jit"
 
-#: Below this many particles a ``parallel=True`` loop runs its serial twin. A parallel region
-#: costs a wake-up of every thread; on 2 cores that is ~10 us when they are idle but several
-#: milliseconds when another process holds a core (every region waits for the slowest
-#: thread), which dwarfs the work of a few thousand particles. Override with
-#: ``SPHFRAME_SERIAL_BELOW``.
+#: The one size threshold of the parallel loops: below it a ``parallel=True`` loop runs its
+#: serial twin (:func:`runs_serial`). A parallel region costs a wake-up of every thread; on 2
+#: cores that is ~10 us when they are idle but several milliseconds when another process holds a
+#: core (every region waits for the slowest thread), which dwarfs the work of a few thousand
+#: particles. Override with ``SPHFRAME_SERIAL_BELOW``.
 SERIAL_BELOW = int(os.environ.get("SPHFRAME_SERIAL_BELOW", "4096"))
 
 #: A pair loop's work is its listed pairs as much as its rows: the Adami wall loop of a 12k dam
@@ -56,15 +56,16 @@ SERIAL_BELOW = int(os.environ.get("SPHFRAME_SERIAL_BELOW", "4096"))
 PAIRS_PER_ROW = 8
 
 
-def serial_pair_loop(offsets, start: int, stop: int) -> bool:
-    """Whether a pair loop over rows ``start:stop`` of a neighbour list with row ``offsets``
-    runs its serial twin: with fewer than half :data:`SERIAL_BELOW` rows, or fewer than
-    :data:`SERIAL_BELOW` rows' worth of pairs. The row floor keeps the small scenes (the
-    README's dam break, 2,120 particles) serial: on a machine where another process holds a
-    core, their parallel pair loops made that run 11x slower (32 s against 2.8 s)."""
-    if stop - start < SERIAL_BELOW // 2:
-        return True
-    return int(offsets[stop]) - int(offsets[start]) < SERIAL_BELOW * PAIRS_PER_ROW
+def runs_serial(rows: int, pairs: int | None = None) -> bool:
+    """Whether a parallel loop over ``rows`` rows runs its serial twin: with fewer than
+    :data:`SERIAL_BELOW` rows; for a pair loop (``pairs``: its listed pairs), with fewer than
+    half :data:`SERIAL_BELOW` rows or fewer than :data:`SERIAL_BELOW` rows' worth of pairs. The
+    row floor keeps the small scenes (the README's dam break, 2,120 particles) serial: on a
+    machine where another process holds a core, their parallel pair loops made that run 11x
+    slower (32 s against 2.8 s)."""
+    if pairs is None:
+        return rows < SERIAL_BELOW
+    return rows < SERIAL_BELOW // 2 or pairs < SERIAL_BELOW * PAIRS_PER_ROW
 
 
 def _size(args) -> int:
@@ -141,6 +142,45 @@ def import_generated(name: str, src: str) -> types.ModuleType:
 
         mark_used(path)
     return mod
+
+
+def function_imports(functions: Mapping[str, Callable]) -> tuple[list[str], bool]:
+    """The lines of a generated module that bind each njit function of ``functions`` (name in
+    the module -> function): an import by name, or, for a function that cannot be imported
+    (defined in ``__main__`` or a notebook), ``name = _bound[name]``, bound when
+    :func:`generated_module` executes it; and whether every one was imported (only then can
+    numba cache the module's functions)."""
+    lines, cacheable = [], True
+    for name, f in functions.items():
+        path = _import_path(f)
+        if path is None:
+            cacheable = False
+            lines.append(f"{name} = _bound[{name!r}]")
+        else:
+            lines.append(f"from {path[0]} import {path[1]} as {name}")
+    return lines, cacheable
+
+
+def generated_module(stem: str, src: str, functions: Mapping[str, Callable]) -> types.ModuleType:
+    """The module of generated source ``src``, which binds ``functions`` with the lines of
+    :func:`function_imports`. When all can be imported by name it is written to
+    :func:`cache_dir` as ``<stem>_<digest>`` and imported (:func:`import_generated`), cached on
+    disk by numba; the digest covers the source, numba's version and the source of this module
+    (the generated code calls :func:`sized_loop`) and of the functions' modules, so a change to
+    any of them makes a new module. Otherwise it is executed per process, not cached."""
+    import numba
+
+    paths = [_import_path(f) for f in functions.values()]
+    if any(p is None for p in paths):
+        mod = types.ModuleType(f"{_PACKAGE}.uncached_{stem}")
+        mod.__dict__["_bound"] = dict(functions)
+        exec(compile(src, f"<sphframe generated {stem}>", "exec"), mod.__dict__)
+        return mod
+    modules = sorted({p[0] for p in paths if p is not None})
+    digest = hashlib.sha1("\n".join(
+        [src, numba.__version__, _module_source_hash(__name__),
+         *[m + _module_source_hash(m) for m in modules]]).encode()).hexdigest()[:16]
+    return import_generated(f"{stem}_{digest}", src)
 
 
 class KernelLoop:
@@ -235,25 +275,47 @@ class KernelLoop:
 
 
 class SizedLoop:
-    """A ``parallel=True`` njit loop with a serial twin used below :data:`SERIAL_BELOW`."""
+    """A ``parallel=True`` njit loop and its serial twin, the same function compiled without
+    threads (``prange`` runs as ``range``): calling it runs the twin below :data:`SERIAL_BELOW`
+    particles (the length of the first array argument); :meth:`pick` chooses by rows and
+    pairs. The twin is a copy of the function named ``<name>__serial``: numba's on-disk cache
+    keys a function by its module, name and line, not by its options, so two compilations of
+    one function would share one cache entry and the second would load the first's code."""
 
     def __init__(self, py_func: Callable, options: dict[str, Any]):
         import numba
 
-        self.parallel = numba.njit(cache=True, **options)(py_func)
-        self.serial = numba.njit(cache=True, **{**options, "parallel": False})(py_func)
+        self.parallel = numba.njit(**options)(py_func)
+        self.serial = numba.njit(**{**options, "parallel": False})(_renamed(py_func, "__serial"))
         functools.update_wrapper(self, py_func)
 
     def __call__(self, *args):
-        fn = self.serial if _size(args) < SERIAL_BELOW else self.parallel
+        fn = self.serial if runs_serial(_size(args)) else self.parallel
         return fn(*args)
 
+    def pick(self, rows: int, pairs: int | None = None) -> Any:
+        """The compiled loop to run over ``rows`` rows (and ``pairs`` listed pairs), as
+        :func:`runs_serial` decides."""
+        return self.serial if runs_serial(rows, pairs) else self.parallel
 
-def sized_loop(**options: Any) -> Callable[[Callable], SizedLoop]:
-    """Decorator: a cached njit loop, parallel above :data:`SERIAL_BELOW` particles."""
-    options.pop("cache", None)
+
+def _renamed(py_func: Callable, suffix: str) -> Callable:
+    """A copy of ``py_func`` (same code, globals and module) whose name ends in ``suffix``."""
+    twin = types.FunctionType(py_func.__code__, py_func.__globals__, py_func.__name__ + suffix,
+                              py_func.__defaults__, py_func.__closure__)
+    twin.__qualname__ = py_func.__qualname__ + suffix
+    twin.__module__ = py_func.__module__
+    twin.__doc__ = py_func.__doc__
+    return twin
+
+
+def sized_loop(cache: bool = True, **options: Any) -> Callable[[Callable], SizedLoop]:
+    """Decorator: an njit loop (``options`` are numba.njit's, ``parallel`` defaults to True)
+    with its serial twin, parallel from :data:`SERIAL_BELOW` particles (:class:`SizedLoop`).
+    This is the one way a parallel loop gets a serial twin; ``cache=False`` for a function that
+    numba cannot cache (one executed from a string)."""
     options.setdefault("parallel", True)
-    return lambda py_func: SizedLoop(py_func, options)
+    return lambda py_func: SizedLoop(py_func, {"cache": cache, **options})
 
 
 def kernel_loop(**options: Any) -> Callable[[Callable], KernelLoop]:

@@ -102,7 +102,7 @@ def test_few_periodic_cells(search_name, dim, ratio):
 @functools.lru_cache(maxsize=None)
 def _larger_cloud(dim):
     rng = np.random.default_rng(dim)
-    n = 4500  # above the cell list's PARALLEL_MIN: its threaded stages, two sort chunks
+    n = 4500  # above SERIAL_BELOW (sphframe.compile.jit): its threaded stages, two sort chunks
     side = n ** (1.0 / dim)
     x = rng.uniform(0.0, side, (n, dim))
     period = np.zeros(dim)

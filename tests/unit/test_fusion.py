@@ -54,14 +54,21 @@ def test_a_pair_function_that_asks_for_an_unknown_name_is_refused():
 def test_pair_loops_go_parallel_by_rows_and_pairs():
     """Serial below half SERIAL_BELOW rows (small scenes stay serial on a loaded machine) or
     below SERIAL_BELOW rows' worth of pairs; the 12k dam break's wall loop (2,406 rows, 45,089
-    pairs) goes parallel."""
-    import numpy as np
-
+    pairs) goes parallel. A per-particle loop is serial below SERIAL_BELOW rows."""
     from sphframe.compile import jit
-    def offsets(rows, per_row):
-        return np.arange(rows + 1, dtype=np.int64) * per_row
 
-    assert jit.serial_pair_loop(offsets(1250, 30), 0, 1250)  # the README's dam break
-    assert not jit.serial_pair_loop(offsets(2406, 19), 0, 2406)
-    assert jit.serial_pair_loop(offsets(5000, 2), 0, 5000)  # many rows, few pairs
-    assert not jit.serial_pair_loop(offsets(9800, 29), 0, 9800)
+    assert jit.runs_serial(1250, 1250 * 30)  # the README's dam break
+    assert not jit.runs_serial(2406, 2406 * 19)
+    assert jit.runs_serial(5000, 5000 * 2)  # many rows, few pairs
+    assert not jit.runs_serial(9800, 9800 * 29)
+    assert jit.runs_serial(jit.SERIAL_BELOW - 1) and not jit.runs_serial(jit.SERIAL_BELOW)
+
+
+def test_importing_the_fusion_package_does_not_import_numba():
+    # plugins import PairTerm at discovery, which must not load numba
+    import subprocess
+    import sys
+
+    code = "import sys, sphframe.compile.fusion; print('numba' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

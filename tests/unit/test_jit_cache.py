@@ -102,3 +102,28 @@ def test_a_file_that_cannot_be_removed_is_reported_and_its_module_kept(tmp_path,
     done = clear(tmp_path, now=now)
     assert done.removed == 0 and done.failed[0][1] == "Permission denied"
     assert files[0].exists()  # the source stays: the module is still importable
+
+
+def test_a_sized_loop_and_its_serial_twin_keep_apart_in_the_cache(tmp_path, monkeypatch):
+    # numba keys its on-disk cache by module, name and line, not by the options: compiled from
+    # one function, the parallel loop found the serial one's entry and ran without threads
+    import importlib
+
+    import numba
+    import numpy as np
+
+    if numba.get_num_threads() < 2:
+        pytest.skip("needs two threads")
+    name = f"twin_{uuid.uuid4().hex}"
+    (tmp_path / f"{name}.py").write_text(
+        "import numba\nfrom sphframe.compile.jit import sized_loop\n\n\n@sized_loop()\n"
+        "def thread_ids(a):\n    for i in numba.prange(a.shape[0]):\n"
+        "        a[i] = numba.get_thread_id()\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    loop = importlib.import_module(name).thread_ids
+    a = np.zeros(100_000)
+    loop.serial(a)
+    assert a.max() == 0.0
+    loop.parallel(a)
+    assert a.max() > 0.0
+    assert loop(np.zeros(10)) is None and loop.pick(10) is loop.serial
