@@ -1,0 +1,364 @@
+"""The source of a fused loop, written section by section.
+
+:func:`layout` decides what the loop is made of (its arrays, constants, the pair quantities its
+terms use); :func:`generate` writes the module. The loop it writes, for the rows ``i`` of one
+particle group::
+
+    def fused(h, norm, r2max, eta2, period, offsets, indices, i0, i1, f0, f1, <fields>,
+              <constants>):
+        <per-particle pass: volumes, prepared quantities>         _particle_pass
+        for i in prange(i0, i1):                                  _row_open
+            <zero the sums, load x_i and the i-values>
+            for kk in range(offsets[i], offsets[i + 1]):          _neighbour_open
+                j = indices[kk]   <skip j: not free, j == i>
+                <d_k, r2; skip past the support>                  _geometry
+                <the j-values>                                    _neighbour_values
+                <xij, r; W, F, gradW; vij, j_free>                _pair_quantities, _kernel,
+                                                                  _motion
+                <each term's call, added to its sums>             _term_calls
+            <each term's finish, or its sums stored>              _row_close
+
+Every pair quantity is computed once per pair and only when a term asks for it; open axes get a
+plain difference instead of the minimum image. The module decorates ``fused`` with
+:func:`sphframe.compile.jit.sized_loop`, which compiles its serial twin; the terms' functions
+(and the njit functions among their constants) are inlined at numba's IR level.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from sphframe.compile import jit
+from sphframe.compile.fusion.binding import Arg, BoundTerm, field_array
+from sphframe.compile.fusion.term import is_jit_function, owner_name
+
+__all__ = ["Generated", "Layout", "generate", "layout", "readonly_name"]
+
+ROW = " " * 8  # the body of the row loop
+PAIR = " " * 12  # the body of the neighbour loop
+
+#: the loop's arguments before its field arrays and constants (FusedLoop.arguments)
+LEADING_ARGS = ("h", "norm", "r2max", "eta2", "period", "offsets", "indices", "i0", "i1", "f0",
+                "f1")
+
+
+def readonly_name(name: str) -> str:
+    """The loop's name for a field passed read-only (a pair function never writes)."""
+    return f"{name}__ro"
+
+
+@dataclass
+class Layout:
+    """What a fused loop is made of, decided before a line of it is written."""
+
+    bound: list[BoundTerm]
+    dim: int
+    periodic: tuple[bool, ...]  # per axis: minimum image, or a plain difference
+    kernel: dict[str, Callable | None]  # the kernel's w, dwdq and (if it gives one) fq = w'/q
+    funcs: dict[str, Callable]  # t<k>_<name> -> an njit function among a term's constants
+    const_names: list[tuple[int, str]]  # (term index, name) of the constants passed in
+    uses: set[str]  # the pair quantities some term asks for
+    writable: list[str]  # fields the loop writes
+    readonly: list[str]  # fields it reads (passed read-only)
+    values_i: list[str]  # fields whose value at i (per row) some term asks for
+    values_j: list[str]  # ... and at j (per pair)
+    vector: dict[str, bool]  # field -> whether its values are 3-tuples
+
+    def signature(self) -> list[str]:
+        return [*LEADING_ARGS, *self.writable, *map(readonly_name, self.readonly),
+                *(f"t{k}_{n}" for k, n in self.const_names)]
+
+    @property
+    def needs_r(self) -> bool:
+        return bool(self.uses & {"r", "W", "F", "gradW"})
+
+    @property
+    def needs_f(self) -> bool:
+        return bool(self.uses & {"F", "gradW"})
+
+    @property
+    def skips_self(self) -> bool:
+        """Whether no term takes the pair (i, i), so the neighbour loop skips it for all."""
+        return not any(b.term.include_self for b in self.bound)
+
+    def prepared_used(self) -> list[tuple[int, str]]:
+        """(term index, ``<name>_i`` / ``<name>_j``) of the prepared values the terms take."""
+        return sorted({(b.index, a) for b in self.bound for a, kind in b.pair_args
+                       if kind is Arg.PREPARED})
+
+
+def layout(bound: Sequence[BoundTerm], consts: Sequence[Mapping[str, Any]],
+           fields: Mapping[str, np.ndarray], dim: int, periodic: tuple[bool, ...],
+           kernel: dict[str, Callable | None]) -> Layout:
+    """The layout of the loop for the bound terms, their constants (njit functions among them
+    are compiled in, the rest passed as arguments) and the particles' ``fields``."""
+    funcs: dict[str, Callable] = {}
+    const_names: list[tuple[int, str]] = []
+    for b, c in zip(bound, consts):
+        for name in sorted({a for a, kind in b.args() if kind is Arg.CONST}):
+            if is_jit_function(c[name]):
+                funcs[b.local(name)] = c[name]
+            else:
+                const_names.append((b.index, name))
+    loop_args = [arg for b in bound for arg in [*b.pair_args, *b.finish_args]]
+    uses = {a for a, kind in loop_args if kind is Arg.CONTEXT}
+    values = {a for a, kind in loop_args if kind is Arg.VALUE}
+    if "vij" in uses:
+        values |= {"v_i", "v_j"}
+    values_i = sorted(a[:-2] for a in values if a.endswith("_i"))
+    values_j = sorted(a[:-2] for a in values if a.endswith("_j"))
+    loaded = {*values_i, *values_j,
+              *(a for b in bound for a, kind in b.prepare_args if kind is Arg.VALUE)}
+    vector = {name: field_array(fields, name, bound).ndim == 2 for name in loaded}
+    return Layout(
+        bound=list(bound), dim=dim, periodic=periodic, kernel=kernel, funcs=funcs,
+        const_names=const_names, uses=uses,
+        writable=sorted(set().union(*(b.fields_written for b in bound))),
+        readonly=sorted(set().union(*(b.fields_read for b in bound)) | {"x"}),
+        values_i=values_i, values_j=values_j, vector=vector)
+
+
+@dataclass
+class Generated:
+    """A fused loop's module source and the njit functions it imports by name."""
+
+    source: str
+    functions: dict[str, Callable]  # name in the source -> njit function
+    cacheable: bool  # every function importable by name: numba caches the module on disk
+
+
+def generate(lay: Layout) -> Generated:
+    """The module source of the loop of ``lay``."""
+    functions = _functions(lay)
+    imports, cacheable = jit.function_imports(functions)
+    head = ["# generated by sphframe.compile.fusion for: "
+            + ", ".join(owner_name(b.term.owner) for b in lay.bound),
+            "import numba", "import numpy as np", "from sphframe.compile.jit import sized_loop",
+            *imports, *_inline(lay, functions)]
+    if lay.needs_f and lay.kernel["fq"] is None:
+        # the F of a kernel without fq (_kernel); kernel_eval imports numba, which importing
+        # this package (plugin discovery does) must not
+        from sphframe.compile.kernel_eval import Q_TINY
+
+        head.append(f"Q_TINY = {Q_TINY!r}")
+    body = [*_signature(lay), *_particle_pass(lay), *_row_open(lay), *_neighbour_open(lay),
+            *_geometry(lay), *_neighbour_values(lay), *_pair_quantities(lay), *_kernel(lay),
+            *_motion(lay), *_term_calls(lay), *_row_close(lay)]
+    source = "\n".join([*head, "", "", f"@sized_loop(cache={cacheable}, fastmath=True)", *body,
+                        ""])
+    return Generated(source, functions, cacheable)
+
+
+# ---- the module's functions ---------------------------------------------------------------------
+def _functions(lay: Layout) -> dict[str, Callable]:
+    """The njit functions the loop calls, by their names in the source: the kernel's, and the
+    terms' and their function constants' under ``_<name>`` (inlined as ``<name>``)."""
+    out: dict[str, Callable] = {}
+    if "W" in lay.uses:
+        out["w"] = lay.kernel["w"]
+    if lay.needs_f:
+        fq = lay.kernel["fq"]  # the kernel's w'(q)/q, if it gives one: no division
+        out["fq" if fq is not None else "dwdq"] = fq if fq is not None else lay.kernel["dwdq"]
+    for b in lay.bound:
+        for role in ("pair", "finish", "prepare"):
+            fn = getattr(b.term, role)
+            if fn is not None:
+                out[f"_{b.local(role)}"] = fn
+    out.update({f"_{name}": f for name, f in lay.funcs.items()})
+    return out
+
+
+def _inline(lay: Layout, functions: Mapping[str, Callable]) -> list[str]:
+    # inlined into the loop at numba's IR level: the per-pair call, its tuple return and its
+    # argument checks vanish (a called function constant left as a call cost the 12k dam
+    # break's pair loop 20 %: it was the delta-SPH term's inverse equation of state)
+    return [f"{name[1:]} = numba.njit(inline='always')({name}.py_func)"
+            for name in functions if name.startswith("_")]
+
+
+# ---- helpers of the sections ----------------------------------------------------------------
+def _tuple(lay: Layout, items: Sequence[str]) -> str:
+    """A 3-tuple of the ``dim`` components ``items``, padded with zeros."""
+    return "(" + ", ".join([*items, *["0.0"] * (3 - lay.dim)]) + ")"
+
+
+def _load(lay: Layout, name: str, idx: str) -> str:
+    """The value of field ``name`` at particle ``idx``: a float, or a 3-tuple for a vector."""
+    arr = readonly_name(name)
+    if lay.vector[name]:
+        return _tuple(lay, [f"{arr}[{idx}, {k}]" for k in range(lay.dim)])
+    return f"{arr}[{idx}]"
+
+
+def _sum(lay: Layout, b: BoundTerm, name: str) -> list[str]:
+    """The local variables holding the row's sum of ``name`` (one per component)."""
+    var = b.local(name)
+    return [f"{var}_{k}" for k in range(lay.dim)] if b.vector[name] else [var]
+
+
+def _call(lay: Layout, b: BoundTerm, role: str, args: list[tuple[str, Arg]]) -> str:
+    """The call of a term's function (``role``: pair, finish or prepare) inside the loop."""
+    parts = []
+    for a, kind in args:
+        if kind is Arg.FIELD:
+            parts.append(a if a in lay.writable else readonly_name(a))
+        elif kind in (Arg.PREPARED, Arg.CONST):
+            parts.append(b.local(a))
+        elif kind is Arg.SUM:
+            var = _sum(lay, b, a)
+            parts.append(_tuple(lay, var) if b.vector[a] else var[0])
+        else:  # a pair quantity or a value, loaded under its own name
+            parts.append(a)
+    return f"{b.local(role)}({', '.join(parts)})"
+
+
+# ---- the sections ---------------------------------------------------------------------------
+def _signature(lay: Layout) -> list[str]:
+    return [f"def fused({', '.join(lay.signature())}):", f"    dim = {lay.dim}"]
+
+
+def _particle_pass(lay: Layout) -> list[str]:
+    """Per-particle quantities, all in one parallel region (one wake-up of the threads)."""
+    prep = [b for b in lay.bound if b.term.prepare is not None]
+    need_vol = bool(lay.uses & {"vol_i", "vol_j"})
+    if not prep and not need_vol:
+        return []
+    out = [f"    n = {readonly_name('x')}.shape[0]"]
+    if need_vol:
+        out.append("    vol = np.empty(n)")
+    out += [f"    {b.local(name)} = np.empty(n)" for b in prep for name in b.term.prepared]
+    out.append("    for j in numba.prange(n):")
+    if need_vol:
+        out.append(f"        vol[j] = {readonly_name('m')}[j] / {readonly_name('rho')}[j]")
+    for b in prep:
+        args = [b.local(a) if kind is Arg.CONST else _load(lay, a, "j")
+                for a, kind in b.prepare_args]
+        outs = [f"{b.local(name)}[j]" for name in b.term.prepared]
+        call = f"{b.local('prepare')}({', '.join(args)})"
+        if len(outs) == 1:
+            out.append(f"        {outs[0]} = {call}")
+        else:
+            out.append(f"        _p{b.index} = {call}")
+            out += [f"        {o} = _p{b.index}[{k}]" for k, o in enumerate(outs)]
+    return out
+
+
+def _row_open(lay: Layout) -> list[str]:
+    """The row loop: the sums set to zero, the position and the i-values loaded."""
+    out = ["    for i in numba.prange(i0, i1):"]
+    out += [f"{ROW}{var} = 0.0" for b in lay.bound for name in b.term.into
+            for var in _sum(lay, b, name)]
+    out += [f"{ROW}xi{k} = {readonly_name('x')}[i, {k}]" for k in range(lay.dim)]
+    out += [f"{ROW}{name}_i = {_load(lay, name, 'i')}" for name in lay.values_i]
+    if "vol_i" in lay.uses:
+        out.append(f"{ROW}vol_i = vol[i]")
+    out += [f"{ROW}t{k}_{a} = t{k}_{a[:-2]}[i]" for k, a in lay.prepared_used()
+            if a.endswith("_i")]
+    return out
+
+
+def _neighbour_open(lay: Layout) -> list[str]:
+    """The neighbour loop, skipping before any pair quantity the neighbours no term takes."""
+    out = [f"{ROW}for kk in range(offsets[i], offsets[i + 1]):", f"{PAIR}j = indices[kk]"]
+    if all(b.term.free_neighbours_only for b in lay.bound):
+        out += [f"{PAIR}if j < f0 or j >= f1:", f"{PAIR}    continue"]
+    if lay.skips_self:
+        out += [f"{PAIR}if j == i:", f"{PAIR}    continue"]
+    return out
+
+
+def _geometry(lay: Layout) -> list[str]:
+    """The separation and its square; pairs past the support are skipped. A periodic axis
+    takes the minimum image, d - L floor(d / L + 1/2), where its period L is set."""
+    x = readonly_name("x")
+    out = []
+    for k in range(lay.dim):
+        out.append(f"{PAIR}d{k} = xi{k} - {x}[j, {k}]")
+        if lay.periodic[k]:
+            out += [f"{PAIR}if period[{k}] > 0.0:",
+                    f"{PAIR}    d{k} -= period[{k}] * np.floor(d{k} / period[{k}] + 0.5)"]
+    out.append(f"{PAIR}r2 = " + " + ".join(f"d{k} * d{k}" for k in range(lay.dim)))
+    return out + [f"{PAIR}if r2 >= r2max:", f"{PAIR}    continue"]
+
+
+def _neighbour_values(lay: Layout) -> list[str]:
+    out = [f"{PAIR}{name}_j = {_load(lay, name, 'j')}" for name in lay.values_j]
+    if "vol_j" in lay.uses:
+        out.append(f"{PAIR}vol_j = vol[j]")
+    return out + [f"{PAIR}t{k}_{a} = t{k}_{a[:-2]}[j]" for k, a in lay.prepared_used()
+                  if a.endswith("_j")]
+
+
+def _pair_quantities(lay: Layout) -> list[str]:
+    out = []
+    if "xij" in lay.uses:
+        out.append(f"{PAIR}xij = " + _tuple(lay, [f"d{k}" for k in range(lay.dim)]))
+    if lay.needs_r:
+        out.append(f"{PAIR}r = np.sqrt(r2)")
+    return out
+
+
+def _kernel(lay: Layout) -> list[str]:
+    r"""W, and :math:`F = \frac{1}{r}\frac{\partial W}{\partial r} = \frac{\sigma}{h^2}
+    \frac{w'(q)}{q}`: from the kernel's own w'(q)/q, or else with the limit q -> 0 taken at
+    ``Q_TINY`` (finite at r = 0); then :math:`\nabla_i W_{ij} = F\,\mathbf x_{ij}`."""
+    out = []
+    if "W" in lay.uses:
+        out.append(f"{PAIR}W = norm * w(r / h)")
+    if lay.needs_f and lay.kernel["fq"] is not None:
+        out.append(f"{PAIR}F = norm / (h * h) * fq(r / h)")
+    elif lay.needs_f:
+        out += [f"{PAIR}q__ = r / h", f"{PAIR}qe__ = q__ if q__ > Q_TINY else Q_TINY",
+                f"{PAIR}F = norm / (h * h) * dwdq(qe__) / qe__"]
+    if "gradW" in lay.uses:
+        out.append(f"{PAIR}gradW = " + _tuple(lay, [f"F * d{k}" for k in range(lay.dim)]))
+    return out
+
+
+def _motion(lay: Layout) -> list[str]:
+    out = []
+    if "vij" in lay.uses:
+        out.append(f"{PAIR}vij = " + _tuple(lay, [f"v_i[{k}] - v_j[{k}]"
+                                                  for k in range(lay.dim)]))
+    if "j_free" in lay.uses:
+        out.append(f"{PAIR}j_free = j >= f0 and j < f1")
+    return out
+
+
+def _term_calls(lay: Layout) -> list[str]:
+    """Each term's pair call, its values added to the row's sums."""
+    out = []
+    for b in lay.bound:
+        ind = PAIR
+        if not lay.skips_self and not b.term.include_self:
+            out.append(f"{ind}if j != i:")
+            ind += "    "
+        out.append(f"{ind}c{b.index} = {_call(lay, b, 'pair', b.pair_args)}")
+        for n_k, name in enumerate(b.term.into):
+            ref = f"c{b.index}" if len(b.term.into) == 1 else f"c{b.index}[{n_k}]"
+            var = _sum(lay, b, name)
+            if b.vector[name]:
+                out += [f"{ind}{v} += {ref}[{k}]" for k, v in enumerate(var)]
+            else:
+                out.append(f"{ind}{var[0]} += {ref}")
+    return out
+
+
+def _row_close(lay: Layout) -> list[str]:
+    """Each term's finish call, or its sums added to (or assigned to) its fields at i."""
+    out = []
+    for b in lay.bound:
+        if b.term.finish is not None:
+            out.append(f"{ROW}{_call(lay, b, 'finish', b.finish_args)}")
+            continue
+        op = "=" if b.term.assign else "+="
+        for name in b.term.into:
+            var = _sum(lay, b, name)
+            if b.vector[name]:
+                out += [f"{ROW}{name}[i, {k}] {op} {v}" for k, v in enumerate(var)]
+            else:
+                out.append(f"{ROW}{name}[i] {op} {var[0]}")
+    return out

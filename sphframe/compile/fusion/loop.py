@@ -1,0 +1,151 @@
+"""The fused loop of one group of pair terms: bound, generated, compiled (cached on disk) and
+called."""
+
+from __future__ import annotations
+
+import inspect
+import os
+import re
+from typing import Any, Callable, Mapping, Protocol, Sequence
+
+import numpy as np
+
+from sphframe.compile import jit
+from sphframe.compile.fusion import codegen
+from sphframe.compile.fusion.binding import Arg, bind, field_array
+from sphframe.compile.fusion.term import PairTerm, PairTermError, owner_name
+
+__all__ = ["FusedLoop", "LoopState"]
+
+
+class LoopState(Protocol):
+    """The part of a solver state that a fused loop reads (the operators of :mod:`sphframe.ops`
+    hand it a stand-in); a term's ``constants`` function gets the whole state."""
+
+    particles: Any  # a ParticleSet: ``fields``, ``group(name)``
+    ck: Any  # the CompiledKernel: h, norm, radius, w, dwdq, f
+    nl: Any  # the NeighbourList: offsets, indices
+    period: np.ndarray  # box lengths (0: not periodic)
+    free: slice  # the free (integrated) particles
+
+    @property
+    def dim(self) -> int: ...
+
+
+def periodic_axes(state: LoopState) -> tuple[bool, ...]:
+    """Which of the state's axes are periodic (period > 0)."""
+    return tuple(bool(float(state.period[k]) > 0.0) for k in range(state.dim))
+
+
+class FusedLoop:
+    """One generated loop over the rows of a particle group, summing every term of a group."""
+
+    def __init__(self, terms: Sequence[PairTerm], state: LoopState):
+        self.terms = list(terms)
+        self.rows = self.terms[0].rows
+        p = state.particles
+        consts = [t.constants_for(state) for t in self.terms]
+        self.bound = [bind(t, k, p, c) for k, (t, c) in enumerate(zip(self.terms, consts))]
+        self.dim = state.dim
+        # the periodic axes are fixed by the scene: an open axis gets a plain difference in the
+        # generated loop instead of a minimum-image branch per pair
+        self.periodic = periodic_axes(state)
+        self._period = state.period  # the array it was read from (compared by identity)
+        ck = state.ck
+        self.layout = codegen.layout(self.bound, consts, p.fields, self.dim, self.periodic,
+                                     {"w": ck.w, "dwdq": ck.dwdq, "fq": ck.f})
+        generated = codegen.generate(self.layout)
+        self.source, self.cacheable = generated.source, generated.cacheable
+        self._loop = jit.generated_module(f"fused_{self.dim}d", self.source,
+                                          generated.functions).fused
+        self._compiled = False
+        self.names = ", ".join(owner_name(t.owner) for t in self.terms)
+
+    # -- calling --------------------------------------------------------------------------
+    def arguments(self, state: LoopState) -> list[Any]:
+        """The loop's arguments, in the order of :meth:`codegen.Layout.signature`."""
+        p, ck, nl, lay = state.particles, state.ck, state.nl, self.layout
+        rows = state.free if self.rows is None else p.group(self.rows)
+        args: list[Any] = [ck.h, ck.norm, ck.radius * ck.radius, 1e-4 * ck.h * ck.h,
+                           state.period, nl.offsets, nl.indices, rows.start, rows.stop,
+                           state.free.start, state.free.stop]
+        for name in lay.writable:
+            args.append(field_array(p.fields, name, self.bound))
+        for name in lay.readonly:
+            view = field_array(p.fields, name, self.bound).view()
+            view.flags.writeable = False
+            args.append(view)
+        consts: dict[int, Mapping[str, Any]] = {}
+        for k, name in lay.const_names:
+            if k not in consts:
+                consts[k] = self.terms[k].constants_for(state)
+            value = consts[k][name]
+            if isinstance(value, np.ndarray) and value.ndim == 1 and value.size <= 3:
+                value = tuple(float(c) for c in value)  # a tuple: no array in the pair loop
+            args.append(value)
+        return args
+
+    def __call__(self, state: LoopState) -> None:
+        if state.period is not self._period and periodic_axes(state) != self.periodic:
+            raise PairTermError(f"the periodic axes changed from {self.periodic} to "
+                                f"{periodic_axes(state)} after the loop for {self.names} was "
+                                "generated; compose a new Simulation for the new domain")
+        args = self.arguments(state)
+        rows = state.free if self.rows is None else state.particles.group(self.rows)
+        offsets = state.nl.offsets
+        fn = self._loop.pick(rows.stop - rows.start,
+                             int(offsets[rows.stop]) - int(offsets[rows.start]))
+        if self._compiled:
+            fn(*args)
+            return
+        try:
+            fn(*args)
+        except Exception as exc:  # noqa: BLE001 - numba's typing and lowering errors
+            raise self._explain(exc) from None
+        self._compiled = True
+
+    # -- compile errors -------------------------------------------------------------------
+    def _explain(self, exc: Exception) -> Exception:
+        """Shorten a numba compile error to the plugin's line."""
+        if not type(exc).__module__.startswith("numba"):
+            return exc
+        text = str(exc)
+        sig = [ln.strip()[3:].strip() for ln in text.splitlines() if ln.strip().startswith(">>>")]
+        first = (f"no implementation of {sig[0]}" if sig else
+                 next((ln.strip() for ln in text.splitlines() if ln.strip()
+                       and not ln.startswith("-")), text[:200]))
+        if "readonly" in text or "read-only" in text:
+            names = ", ".join(sorted({a for b in self.bound for a, k in
+                                      [*b.pair_args, *b.finish_args] if k is Arg.FIELD}
+                                     - set(self.layout.writable)))
+            first = (f"it writes a field its component does not declare in `writes` "
+                     f"(read-only here: {names}); pair functions never write, finish "
+                     "functions write only declared fields")
+        own = self._plugin_lines(text)
+        if own:
+            b, fname, file, line = own[-1]
+            return PairTermError(f"{owner_name(b.term.owner)}: {fname}() does not compile "
+                                 f"({os.path.basename(file)}, line {line}): {first}")
+        return PairTermError(f"pair loop of {self.names} does not compile: {first}")
+
+    def _plugin_lines(self, text: str) -> list[tuple[Any, str, str, str]]:
+        """(bound term, function name, file, last line) of each pair or finish function that
+        the traceback in ``text`` passes through."""
+        own = []
+        for b in self.bound:
+            for fn in (b.term.pair, b.term.finish):
+                if fn is None:
+                    continue
+                py: Callable = fn.py_func
+                try:
+                    file = inspect.getsourcefile(py)
+                except TypeError:
+                    file = None
+                if not file:
+                    continue
+                # numba names files as given to the interpreter: relative or absolute
+                lines = [ln for f, ln in re.findall(r'File "([^"]+)", line (\d+)', text)
+                         if os.path.abspath(f) == os.path.abspath(file)]
+                if lines:
+                    own.append((b, py.__name__, file, lines[-1]))
+        return own

@@ -1,0 +1,137 @@
+r"""The pair-term contract: what an equation (or boundary) declares to sum over neighbours.
+
+An equation (or boundary) that sums over neighbours does not write a loop. It returns
+:class:`PairTerm` objects from ``pair_terms(state)``: a small ``@numba.njit`` function that gives
+the contribution of one pair (i, j), plus where the contributions go.
+
+The pair function
+-----------------
+Its parameters are matched **by name**, so a term asks for exactly what it uses:
+
+==============  ===========================================================================
+name            value (computed once per pair, only when some term of the group asks)
+==============  ===========================================================================
+``i``, ``j``    the particle indices (i: the row, j: its neighbour)
+``xij``         :math:`\mathbf x_i - \mathbf x_j` (minimum image), a 3-tuple (zeros past dim)
+``r2``, ``r``   :math:`|\mathbf x_{ij}|^2` and :math:`|\mathbf x_{ij}|`
+``W``           :math:`W(r_{ij}, h)` (normalised)
+``F``           :math:`F = \frac{1}{r}\frac{\partial W}{\partial r}`, so that
+                :math:`\nabla_i W_{ij} = F\,\mathbf x_{ij}` (finite at r = 0)
+``gradW``       :math:`\nabla_i W_{ij}`, a 3-tuple
+``vij``         :math:`\mathbf v_i - \mathbf v_j`, a 3-tuple (needs the field ``v``)
+``vol_i/_j``    the particle volumes :math:`V = m/\rho` of i and j (once per particle)
+``h``, ``eta2`` the smoothing length and :math:`\eta^2 = 10^{-4}h^2`
+``dim``         the spatial dimension (a compile-time constant of the generated loop)
+``j_free``      True when j is a free (integrated) particle, False for walls and fixed ones
+``<f>_i/_j``    the values at i and j of any field ``f`` the component declares in
+                ``reads``, ``writes`` or ``fields`` (a float, or a 3-tuple for a vector field):
+                ``rho_j``, ``v_i`` ...; the i-values are loaded once per row
+(a constant)    any name the term's ``constants`` provides (numbers, arrays, njit functions)
+==============  ===========================================================================
+
+Pair functions take numbers and tuples only, never arrays: they are inlined into the loop,
+where a per-pair array argument would cost reference counting. It returns one value per name in
+``into``: a float for a scalar, a 3-tuple for a vector (a
+field declared ``vector=True``, or a name listed in ``vectors``). With one name it returns the
+value itself. The framework sums the values over the row of i.
+
+Where the sums go
+-----------------
+By default each sum is added to the field of the same name at i (``dv[i] += sum``), or assigned
+(``assign=True``, as summation density does). A ``finish`` function instead receives ``i``, the
+sums by name and any fields and constants by name, and writes the result: only into the fields
+its component declares in ``writes`` (the others are read-only, so writing one fails to compile
+and is reported). Pair functions never write.
+
+No term knows another: continuity, delta-SPH, artificial viscosity, momentum and a third-party
+passive scalar each give their own term, and the framework fuses them into one pass.
+"""
+
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
+
+__all__ = ["CONTEXT_NAMES", "PairTerm", "PairTermError", "component_fields", "is_jit_function",
+           "owner_name", "parameters"]
+
+#: pair quantities a pair function may ask for by name
+CONTEXT_NAMES = ("i", "j", "xij", "r2", "r", "W", "F", "gradW", "vij", "vol_i", "vol_j", "h",
+                 "eta2", "dim", "j_free")
+
+
+class PairTermError(ValueError):
+    """A pair term that cannot be composed or compiled; the message names the plugin."""
+
+
+@dataclass(frozen=True)
+class PairTerm:
+    """One component's contribution to a fused pair loop (see the module docstring).
+
+    ``pair``: njit function of named pair quantities, fields and constants; ``into``: where its
+    return values go (fields written by the component, or local sums for ``finish``);
+    ``finish``: optional njit function writing the sums of row i; ``assign``: assign the sums
+    instead of adding them (default finish only); ``vectors``: names in ``into`` that are
+    3-vectors but not vector fields; ``include_self``: also evaluate the pair (i, i);
+    ``rows``: particle group whose rows are summed (default: the free particles);
+    ``constants``: a mapping, or a function of the solver state returning one (evaluated at
+    every rate evaluation); ``prepare``/``prepared``: per-particle quantities computed once
+    per particle instead of once per pair.
+    """
+
+    pair: Callable
+    into: tuple[str, ...]
+    finish: Callable | None = None
+    assign: bool = False
+    vectors: tuple[str, ...] = ()
+    include_self: bool = False
+    rows: str | None = None
+    #: a function of the solver state (whatever state the loop is called with: the
+    #: simulation's, or the operators' stand-in) returning the mapping
+    constants: Mapping[str, Any] | Callable[[Any], Mapping[str, Any]] = field(
+        default_factory=dict)
+    #: optional njit function of one particle's field values (by field name) and constants,
+    #: returning per-particle quantities named ``prepared``, computed once per particle per
+    #: evaluation and offered to ``pair`` as ``<name>_i`` / ``<name>_j`` (e.g. p/rho^2)
+    prepare: Callable | None = None
+    prepared: tuple[str, ...] = ()
+    #: sum over the free (integrated) neighbours only: the loop skips the others before any
+    #: pair quantity is computed (a wall's extrapolation from the fluid)
+    free_neighbours_only: bool = False
+    #: the component that owns the term (set by the framework)
+    owner: Any = None
+
+    def __post_init__(self):
+        if isinstance(self.into, str):
+            object.__setattr__(self, "into", (self.into,))
+        if not self.into:
+            raise ValueError("a pair term needs at least one name in `into`")
+
+    def constants_for(self, state: Any) -> Mapping[str, Any]:
+        c = self.constants
+        return dict(c(state)) if callable(c) else dict(c)
+
+
+def owner_name(comp: Any) -> str:
+    """How messages name a term's component: ``equation 'momentum'``, ``boundary 'adami'``."""
+    group = getattr(comp, "group", "")
+    label = {"equations": "equation", "boundaries": "boundary"}.get(group, "component")
+    return f"{label} {getattr(comp, 'kind', type(comp).__name__)!r}"
+
+
+def component_fields(comp: Any) -> set[str]:
+    """The fields a component may see: those it reads, writes or declares."""
+    return ({*comp.reads, *comp.writes, *(s.name for s in getattr(comp, "fields", ()))}
+            | set(getattr(comp, "optional_reads", {})))
+
+
+def parameters(fn: Callable) -> list[str]:
+    """The parameter names of a (numba-compiled) function, in order."""
+    py = getattr(fn, "py_func", fn)
+    return list(inspect.signature(py).parameters)
+
+
+def is_jit_function(v: Any) -> bool:
+    """Whether ``v`` is a numba-compiled function (a dispatcher with its ``py_func``)."""
+    return hasattr(v, "py_func") and callable(v)
