@@ -8,14 +8,21 @@ is refused here, naming the plugin, before anything is compiled.
 from __future__ import annotations
 
 import enum
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
-from sphframe.compile.fusion.term import (CONTEXT_NAMES, PairTerm, PairTermError,
-                                          component_fields, is_jit_function, owner_name,
-                                          parameters)
+from sphframe.compile.fusion.term import (
+    CONTEXT_NAMES,
+    PairTerm,
+    PairTermError,
+    component_fields,
+    is_jit_function,
+    owner_name,
+    parameters,
+)
 
 __all__ = ["Arg", "BoundTerm", "bind", "field_array"]
 

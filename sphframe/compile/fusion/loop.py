@@ -6,7 +6,8 @@ from __future__ import annotations
 import inspect
 import os
 import re
-from typing import Any, Callable, Mapping, Protocol, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -45,7 +46,8 @@ class FusedLoop:
         self.rows = self.terms[0].rows
         p = state.particles
         consts = [t.constants_for(state) for t in self.terms]
-        self.bound = [bind(t, k, p, c) for k, (t, c) in enumerate(zip(self.terms, consts))]
+        self.bound = [bind(t, k, p, c)
+                      for k, (t, c) in enumerate(zip(self.terms, consts, strict=True))]
         self.dim = state.dim
         # the periodic axes are fixed by the scene: an open axis gets a plain difference in the
         # generated loop instead of a minimum-image branch per pair

@@ -3,7 +3,8 @@ another of them writes."""
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 from sphframe.compile.fusion.term import PairTerm, component_fields, parameters
 

@@ -50,8 +50,9 @@ passive scalar each give their own term, and the framework fuses them into one p
 from __future__ import annotations
 
 import inspect
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any
 
 __all__ = ["CONTEXT_NAMES", "PairTerm", "PairTermError", "component_fields", "is_jit_function",
            "owner_name", "parameters"]
