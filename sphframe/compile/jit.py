@@ -312,8 +312,8 @@ def _renamed(py_func: Callable, suffix: str) -> Callable:
 def sized_loop(cache: bool = True, **options: Any) -> Callable[[Callable], SizedLoop]:
     """Decorator: an njit loop (``options`` are numba.njit's, ``parallel`` defaults to True)
     with its serial twin, parallel from :data:`SERIAL_BELOW` particles (:class:`SizedLoop`).
-    This is the one way a parallel loop gets a serial twin; ``cache=False`` for a function that
-    numba cannot cache (one executed from a string)."""
+    The fused pair loops and the cell list's stages get their twins from it too; ``cache=False``
+    for a function that numba cannot cache (one executed from a string)."""
     options.setdefault("parallel", True)
     return lambda py_func: SizedLoop(py_func, {"cache": cache, **options})
 

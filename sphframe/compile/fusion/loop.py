@@ -7,7 +7,7 @@ import inspect
 import os
 import re
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -16,6 +16,9 @@ from sphframe.compile.fusion import codegen
 from sphframe.compile.fusion.binding import Arg, bind, field_array
 from sphframe.compile.fusion.term import PairTerm, PairTermError, owner_name
 
+if TYPE_CHECKING:  # pragma: no cover
+    from sphframe.particles import ParticleSet
+
 __all__ = ["FusedLoop", "LoopState"]
 
 
@@ -23,9 +26,9 @@ class LoopState(Protocol):
     """The part of a solver state that a fused loop reads (the operators of :mod:`sphframe.ops`
     hand it a stand-in); a term's ``constants`` function gets the whole state."""
 
-    particles: Any  # a ParticleSet: ``fields``, ``group(name)``
+    particles: ParticleSet
     ck: Any  # the CompiledKernel: h, norm, radius, w, dwdq, f
-    nl: Any  # the NeighbourList: offsets, indices
+    nl: Any  # the NeighbourList (offsets, indices), built before the loop is called
     period: np.ndarray  # box lengths (0: not periodic)
     free: slice  # the free (integrated) particles
 
