@@ -341,11 +341,9 @@ def _term_calls(lay: Layout) -> list[str]:
         out.append(f"{ind}c{b.index} = {_call(lay, b, 'pair', b.pair_args)}")
         for n_k, name in enumerate(b.term.into):
             ref = f"c{b.index}" if len(b.term.into) == 1 else f"c{b.index}[{n_k}]"
-            var = _sum(lay, b, name)
-            if b.vector[name]:
-                out += [f"{ind}{v} += {ref}[{k}]" for k, v in enumerate(var)]
-            else:
-                out.append(f"{ind}{var[0]} += {ref}")
+            values = [f"{ref}[{k}]" for k in range(lay.dim)] if b.vector[name] else [ref]
+            out += [f"{ind}{v} += {c}"
+                    for v, c in zip(_sum(lay, b, name), values, strict=True)]
     return out
 
 
@@ -358,9 +356,7 @@ def _row_close(lay: Layout) -> list[str]:
             continue
         op = "=" if b.term.assign else "+="
         for name in b.term.into:
-            var = _sum(lay, b, name)
-            if b.vector[name]:
-                out += [f"{ROW}{name}[i, {k}] {op} {v}" for k, v in enumerate(var)]
-            else:
-                out.append(f"{ROW}{name}[i] {op} {var[0]}")
+            at_i = ([f"{name}[i, {k}]" for k in range(lay.dim)] if b.vector[name]
+                    else [f"{name}[i]"])
+            out += [f"{ROW}{f} {op} {v}" for f, v in zip(at_i, _sum(lay, b, name), strict=True)]
     return out
