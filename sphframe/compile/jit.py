@@ -100,9 +100,10 @@ def _import_path(f: Any) -> tuple[str, str] | None:
 
 def _module_source_hash(modname: str) -> str:
     mod = sys.modules.get(modname) or importlib.import_module(modname)
+    source = inspect.getsourcefile(mod)
     try:
-        return hashlib.sha1(Path(inspect.getsourcefile(mod)).read_bytes()).hexdigest()
-    except (TypeError, OSError):
+        return hashlib.sha1(Path(source).read_bytes()).hexdigest() if source else "nosource"
+    except OSError:
         return "nosource"
 
 
@@ -127,6 +128,7 @@ def import_generated(name: str, src: str) -> types.ModuleType:
     mod = sys.modules.get(full)
     if mod is None:
         spec = importlib.util.spec_from_file_location(full, path)
+        assert spec is not None and spec.loader is not None, "a .py file has a source loader"
         mod = importlib.util.module_from_spec(spec)
         sys.modules[full] = mod
         spec.loader.exec_module(mod)
@@ -182,6 +184,8 @@ class SizedLoop:
     pairs. The twin is a copy of the function named ``<name>__serial``: numba's on-disk cache
     keys a function by its module, name and line, not by its options, so two compilations of
     one function would share one cache entry and the second would load the first's code."""
+
+    __name__: str  # the function's, set by functools.update_wrapper
 
     def __init__(self, py_func: Callable, options: dict[str, Any]):
         import numba

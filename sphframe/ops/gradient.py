@@ -41,6 +41,9 @@ Bonet, J. & Lok, T.-S.L. (1999), Comput. Methods Appl. Mech. Engrg. 180, 97-115.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 
 from sphframe.compile.fusion import PairTerm
@@ -54,8 +57,9 @@ __all__ = ["gradient", "gradient_plain", "gradient_difference", "gradient_symmet
 
 #: form number -> name; ``gradient(form=...)`` takes either.
 GRADIENT_FORMS = {1: "plain", 2: "difference", 3: "symmetric"}
-_PAIRS = {"plain": terms.gradient_plain_pair, "difference": terms.gradient_difference_pair,
-          "symmetric": terms.gradient_symmetric_pair}
+_PAIRS: dict[str, Callable[..., Any]] = {
+    "plain": terms.gradient_plain_pair, "difference": terms.gradient_difference_pair,
+    "symmetric": terms.gradient_symmetric_pair}
 
 
 def gradient(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList, period=None,

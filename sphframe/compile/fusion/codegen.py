@@ -158,12 +158,14 @@ def _functions(lay: Layout) -> dict[str, Callable]:
     """The njit functions the loop calls, by their names in the source: the kernel's, and the
     terms' and their function constants' under ``_<name>`` (inlined as ``<name>``)."""
     out: dict[str, Callable] = {}
+    w, dwdq, fq = lay.kernel["w"], lay.kernel["dwdq"], lay.kernel["fq"]
+    assert w is not None and dwdq is not None, "every kernel gives w and dwdq"
     if "W" in lay.uses:
-        out["w"] = lay.kernel["w"]
-    if lay.needs_f and lay.kernel["fq"] is not None:
-        out["fq"] = lay.kernel["fq"]  # the kernel's own w'(q)/q: no division
+        out["w"] = w
+    if lay.needs_f and fq is not None:
+        out["fq"] = fq  # the kernel's own w'(q)/q: no division
     elif lay.needs_f:
-        out["dwdq"] = lay.kernel["dwdq"]
+        out["dwdq"] = dwdq
     for b in lay.bound:
         for role in ("pair", "finish", "prepare"):
             fn = getattr(b.term, role)

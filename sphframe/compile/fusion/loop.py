@@ -148,7 +148,7 @@ class FusedLoop:
             for fn in (b.term.pair, b.term.finish):
                 if fn is None:
                     continue
-                py: Callable = fn.py_func
+                py: Callable = getattr(fn, "py_func", fn)  # a term's njit function
                 try:
                     file = inspect.getsourcefile(py)
                 except TypeError:
