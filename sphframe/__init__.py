@@ -30,6 +30,14 @@ def __getattr__(name: str):
 
 
 __all__ = [
-    "registry", "ConfigError", "load_config", "load_toml", "save_toml", "json_schema",
-    "defaults_for", "Simulation", "RunResult", "__version__",
+    "registry",
+    "ConfigError",
+    "load_config",
+    "load_toml",
+    "save_toml",
+    "json_schema",
+    "defaults_for",
+    "Simulation",
+    "RunResult",
+    "__version__",
 ]

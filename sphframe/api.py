@@ -78,19 +78,46 @@ if TYPE_CHECKING:  # pragma: no cover - loaded lazily below (they import numba)
 
 __all__ = [
     # interfaces
-    "Kernel", "NeighbourSearch", "Equation", "EquationOfState", "Boundary", "Integrator",
-    "Scene", "Stage",
+    "Kernel",
+    "NeighbourSearch",
+    "Equation",
+    "EquationOfState",
+    "Boundary",
+    "Integrator",
+    "Scene",
+    "Stage",
     # declared fields and pair terms
-    "FieldSpec", "PairTerm", "PairTermError", "CONTEXT_NAMES",
+    "FieldSpec",
+    "PairTerm",
+    "PairTermError",
+    "CONTEXT_NAMES",
     # scenes
-    "BuildContext", "Recorder", "TimeSamples", "Figure", "LinePanel", "FieldPanel", "Curve",
-    "Tracked", "ReferenceCurve",
+    "BuildContext",
+    "Recorder",
+    "TimeSamples",
+    "Figure",
+    "LinePanel",
+    "FieldPanel",
+    "Curve",
+    "Tracked",
+    "ReferenceCurve",
     # data the components see
-    "ParticleSet", "NeighbourList", "SolverState",
+    "ParticleSet",
+    "NeighbourList",
+    "SolverState",
     # composing and running
-    "Simulation", "RunResult", "CompositionError", "registry", "load_config", "ConfigError",
+    "Simulation",
+    "RunResult",
+    "CompositionError",
+    "registry",
+    "load_config",
+    "ConfigError",
     # numerics and testing
-    "terms", "run_terms", "check_kernel", "assert_kernel_conforms", "check_search",
+    "terms",
+    "run_terms",
+    "check_kernel",
+    "assert_kernel_conforms",
+    "check_search",
     "eos_checks",
 ]
 

@@ -47,9 +47,15 @@ def cmd_plugins(args: argparse.Namespace) -> int:
             table.add_row(g, name, f"[{style}]{status}[/]", pi.distribution, pi.version, detail)
             for other in pi.shadowed:
                 bad += 1
-                table.add_row(g, name, "[yellow]clash[/]", other.split(" ")[0], "",
-                              f"ignored: {name!r} is a built-in of {pi.distribution}, which "
-                              f"keeps the name; {other} must be renamed")
+                table.add_row(
+                    g,
+                    name,
+                    "[yellow]clash[/]",
+                    other.split(" ")[0],
+                    "",
+                    f"ignored: {name!r} is a built-in of {pi.distribution}, which "
+                    f"keeps the name; {other} must be renamed",
+                )
     _console().print(table)
     if bad:
         _console().print(f"[yellow]{bad} plugin(s) unusable; see status[/]")
@@ -118,10 +124,11 @@ def cmd_cache(args: argparse.Namespace) -> int:
     root = cache_dir()
     if args.action == "clear":
         done = clear(root, args.older_than)
-        which = (f"not used for {args.older_than:g} days" if args.older_than is not None
-                 else "all")
-        print(f"removed {done.removed} generated modules ({which}), {done.freed / 1e6:.1f} MB, "
-              f"from {root}")
+        which = f"not used for {args.older_than:g} days" if args.older_than is not None else "all"
+        print(
+            f"removed {done.removed} generated modules ({which}), {done.freed / 1e6:.1f} MB, "
+            f"from {root}"
+        )
         for path, why in done.failed[:5]:
             print(f"sphframe: could not remove {path}: {why}", file=sys.stderr)
         if done.failed:
@@ -133,8 +140,10 @@ def cmd_cache(args: argparse.Namespace) -> int:
     print(f"{root}: {len(found)} generated modules, {total / 1e6:.1f} MB")
     if found:
         age = (time.time() - found[0].last_used) / 86400.0
-        print(f"least recently used: {found[0].name} ({age:.1f} days ago); "
-              "`sphframe cache clear --older-than DAYS` removes the unused ones")
+        print(
+            f"least recently used: {found[0].name} ({age:.1f} days ago); "
+            "`sphframe cache clear --older-than DAYS` removes the unused ones"
+        )
     return 0
 
 
@@ -149,64 +158,103 @@ def build_parser() -> argparse.ArgumentParser:
         prog="sphframe",
         description="Smoothed Particle Hydrodynamics in which every ingredient is a plugin.",
         epilog="Examples:\n  sphframe run dam_break\n  sphframe run diffusion --set scene.n=20\n"
-               "  sphframe tui dam_break\n"
-               "  sphframe plugins\n  sphframe check kernel cubic_spline\n"
-               "  sphframe check stability\n"
-               "  sphframe bench neighbours",
+        "  sphframe tui dam_break\n"
+        "  sphframe plugins\n  sphframe check kernel cubic_spline\n"
+        "  sphframe check stability\n"
+        "  sphframe bench neighbours",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
-    r = sub.add_parser("run", help="run a scene (its defaults) or a TOML config",
-                       description="Run a simulation and report its error against the scene's "
-                                   "reference and its wall time.",
-                       epilog="Examples:\n"
-                              "  sphframe run diffusion --set scene.n=20\n"
-                              "  sphframe run diffusion --set kernel.kind=quintic_spline "
-                              "--out runs/quintic\n"
-                              "  sphframe run diffusion --dump-config my.toml   "
-                              "# edit, then: sphframe run my.toml\n\n"
-                              "Output folder (unless --no-output): manifest.json, config.toml, "
-                              "snapshots/*.npz,\nvtk/*.vtu + snapshots.pvd (ParaView), "
-                              "plots/*.png; see docs/user_guide.md.\n\n"
-                              "Exit status: 0 done, 2 bad config or arguments (or refused by "
-                              "the pre-run checks),\n3 the run became unstable, 4 the output "
-                              "could not be written, 130/143/129\ninterrupted by "
-                              "SIGINT/SIGTERM/SIGHUP; after 3, 4 or an interrupt no output "
-                              "folder is\nleft (an interrupted run with checkpoints keeps "
-                              "its hidden folder for --resume).",
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
-    r.add_argument("target", metavar="TARGET", nargs="?", default=None,
-                   help="a scene name (see `sphframe plugins --group scenes`) or a TOML file "
-                        "(a path, or a name ending in .toml)")
-    r.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
-                   help="override one setting, e.g. --set kernel.kind=quintic_spline "
-                        "--set scene.dx=0.01 (repeatable; VALUE is parsed as TOML)")
-    r.add_argument("--dump-config", nargs="?", const="-", default=None, metavar="FILE",
-                   help="write the full resolved config as TOML (to FILE, or stdout) and exit")
-    r.add_argument("--out", default=None, metavar="DIR", help="output folder (overrides "
-                                                              "output.folder)")
+    r = sub.add_parser(
+        "run",
+        help="run a scene (its defaults) or a TOML config",
+        description="Run a simulation and report its error against the scene's "
+        "reference and its wall time.",
+        epilog="Examples:\n"
+        "  sphframe run diffusion --set scene.n=20\n"
+        "  sphframe run diffusion --set kernel.kind=quintic_spline "
+        "--out runs/quintic\n"
+        "  sphframe run diffusion --dump-config my.toml   "
+        "# edit, then: sphframe run my.toml\n\n"
+        "Output folder (unless --no-output): manifest.json, config.toml, "
+        "snapshots/*.npz,\nvtk/*.vtu + snapshots.pvd (ParaView), "
+        "plots/*.png; see docs/user_guide.md.\n\n"
+        "Exit status: 0 done, 2 bad config or arguments (or refused by "
+        "the pre-run checks),\n3 the run became unstable, 4 the output "
+        "could not be written, 130/143/129\ninterrupted by "
+        "SIGINT/SIGTERM/SIGHUP; after 3, 4 or an interrupt no output "
+        "folder is\nleft (an interrupted run with checkpoints keeps "
+        "its hidden folder for --resume).",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    r.add_argument(
+        "target",
+        metavar="TARGET",
+        nargs="?",
+        default=None,
+        help="a scene name (see `sphframe plugins --group scenes`) or a TOML file "
+        "(a path, or a name ending in .toml)",
+    )
+    r.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="override one setting, e.g. --set kernel.kind=quintic_spline "
+        "--set scene.dx=0.01 (repeatable; VALUE is parsed as TOML)",
+    )
+    r.add_argument(
+        "--dump-config",
+        nargs="?",
+        const="-",
+        default=None,
+        metavar="FILE",
+        help="write the full resolved config as TOML (to FILE, or stdout) and exit",
+    )
+    r.add_argument(
+        "--out", default=None, metavar="DIR", help="output folder (overrides output.folder)"
+    )
     r.add_argument("--no-output", action="store_true", help="write no files, only report")
-    r.add_argument("--no-checks", action="store_true",
-                   help="skip the pre-run checks (time step, neighbours, finite values, "
-                        "integrator); the stability guard still watches the run")
-    r.add_argument("--resume", default=None, metavar="RUN_DIR",
-                   help="continue a killed or interrupted run from its last checkpoint "
-                        "(RUN_DIR: the output folder it was writing, or its hidden "
-                        ".NAME.tmp-PID folder); needs output.checkpoint_every")
-    r.add_argument("--quiet", action="store_true",
-                   help="no progress bar and no start line (the end table is still printed); "
-                        "the bar is also left out when stdout is not a terminal")
+    r.add_argument(
+        "--no-checks",
+        action="store_true",
+        help="skip the pre-run checks (time step, neighbours, finite values, "
+        "integrator); the stability guard still watches the run",
+    )
+    r.add_argument(
+        "--resume",
+        default=None,
+        metavar="RUN_DIR",
+        help="continue a killed or interrupted run from its last checkpoint "
+        "(RUN_DIR: the output folder it was writing, or its hidden "
+        ".NAME.tmp-PID folder); needs output.checkpoint_every",
+    )
+    r.add_argument(
+        "--quiet",
+        action="store_true",
+        help="no progress bar and no start line (the end table is still printed); "
+        "the bar is also left out when stdout is not a terminal",
+    )
     r.set_defaults(func=cmd_run)
 
-    t = sub.add_parser("tui", help="edit, run and compare configs in a terminal UI",
-                       description="The terminal UI: pick a scene and its plugins, edit their "
-                                   "parameters (validated as you type), run and watch, compare "
-                                   "runs; saves the TOML that `sphframe run` takes.",
-                       epilog="Keys: ctrl+r run, ctrl+k cancel, ctrl+s save, ctrl+o open, "
-                              "F1/F2/F3 tabs, ctrl+p commands, ctrl+q quit.")
-    t.add_argument("target", nargs="?", default=None, metavar="SCENE | CONFIG.toml",
-                   help="a scene name or a TOML config to open (default: dam_break)")
+    t = sub.add_parser(
+        "tui",
+        help="edit, run and compare configs in a terminal UI",
+        description="The terminal UI: pick a scene and its plugins, edit their "
+        "parameters (validated as you type), run and watch, compare "
+        "runs; saves the TOML that `sphframe run` takes.",
+        epilog="Keys: ctrl+r run, ctrl+k cancel, ctrl+s save, ctrl+o open, "
+        "F1/F2/F3 tabs, ctrl+p commands, ctrl+q quit.",
+    )
+    t.add_argument(
+        "target",
+        nargs="?",
+        default=None,
+        metavar="SCENE | CONFIG.toml",
+        help="a scene name or a TOML config to open (default: dam_break)",
+    )
     t.add_argument("--no-output", action="store_true", help="runs write no output folder")
     t.set_defaults(func=cmd_tui)
 
@@ -220,45 +268,73 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("check", help="conformance checks on a plugin, or the stability suite")
     csub = c.add_subparsers(dest="what", metavar="WHAT", required=True)
-    ck = csub.add_parser("kernel", help="check a kernel: normalisation, symmetry, support, "
-                                        "consistency, delta limit, finite F(0)")
+    ck = csub.add_parser(
+        "kernel",
+        help="check a kernel: normalisation, symmetry, support, "
+        "consistency, delta limit, finite F(0)",
+    )
     ck.add_argument("name", help="kernel name (see `sphframe plugins --group kernels`)")
-    ck.add_argument("--dim", type=int, action="append", choices=[1, 2, 3], default=None,
-                    help="only this dimension (repeatable; default: every one the kernel has)")
+    ck.add_argument(
+        "--dim",
+        type=int,
+        action="append",
+        choices=[1, 2, 3],
+        default=None,
+        help="only this dimension (repeatable; default: every one the kernel has)",
+    )
     ck.set_defaults(func=cmd_check)
-    cs = csub.add_parser("stability", help="the stiff-and-extreme suite: each case with what "
-                                           "is expected and what happened",
-                         description="Runs the stiff-and-extreme cases (explicit diffusion "
-                                     "around its limit for every kernel, implicit at 100x, "
-                                     "Lucy, Re = 0.01, stiff EOS, coincident and fast "
-                                     "particles, ballistic, disordered start, small and "
-                                     "large h/dx, every kernel on the dam break) and prints a "
-                                     "table; exit 1 if any case is not as expected.")
-    cs.add_argument("--only", default=None, metavar="TEXT",
-                    help="only the cases whose name contains TEXT")
+    cs = csub.add_parser(
+        "stability",
+        help="the stiff-and-extreme suite: each case with what is expected and what happened",
+        description="Runs the stiff-and-extreme cases (explicit diffusion "
+        "around its limit for every kernel, implicit at 100x, "
+        "Lucy, Re = 0.01, stiff EOS, coincident and fast "
+        "particles, ballistic, disordered start, small and "
+        "large h/dx, every kernel on the dam break) and prints a "
+        "table; exit 1 if any case is not as expected.",
+    )
+    cs.add_argument(
+        "--only", default=None, metavar="TEXT", help="only the cases whose name contains TEXT"
+    )
     cs.set_defaults(func=cmd_check_stability)
 
-    st = sub.add_parser("study", help="error against run time over a grid of settings",
-                        description="Run a scene over a grid of settings and compare them by "
-                                    "error against wall time (work-precision diagram, "
-                                    "convergence plot with fitted orders).",
-                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    st = sub.add_parser(
+        "study",
+        help="error against run time over a grid of settings",
+        description="Run a scene over a grid of settings and compare them by "
+        "error against wall time (work-precision diagram, "
+        "convergence plot with fitted orders).",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     from sphframe.study.cli import EPILOG, add_arguments
 
     st.epilog = EPILOG
     add_arguments(st)
     st.set_defaults(func=cmd_study)
 
-    ca = sub.add_parser("cache", help="the compiled-loop cache: its size, or clear it",
-                        description="Generated jit modules and numba's compiled code "
-                                    "($SPHFRAME_CACHE_DIR, default ~/.cache/sphframe/jit). "
-                                    "A new sphframe, plugin or numba version writes new ones "
-                                    "and leaves the old; clearing costs a recompilation "
-                                    "(about 15 s) the next time a composition runs.")
-    ca.add_argument("action", nargs="?", choices=["info", "clear"], default="info",
-                    help="info (default): count and size; clear: remove modules")
-    ca.add_argument("--older-than", type=_days, default=None, metavar="DAYS",
-                    help="clear only the modules not used for DAYS days")
+    ca = sub.add_parser(
+        "cache",
+        help="the compiled-loop cache: its size, or clear it",
+        description="Generated jit modules and numba's compiled code "
+        "($SPHFRAME_CACHE_DIR, default ~/.cache/sphframe/jit). "
+        "A new sphframe, plugin or numba version writes new ones "
+        "and leaves the old; clearing costs a recompilation "
+        "(about 15 s) the next time a composition runs.",
+    )
+    ca.add_argument(
+        "action",
+        nargs="?",
+        choices=["info", "clear"],
+        default="info",
+        help="info (default): count and size; clear: remove modules",
+    )
+    ca.add_argument(
+        "--older-than",
+        type=_days,
+        default=None,
+        metavar="DAYS",
+        help="clear only the modules not used for DAYS days",
+    )
     ca.set_defaults(func=cmd_cache)
 
     b = sub.add_parser("bench", help="benchmarks that print a table")

@@ -42,8 +42,9 @@ INTERFACE_OF: dict[str, type[PluginSpec]] = {cls.group: cls for cls in INTERFACE
 #: group -> entry-point group
 GROUPS: dict[str, str] = {group: f"sphframe.{group}" for group in INTERFACE_OF}
 #: config section -> group, for the groups whose plugins are chosen in a config section
-SECTION_GROUPS: dict[str, str] = {cls.section: cls.group for cls in INTERFACES
-                                  if cls.group != "scenes"}
+SECTION_GROUPS: dict[str, str] = {
+    cls.section: cls.group for cls in INTERFACES if cls.group != "scenes"
+}
 AUTOLOAD_ENV = "SPHFRAME_DISABLE_PLUGIN_AUTOLOAD"
 OWN_DISTRIBUTION = "sphframe"
 
@@ -142,8 +143,9 @@ def discover(group: str) -> dict[str, PluginInfo]:
                 continue
             if dist == OWN_DISTRIBUTION and prev.distribution != OWN_DISTRIBUTION:
                 own = _load(ep, group, dist, version)
-                own.shadowed.append(f"{prev.distribution} {prev.version} ({prev.value})"
-                                    .replace("  ", " "))
+                own.shadowed.append(
+                    f"{prev.distribution} {prev.version} ({prev.value})".replace("  ", " ")
+                )
                 own.shadowed.extend(prev.clash_with)
                 found[ep.name] = own
                 continue
@@ -154,9 +156,14 @@ def discover(group: str) -> dict[str, PluginInfo]:
         if name in found:
             found[name].clash_with.append(f"registered in-process ({cls.__module__})")
         else:
-            found[name] = PluginInfo(group=group, name=name,
-                                     value=f"{cls.__module__}:{cls.__qualname__}",
-                                     distribution="<in-process>", version="", cls=cls)
+            found[name] = PluginInfo(
+                group=group,
+                name=name,
+                value=f"{cls.__module__}:{cls.__qualname__}",
+                distribution="<in-process>",
+                version="",
+                cls=cls,
+            )
     _cache[group] = found
     return found
 
@@ -180,15 +187,15 @@ def info(group: str, name: str) -> PluginInfo:
 @overload
 def get(group: Literal["kernels"], name_or_cls: str | type[PluginSpec]) -> type[Kernel]: ...
 @overload
-def get(group: Literal["neighbour_search"],
-        name_or_cls: str | type[PluginSpec]) -> type[NeighbourSearch]: ...
+def get(
+    group: Literal["neighbour_search"], name_or_cls: str | type[PluginSpec]
+) -> type[NeighbourSearch]: ...
 @overload
 def get(group: Literal["equations"], name_or_cls: str | type[PluginSpec]) -> type[Equation]: ...
 @overload
 def get(group: Literal["boundaries"], name_or_cls: str | type[PluginSpec]) -> type[Boundary]: ...
 @overload
-def get(group: Literal["integrators"],
-        name_or_cls: str | type[PluginSpec]) -> type[Integrator]: ...
+def get(group: Literal["integrators"], name_or_cls: str | type[PluginSpec]) -> type[Integrator]: ...
 @overload
 def get(group: Literal["scenes"], name_or_cls: str | type[PluginSpec]) -> type[Scene]: ...
 @overload

@@ -70,8 +70,16 @@ class FakePlugins:
         self._mp.setitem(sys.modules, name, mod)
         return mod
 
-    def add(self, group: str, name: str, obj: Any = None, *, value: str | None = None,
-            dist: str = "acme-sph", version: str = "1.0") -> FakeEntryPoint:
+    def add(
+        self,
+        group: str,
+        name: str,
+        obj: Any = None,
+        *,
+        value: str | None = None,
+        dist: str = "acme-sph",
+        version: str = "1.0",
+    ) -> FakeEntryPoint:
         """Declare entry point ``name`` in ``group`` by distribution ``dist``: pointing at
         ``obj`` (placed in an in-memory module) or at the import path ``value``."""
         if value is None:

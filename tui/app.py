@@ -98,26 +98,39 @@ class SphApp(App[None]):
     def get_system_commands(self, screen: Screen) -> Iterable[SystemCommand]:
         yield from super().get_system_commands(screen)
         yield SystemCommand("Run", "Run the config (ctrl+r)", self.action_run)
-        yield SystemCommand("Cancel run", "Stop the run; nothing is written (ctrl+k)",
-                            self.action_cancel)
-        yield SystemCommand("Save config", "Save as TOML, with preview and diff (ctrl+s)",
-                            self.action_save)
+        yield SystemCommand(
+            "Cancel run", "Stop the run; nothing is written (ctrl+k)", self.action_cancel
+        )
+        yield SystemCommand(
+            "Save config", "Save as TOML, with preview and diff (ctrl+s)", self.action_save
+        )
         yield SystemCommand("Open config", "Open a TOML config (ctrl+o)", self.action_open)
-        yield SystemCommand("Config tab", "Edit the config (F1)",
-                            lambda: self.action_tab("tab-config"))
-        yield SystemCommand("Monitor tab", "Progress, live plot and log of the run (F2)",
-                            lambda: self.action_tab("tab-run"))
-        yield SystemCommand("Results tab", "Runs of this session (F3)",
-                            lambda: self.action_tab("tab-results"))
-        yield SystemCommand("Mark run", "Mark the highlighted run for comparison (space)",
-                            self.action_mark_run)
-        yield SystemCommand("Compare runs", "Marked run vs highlighted run (c)",
-                            self.action_compare_runs)
-        yield SystemCommand("View figure", "The run's saved PNG comparison figure (v)",
-                            self.action_view_figure)
+        yield SystemCommand(
+            "Config tab", "Edit the config (F1)", lambda: self.action_tab("tab-config")
+        )
+        yield SystemCommand(
+            "Monitor tab",
+            "Progress, live plot and log of the run (F2)",
+            lambda: self.action_tab("tab-run"),
+        )
+        yield SystemCommand(
+            "Results tab", "Runs of this session (F3)", lambda: self.action_tab("tab-results")
+        )
+        yield SystemCommand(
+            "Mark run", "Mark the highlighted run for comparison (space)", self.action_mark_run
+        )
+        yield SystemCommand(
+            "Compare runs", "Marked run vs highlighted run (c)", self.action_compare_runs
+        )
+        yield SystemCommand(
+            "View figure", "The run's saved PNG comparison figure (v)", self.action_view_figure
+        )
         for scene in self._scenes():
-            yield SystemCommand(f"New {scene} config", f"Start from the {scene} defaults",
-                                lambda s=scene: self.run_worker(self.new_scene(s)))
+            yield SystemCommand(
+                f"New {scene} config",
+                f"Start from the {scene} defaults",
+                lambda s=scene: self.run_worker(self.new_scene(s)),
+            )
 
     @staticmethod
     def _scenes() -> list[str]:
@@ -149,8 +162,11 @@ class SphApp(App[None]):
         await self.query_one(ConfigPane).reload()
         self._config_changed()
         if not self.draft.valid:
-            self.notify(f"{len(self.draft.problems)} problem(s); marked at their fields",
-                        title="opened an invalid config", severity="warning")
+            self.notify(
+                f"{len(self.draft.problems)} problem(s); marked at their fields",
+                title="opened an invalid config",
+                severity="warning",
+            )
         return True
 
     def action_open(self) -> None:
@@ -163,8 +179,11 @@ class SphApp(App[None]):
     def action_save(self, then_quit: bool = False) -> None:
         d = self.draft
         if not d.valid:
-            self.notify("fix the problems first:\n" + "\n".join(d.problems[:5]),
-                        title="cannot save an invalid config", severity="error")
+            self.notify(
+                "fix the problems first:\n" + "\n".join(d.problems[:5]),
+                title="cannot save an invalid config",
+                severity="error",
+            )
             return
         path = str(d.path) if d.path is not None else f"{d.scene}.toml"
 
@@ -197,8 +216,10 @@ class SphApp(App[None]):
             elif choice == "quit":
                 self.exit()
 
-        self.push_screen(QuitDialog("[b]Unsaved changes[/] to the config. Save them as TOML "
-                                    "before quitting?"), done)
+        self.push_screen(
+            QuitDialog("[b]Unsaved changes[/] to the config. Save them as TOML before quitting?"),
+            done,
+        )
 
     # ---- running ------------------------------------------------------------------------
     @on(Button.Pressed, "#run-button")
@@ -215,8 +236,7 @@ class SphApp(App[None]):
             return
         d = self.draft
         if not d.valid:
-            self.notify("\n".join(d.problems[:5]), title="the config is invalid",
-                        severity="error")
+            self.notify("\n".join(d.problems[:5]), title="the config is invalid", severity="error")
             return
         folder = None
         if self.write_output:
@@ -228,8 +248,9 @@ class SphApp(App[None]):
                 self.notify("\n".join(exc.problems), title="output folder", severity="error")
                 return
         number = len(self.runs) + 1
-        self.job = job = RunJob(number, d.cfg, folder, command=d.command_line(),
-                                log=self._log_from_thread)
+        self.job = job = RunJob(
+            number, d.cfg, folder, command=d.command_line(), log=self._log_from_thread
+        )
         pane = self.query_one(RunPane)
         pane.query_one("#log").clear()
         draw(pane.query_one("#live-plot", PlotWidget), None)
@@ -239,8 +260,9 @@ class SphApp(App[None]):
         self._timer = self.set_interval(self.TICK, self._tick)
         self.query_one(ConfigPane).refresh_validation()
         self.refresh_bindings()
-        self.run_worker(job.execute, thread=True, group="run", exit_on_error=False,
-                        name=f"run #{number}")
+        self.run_worker(
+            job.execute, thread=True, group="run", exit_on_error=False, name=f"run #{number}"
+        )
 
     def action_cancel(self) -> None:
         if self.job is None:
@@ -261,14 +283,18 @@ class SphApp(App[None]):
             return
         last = job.tracked.last()
         tracked = f"{job.tracked.name}: {last[1]:.4g} at {last[0]:.4g}" if last else ""
-        self.query_one(RunPane).show(job.progress, f"run #{job.record.number} "
-                                     f"{job.record.scene}", tracked)
+        self.query_one(RunPane).show(
+            job.progress, f"run #{job.record.number} {job.record.scene}", tracked
+        )
         draw(self.query_one("#live-plot", PlotWidget), job.tracked.figure())
 
     @on(Worker.StateChanged)
     def _worker_changed(self, event: Worker.StateChanged) -> None:
         if event.worker.group != "run" or event.state not in (
-                WorkerState.SUCCESS, WorkerState.ERROR, WorkerState.CANCELLED):
+            WorkerState.SUCCESS,
+            WorkerState.ERROR,
+            WorkerState.CANCELLED,
+        ):
             return
         job = self.job
         if job is None:
@@ -291,14 +317,21 @@ class SphApp(App[None]):
         self.refresh_bindings()
         if rec.status == "done":
             self.action_tab("tab-results")
-            self.notify(f"run #{rec.number} done in {rec.result.wall_time:.3g} s"
-                        + (f"; output: {rec.folder}" if rec.folder else ""))
+            self.notify(
+                f"run #{rec.number} done in {rec.result.wall_time:.3g} s"
+                + (f"; output: {rec.folder}" if rec.folder else "")
+            )
         elif rec.status == "unstable":
-            self.notify(escape(rec.message), title="stability guard stopped the run",
-                        severity="error", timeout=15)
+            self.notify(
+                escape(rec.message),
+                title="stability guard stopped the run",
+                severity="error",
+                timeout=15,
+            )
         else:
-            self.notify(escape(rec.message), title=f"run #{rec.number} {rec.status}",
-                        severity="warning")
+            self.notify(
+                escape(rec.message), title=f"run #{rec.number} {rec.status}", severity="warning"
+            )
 
     # ---- results ------------------------------------------------------------------------
     def _highlighted_run(self) -> RunRecord | None:
@@ -329,8 +362,10 @@ class SphApp(App[None]):
     def action_compare_runs(self) -> None:
         rec = self._highlighted_run()
         if len(self.runs) < 2 or rec is None:
-            self.notify("compare needs two runs: mark one (space), highlight another, press c",
-                        severity="warning")
+            self.notify(
+                "compare needs two runs: mark one (space), highlight another, press c",
+                severity="warning",
+            )
             return
         other = next((r for r in self.runs if r.number == self.marked), None)
         if other is None or other is rec:
@@ -342,13 +377,16 @@ class SphApp(App[None]):
         rec = self._highlighted_run() or (self.runs[-1] if self.runs else None)
         pngs = [p for p in (rec.figures if rec else []) if p.suffix == ".png" and p.exists()]
         if not pngs:
-            self.notify("no saved figure for this run (output off, or not finished)",
-                        severity="warning")
+            self.notify(
+                "no saved figure for this run (output off, or not finished)", severity="warning"
+            )
             return
         try:
             import textual_image.widget  # noqa: F401
         except ImportError:
-            self.notify(f"the figure is {pngs[0]}; install sphframe[images] to see it here",
-                        severity="warning")
+            self.notify(
+                f"the figure is {pngs[0]}; install sphframe[images] to see it here",
+                severity="warning",
+            )
             return
         self.push_screen(ImageScreen(pngs[0]))

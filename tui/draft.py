@@ -26,8 +26,10 @@ def toml_value(value: Any) -> str:
     import tomli_w
 
     if isinstance(value, dict):
+
         def key(k: str) -> str:
             return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else toml_value(k)
+
         return "{" + ", ".join(f"{key(k)} = {toml_value(v)}" for k, v in value.items()) + "}"
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(toml_value(v) for v in value) + "]"
@@ -38,8 +40,12 @@ def raw_name(name: str) -> str:
     """A plugin name as ``--set`` takes it: bare when it cannot be read as another type."""
     import re
 
-    if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) and name not in ("true", "false", "inf",
-                                                                       "nan"):
+    if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) and name not in (
+        "true",
+        "false",
+        "inf",
+        "nan",
+    ):
         return name
     return toml_value(name)
 
@@ -144,8 +150,11 @@ class Draft:
     def set_list(self, section: str, items: list[dict[str, Any]]) -> None:
         """Replace a list section (equations, boundaries) as a whole."""
         self.data[section] = copy.deepcopy(items)
-        self.overrides = [o for o in self.overrides if not o.startswith(f"{section}.")
-                          and not o.startswith(f"{section}=")]
+        self.overrides = [
+            o
+            for o in self.overrides
+            if not o.startswith(f"{section}.") and not o.startswith(f"{section}=")
+        ]
         self._record(section, f"{section}={toml_value(items)}")
         self.validate()
 
@@ -176,8 +185,9 @@ class Draft:
         # edits of the plugin it replaced (as --set does)
         if dotted.endswith(".kind") or dotted == "kind":
             prefix = dotted[: -len("kind")]
-            self.overrides = [o for o in self.overrides
-                              if not o.split("=", 1)[0].startswith(prefix)]
+            self.overrides = [
+                o for o in self.overrides if not o.split("=", 1)[0].startswith(prefix)
+            ]
         self.overrides = [o for o in self.overrides if o.split("=", 1)[0] != dotted]
         self.overrides.append(item)
 

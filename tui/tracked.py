@@ -79,13 +79,21 @@ class TrackedQuantity:
         self._sim_curve.label = spec.label
         curves = []
         for ref in spec.references:
-            curve = Curve(ref.label, list(map(float, ref.x)), list(map(float, ref.y)), ref.style,
-                          ref.colour)
+            curve = Curve(
+                ref.label, list(map(float, ref.x)), list(map(float, ref.y)), ref.style, ref.colour
+            )
             if ref.at is not None:  # computed at each sample, beside the run's point
                 self._live.append((ref.at, curve))
             curves.append(curve)
-        self._figure = Figure(spec.title, spec.xlabel, spec.ylabel, [*curves, self._sim_curve],
-                              spec.xlim, spec.ylim, spec.legend)
+        self._figure = Figure(
+            spec.title,
+            spec.xlabel,
+            spec.ylabel,
+            [*curves, self._sim_curve],
+            spec.xlim,
+            spec.ylim,
+            spec.legend,
+        )
 
     def _sample(self, sim: Any) -> None:
         if self._measure is None:
@@ -126,9 +134,15 @@ class TrackedQuantity:
         """A copy of the figure as it stands (safe to read while the run goes on)."""
         with self._lock:
             f = self._figure
-            return Figure(f.title, f.xlabel, f.ylabel,
-                          [Curve(c.label, list(c.x), list(c.y), c.style, c.colour)
-                           for c in f.curves], f.xlim, f.ylim, f.legend)
+            return Figure(
+                f.title,
+                f.xlabel,
+                f.ylabel,
+                [Curve(c.label, list(c.x), list(c.y), c.style, c.colour) for c in f.curves],
+                f.xlim,
+                f.ylim,
+                f.legend,
+            )
 
     def last(self) -> tuple[float, float] | None:
         with self._lock:

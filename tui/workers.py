@@ -28,9 +28,14 @@ from .tracked import Figure, TrackedQuantity
 
 #: a session's status as a run's status in the TUI (whose words predate the session's: a run
 #: that could not write its files is one more failure there)
-STATUS = {Status.DONE: "done", Status.REFUSED: "refused", Status.UNSTABLE: "unstable",
-          Status.CANCELLED: "cancelled", Status.OUTPUT_FAILED: "failed",
-          Status.FAILED: "failed"}
+STATUS = {
+    Status.DONE: "done",
+    Status.REFUSED: "refused",
+    Status.UNSTABLE: "unstable",
+    Status.CANCELLED: "cancelled",
+    Status.OUTPUT_FAILED: "failed",
+    Status.FAILED: "failed",
+}
 
 
 def _esc(text: Any) -> str:
@@ -69,8 +74,13 @@ class _Watch:
 
     def on_start(self, sim: Any) -> None:
         st = sim.state
-        self.job.progress = Progress("first step (compiling or loading numba's cache)", st.t,
-                                     sim.t_end, st.step, n=st.particles.n)
+        self.job.progress = Progress(
+            "first step (compiling or loading numba's cache)",
+            st.t,
+            sim.t_end,
+            st.step,
+            n=st.particles.n,
+        )
 
     def on_step(self, sim: Any) -> None:
         now = time.perf_counter()
@@ -89,8 +99,18 @@ class _Watch:
         eta = elapsed / done * max(sim.t_end - st.t, 0.0) if done > 0 and elapsed > 0 else math.nan
         steps = st.step - self._step_first
         pss = st.particles.n * steps / elapsed if elapsed > 0 else math.nan
-        return Progress("running", st.t, sim.t_end, st.step, st.dt, sim.dt_limit,
-                        st.particles.n, elapsed, eta, pss)
+        return Progress(
+            "running",
+            st.t,
+            sim.t_end,
+            st.step,
+            st.dt,
+            sim.dt_limit,
+            st.particles.n,
+            elapsed,
+            eta,
+            pss,
+        )
 
     def on_end(self, sim: Any, result: Any) -> None:
         p = self._sample(sim, time.perf_counter())
@@ -128,8 +148,14 @@ class RunRecord:
 class RunJob:
     """Everything one run needs; :meth:`execute` is the worker's body."""
 
-    def __init__(self, number: int, cfg: Any, folder: Path | None, command: str = "",
-                 log: Callable[[str], None] | None = None):
+    def __init__(
+        self,
+        number: int,
+        cfg: Any,
+        folder: Path | None,
+        command: str = "",
+        log: Callable[[str], None] | None = None,
+    ):
         from sphframe.config.pipeline import to_dict, to_toml
 
         self.cfg = cfg
@@ -141,8 +167,9 @@ class RunJob:
         self.record = RunRecord(number, cfg.scene.kind, to_toml(cfg), to_dict(cfg))
         # from the config dict: fresh plugin objects for every run. The TUI cannot resume a
         # run, so its runs write no checkpoints (a cancelled run leaves nothing behind)
-        self.session = RunSession(self.record.config, folder=folder, command=command,
-                                  checkpoints=False)
+        self.session = RunSession(
+            self.record.config, folder=folder, command=command, checkpoints=False
+        )
 
     def cancel(self) -> None:
         self.session.cancel()
@@ -155,15 +182,18 @@ class RunJob:
         rec, session = self.record, self.session
         self.log(f"run #{rec.number}: {rec.scene}: building the particles")
         for f in session.prepare():  # the pre-run checks (sets the simulation up)
-            self.log(f"[{'red' if f.severity == 'error' else 'yellow'}]{f.severity}:[/] "
-                     f"{_esc(f.line())}")
+            self.log(
+                f"[{'red' if f.severity == 'error' else 'yellow'}]{f.severity}:[/] {_esc(f.line())}"
+            )
         if session.ready:
             sim = session.simulation
             rec.t_end = sim.t_end
             st = sim.state
-            self.log(f"{st.particles.n:,} particles ({st.n_free:,} free), "
-                     f"t_end = {sim.t_end:g} s"
-                     + (f" -> {self.folder}" if self.folder else " (no output)"))
+            self.log(
+                f"{st.particles.n:,} particles ({st.n_free:,} free), "
+                f"t_end = {sim.t_end:g} s"
+                + (f" -> {self.folder}" if self.folder else " (no output)")
+            )
         self._record(session.execute([_Watch(self), self.tracked]))
         rec.figure = self.tracked.figure()
         return rec
@@ -183,15 +213,19 @@ class RunJob:
             for w in outcome.warnings:
                 self.log(f"[yellow]warning:[/] {_esc(w)}")
             result = outcome.result
-            self.log(f"[green]done[/]: {result.steps:,} steps, wall time "
-                     f"{result.wall_time:.3g} s"
-                     + (f"; output: {rec.folder}" if rec.folder else ""))
+            self.log(
+                f"[green]done[/]: {result.steps:,} steps, wall time "
+                f"{result.wall_time:.3g} s" + (f"; output: {rec.folder}" if rec.folder else "")
+            )
         elif status is Status.REFUSED:
             rec.message = f"refused by the pre-run checks: {outcome.reason}"
             self.log(f"[red]{_esc(rec.message)}[/]; nothing written")
         elif status in (Status.CANCELLED, Status.UNSTABLE):
-            what = "cancelled" if status is Status.CANCELLED else \
-                f"the run became unstable: {outcome.diagnosis}"
+            what = (
+                "cancelled"
+                if status is Status.CANCELLED
+                else f"the run became unstable: {outcome.diagnosis}"
+            )
             rec.message = f"{what} at step {outcome.step}, t = {outcome.t:.6g} s"
             tail = "no output written" if self.folder is not None else "nothing written"
             colour = "yellow" if status is Status.CANCELLED else "red"

@@ -19,8 +19,9 @@ def adami_wall_pair(j_free, xij, W, p_j, rho_j, v_j, grav):
 
 
 @numba.njit(cache=True)
-def adami_wall_finish(i, sw, sp, sg, sv, p, rho, m, vw, wall_volume, no_slip, clamp, rho0, c0,
-                      eos_k, excess_density):
+def adami_wall_finish(
+    i, sw, sp, sg, sv, p, rho, m, vw, wall_volume, no_slip, clamp, rho0, c0, eos_k, excess_density
+):
     r"""Wall pressure :math:`p_w = (\sum p_f W + \mathbf g\cdot\sum\rho_f\mathbf x_{wf}W)/\sum W`
     (0 without fluid neighbours; at least 0 with ``clamp``), density from the inverse equation
     of state, mass :math:`\rho_w V_w`, and the no-slip velocity

@@ -6,8 +6,8 @@ from typing import ClassVar, Literal
 
 from pydantic import Field
 
-from sphframe.data.fields import FieldSpec
 from sphframe.compile.fusion import PairTerm
+from sphframe.data.fields import FieldSpec
 from sphframe.interfaces import Boundary
 
 
@@ -39,16 +39,25 @@ class AdamiWall(Boundary):
     reads: ClassVar[tuple[str, ...]] = ("x", "v", "rho", "p")
     writes: ClassVar[tuple[str, ...]] = ("p", "rho", "vw", "m")
     fields: ClassVar[tuple[FieldSpec, ...]] = (
-        FieldSpec("vw", vector=True, unit="m/s",
-                  description="velocity a wall particle presents to the viscous terms"),
-        FieldSpec("wall_volume", unit="m^d", description="volume V_w a wall particle stands "
-                  "for (its lattice cell; m_w = rho_w V_w)"),
+        FieldSpec(
+            "vw",
+            vector=True,
+            unit="m/s",
+            description="velocity a wall particle presents to the viscous terms",
+        ),
+        FieldSpec(
+            "wall_volume",
+            unit="m^d",
+            description="volume V_w a wall particle stands for (its lattice cell; m_w = rho_w V_w)",
+        ),
     )
 
     no_slip: bool = Field(True, description="no-slip (True) or free-slip (False) walls")
     negative_pressure: bool = Field(
-        True, description="keep negative extrapolated wall pressures (False: clamp p_w >= 0, "
-                          "so that free-surface particles are not held on walls)")
+        True,
+        description="keep negative extrapolated wall pressures (False: clamp p_w >= 0, "
+        "so that free-surface particles are not held on walls)",
+    )
     group_name: str = Field("wall", alias="group", description="the wall particle group")
 
     model_config = {"populate_by_name": True}
@@ -59,8 +68,10 @@ class AdamiWall(Boundary):
     def setup(self, state):
         s = state.particles.group(self.group_name)
         if state.eos is None:
-            raise ValueError("boundaries: adami_wall needs an equation of state "
-                             "(an EquationOfState plugin such as tait) among the equations")
+            raise ValueError(
+                "boundaries: adami_wall needs an equation of state "
+                "(an EquationOfState plugin such as tait) among the equations"
+            )
         if s.start < state.free.stop:
             raise ValueError("boundaries: adami_wall expects wall particles after the fluid")
         p = state.particles
@@ -72,10 +83,23 @@ class AdamiWall(Boundary):
         from . import _adami_wall_terms as terms
 
         excess, k = state.eos.excess_density_function()
-        consts = {"grav": gravity_vector(state, pad=3), "no_slip": self.no_slip,
-                  "clamp": not self.negative_pressure, "rho0": float(state.constant("rho0")),
-                  "c0": float(state.constant("c0")), "eos_k": float(k),
-                  "excess_density": excess}
-        return [PairTerm(terms.adami_wall_pair, into=("sw", "sp", "sg", "sv"), vectors=("sv",),
-                         finish=terms.adami_wall_finish, rows=self.group_name,
-                         constants=consts, free_neighbours_only=True)]
+        consts = {
+            "grav": gravity_vector(state, pad=3),
+            "no_slip": self.no_slip,
+            "clamp": not self.negative_pressure,
+            "rho0": float(state.constant("rho0")),
+            "c0": float(state.constant("c0")),
+            "eos_k": float(k),
+            "excess_density": excess,
+        }
+        return [
+            PairTerm(
+                terms.adami_wall_pair,
+                into=("sw", "sp", "sg", "sv"),
+                vectors=("sv",),
+                finish=terms.adami_wall_finish,
+                rows=self.group_name,
+                constants=consts,
+                free_neighbours_only=True,
+            )
+        ]

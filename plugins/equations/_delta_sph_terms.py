@@ -11,8 +11,9 @@ from sphframe.ops.terms import brookshaw_weight, dot3
 
 
 @numba.njit(cache=True)
-def delta_sph_pair(xij, r2, F, eta2, vol_j, rho_i, rho_j, coeff, correct, grav, rho0, c0,
-                   eos_k, excess_density):
+def delta_sph_pair(
+    xij, r2, F, eta2, vol_j, rho_i, rho_j, coeff, correct, grav, rho0, c0, eos_k, excess_density
+):
     r"""Molteni & Colagrossi (2009) density diffusion, one pair:
     :math:`2\delta h c_0\,V_j\psi_{ij}\,\mathbf x_{ji}\cdot\nabla_i W_{ij}/(r^2 + \eta^2)`
     with :math:`\psi_{ij} = \rho_j - \rho_i`, less (``correct``) its hydrostatic part

@@ -47,11 +47,18 @@ def diffusion_matrix(state, D: float):
     beside it gives the diagonal, the row sums."""
     p, nl = state.particles, state.nl
     consts = {"D": float(D)}
-    out = run_terms(state.ck, nl, {"x": p["x"], "m": p["m"], "rho": p["rho"]},
-                    [PairTerm(brookshaw_coupling_pair, into=("c",), per_pair=True,
-                              constants=consts),
-                     PairTerm(brookshaw_coupling_pair, into=("diag",), constants=consts)],
-                    out={"c": PAIRS, "diag": 1}, period=state.period, name="diffusion")
+    out = run_terms(
+        state.ck,
+        nl,
+        {"x": p["x"], "m": p["m"], "rho": p["rho"]},
+        [
+            PairTerm(brookshaw_coupling_pair, into=("c",), per_pair=True, constants=consts),
+            PairTerm(brookshaw_coupling_pair, into=("diag",), constants=consts),
+        ],
+        out={"c": PAIRS, "diag": 1},
+        period=state.period,
+        name="diffusion",
+    )
     n = p.n
     vals = -out["c"]
     rows = np.repeat(np.arange(n), np.diff(nl.offsets))

@@ -18,8 +18,15 @@ def tait_excess_density(p, rho0, c0, gamma):
     u = p * gamma / (rho0 * c0 * c0)
     if u > -1e-2 and u < 1e-2:
         s = 1.0 / gamma
-        return rho0 * s * u * (1.0 + (s - 1.0) * u / 2.0 * (1.0 + (s - 2.0) * u / 3.0 * (
-            1.0 + (s - 3.0) * u / 4.0)))
+        return (
+            rho0
+            * s
+            * u
+            * (
+                1.0
+                + (s - 1.0) * u / 2.0 * (1.0 + (s - 2.0) * u / 3.0 * (1.0 + (s - 3.0) * u / 4.0))
+            )
+        )
     # below p = -B the inverse does not exist (tension beyond the law): clamp as Tait.density
     return rho0 * (max(1.0 + u, 1e-6) ** (1.0 / gamma) - 1.0)
 

@@ -31,4 +31,4 @@ def tait(rho, i0, i1, rho0, b, gamma, p):
             r2 = r * r
             p[i] = b * (r2 * r2 * r2 * r - 1.0)
         else:
-            p[i] = b * (r ** gamma - 1.0)
+            p[i] = b * (r**gamma - 1.0)

@@ -51,8 +51,23 @@ def add_body_force_modified_finish(i, acc, dv, rho_i, grav, grav_h, rho0):
 
 
 @numba.njit(cache=True)
-def momentum_pair(j_free, xij, r2, F, eta2, m_j, pr_i, pr_j, inv_rho_i, inv_rho_j, vij, v_i,
-                  vw_j, nu, wall_suction):
+def momentum_pair(
+    j_free,
+    xij,
+    r2,
+    F,
+    eta2,
+    m_j,
+    pr_i,
+    pr_j,
+    inv_rho_i,
+    inv_rho_j,
+    vij,
+    v_i,
+    vw_j,
+    nu,
+    wall_suction,
+):
     r"""Symmetric pressure gradient and Morris viscosity, one pair:
 
     .. math:: -m_j\Big(\frac{p_i}{\rho_i^2} + \frac{p_j}{\rho_j^2}\Big)\nabla_i W_{ij}
@@ -87,8 +102,9 @@ def add_body_force_finish(i, acc, dv, grav):
 
 
 @numba.njit(cache=True)
-def artificial_viscosity_pair(j_free, xij, r2, F, eta2, h, m_j, rho_i, rho_j, vij, v_i, vw_j,
-                              alpha_c):
+def artificial_viscosity_pair(
+    j_free, xij, r2, F, eta2, h, m_j, rho_i, rho_j, vij, v_i, vw_j, alpha_c
+):
     r"""Monaghan (1992): :math:`-m_j\Pi_{ij}\nabla_i W_{ij}` with
     :math:`\Pi_{ij} = -\alpha c_0 h\,\mu_{ij}/\bar\rho_{ij}`,
     :math:`\mu_{ij} = \mathbf v_{ij}\cdot\mathbf x_{ij}/(r^2 + \eta^2)` for approaching

@@ -6,14 +6,15 @@ from typing import ClassVar, Literal
 
 from pydantic import Field
 
-from sphframe.data.fields import FieldSpec
 from sphframe.compile.fusion import PairTerm
+from sphframe.data.fields import FieldSpec
 from sphframe.interfaces import Equation, Stage
 
 #: the density field, evolved by its rate when the continuity equation is composed
 DENSITY = FieldSpec("rho", unit="kg/m^d", initial=1.0, description="density (mass per d-volume)")
-EVOLVED_DENSITY = FieldSpec("rho", unit="kg/m^d", initial=1.0, rate="drho",
-                            description="density (mass per d-volume)")
+EVOLVED_DENSITY = FieldSpec(
+    "rho", unit="kg/m^d", initial=1.0, rate="drho", description="density (mass per d-volume)"
+)
 
 
 class Continuity(Equation):
@@ -59,13 +60,21 @@ class SummationDensity(Equation):
     fields: ClassVar[tuple[FieldSpec, ...]] = (DENSITY,)
     stage: ClassVar[int] = Stage.DENSITY
 
-    normalised: bool = Field(False, description="Shepard-normalised summation (uses the "
-                             "previous density for the volumes V_j)")
+    normalised: bool = Field(
+        False,
+        description="Shepard-normalised summation (uses the previous density for the volumes V_j)",
+    )
 
     def pair_terms(self, state):
         from sphframe.ops import terms
 
         if self.normalised:
-            return [PairTerm(terms.shepard_pair, into=("mass", "volume"),
-                             finish=terms.shepard_finish, include_self=True)]
+            return [
+                PairTerm(
+                    terms.shepard_pair,
+                    into=("mass", "volume"),
+                    finish=terms.shepard_finish,
+                    include_self=True,
+                )
+            ]
         return [PairTerm(terms.summation_pair, into=("rho",), assign=True, include_self=True)]

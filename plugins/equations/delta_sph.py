@@ -6,8 +6,8 @@ from typing import ClassVar, Literal
 
 from pydantic import Field
 
-from sphframe.data.fields import FieldSpec
 from sphframe.compile.fusion import PairTerm
+from sphframe.data.fields import FieldSpec
 from sphframe.interfaces import Equation
 
 from .continuity import EVOLVED_DENSITY
@@ -35,7 +35,8 @@ class DeltaSPH(Equation):
 
     delta: float = Field(0.1, ge=0, le=1, description="diffusion coefficient delta [-]")
     hydrostatic_correction: bool = Field(
-        True, description="subtract the hydrostatic density difference (Fourtakas et al. 2019)")
+        True, description="subtract the hydrostatic density difference (Fourtakas et al. 2019)"
+    )
 
     def constants(self, state) -> dict:
         from sphframe_plugins.equations._eos_kernels import linear_excess_density
@@ -45,11 +46,16 @@ class DeltaSPH(Equation):
         c0 = float(state.constant("c0"))
         g = gravity_vector(state, pad=3)
         correct = bool(self.hydrostatic_correction and state.eos is not None and g.any())
-        excess, k = (state.eos.excess_density_function() if correct
-                     else (linear_excess_density, 0.0))
-        return {"coeff": 2.0 * self.delta * state.ck.h * c0, "correct": correct, "grav": g,
-                "rho0": float(state.constant("rho0")), "c0": c0, "eos_k": float(k),
-                "excess_density": excess}
+        excess, k = state.eos.excess_density_function() if correct else (linear_excess_density, 0.0)
+        return {
+            "coeff": 2.0 * self.delta * state.ck.h * c0,
+            "correct": correct,
+            "grav": g,
+            "rho0": float(state.constant("rho0")),
+            "c0": c0,
+            "eos_k": float(k),
+            "excess_density": excess,
+        }
 
     def pair_terms(self, state):
         if self.delta == 0:

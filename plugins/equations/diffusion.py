@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import ClassVar, Literal
 
-from sphframe.data.fields import FieldSpec
 from sphframe.compile.fusion import PairTerm
+from sphframe.data.fields import FieldSpec
 from sphframe.interfaces import Equation
 
 
@@ -26,14 +26,14 @@ class Diffusion(Equation):
     reads: ClassVar[tuple[str, ...]] = ("x", "m", "rho", "T")
     writes: ClassVar[tuple[str, ...]] = ("dT",)
     fields: ClassVar[tuple[FieldSpec, ...]] = (
-        FieldSpec("T", unit="K", rate="dT", description="temperature"),)
+        FieldSpec("T", unit="K", rate="dT", description="temperature"),
+    )
     dt_criteria: ClassVar[dict[str, float]] = {"diffusion": 0.03}
 
     def pair_terms(self, state):
         from ._diffusion_terms import brookshaw_pair
 
-        return [PairTerm(brookshaw_pair, into=("dT",),
-                         constants={"D": float(state.constant("D"))})]
+        return [PairTerm(brookshaw_pair, into=("dT",), constants={"D": float(state.constant("D"))})]
 
     def linear_operator(self, state):
         """(A, b) with dT/dt = A T + b over all particles (b = 0)."""

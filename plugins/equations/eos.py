@@ -61,8 +61,15 @@ class Tait(EquationOfState):
 
         f = state.free
         rho0, c0 = float(state.constant("rho0")), float(state.constant("c0"))
-        tait(state.particles["rho"], f.start, f.stop, rho0, self.stiffness(rho0, c0),
-             self.gamma, state.particles["p"])
+        tait(
+            state.particles["rho"],
+            f.start,
+            f.stop,
+            rho0,
+            self.stiffness(rho0, c0),
+            self.gamma,
+            state.particles["p"],
+        )
 
     def dt_limits(self, state):
         return acoustic_limit(state)

@@ -7,8 +7,8 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import Field, PrivateAttr
 
-from sphframe.data.fields import FieldSpec
 from sphframe.compile.fusion import PairTerm
+from sphframe.data.fields import FieldSpec
 from sphframe.interfaces import Equation
 
 
@@ -25,8 +25,9 @@ def body_force_vector(state, pad: int = 0) -> np.ndarray:
     """Gravity plus any body force ``body_force`` the scene declares (Poiseuille driving)."""
     g = gravity_vector(state, pad=pad)
     if "body_force" in state.constants:
-        g[: state.dim] += np.asarray(state.constants["body_force"],
-                                     dtype=float).reshape(-1)[: state.dim]
+        g[: state.dim] += np.asarray(state.constants["body_force"], dtype=float).reshape(-1)[
+            : state.dim
+        ]
     return g
 
 
@@ -76,13 +77,17 @@ class Momentum(Equation):
     viscosity: bool = Field(True, description="include the Morris laminar viscosity term")
     gravity: bool = Field(True, description="include the scene's gravity / body force")
     wall_suction: bool = Field(
-        True, description="let a negative pressure pull fluid towards wall particles (False: "
-                          "the fluid-wall pressure term only repels, so free-surface particles "
-                          "with a slightly negative pressure are not drawn into a wall)")
+        True,
+        description="let a negative pressure pull fluid towards wall particles (False: "
+        "the fluid-wall pressure term only repels, so free-surface particles "
+        "with a slightly negative pressure are not drawn into a wall)",
+    )
     modified_pressure: bool = Field(
-        False, description="Filho's modified pressure p - p0 - rho0 g (H - y) in the pressure "
-                           "gradient, with the hydrostatic part applied exactly (for liquid at "
-                           "rest under gravity; H from the initial state)")
+        False,
+        description="Filho's modified pressure p - p0 - rho0 g (H - y) in the pressure "
+        "gradient, with the hydrostatic part applied exactly (for liquid at "
+        "rest under gravity; H from the initial state)",
+    )
 
     _p_level: float = PrivateAttr(0.0)
 
@@ -98,8 +103,10 @@ class Momentum(Equation):
             return
         g = gravity_vector(state)
         if not self.gravity or not g.any():
-            raise ValueError("equations: momentum.modified_pressure needs gravity (the scene "
-                             "gives no g, or momentum.gravity is false)")
+            raise ValueError(
+                "equations: momentum.modified_pressure needs gravity (the scene "
+                "gives no g, or momentum.gravity is false)"
+            )
         p, f = state.particles, state.free
         rho0 = float(state.constant("rho0"))
         self._p_level = float(np.mean(p["p"][f] - rho0 * (p["x"][f] @ g)))
@@ -108,8 +115,11 @@ class Momentum(Equation):
         g = body_force_vector(state, pad=3) if self.gravity else np.zeros(3)
         out = {"nu": self.nu(state), "wall_suction": self.wall_suction, "grav": g}
         if self.modified_pressure:
-            out.update(grav_h=gravity_vector(state, pad=3), p_level=self._p_level,
-                       rho0=float(state.constant("rho0")))
+            out.update(
+                grav_h=gravity_vector(state, pad=3),
+                p_level=self._p_level,
+                rho0=float(state.constant("rho0")),
+            )
         return out
 
     def pair_terms(self, state):
@@ -119,9 +129,17 @@ class Momentum(Equation):
             prepare, finish = terms.modified_pressure_prepare, terms.add_body_force_modified_finish
         else:
             prepare, finish = terms.momentum_prepare, terms.add_body_force_finish
-        return [PairTerm(terms.momentum_pair, into=("acc",), vectors=("acc",), finish=finish,
-                         constants=self.constants(state), prepare=prepare,
-                         prepared=("pr", "inv_rho"))]
+        return [
+            PairTerm(
+                terms.momentum_pair,
+                into=("acc",),
+                vectors=("acc",),
+                finish=finish,
+                constants=self.constants(state),
+                prepare=prepare,
+                prepared=("pr", "inv_rho"),
+            )
+        ]
 
     def dt_limits(self, state):
         out = {}
@@ -163,5 +181,10 @@ class ArtificialViscosity(Equation):
 
         if self.alpha == 0:
             return []
-        return [PairTerm(terms.artificial_viscosity_pair, into=("dv",),
-                         constants={"alpha_c": self.alpha * float(state.constant("c0"))})]
+        return [
+            PairTerm(
+                terms.artificial_viscosity_pair,
+                into=("dv",),
+                constants={"alpha_c": self.alpha * float(state.constant("c0"))},
+            )
+        ]

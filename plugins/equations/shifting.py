@@ -6,8 +6,8 @@ from typing import ClassVar, Literal
 
 from pydantic import Field
 
-from sphframe.data.fields import FieldSpec
 from sphframe.compile.fusion import PairTerm
+from sphframe.data.fields import FieldSpec
 from sphframe.interfaces import Equation
 
 
@@ -58,16 +58,26 @@ class ParticleShifting(Equation):
     writes: ClassVar[tuple[str, ...]] = ("vs", "dv")
     #: the transport velocity: explicit integrators drift positions with v + vs
     fields: ClassVar[tuple[FieldSpec, ...]] = (
-        FieldSpec("vs", vector=True, unit="m/s", description="shifting (transport) velocity"),)
+        FieldSpec("vs", vector=True, unit="m/s", description="shifting (transport) velocity"),
+    )
 
-    coefficient: float = Field(4.0, ge=0, le=100, description="shifting coefficient C of "
-                               "dv = -C U h sum_j [...] V_j grad W_ij [-]")
+    coefficient: float = Field(
+        4.0,
+        ge=0,
+        le=100,
+        description="shifting coefficient C of dv = -C U h sum_j [...] V_j grad W_ij [-]",
+    )
     R: float = Field(0.2, ge=0, le=1, description="weight R of the anti-clumping term [-]")
     n: int = Field(4, ge=1, le=8, description="exponent n of the anti-clumping term [-]")
-    max_fraction: float = Field(0.5, gt=0, le=10, description="cap on |dv| as a fraction of "
-                                "the largest particle speed U [-]")
-    advection_correction: bool = Field(True, description="add the ALE term (dv . grad) v to "
-                                       "the momentum equation")
+    max_fraction: float = Field(
+        0.5,
+        gt=0,
+        le=10,
+        description="cap on |dv| as a fraction of the largest particle speed U [-]",
+    )
+    advection_correction: bool = Field(
+        True, description="add the ALE term (dv . grad) v to the momentum equation"
+    )
 
     def constants(self, state) -> dict:
         """The shifting law's constants; U, the largest particle speed, changes every step."""
@@ -75,15 +85,26 @@ class ParticleShifting(Equation):
 
         ck = state.ck
         U = float(max_norm(state.particles["v"], state.free.start, state.free.stop))
-        return {"coeff": self.coefficient * U * ck.h, "vmax": self.max_fraction * U,
-                "w_dx": ck.norm * float(ck.w(state.dx / ck.h)), "big_r": self.R,
-                "n_exp": int(self.n)}
+        return {
+            "coeff": self.coefficient * U * ck.h,
+            "vmax": self.max_fraction * U,
+            "w_dx": ck.norm * float(ck.w(state.dx / ck.h)),
+            "big_r": self.R,
+            "n_exp": int(self.n),
+        }
 
     def pair_terms(self, state):
         from . import _shifting_terms as terms
 
-        out = [PairTerm(terms.shifting_pair, into=("acc",), vectors=("acc",),
-                        finish=terms.shifting_finish, constants=self.constants)]
+        out = [
+            PairTerm(
+                terms.shifting_pair,
+                into=("acc",),
+                vectors=("acc",),
+                finish=terms.shifting_finish,
+                constants=self.constants,
+            )
+        ]
         if self.advection_correction:  # reads vs: the framework runs it as a second pass
             out.append(PairTerm(terms.shifting_advection_pair, into=("dv",)))
         return out

@@ -33,21 +33,30 @@ class _Theta(Integrator):
             nonlinear = [e.kind for e in eqs if not e.is_linear()]
             parts = [] if nonlinear else [e.linear_operator(state) for e in eqs]
             if nonlinear or not parts:
-                raise ValueError(f"integrator {self.kind!r} needs linear equations; "
-                                 f"{', '.join(nonlinear) or 'none'} are not")
+                raise ValueError(
+                    f"integrator {self.kind!r} needs linear equations; "
+                    f"{', '.join(nonlinear) or 'none'} are not"
+                )
             A = sum(p[0] for p in parts)
             b = sum(p[1] for p in parts)
             fields = [f for f, _ in state.integrated]
             if fields != ["T"]:
-                raise ValueError(f"integrator {self.kind!r} integrates one scalar field T; "
-                                 f"this composition integrates {fields}")
+                raise ValueError(
+                    f"integrator {self.kind!r} integrates one scalar field T; "
+                    f"this composition integrates {fields}"
+                )
             f = state.free
             n = state.particles.n
             free = np.zeros(n, dtype=bool)
             free[f] = True
             A = sp.csr_matrix(A)
-            self._cache.update(A=A, Aff=A[free][:, free].tocsc(), Afc=A[free][:, ~free],
-                               b=np.asarray(b)[free], free=free)
+            self._cache.update(
+                A=A,
+                Aff=A[free][:, free].tocsc(),
+                Afc=A[free][:, ~free],
+                b=np.asarray(b)[free],
+                free=free,
+            )
         return self._cache
 
     def step(self, state, dt):

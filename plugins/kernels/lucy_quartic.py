@@ -33,9 +33,11 @@ class LucyQuartic(Kernel):
     shapes: ClassVar[str] = ".shapes:lucy"
 
     h_factor: float = Field(
-        2.6, gt=0, le=10,
+        2.6,
+        gt=0,
+        le=10,
         description="smoothing length h in units of the particle spacing dx; for this kernel h "
-                    "is the support radius [-]",
+        "is the support radius [-]",
     )
 
     def sigma(self, dim: int) -> float:

@@ -37,6 +37,7 @@ from numba import prange
 from sphframe.compile.jit import sized_loop
 from sphframe.ops.pairs import min_image
 
+
 @sized_loop()
 def bounds(x, nthreads):
     """Per-axis minimum and maximum of the positions (one chunk of rows per thread)."""
@@ -209,8 +210,9 @@ def count_rows(xs, order, start, ncell, periodic, period, r2max):
     dummy = np.empty(0, dtype=np.int64)
     for c in prange(ncells):
         for p in range(start[c], start[c + 1]):
-            counts[order[p]] = _scan(xs, order, start, c, p, ncell, periodic, period, r2max,
-                                     dummy, 0, 0)
+            counts[order[p]] = _scan(
+                xs, order, start, c, p, ncell, periodic, period, r2max, dummy, 0, 0
+            )
     return counts
 
 
@@ -223,8 +225,20 @@ def fill_rows(xs, order, start, ncell, periodic, period, r2max, offsets):
     for c in prange(ncells):
         for p in range(start[c], start[c + 1]):
             i = order[p]
-            _scan(xs, order, start, c, p, ncell, periodic, period, r2max,
-                  indices, offsets[i], offsets[i + 1])
+            _scan(
+                xs,
+                order,
+                start,
+                c,
+                p,
+                ncell,
+                periodic,
+                period,
+                r2max,
+                indices,
+                offsets[i],
+                offsets[i + 1],
+            )
     return indices
 
 
@@ -241,8 +255,9 @@ def count_fill_capped(xs, order, start, ncell, periodic, period, r2max, cap):
     for c in prange(ncells):
         for p in range(start[c], start[c + 1]):
             i = order[p]
-            counts[i] = _scan(xs, order, start, c, p, ncell, periodic, period, r2max,
-                              table[i], 0, cap)
+            counts[i] = _scan(
+                xs, order, start, c, p, ncell, periodic, period, r2max, table[i], 0, cap
+            )
     return counts, table
 
 
@@ -269,13 +284,23 @@ def prefix_offsets(counts):
     return offsets
 
 
-_STAGES = (bounds, cell_ids, counting_sort, gather_rows, count_rows, fill_rows,
-           count_fill_capped, compress_rows)
+_STAGES = (
+    bounds,
+    cell_ids,
+    counting_sort,
+    gather_rows,
+    count_rows,
+    fill_rows,
+    count_fill_capped,
+    compress_rows,
+)
 
 #: the stages compiled with threads, and their serial twins
 #: (:func:`~sphframe.compile.jit.sized_loop`), under the same names: a build runs all of the one
 #: or all of the other
-parallel = types.SimpleNamespace(prefix_offsets=prefix_offsets,
-                                 **{s.__name__: s.parallel for s in _STAGES})
-serial = types.SimpleNamespace(prefix_offsets=prefix_offsets,
-                               **{s.__name__: s.serial for s in _STAGES})
+parallel = types.SimpleNamespace(
+    prefix_offsets=prefix_offsets, **{s.__name__: s.parallel for s in _STAGES}
+)
+serial = types.SimpleNamespace(
+    prefix_offsets=prefix_offsets, **{s.__name__: s.serial for s in _STAGES}
+)

@@ -42,5 +42,6 @@ def prepare(x, radius, period, lo) -> tuple[np.ndarray, float, np.ndarray, np.nd
 
 def trivial(n: int, radius: float, per: np.ndarray) -> NeighbourList:
     """The list of a set of ``n <= 1`` particles: each is its own only neighbour."""
-    return NeighbourList(np.arange(n + 1, dtype=np.int64), np.arange(n, dtype=np.int64),
-                         radius, per)
+    return NeighbourList(
+        np.arange(n + 1, dtype=np.int64), np.arange(n, dtype=np.int64), radius, per
+    )

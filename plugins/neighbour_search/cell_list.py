@@ -35,8 +35,9 @@ CELL_MARGIN = 1e-9
 TABLE_MAX = 2**24
 
 
-def grid(n: int, xmin: np.ndarray, xmax: np.ndarray, radius: float, per: np.ndarray,
-         lo: np.ndarray):
+def grid(
+    n: int, xmin: np.ndarray, xmax: np.ndarray, radius: float, per: np.ndarray, lo: np.ndarray
+):
     """Cell geometry padded to 3 axes, ``(origin, size, ncell, periodic)``, for n particles
     whose bounding box is ``[xmin, xmax]``.
 
@@ -60,9 +61,12 @@ def grid(n: int, xmin: np.ndarray, xmax: np.ndarray, radius: float, per: np.ndar
     ncell = counts(cell)
     size = np.where(extent > 0.0, extent / ncell, 1.0)
     pad = 3 - dim
-    return (np.concatenate([lower, np.zeros(pad)]), np.concatenate([size, np.ones(pad)]),
-            np.concatenate([ncell, np.ones(pad, dtype=np.int64)]),
-            np.concatenate([periodic, np.zeros(pad, dtype=bool)]))
+    return (
+        np.concatenate([lower, np.zeros(pad)]),
+        np.concatenate([size, np.ones(pad)]),
+        np.concatenate([ncell, np.ones(pad, dtype=np.int64)]),
+        np.concatenate([periodic, np.zeros(pad, dtype=bool)]),
+    )
 
 
 class CellList(NeighbourSearch):
@@ -102,8 +106,7 @@ class CellList(NeighbourSearch):
         cap = self._row_cap
         table = None
         if cap:
-            counts, table = k.count_fill_capped(xs, order, start, ncell, periodic, per, r2max,
-                                                cap)
+            counts, table = k.count_fill_capped(xs, order, start, ncell, periodic, per, r2max, cap)
         else:
             counts = k.count_rows(xs, order, start, ncell, periodic, per, r2max)
         offsets = k.prefix_offsets(counts)

@@ -15,8 +15,11 @@ PERIODIC_Z = {"kind": "periodic", "axes": [2]}
 def depth_boundary_field(depth: str) -> Any:
     """The 3D scenes' ``depth_boundary`` parameter, ``Literal["walls", "periodic"]``, default
     ``"walls"``; ``depth`` is the scene's name for its depth in the description."""
-    return Field("walls", description=f"3D only: walls at z = 0 and z = {depth}, or periodic in "
-                                      "z (then the boundaries need 'periodic' with axes = [2])")
+    return Field(
+        "walls",
+        description=f"3D only: walls at z = 0 and z = {depth}, or periodic in "
+        "z (then the boundaries need 'periodic' with axes = [2])",
+    )
 
 
 def depth_defaults(scene, defaults: dict[str, Any]) -> dict[str, Any]:
@@ -34,8 +37,7 @@ def _periodic_z(config) -> bool:
 def require_3d_for_periodic_depth(scene) -> None:
     """``depth_boundary = 'periodic'`` only makes sense in 3D (the scenes' model validator)."""
     if scene.depth_boundary == "periodic" and scene.dim != 3:
-        raise ValueError("scene.depth_boundary: 'periodic' needs dim = 3 "
-                         f"(dim is {scene.dim})")
+        raise ValueError(f"scene.depth_boundary: 'periodic' needs dim = 3 (dim is {scene.dim})")
 
 
 def check_depth(scene, config, who: str) -> None:
@@ -47,20 +49,26 @@ def check_depth(scene, config, who: str) -> None:
         return
     periodic = _periodic_z(config)
     if scene.depth_boundary == "walls" and periodic:
-        raise ValueError(f"boundaries: {who} has walls across its depth "
-                         "(scene.depth_boundary = 'walls'): a periodic z axis (axis 2) "
-                         "needs scene.depth_boundary = 'periodic'")
+        raise ValueError(
+            f"boundaries: {who} has walls across its depth "
+            "(scene.depth_boundary = 'walls'): a periodic z axis (axis 2) "
+            "needs scene.depth_boundary = 'periodic'"
+        )
     if scene.depth_boundary == "periodic":
         if not periodic:
-            raise ValueError("boundaries: scene.depth_boundary = 'periodic' needs "
-                             "{'kind': 'periodic', 'axes': [2]} among the boundaries")
+            raise ValueError(
+                "boundaries: scene.depth_boundary = 'periodic' needs "
+                "{'kind': 'periodic', 'axes': [2]} among the boundaries"
+            )
         dx = scene.spacing()
         depth = scene.box()[1][2]
         radius = config.kernel.radius(config.kernel.h_factor * dx)
         if depth < 2.0 * radius * (1 - 1e-12):
-            raise ValueError(f"scene.depth: a periodic depth of {depth:.4g} m "
-                             f"({scene.layers_z()} particle layers) is shorter than two "
-                             f"kernel support radii ({2 * radius:.4g} m); make it deeper")
+            raise ValueError(
+                f"scene.depth: a periodic depth of {depth:.4g} m "
+                f"({scene.layers_z()} particle layers) is shorter than two "
+                f"kernel support radii ({2 * radius:.4g} m); make it deeper"
+            )
 
 
 def mid_depth_slice(x: np.ndarray, depth: float, dx: float) -> np.ndarray:

@@ -52,8 +52,9 @@ class TankScene(Scene):
         return {"rho0": self.rho0, "c0": self.c0, "g": g, "nu": self.nu}
 
 
-def tank_walls(dx: float, nx: int, ny: int, layers: int,
-               side_y: np.ndarray | None = None) -> np.ndarray:
+def tank_walls(
+    dx: float, nx: int, ny: int, layers: int, side_y: np.ndarray | None = None
+) -> np.ndarray:
     r"""Wall particles of an open rectangular tank whose inside is :math:`[0, n_x\Delta x]
     \times [0, n_y\Delta x]`: ``layers`` rows below the bottom (corners included) and
     ``layers`` columns outside each side wall, on the lattice :math:`(i + \tfrac12)\Delta x`,
@@ -69,12 +70,14 @@ def tank_walls(dx: float, nx: int, ny: int, layers: int,
     side_x = np.concatenate([-(k + 0.5) * dx, nx * dx + (k + 0.5) * dx])
     sy_1d = (j + 0.5) * dx if side_y is None else np.asarray(side_y, dtype=float)
     sx, sy = np.meshgrid(side_x, sy_1d, indexing="ij")
-    return np.concatenate([np.column_stack([bx.ravel(), by.ravel()]),
-                           np.column_stack([sx.ravel(), sy.ravel()])])
+    return np.concatenate(
+        [np.column_stack([bx.ravel(), by.ravel()]), np.column_stack([sx.ravel(), sy.ravel()])]
+    )
 
 
-def tank_walls_3d(dx: float, nx: int, nz: int, layers: int, side_y: np.ndarray,
-                  depth_walls: bool = True) -> tuple[np.ndarray, np.ndarray]:
+def tank_walls_3d(
+    dx: float, nx: int, nz: int, layers: int, side_y: np.ndarray, depth_walls: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
     r"""Wall particles of an open box-shaped tank whose inside is :math:`[0, n_x\Delta x]
     \times [0, \infty) \times [0, n_z\Delta x]` (x along the tank, y up, z across: the
     depth), on the lattice :math:`(i + \tfrac12)\Delta x` in x and z:
@@ -129,8 +132,9 @@ def hydrostatic_rows(ny: int, dx: float, rho0: float, g: float, inverse_eos) -> 
     return y, rho, p, float(top[-1])
 
 
-def column_fluid(dx: float, nx: int, y: np.ndarray, rho: np.ndarray, p: np.ndarray,
-                 nz: int = 0) -> dict[str, np.ndarray]:
+def column_fluid(
+    dx: float, nx: int, y: np.ndarray, rho: np.ndarray, p: np.ndarray, nz: int = 0
+) -> dict[str, np.ndarray]:
     r"""The fluid particles of a column of rows at heights ``y`` with densities ``rho`` and
     pressures ``p`` (:func:`hydrostatic_rows`): ``nx`` columns at :math:`x = (i + \tfrac12)
     \Delta x`, and in 3D (``nz`` > 0) ``nz`` layers at :math:`z = (k + \tfrac12)\Delta x`.
@@ -143,20 +147,30 @@ def column_fluid(dx: float, nx: int, y: np.ndarray, rho: np.ndarray, p: np.ndarr
     else:
         X, Y = np.meshgrid(xs, y, indexing="ij")
         cols, row = [X, Y], (None, slice(None))
-    return {"x": np.column_stack([c.ravel() for c in cols]),
-            "rho": np.broadcast_to(np.asarray(rho)[row], X.shape).ravel().copy(),
-            "p": np.broadcast_to(np.asarray(p)[row], X.shape).ravel().copy()}
+    return {
+        "x": np.column_stack([c.ravel() for c in cols]),
+        "rho": np.broadcast_to(np.asarray(rho)[row], X.shape).ravel().copy(),
+        "p": np.broadcast_to(np.asarray(p)[row], X.shape).ravel().copy(),
+    }
 
 
-def tank_particles(fluid: dict[str, np.ndarray], xw: np.ndarray, rho0: float, dx: float,
-                   rho_w: np.ndarray | None = None) -> ParticleSet:
+def tank_particles(
+    fluid: dict[str, np.ndarray],
+    xw: np.ndarray,
+    rho0: float,
+    dx: float,
+    rho_w: np.ndarray | None = None,
+) -> ParticleSet:
     r"""The particle set of a tank: the ``fluid`` group (:func:`column_fluid`) and the wall
     particles at ``xw`` (:func:`tank_walls`, :func:`tank_walls_3d`), with densities ``rho_w``
     (:math:`\rho_0` if not given) and pressure 0; every particle at rest, of mass
     :math:`\rho_0\Delta x^d`."""
     dim = xw.shape[1]
-    wall = {"x": xw, "rho": np.full(len(xw), rho0) if rho_w is None else rho_w,
-            "p": np.zeros(len(xw))}
+    wall = {
+        "x": xw,
+        "rho": np.full(len(xw), rho0) if rho_w is None else rho_w,
+        "p": np.zeros(len(xw)),
+    }
     for part in (fluid, wall):
         k = part["x"].shape[0]
         # rho0 dx dx in 2D, rho0 dx**3 in 3D: written as the scenes always have, to the bit
@@ -165,9 +179,14 @@ def tank_particles(fluid: dict[str, np.ndarray], xw: np.ndarray, rho0: float, dx
     return ParticleSet.from_groups(dim, {"fluid": fluid, "wall": wall})
 
 
-def tank_defaults(scene, kernel: dict[str, Any], alpha: float, cfl: float,
-                  momentum: dict[str, Any] | None = None,
-                  wall: dict[str, Any] | None = None) -> dict[str, Any]:
+def tank_defaults(
+    scene,
+    kernel: dict[str, Any],
+    alpha: float,
+    cfl: float,
+    momentum: dict[str, Any] | None = None,
+    wall: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     r"""The composition the tank scenes default to: weakly compressible SPH with continuity
     (form 3), the density diffusion of Molteni & Colagrossi (2009, :math:`\delta` = 0.1) with
     the hydrostatic correction of Fourtakas et al. (2019), Tait's equation (:math:`\gamma` =
@@ -178,24 +197,28 @@ def tank_defaults(scene, kernel: dict[str, Any], alpha: float, cfl: float,
     section; ``momentum`` and ``wall`` are further parameters of those two sections."""
     from ._depth import depth_defaults
 
-    return depth_defaults(scene, {
-        "kernel": kernel,
-        "neighbour_search": {"kind": "cell_list", "skin": 0.2},
-        "equations": [
-            {"kind": "continuity", "form": 3},
-            {"kind": "delta_sph", "delta": 0.1, "hydrostatic_correction": True},
-            {"kind": "tait", "gamma": 7.0},
-            {"kind": "momentum", "viscosity": True, "gravity": True, **(momentum or {})},
-            {"kind": "artificial_viscosity", "alpha": alpha},
-        ],
-        "boundaries": [{"kind": "adami_wall", "no_slip": False, **(wall or {})}],
-        "integrator": {"kind": "kdk"},
-        "time_step": {"kind": "adaptive", "cfl": cfl, "force": 0.125},
-    })
+    return depth_defaults(
+        scene,
+        {
+            "kernel": kernel,
+            "neighbour_search": {"kind": "cell_list", "skin": 0.2},
+            "equations": [
+                {"kind": "continuity", "form": 3},
+                {"kind": "delta_sph", "delta": 0.1, "hydrostatic_correction": True},
+                {"kind": "tait", "gamma": 7.0},
+                {"kind": "momentum", "viscosity": True, "gravity": True, **(momentum or {})},
+                {"kind": "artificial_viscosity", "alpha": alpha},
+            ],
+            "boundaries": [{"kind": "adami_wall", "no_slip": False, **(wall or {})}],
+            "integrator": {"kind": "kdk"},
+            "time_step": {"kind": "adaptive", "cfl": cfl, "force": 0.125},
+        },
+    )
 
 
-def hydrostatic_pressure(depth, density, g: float, p_scale: float,
-                         points: int = 4001) -> np.ndarray:
+def hydrostatic_pressure(
+    depth, density, g: float, p_scale: float, points: int = 4001
+) -> np.ndarray:
     r"""The pressure at ``depth`` below the free surface of a barotropic fluid at rest,
     :math:`dp/dd = \rho(p)\,g`, :math:`p(0) = 0`, for any equation of state ``density(p)``.
 
@@ -217,8 +240,10 @@ def hydrostatic_pressure(depth, density, g: float, p_scale: float,
         if d[-1] >= deepest:
             return np.interp(depth, d, p)
         p_max *= 2.0
-    raise ValueError("hydrostatic_pressure: the equation of state's density grows so fast "
-                     "that no pressure reaches the requested depth")
+    raise ValueError(
+        "hydrostatic_pressure: the equation of state's density grows so fast "
+        "that no pressure reaches the requested depth"
+    )
 
 
 def kernel_weights(state, points: np.ndarray, src: np.ndarray) -> np.ndarray:
@@ -281,8 +306,9 @@ def check_tank_composition(scene, config, what: str, density_equation: bool = Fa
     if "momentum" not in kinds:
         raise ValueError(f"equations: {what} needs 'momentum'")
     if not any(isinstance(e, EquationOfState) for e in config.equations):
-        raise ValueError(f"equations: {what} needs an equation of state "
-                         "(e.g. 'tait' or 'linear_eos')")
+        raise ValueError(
+            f"equations: {what} needs an equation of state (e.g. 'tait' or 'linear_eos')"
+        )
     if density_equation and not ({"continuity", "summation_density"} & set(kinds)):
         raise ValueError(f"equations: {what} needs 'continuity' or 'summation_density'")
     if not any(b.kind == "adami_wall" for b in config.boundaries):

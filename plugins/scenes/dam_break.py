@@ -34,8 +34,14 @@ class DamBreakRecord(Recorder):
     width), and ``spread`` records the largest minus the smallest bin front; with
     ``depth_walls`` a particle also leaves the tank through z < 0 or z > D."""
 
-    def __init__(self, length: float, rho0: float, depth: float | None = None,
-                 layers: int = 1, depth_walls: bool = True):
+    def __init__(
+        self,
+        length: float,
+        rho0: float,
+        depth: float | None = None,
+        layers: int = 1,
+        depth_walls: bool = True,
+    ):
         self.length, self.rho0 = float(length), float(rho0)
         self.depth = None if depth is None else float(depth)
         self.layers, self.depth_walls = int(layers), bool(depth_walls)
@@ -72,8 +78,16 @@ class DamBreakRecord(Recorder):
 
         assert self.depth is not None, "the 3D probe is used only when a depth is given"
         bins = np.empty(self.layers)
-        ymax = front_probe_3d(x, 2.0 * dx, self.length, self.depth, self.depth / self.layers,
-                              self.depth_walls, self.left, bins)
+        ymax = front_probe_3d(
+            x,
+            2.0 * dx,
+            self.length,
+            self.depth,
+            self.depth / self.layers,
+            self.depth_walls,
+            self.left,
+            bins,
+        )
         seen = bins[np.isfinite(bins)]
         if seen.size == 0:
             self.spread.append(0.0)
@@ -165,28 +179,47 @@ class DamBreak(TankScene):
     #: times T <= min(3, T_end)
     primary_error: ClassVar[str | None] = "front_rms"
 
-    dim: Literal[2, 3] = Field(2, description="spatial dimension: 2 (x-y, y up) or 3 (z is "
-                                               "the tank's depth) [-]")
+    dim: Literal[2, 3] = Field(
+        2, description="spatial dimension: 2 (x-y, y up) or 3 (z is the tank's depth) [-]"
+    )
     # None only until the validator derives it from T_end
     t_end: float | None = Field(  # type: ignore[assignment]
-        None, gt=0, description="simulated time [s]; when not given, T_end sqrt(a / 2g)")
-    T_end: float = Field(3.5, gt=0, le=50, description="simulated time in units of "
-                                                       "sqrt(a / 2g): T = t sqrt(2g/a) [-]")
-    a: float = Field(0.05715, gt=0, le=100, description="column width a (height 2a) [m] "
-                                                        "(Martin & Moyce: 2.25 in)")
-    n: int = Field(25, ge=4, le=4000, description="particles across the column width: "
-                                                  "dx = a / n [-]")
-    tank_length: float = Field(5.366, ge=1.5, le=100, description="tank length in units of "
-                                                                  "a [-]")
+        None, gt=0, description="simulated time [s]; when not given, T_end sqrt(a / 2g)"
+    )
+    T_end: float = Field(
+        3.5,
+        gt=0,
+        le=50,
+        description="simulated time in units of sqrt(a / 2g): T = t sqrt(2g/a) [-]",
+    )
+    a: float = Field(
+        0.05715,
+        gt=0,
+        le=100,
+        description="column width a (height 2a) [m] (Martin & Moyce: 2.25 in)",
+    )
+    n: int = Field(
+        25, ge=4, le=4000, description="particles across the column width: dx = a / n [-]"
+    )
+    tank_length: float = Field(5.366, ge=1.5, le=100, description="tank length in units of a [-]")
     tank_height: float = Field(3.0, ge=2, le=100, description="wall height in units of a [-]")
     rho0: float = Field(1000.0, gt=0, description="reference density rho0 [kg/m^3]")
     g: float = Field(9.81, gt=0, description="gravitational acceleration (pointing -y) [m/s^2]")
-    c0_factor: float = Field(10.0, gt=0, le=1000, description="artificial sound speed "
-                             "c0 = c0_factor sqrt(2 g 2a) (the free-fall speed) [-]")
+    c0_factor: float = Field(
+        10.0,
+        gt=0,
+        le=1000,
+        description="artificial sound speed c0 = c0_factor sqrt(2 g 2a) (the free-fall speed) [-]",
+    )
     nu: float = Field(1e-6, ge=0, description="kinematic viscosity nu [m^2/s] (water: 1e-6)")
-    depth: float = Field(0.5, gt=0, le=100, description="3D only: depth w of the column and "
-                                                        "the tank along z, in units of a [-] "
-                                                        "(ignored in 2D)")
+    depth: float = Field(
+        0.5,
+        gt=0,
+        le=100,
+        description="3D only: depth w of the column and "
+        "the tank along z, in units of a [-] "
+        "(ignored in 2D)",
+    )
     depth_boundary: Literal["walls", "periodic"] = depth_boundary_field("w")
 
     @model_validator(mode="after")
@@ -208,9 +241,14 @@ class DamBreak(TankScene):
 
         # C_a = 0.25: the front error of 0.125 to 0.03 % with half the steps, stable to
         # T = 3 at a/dx = 25, 50, 100 and 200; 0.3 fails at 50 and 100 (performance.md)
-        return tank_defaults(self, kernel={"kind": "cubic_spline", "h_factor": 1.3},
-                             alpha=0.05, cfl=0.25, momentum={"wall_suction": False},
-                             wall={"negative_pressure": False})
+        return tank_defaults(
+            self,
+            kernel={"kind": "cubic_spline", "h_factor": 1.3},
+            alpha=0.05,
+            cfl=0.25,
+            momentum={"wall_suction": False},
+            wall={"negative_pressure": False},
+        )
 
     def validate_composition(self, config) -> None:
         from ._tank import check_tank_composition
@@ -231,8 +269,10 @@ class DamBreak(TankScene):
 
     def tank(self) -> tuple[int, int]:
         """Tank size in particle spacings (nx, ny); L is rounded to a multiple of dx."""
-        return (max(self.n + 1, int(round(self.tank_length * self.n))),
-                int(math.ceil(self.tank_height * self.n)))
+        return (
+            max(self.n + 1, int(round(self.tank_length * self.n))),
+            int(math.ceil(self.tank_height * self.n)),
+        )
 
     def layers_z(self) -> int:
         r"""Particle layers across the depth (3D): :math:`\max(1, \mathrm{round}(w/\Delta x))`."""
@@ -255,13 +295,20 @@ class DamBreak(TankScene):
 
         eos = ctx.require_eos("the dam break")
         dx = ctx.dx
-        y, rho, p, _ = hydrostatic_rows(2 * self.n, dx, self.rho0, self.g,
-                                        lambda q: eos.density(q, self.rho0, self.c0))
+        y, rho, p, _ = hydrostatic_rows(
+            2 * self.n, dx, self.rho0, self.g, lambda q: eos.density(q, self.rho0, self.c0)
+        )
         nx, ny = self.tank()
         nz = self.layers_z() if self.dim == 3 else 0
         if nz:
-            xw, _ = tank_walls_3d(dx, nx, nz, wall_layers(ctx), (np.arange(ny) + 0.5) * dx,
-                                  depth_walls=self.depth_boundary == "walls")
+            xw, _ = tank_walls_3d(
+                dx,
+                nx,
+                nz,
+                wall_layers(ctx),
+                (np.arange(ny) + 0.5) * dx,
+                depth_walls=self.depth_boundary == "walls",
+            )
         else:
             xw = tank_walls(dx, nx, ny, wall_layers(ctx))
         return tank_particles(column_fluid(dx, self.n, y, rho, p, nz), xw, self.rho0, dx)
@@ -269,17 +316,24 @@ class DamBreak(TankScene):
     # ---- measurements -------------------------------------------------------------------------
     def recorder(self) -> DamBreakRecord:
         if self.dim == 3:
-            return DamBreakRecord(length=self.box()[1][0], rho0=self.rho0,
-                                  depth=self.box()[1][2], layers=self.layers_z(),
-                                  depth_walls=self.depth_boundary == "walls")
+            return DamBreakRecord(
+                length=self.box()[1][0],
+                rho0=self.rho0,
+                depth=self.box()[1][2],
+                layers=self.layers_z(),
+                depth_walls=self.depth_boundary == "walls",
+            )
         return DamBreakRecord(length=self.box()[1][0], rho0=self.rho0)
 
     def history(self, record: DamBreakRecord) -> dict[str, np.ndarray]:
         """A run's recorded curves in the experiment's units: T, Z, tau, H*."""
         t = np.asarray(record.t)
-        return {"T": t / self.time_unit, "Z": np.asarray(record.front) / self.a,
-                "tau": t * math.sqrt(self.g / self.a),
-                "Hstar": np.asarray(record.height) / (2.0 * self.a)}
+        return {
+            "T": t / self.time_unit,
+            "Z": np.asarray(record.front) / self.a,
+            "tau": t * math.sqrt(self.g / self.a),
+            "Hstar": np.asarray(record.height) / (2.0 * self.a),
+        }
 
     def errors(self, state, record: DamBreakRecord) -> dict[str, float]:  # type: ignore[override]  # handed the record its own recorder() made
         from sphframe.reference import dam_break as ref
@@ -309,8 +363,7 @@ class DamBreak(TankScene):
         out["density_mean"] = float(p["rho"][f].mean()) / self.rho0 - 1.0
         out["wall_crossings"] = float(record.left.sum()) if record.left is not None else 0.0
         if self.dim == 3:
-            out["front_spread_max"] = (max(record.spread) / self.a if record.spread
-                                       else math.nan)
+            out["front_spread_max"] = max(record.spread) / self.a if record.spread else math.nan
         return out
 
     def tracked(self, state, t_end: float) -> Tracked:
@@ -332,14 +385,30 @@ class DamBreak(TankScene):
         T_end = t_end * T_unit
         ritter_T = np.linspace(0.0, T_end, 30)
         return Tracked(
-            "surge front Z = z/a", front, "dam break: surge front", "T = t sqrt(2g/a)",
-            "Z = z/a", label=f"SPH n={self.n}",
+            "surge front Z = z/a",
+            front,
+            "dam break: surge front",
+            "T = t sqrt(2g/a)",
+            "Z = z/a",
+            label=f"SPH n={self.n}",
             references=(
-                ReferenceCurve("Martin & Moyce", tuple(map(float, Tr)), tuple(map(float, Zr)),
-                               style="points", colour="cyan"),
-                ReferenceCurve("Ritter", tuple(map(float, ritter_T)),
-                               tuple(map(float, ref.ritter_front(ritter_T))), colour="grey50")),
-            xlim=(0.0, max(T_end, 1e-12)), ylim=(0.0, float(self.tank_length) * 1.05))
+                ReferenceCurve(
+                    "Martin & Moyce",
+                    tuple(map(float, Tr)),
+                    tuple(map(float, Zr)),
+                    style="points",
+                    colour="cyan",
+                ),
+                ReferenceCurve(
+                    "Ritter",
+                    tuple(map(float, ritter_T)),
+                    tuple(map(float, ref.ritter_front(ritter_T))),
+                    colour="grey50",
+                ),
+            ),
+            xlim=(0.0, max(T_end, 1e-12)),
+            ylim=(0.0, float(self.tank_length) * 1.05),
+        )
 
     # ---- figures ------------------------------------------------------------------------------
     def figures(self, state, record: DamBreakRecord) -> list:  # type: ignore[override]  # handed the record its own recorder() made
@@ -348,17 +417,21 @@ class DamBreak(TankScene):
         from sphframe.reference import dam_break as ref
 
         h = self.history(record)
-        front = [Curve(*ref.front(name), label=name, style=mk, hollow=True, reference=True)
-                 for name, mk in zip(ref.FRONT_DATASETS, ("o", "s", "^"), strict=True)]
+        front = [
+            Curve(*ref.front(name), label=name, style=mk, hollow=True, reference=True)
+            for name, mk in zip(ref.FRONT_DATASETS, ("o", "s", "^"), strict=True)
+        ]
         T = np.linspace(0, max(3.5, float(h["T"].max()) if h["T"].size else 3.5), 50)
-        front.append(Curve(T, ref.ritter_front(T), label="Ritter 1 + 2T", style="k:",
-                           reference=True))
+        front.append(
+            Curve(T, ref.ritter_front(T), label="Ritter 1 + 2T", style="k:", reference=True)
+        )
         label = f"SPH, a/dx = {self.n}" + (", 3D: mean over the depth" if self.dim == 3 else "")
         front.append(Curve(h["T"], h["Z"], label=label, style="C3-", width=2))
         tr, hr = ref.column_height()
-        height = [Curve(tr, hr, label="Martin & Moyce (1952)", style="o", hollow=True,
-                        reference=True),
-                  Curve(h["tau"], h["Hstar"], label="SPH", style="C3-", width=2)]
+        height = [
+            Curve(tr, hr, label="Martin & Moyce (1952)", style="o", hollow=True, reference=True),
+            Curve(h["tau"], h["Hstar"], label="SPH", style="C3-", width=2),
+        ]
         tau_max = max(float(h["tau"].max()) if h["tau"].size else 1.0, 0.1) * 1.05
         p, f = state.particles, state.free
         x, values, sliced = p["x"][f], p["p"][f] / (self.rho0 * self.g * 2 * self.a), False
@@ -369,16 +442,44 @@ class DamBreak(TankScene):
             x, values = x[keep][:, :2], values[keep]
             sliced = True
         return [
-            Figure("dam_break_front", size=(11, 4.5), panels=[
-                LinePanel(front, title="surge front", xlabel=r"$T = t\sqrt{2g/a}$",
-                          ylabel=r"$Z = z/a$", xlim=(0, T.max()),
-                          ylim=(0, self.tank_length * 1.05), legend_size=8),
-                LinePanel(height, title="residual column height at the back wall",
-                          xlabel=r"$\tau = t\sqrt{g/a}$", ylabel=r"$H^* = \eta / 2a$",
-                          xlim=(0, tau_max), ylim=(0, 1.05), legend_size=8)]),
-            Figure("dam_break_particles", [FieldPanel(
-                x, values, label="p / (rho0 g 2a)",
-                title=(f"dam break, mid-depth slice, T = {state.t / self.time_unit:.2f}" if sliced
-                       else f"dam break at T = {state.t / self.time_unit:.2f} (a = {self.a:g} m)")
-                )]),
+            Figure(
+                "dam_break_front",
+                size=(11, 4.5),
+                panels=[
+                    LinePanel(
+                        front,
+                        title="surge front",
+                        xlabel=r"$T = t\sqrt{2g/a}$",
+                        ylabel=r"$Z = z/a$",
+                        xlim=(0, T.max()),
+                        ylim=(0, self.tank_length * 1.05),
+                        legend_size=8,
+                    ),
+                    LinePanel(
+                        height,
+                        title="residual column height at the back wall",
+                        xlabel=r"$\tau = t\sqrt{g/a}$",
+                        ylabel=r"$H^* = \eta / 2a$",
+                        xlim=(0, tau_max),
+                        ylim=(0, 1.05),
+                        legend_size=8,
+                    ),
+                ],
+            ),
+            Figure(
+                "dam_break_particles",
+                [
+                    FieldPanel(
+                        x,
+                        values,
+                        label="p / (rho0 g 2a)",
+                        title=(
+                            f"dam break, mid-depth slice, T = {state.t / self.time_unit:.2f}"
+                            if sliced
+                            else f"dam break at T = {state.t / self.time_unit:.2f} "
+                            f"(a = {self.a:g} m)"
+                        ),
+                    )
+                ],
+            ),
         ]

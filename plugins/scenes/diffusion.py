@@ -57,15 +57,25 @@ class Diffusion(Scene):
 
     dim: Literal[2] = Field(2, description="spatial dimension (this problem is 2D)")
     t_end: float = Field(2.0, gt=0, description="upper bound on the simulated time [s]")
-    n: int = Field(50, ge=4, le=2000, description="intervals per side of the square: spacing 1/n [-]")
+    n: int = Field(
+        50, ge=4, le=2000, description="intervals per side of the square: spacing 1/n [-]"
+    )
     D: float = Field(1.0, gt=0, description="diffusivity [m^2/s]")
     T_bottom: float = Field(100.0, description="temperature imposed on y = 0 [K]")
-    steady_tol: float = Field(1e-6, ge=0, description="stop when max|T^{k+1} - T^k| falls "
-                                                      "below this (0: run to t_end) [K]")
-    corner_exclusion: float = Field(0.1, ge=0, lt=0.5, description="errors leave out particles "
-                                                                   "this close to the hot corners [m]")
-    report_times: list[float] = Field([0.01, 0.05, 0.1], description="times at which errors are "
-                                                                     "also recorded [s]")
+    steady_tol: float = Field(
+        1e-6,
+        ge=0,
+        description="stop when max|T^{k+1} - T^k| falls below this (0: run to t_end) [K]",
+    )
+    corner_exclusion: float = Field(
+        0.1,
+        ge=0,
+        lt=0.5,
+        description="errors leave out particles this close to the hot corners [m]",
+    )
+    report_times: list[float] = Field(
+        [0.01, 0.05, 0.1], description="times at which errors are also recorded [s]"
+    )
 
     def defaults(self) -> dict[str, Any]:
         return {
@@ -133,8 +143,9 @@ class Diffusion(Scene):
         return {"L2": float(np.sqrt(np.mean(err**2))), "Linf": float(np.abs(err).max())}
 
     def recorder(self) -> DiffusionRecord:
-        return DiffusionRecord(TimeSamples(self.report_times,
-                                           lambda state: self._errors_at(state, state.t)))
+        return DiffusionRecord(
+            TimeSamples(self.report_times, lambda state: self._errors_at(state, state.t))
+        )
 
     def finished(self, state, record: DiffusionRecord) -> bool:  # type: ignore[override]  # handed the record its own recorder() made
         return self.steady_tol > 0 and record.change < self.steady_tol
@@ -170,10 +181,15 @@ class Diffusion(Scene):
         def series(t: float) -> float:
             return float(self.reference(point, t)[0]) if t > 0 else 0.0
 
-        return Tracked(f"centre temperature T({xc:.3g}, {yc:.3g})", centre_T,
-                       "diffusion: centre temperature", "t [s]", "T [K]",
-                       references=(ReferenceCurve("series", at=series, colour="cyan"),),
-                       legend="bottomright")
+        return Tracked(
+            f"centre temperature T({xc:.3g}, {yc:.3g})",
+            centre_T,
+            "diffusion: centre temperature",
+            "t [s]",
+            "T [K]",
+            references=(ReferenceCurve("series", at=series, colour="cyan"),),
+            legend="bottomright",
+        )
 
     # ---- figures ------------------------------------------------------------------------------
     def figures(self, state, record: DiffusionRecord) -> list:  # type: ignore[override]  # handed the record its own recorder() made
@@ -193,19 +209,45 @@ class Diffusion(Scene):
         hi = float(max(T.max(), T_ref.max()))
         amp = float(np.abs(diff).max()) or 1.0
         cells: dict[str, Any] = {"marker": "s", "panel_width": 3.6}
-        field = Figure("diffusion_field", size=(13.0, 4.2), panels=[
-            FieldPanel(x, T, "T [K]", f"SPH, t = {t:.4g} s", vmin=lo, vmax=hi, **cells),
-            FieldPanel(x, T_ref, "T [K]", "analytic (Fourier series)", vmin=lo, vmax=hi,
-                       **cells),
-            FieldPanel(x, diff, "T_SPH - T_ref [K]", f"difference (max |.| = {amp:.3g} K)",
-                       cmap="RdBu_r", vmin=-amp, vmax=amp, **cells)])
+        field = Figure(
+            "diffusion_field",
+            size=(13.0, 4.2),
+            panels=[
+                FieldPanel(x, T, "T [K]", f"SPH, t = {t:.4g} s", vmin=lo, vmax=hi, **cells),
+                FieldPanel(
+                    x, T_ref, "T [K]", "analytic (Fourier series)", vmin=lo, vmax=hi, **cells
+                ),
+                FieldPanel(
+                    x,
+                    diff,
+                    "T_SPH - T_ref [K]",
+                    f"difference (max |.| = {amp:.3g} K)",
+                    cmap="RdBu_r",
+                    vmin=-amp,
+                    vmax=amp,
+                    **cells,
+                ),
+            ],
+        )
         # the particle column nearest to x = 0.5
         xc = x[np.argmin(np.abs(x[:, 0] - 0.5)), 0]
         col = np.abs(x[:, 0] - xc) < 0.25 * float(state.dx)
         y_fine = np.linspace(0.0, 1.0, 201)
         pts = np.column_stack([np.full_like(y_fine, xc), y_fine])
-        profile = Figure("diffusion_profile", size=(5.5, 4.0), panels=[comparison(
-            x[col, 1], T[col], self.reference(pts, t), xlabel="y [m]", ylabel="T [K]",
-            title=f"T(y) at x = {xc:.3g} m, t = {t:.4g} s", labels=("SPH", "analytic"),
-            xs_ref=y_fine)])
+        profile = Figure(
+            "diffusion_profile",
+            size=(5.5, 4.0),
+            panels=[
+                comparison(
+                    x[col, 1],
+                    T[col],
+                    self.reference(pts, t),
+                    xlabel="y [m]",
+                    ylabel="T [K]",
+                    title=f"T(y) at x = {xc:.3g} m, t = {t:.4g} s",
+                    labels=("SPH", "analytic"),
+                    xs_ref=y_fine,
+                )
+            ],
+        )
         return [field, profile]

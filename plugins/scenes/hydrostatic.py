@@ -126,30 +126,38 @@ class Hydrostatic(TankScene):
     #: incompressible rho0 g (H0 - y), whose g H0 / 2 c0^2 model error does not converge away)
     primary_error: ClassVar[str | None] = "p_profile_max_wc"
 
-    dim: Literal[2, 3] = Field(2, description="spatial dimension: 2 (x-y, y up) or 3 (z is "
-                                               "the tank's depth) [-]")
-    t_end: float = Field(1.0, gt=0, description="simulated time [s] (about 3 sqrt(H0/g) for "
-                                                "the default H0)")
+    dim: Literal[2, 3] = Field(
+        2, description="spatial dimension: 2 (x-y, y up) or 3 (z is the tank's depth) [-]"
+    )
+    t_end: float = Field(
+        1.0, gt=0, description="simulated time [s] (about 3 sqrt(H0/g) for the default H0)"
+    )
     H0: float = Field(1.0, gt=0, le=1e3, description="column height H0 at rest [m]")
     width: float = Field(1.0, gt=0, le=1e3, description="tank (and column) width W [m]")
     n: int = Field(40, ge=4, le=2000, description="particles across the height: dx = H0/n [-]")
     rho0: float = Field(1000.0, gt=0, description="reference density rho0 [kg/m^3]")
     g: float = Field(9.81, gt=0, description="gravitational acceleration (pointing -y) [m/s^2]")
-    c0_factor: float = Field(10.0, gt=0, le=1000,
-                             description="artificial sound speed c0 = c0_factor sqrt(g H0) [-]")
+    c0_factor: float = Field(
+        10.0, gt=0, le=1000, description="artificial sound speed c0 = c0_factor sqrt(g H0) [-]"
+    )
     nu: float = Field(1e-6, ge=0, description="kinematic viscosity nu [m^2/s] (water: 1e-6)")
     wall_height: float = Field(1.2, ge=1, le=10, description="side-wall height in units of H0 [-]")
     probes: int = Field(40, ge=2, le=10000, description="probe points on the centre line [-]")
-    depth: float = Field(0.25, gt=0, le=1e3, description="3D only: tank (and column) depth D "
-                                                         "along z [m] (ignored in 2D)")
+    depth: float = Field(
+        0.25,
+        gt=0,
+        le=1e3,
+        description="3D only: tank (and column) depth D along z [m] (ignored in 2D)",
+    )
     depth_boundary: Literal["walls", "periodic"] = depth_boundary_field("D")
 
     # ---- composition ------------------------------------------------------------------------
     def defaults(self) -> dict[str, Any]:
         from ._tank import tank_defaults
 
-        return tank_defaults(self, kernel={"kind": "quintic_spline", "h_factor": 1.0},
-                             alpha=0.3, cfl=0.125)
+        return tank_defaults(
+            self, kernel={"kind": "quintic_spline", "h_factor": 1.0}, alpha=0.3, cfl=0.125
+        )
 
     def validate_composition(self, config) -> None:
         from ._tank import check_tank_composition
@@ -172,8 +180,9 @@ class Hydrostatic(TankScene):
         (:func:`._tank.hydrostatic_rows`)."""
         from ._tank import hydrostatic_rows
 
-        return hydrostatic_rows(self.n, self.spacing(), self.rho0, self.g,
-                                lambda q: eos.density(q, self.rho0, self.c0))
+        return hydrostatic_rows(
+            self.n, self.spacing(), self.rho0, self.g, lambda q: eos.density(q, self.rho0, self.c0)
+        )
 
     def build(self, ctx) -> ParticleSet:
         from ._lattice import wall_layers
@@ -185,8 +194,7 @@ class Hydrostatic(TankScene):
         # side walls follow the compressed fluid rows, then continue at dx above the surface:
         # a wall lattice offset from the rows leaves a small net vertical force on the fluid
         # next to the wall, which slides along a free-slip wall with nothing to stop it
-        above = H + (np.arange(max(0, math.ceil(self.wall_height * self.n) - self.n))
-                           + 0.5) * dx
+        above = H + (np.arange(max(0, math.ceil(self.wall_height * self.n) - self.n)) + 0.5) * dx
         side_y = np.concatenate([y, above])
         layers = wall_layers(ctx)
         side_rho = np.concatenate([rho, np.full(len(above), self.rho0)])
@@ -207,8 +215,9 @@ class Hydrostatic(TankScene):
         from ._tank import column_fluid, tank_particles, tank_walls_3d
 
         nz = self.layers_z()
-        xw, row = tank_walls_3d(dx, nx, nz, layers, side_y,
-                                depth_walls=self.depth_boundary == "walls")
+        xw, row = tank_walls_3d(
+            dx, nx, nz, layers, side_y, depth_walls=self.depth_boundary == "walls"
+        )
         rho_w = np.where(row < 0, self.rho0, side_rho[np.maximum(row, 0)])
         return tank_particles(column_fluid(dx, nx, y, rho, p, nz), xw, self.rho0, dx, rho_w)
 
@@ -216,8 +225,9 @@ class Hydrostatic(TankScene):
         dx = self.spacing()
         nx = max(1, int(round(self.width / dx)))
         if self.dim == 3:
-            return np.zeros(3), np.array([nx * dx, self.wall_height * self.H0,
-                                          self.layers_z() * dx])
+            return np.zeros(3), np.array(
+                [nx * dx, self.wall_height * self.H0, self.layers_z() * dx]
+            )
         return np.zeros(2), np.array([nx * dx, self.wall_height * self.H0])
 
     # ---- reference and errors -----------------------------------------------------------------
@@ -236,8 +246,12 @@ class Hydrostatic(TankScene):
 
         H = self.rows(eos)[3]
         depth = np.maximum(H - np.asarray(y, dtype=float), 0.0)
-        return hydrostatic_pressure(depth, lambda q: eos.density(q, self.rho0, self.c0),
-                                    self.g, self.rho0 * self.g * self.H0)
+        return hydrostatic_pressure(
+            depth,
+            lambda q: eos.density(q, self.rho0, self.c0),
+            self.g,
+            self.rho0 * self.g * self.H0,
+        )
 
     def recorder(self) -> HydrostaticRecord:
         return HydrostaticRecord()
@@ -278,7 +292,8 @@ class Hydrostatic(TankScene):
         bottom = self.centre_line(np.zeros(1))[0]
         out["p_bottom"] = linear_fit(state, bottom, "p", f) / scale - 1.0
         out["p_bottom_shepard"] = float(
-            shepard(state, bottom[None, :], "p", [f, p.group("wall")])[0] / scale - 1.0)
+            shepard(state, bottom[None, :], "p", [f, p.group("wall")])[0] / scale - 1.0
+        )
         v = p["v"][f]
         ke = float(0.5 * (p["m"][f] * (v * v).sum(axis=1)).sum())
         out["kinetic_energy"] = ke / (scale * self.H0 * self.width)
@@ -308,12 +323,28 @@ class Hydrostatic(TankScene):
             keep = mid_depth_slice(x, self.box()[1][2], dx)
             x, values, where = x[keep][:, :2], values[keep], "mid-depth slice"
         return [
-            Figure("hydrostatic_profile", size=(5.5, 4.0), panels=[comparison(
-                y / self.H0, self.profile(state, y) / scale, self.reference(yr) / scale,
-                xlabel="y / H0", ylabel="p / (rho0 g H0)", xs_ref=yr / self.H0,
-                title=f"centre-line pressure at t = {state.t:.3g} s",
-                labels=("SPH (Shepard, fluid)", "rho0 g (H0 - y)"))]),
-            Figure("hydrostatic_particles", [FieldPanel(
-                x, values, label="p / (rho0 g H0)",
-                title=f"{where} at t = {state.t:.3g} s")]),
+            Figure(
+                "hydrostatic_profile",
+                size=(5.5, 4.0),
+                panels=[
+                    comparison(
+                        y / self.H0,
+                        self.profile(state, y) / scale,
+                        self.reference(yr) / scale,
+                        xlabel="y / H0",
+                        ylabel="p / (rho0 g H0)",
+                        xs_ref=yr / self.H0,
+                        title=f"centre-line pressure at t = {state.t:.3g} s",
+                        labels=("SPH (Shepard, fluid)", "rho0 g (H0 - y)"),
+                    )
+                ],
+            ),
+            Figure(
+                "hydrostatic_particles",
+                [
+                    FieldPanel(
+                        x, values, label="p / (rho0 g H0)", title=f"{where} at t = {state.t:.3g} s"
+                    )
+                ],
+            ),
         ]

@@ -80,19 +80,30 @@ class Poiseuille(Scene):
 
     dim: Literal[2] = Field(2, description="spatial dimension (this problem is 2D)")
     t_end: float = Field(1.0, gt=0, description="simulated end time [s]")
-    n: int = Field(20, ge=4, le=1000, description="fluid particles across the channel: "
-                   "spacing L/n [-]")
-    columns: int = Field(12, ge=4, le=10000, description="particle columns along the periodic "
-                         "x direction (the channel is columns * L/n long) [-]")
+    n: int = Field(
+        20, ge=4, le=1000, description="fluid particles across the channel: spacing L/n [-]"
+    )
+    columns: int = Field(
+        12,
+        ge=4,
+        le=10000,
+        description="particle columns along the periodic "
+        "x direction (the channel is columns * L/n long) [-]",
+    )
     L: float = Field(1e-3, gt=0, description="channel width L [m]")
     nu: float = Field(1e-6, gt=0, description="kinematic viscosity nu [m^2/s]")
     rho0: float = Field(1000.0, gt=0, description="reference density rho0 [kg/m^3]")
-    F: float = Field(1e-4, gt=0, description="driving body force per unit mass F (along x) "
-                     "[m/s^2]")
-    density_variation: float = Field(0.01, gt=0, le=0.1, description="target relative density "
-                                     "variation delta that sets c0 (Morris et al. 1997) [-]")
-    report_times: list[float] = Field([0.0225, 0.045, 0.1125, 0.225, 0.5],
-                                      description="times at which errors are also recorded [s]")
+    F: float = Field(1e-4, gt=0, description="driving body force per unit mass F (along x) [m/s^2]")
+    density_variation: float = Field(
+        0.01,
+        gt=0,
+        le=0.1,
+        description="target relative density variation delta that sets c0 (Morris et al. 1997) [-]",
+    )
+    report_times: list[float] = Field(
+        [0.0225, 0.045, 0.1125, 0.225, 0.5],
+        description="times at which errors are also recorded [s]",
+    )
 
     @property
     def u_max(self) -> float:
@@ -108,10 +119,15 @@ class Poiseuille(Scene):
         return {
             "kernel": {"kind": "quintic_spline", "h_factor": 1.0},
             "neighbour_search": {"kind": "cell_list", "skin": 0.2},
-            "equations": [{"kind": "summation_density"}, {"kind": "linear_eos"},
-                          {"kind": "momentum"}],
-            "boundaries": [{"kind": "periodic", "axes": [0]},
-                           {"kind": "adami_wall", "no_slip": True}],
+            "equations": [
+                {"kind": "summation_density"},
+                {"kind": "linear_eos"},
+                {"kind": "momentum"},
+            ],
+            "boundaries": [
+                {"kind": "periodic", "axes": [0]},
+                {"kind": "adami_wall", "no_slip": True},
+            ],
             "integrator": {"kind": "kdk"},
             # 0.125 h^2 / nu with R = 3h (Morris et al. 1997); see the class docstring
             "time_step": {"kind": "adaptive", "viscous": 0.0139},
@@ -119,8 +135,10 @@ class Poiseuille(Scene):
 
     def validate_composition(self, config) -> None:
         if {a for b in config.boundaries for a in b.periodic_axes()} != {0}:
-            raise ValueError("boundaries: the Poiseuille channel is periodic in x only: "
-                             "compose {kind = 'periodic', axes = [0]}")
+            raise ValueError(
+                "boundaries: the Poiseuille channel is periodic in x only: "
+                "compose {kind = 'periodic', axes = [0]}"
+            )
         if not any(b.kind == "adami_wall" for b in config.boundaries):
             raise ValueError("boundaries: the Poiseuille channel needs walls ('adami_wall')")
         if not any(e.kind == "momentum" for e in config.equations):
@@ -134,28 +152,41 @@ class Poiseuille(Scene):
         return np.zeros(2), np.array([self.columns * dx, self.L])  # periodic along x only
 
     def constants(self) -> dict[str, Any]:
-        return {"rho0": self.rho0, "c0": self.c0, "nu": self.nu, "g": np.zeros(2),
-                "body_force": np.array([self.F, 0.0])}
+        return {
+            "rho0": self.rho0,
+            "c0": self.c0,
+            "nu": self.nu,
+            "g": np.zeros(2),
+            "body_force": np.array([self.F, 0.0]),
+        }
 
     def build(self, ctx) -> ParticleSet:
         dx = ctx.dx
         layers = wall_layers(ctx)
         radius = ctx.radius
         if self.columns * dx < 2.5 * radius:
-            raise ValueError(f"scene.columns: the periodic length {self.columns} dx must be at "
-                             f"least 2.5 kernel radii ({2.5 * radius / dx:.1f} dx)")
+            raise ValueError(
+                f"scene.columns: the periodic length {self.columns} dx must be at "
+                f"least 2.5 kernel radii ({2.5 * radius / dx:.1f} dx)"
+            )
         xs = (np.arange(self.columns) + 0.5) * dx
         yf = (np.arange(self.n) + 0.5) * dx
-        yw = np.concatenate([-(np.arange(layers) + 0.5) * dx,
-                             self.L + (np.arange(layers) + 0.5) * dx])
+        yw = np.concatenate(
+            [-(np.arange(layers) + 0.5) * dx, self.L + (np.arange(layers) + 0.5) * dx]
+        )
         vol = lattice_volume(ctx)
         parts = {}
         for name, ys in (("fluid", yf), ("wall", yw)):
             X, Y = np.meshgrid(xs, ys, indexing="ij")
             x = np.column_stack([X.ravel(), Y.ravel()])
             k = len(x)
-            parts[name] = {"x": x, "v": np.zeros((k, 2)), "m": np.full(k, self.rho0 * vol),
-                           "rho": np.full(k, self.rho0), "p": np.zeros(k)}
+            parts[name] = {
+                "x": x,
+                "v": np.zeros((k, 2)),
+                "m": np.full(k, self.rho0 * vol),
+                "rho": np.full(k, self.rho0),
+                "p": np.zeros(k),
+            }
         return ParticleSet.from_groups(2, parts)
 
     # ---- reference ------------------------------------------------------------------------
@@ -168,13 +199,19 @@ class Poiseuille(Scene):
         f = state.free
         x, v = state.particles["x"][f], state.particles["v"][f]
         err = (v[:, 0] - self.reference(x[:, 1], t)) / self.u_max
-        return {"Linf": float(np.abs(err).max()), "L2": float(np.sqrt(np.mean(err**2))),
-                "Linf_vy": float(np.abs(v[:, 1]).max() / self.u_max)}
+        return {
+            "Linf": float(np.abs(err).max()),
+            "L2": float(np.sqrt(np.mean(err**2))),
+            "Linf_vy": float(np.abs(v[:, 1]).max() / self.u_max),
+        }
 
     def _sample(self, state) -> tuple[dict[str, float], tuple]:
         f = state.free
-        return self._errors_at(state, state.t), (state.t, state.particles["x"][f, 1].copy(),
-                                                 state.particles["v"][f, 0].copy())
+        return self._errors_at(state, state.t), (
+            state.t,
+            state.particles["x"][f, 1].copy(),
+            state.particles["v"][f, 0].copy(),
+        )
 
     def recorder(self) -> PoiseuilleRecord:
         return PoiseuilleRecord(TimeSamples(self.report_times, self._sample))
@@ -200,10 +237,41 @@ class Poiseuille(Scene):
         curves = []
         for k, (_, (t, y, u)) in enumerate(sorted(profiles.items())):
             c = f"C{k % 10}"
-            curves.append(Curve(yy / self.L, self.reference(yy, t) / self.u_max, style="-",
-                                color=c, width=1, reference=True))
-            curves.append(Curve(y / self.L, u / self.u_max, label=f"t = {t:.4g} s", style="o",
-                                color=c, marker_size=3, hollow=True))
-        return [Figure("poiseuille_profiles", size=(6.0, 4.5), panels=[LinePanel(
-            curves, xlabel="y / L", ylabel="u / u_max", grid=True, legend_size=8,
-            title=f"Poiseuille flow, {self.n} particles across (lines: series solution)")])]
+            curves.append(
+                Curve(
+                    yy / self.L,
+                    self.reference(yy, t) / self.u_max,
+                    style="-",
+                    color=c,
+                    width=1,
+                    reference=True,
+                )
+            )
+            curves.append(
+                Curve(
+                    y / self.L,
+                    u / self.u_max,
+                    label=f"t = {t:.4g} s",
+                    style="o",
+                    color=c,
+                    marker_size=3,
+                    hollow=True,
+                )
+            )
+        return [
+            Figure(
+                "poiseuille_profiles",
+                size=(6.0, 4.5),
+                panels=[
+                    LinePanel(
+                        curves,
+                        xlabel="y / L",
+                        ylabel="u / u_max",
+                        grid=True,
+                        legend_size=8,
+                        title=f"Poiseuille flow, {self.n} particles across "
+                        "(lines: series solution)",
+                    )
+                ],
+            )
+        ]

@@ -28,8 +28,9 @@ class TaylorGreenRecord(Recorder):
 
         f = state.free
         x, v = state.particles["x"][f], state.particles["v"][f]
-        self.history.append((state.t, ref.amplitude(x, v, self.L),
-                             float(np.sqrt((v * v).sum(axis=1)).max())))
+        self.history.append(
+            (state.t, ref.amplitude(x, v, self.L), float(np.sqrt((v * v).sum(axis=1)).max()))
+        )
         self.at_times.update(state)
 
 
@@ -95,21 +96,35 @@ class TaylorGreen(Scene):
 
     dim: Literal[2] = Field(2, description="spatial dimension (this problem is 2D)")
     t_end: float = Field(0.5, gt=0, description="simulated end time [s]")
-    n: int = Field(50, ge=8, le=2000, description="particles per side of the square: "
-                   "spacing L/n [-]")
+    n: int = Field(
+        50, ge=8, le=2000, description="particles per side of the square: spacing L/n [-]"
+    )
     Re: float = Field(100.0, gt=0, le=1e5, description="Reynolds number U L / nu [-]")
     U: float = Field(1.0, gt=0, description="initial peak speed U [m/s]")
     L: float = Field(1.0, gt=0, description="side of the periodic square L [m]")
     rho0: float = Field(1.0, gt=0, description="reference density rho0 [kg/m^3]")
-    c0_factor: float = Field(10.0, ge=1, le=1000, description="artificial sound speed in "
-                             "units of U: c0 = c0_factor U (Mach 1/c0_factor) [-]")
-    initial_pressure: bool = Field(True, description="start from the exact pressure, encoded "
-                                   "in the density as rho0 + p/c0^2 (False: uniform rho0)")
-    perturb: float = Field(0.0, ge=0, le=0.5, description="random displacement of the initial "
-                           "lattice, as a fraction of the spacing (0: none) [-]")
+    c0_factor: float = Field(
+        10.0,
+        ge=1,
+        le=1000,
+        description="artificial sound speed in units of U: c0 = c0_factor U (Mach 1/c0_factor) [-]",
+    )
+    initial_pressure: bool = Field(
+        True,
+        description="start from the exact pressure, encoded "
+        "in the density as rho0 + p/c0^2 (False: uniform rho0)",
+    )
+    perturb: float = Field(
+        0.0,
+        ge=0,
+        le=0.5,
+        description="random displacement of the initial "
+        "lattice, as a fraction of the spacing (0: none) [-]",
+    )
     seed: int = Field(1, description="seed of the random perturbation [-]")
-    report_times: list[float] = Field([0.1, 0.25], description="times at which errors are "
-                                      "also recorded [s]")
+    report_times: list[float] = Field(
+        [0.1, 0.25], description="times at which errors are also recorded [s]"
+    )
 
     # ---- physics --------------------------------------------------------------------------
     @property
@@ -140,8 +155,10 @@ class TaylorGreen(Scene):
     def validate_composition(self, config) -> None:
         axes = {a for b in config.boundaries for a in b.periodic_axes()}
         if axes != {0, 1}:
-            raise ValueError("boundaries: the Taylor-Green box is periodic in x and y: compose "
-                             "{kind = 'periodic', axes = [0, 1]}")
+            raise ValueError(
+                "boundaries: the Taylor-Green box is periodic in x and y: compose "
+                "{kind = 'periodic', axes = [0, 1]}"
+            )
         if not any(e.kind == "momentum" for e in config.equations):
             raise ValueError("equations: the taylor_green scene needs 'momentum'")
 
@@ -168,8 +185,13 @@ class TaylorGreen(Scene):
         rho = np.full(len(x), self.rho0)
         if self.initial_pressure:
             rho = rho + ref.pressure(x, 0.0, self.U, self.L, self.nu, self.rho0) / self.c0**2
-        fields = {"x": x, "v": v, "m": rho * lattice_volume(ctx), "rho": rho,
-                  "p": (rho - self.rho0) * self.c0**2}
+        fields = {
+            "x": x,
+            "v": v,
+            "m": rho * lattice_volume(ctx),
+            "rho": rho,
+            "p": (rho - self.rho0) * self.c0**2,
+        }
         return ParticleSet.from_groups(2, {"fluid": fields})
 
     # ---- reference ------------------------------------------------------------------------
@@ -217,23 +239,52 @@ class TaylorGreen(Scene):
         if record.history:
             t, a, vmax = np.array(record.history).T
             exact = self.U * np.exp(ref.decay_rate(self.L, self.nu) * t)
-            out.append(Figure("taylor_green_decay", size=(10.0, 4.0), panels=[
-                LinePanel([Curve(t, exact / self.U, "U exp(bt)", "k-", width=1.2,
-                                 reference=True),
-                           Curve(t, a / self.U, "mode amplitude (SPH)", "-", color="C0"),
-                           Curve(t, vmax / self.U, "max |v| (SPH)", "--", color="C1")],
-                          title=f"Taylor-Green decay, Re = {self.Re:g}, {self.n} x {self.n}",
-                          xlabel="t [s]", ylabel="speed / U", grid=True),
-                LinePanel([Curve(t, a / exact - 1, "amplitude", "-", color="C0"),
-                           Curve(t, vmax / exact - 1, "max |v|", "--", color="C1")],
-                          xlabel="t [s]", ylabel="relative error", grid=True, hlines=(0.0,)),
-            ]))
+            out.append(
+                Figure(
+                    "taylor_green_decay",
+                    size=(10.0, 4.0),
+                    panels=[
+                        LinePanel(
+                            [
+                                Curve(
+                                    t, exact / self.U, "U exp(bt)", "k-", width=1.2, reference=True
+                                ),
+                                Curve(t, a / self.U, "mode amplitude (SPH)", "-", color="C0"),
+                                Curve(t, vmax / self.U, "max |v| (SPH)", "--", color="C1"),
+                            ],
+                            title=f"Taylor-Green decay, Re = {self.Re:g}, {self.n} x {self.n}",
+                            xlabel="t [s]",
+                            ylabel="speed / U",
+                            grid=True,
+                        ),
+                        LinePanel(
+                            [
+                                Curve(t, a / exact - 1, "amplitude", "-", color="C0"),
+                                Curve(t, vmax / exact - 1, "max |v|", "--", color="C1"),
+                            ],
+                            xlabel="t [s]",
+                            ylabel="relative error",
+                            grid=True,
+                            hlines=(0.0,),
+                        ),
+                    ],
+                )
+            )
         f = state.free
         x, v = state.particles["x"][f], state.particles["v"][f]
         ve = ref.velocity(x, state.t, self.U, self.L, self.nu)
-        err = np.sqrt(((v - ve) ** 2).sum(axis=1)) / ref.max_speed(state.t, self.U, self.L,
-                                                                   self.nu)
-        out.append(Figure("taylor_green_speed_error", [FieldPanel(
-            x, err, label="relative error",
-            title=f"|v - u_exact| / (U e^(bt)) at t = {state.t:.3g} s")]))
+        err = np.sqrt(((v - ve) ** 2).sum(axis=1)) / ref.max_speed(state.t, self.U, self.L, self.nu)
+        out.append(
+            Figure(
+                "taylor_green_speed_error",
+                [
+                    FieldPanel(
+                        x,
+                        err,
+                        label="relative error",
+                        title=f"|v - u_exact| / (U e^(bt)) at t = {state.t:.3g} s",
+                    )
+                ],
+            )
+        )
         return out

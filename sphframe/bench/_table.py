@@ -47,8 +47,9 @@ def timeit(fn: Callable[[], Any], repeat: int, warmup: int = 1) -> Timing:
     return Timing(min(times), statistics.median(times), len(times), result)
 
 
-def jittered_lattice(n: int, dim: int = 2, jitter: float = 0.1,
-                     seed: int = 0) -> tuple[np.ndarray, float]:
+def jittered_lattice(
+    n: int, dim: int = 2, jitter: float = 0.1, seed: int = 0
+) -> tuple[np.ndarray, float]:
     """About ``n`` points on a square lattice of spacing dx in the unit box, each moved by up to
     ``jitter * dx`` along every axis; returns ``(x, dx)`` (``len(x)`` is a perfect power)."""
     side = max(1, int(round(n ** (1.0 / dim))))
@@ -72,10 +73,12 @@ def machine_line() -> str:
     load = ""
     if hasattr(os, "getloadavg"):
         load = f", load average {os.getloadavg()[0]:.2f}"
-    return (f"numba {numba.__version__}: {numba.get_num_threads()} threads "
-            f"({numba.threading_layer() if _layer_ready() else 'layer not started'}); "
-            f"machine: {os.cpu_count()} cores ({usable} usable){load}; "
-            f"python {platform.python_version()}, numpy {np.__version__}")
+    return (
+        f"numba {numba.__version__}: {numba.get_num_threads()} threads "
+        f"({numba.threading_layer() if _layer_ready() else 'layer not started'}); "
+        f"machine: {os.cpu_count()} cores ({usable} usable){load}; "
+        f"python {platform.python_version()}, numpy {np.__version__}"
+    )
 
 
 def _layer_ready() -> bool:

@@ -117,9 +117,12 @@ print(json.dumps({{"rss_base": base, "rss_peak": peak}}))
 
 
 def _fresh(script: str, **cfgs) -> dict:
-    out = subprocess.run([sys.executable, "-c", script.format(**{k: repr(v) for k, v in
-                                                                cfgs.items()})],
-                         capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", script.format(**{k: repr(v) for k, v in cfgs.items()})],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -139,9 +142,14 @@ def peak_memory(n: int, add: tuple[str, ...] = (), dim: int = 2) -> float:
 
 
 #: the parts of a step in the breakdown, from ``SolverState.timings``
-PARTS = (("neighbour build", ("neighbours",)), ("pair loops", ("rates",)),
-         ("integrator", ("integrator",)), ("time step", ("time step",)),
-         ("guard", ("StabilityGuard",)), ("output", ("OutputWriter",)))
+PARTS = (
+    ("neighbour build", ("neighbours",)),
+    ("pair loops", ("rates",)),
+    ("integrator", ("integrator",)),
+    ("time step", ("time step",)),
+    ("guard", ("StabilityGuard",)),
+    ("output", ("OutputWriter",)),
+)
 
 
 def _timed(sim, steps: int, threads: int | None) -> tuple[float, float, dict]:
@@ -182,35 +190,63 @@ def main(args: argparse.Namespace) -> int:
     steps = getattr(args, "steps", None) or 200
     dim = getattr(args, "dim", None) or 2
     front = bool(getattr(args, "front", False))
-    threads = (numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]  # set at run time
-               if args.threads is None else args.threads)
+    threads = (
+        numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]  # set at run time
+        if args.threads is None
+        else args.threads
+    )
     con = _table.console()
     label3 = " 3D (depth a/2, walls across it)" if dim == 3 else ""
     t = _table.table(
         f"dam break{label3}: particle-steps per second (wendland_c2, h = 1.3 dx, scene "
         "defaults otherwise)",
-        [("n (column)", "right"), ("equations", "left"), ("particles", "right"),
-         ("fluid", "right"), (f"ms/step ({threads} thr)", "right"),
-         ("particle-steps/s", "right"), ("ms/step (1 thr)", "right"), ("scaling", "right"),
-         ("start-up (s)", "right")],
-        caption=(f"{steps} steps after the first (which compiles or loads the cache); "
-                 "scaling = 1-thread / multi-thread time; start-up in a fresh process with a "
-                 "warm cache: import, setup and first step"))
+        [
+            ("n (column)", "right"),
+            ("equations", "left"),
+            ("particles", "right"),
+            ("fluid", "right"),
+            (f"ms/step ({threads} thr)", "right"),
+            ("particle-steps/s", "right"),
+            ("ms/step (1 thr)", "right"),
+            ("scaling", "right"),
+            ("start-up (s)", "right"),
+        ],
+        caption=(
+            f"{steps} steps after the first (which compiles or loads the cache); "
+            "scaling = 1-thread / multi-thread time; start-up in a fresh process with a "
+            "warm cache: import, setup and first step"
+        ),
+    )
     sol = _table.table(
         "time to solution and memory",
-        [("n (column)", "right"), ("equations", "left"), ("pair passes", "right"),
-         ("steps/T", "right"), ("wall s/T", "right"), ("front RMS", "right"),
-         ("peak MB", "right"), ("B/particle", "right")],
-        caption=("steps/T over the timed steps, from the start of the collapse (dt follows "
-                 "c0 + |v|max, so later steps are a little shorter); wall s/T = ms/step x "
-                 "steps/T; front RMS (--front): a full run to T = 3 against Martin & Moyce; "
-                 "peak MB: resident memory of a fresh process over setup and four steps, "
-                 "less that with the compiled code loaded; pair passes: generated pair loops "
-                 "per rate evaluation"))
+        [
+            ("n (column)", "right"),
+            ("equations", "left"),
+            ("pair passes", "right"),
+            ("steps/T", "right"),
+            ("wall s/T", "right"),
+            ("front RMS", "right"),
+            ("peak MB", "right"),
+            ("B/particle", "right"),
+        ],
+        caption=(
+            "steps/T over the timed steps, from the start of the collapse (dt follows "
+            "c0 + |v|max, so later steps are a little shorter); wall s/T = ms/step x "
+            "steps/T; front RMS (--front): a full run to T = 3 against Martin & Moyce; "
+            "peak MB: resident memory of a fresh process over setup and four steps, "
+            "less that with the compiled code loaded; pair passes: generated pair loops "
+            "per rate evaluation"
+        ),
+    )
     parts = _table.table(
         "share of the step (multi-threaded run)",
-        [("n (column)", "right"), ("equations", "left"),
-         *((name, "right") for name, _ in PARTS), ("other", "right")])
+        [
+            ("n (column)", "right"),
+            ("equations", "left"),
+            *((name, "right") for name, _ in PARTS),
+            ("other", "right"),
+        ],
+    )
     add = tuple(getattr(args, "add_equations", None) or ())
     if add:
         from sphframe import registry
@@ -234,16 +270,34 @@ def main(args: argparse.Namespace) -> int:
         steps_per_T = steps / T if T > 0 else float("nan")
         peak = peak_memory(n, extra, dim)
         err = _front_error(n, dim) if front and not extra else float("nan")
-        t.add_row(str(n), label, f"{st.particles.n:,}", f"{st.n_free:,}", f"{ms_step:.2f}",
-                  _table.rate(st.particles.n * steps / wall), f"{1e3 * wall1 / steps:.2f}",
-                  f"{wall1 / wall:.2f}x", f"{su['setup'] + su['first_step']:.2f}")
-        sol.add_row(str(n), label, str(pair_passes(sim)), f"{steps_per_T:,.0f}",
-                    f"{ms_step * steps_per_T / 1e3:.2f}",
-                    "-" if err != err else f"{100 * err:.1f} %", f"{peak / 1e6:,.0f}",
-                    f"{peak / st.particles.n:,.0f}")
+        t.add_row(
+            str(n),
+            label,
+            f"{st.particles.n:,}",
+            f"{st.n_free:,}",
+            f"{ms_step:.2f}",
+            _table.rate(st.particles.n * steps / wall),
+            f"{1e3 * wall1 / steps:.2f}",
+            f"{wall1 / wall:.2f}x",
+            f"{su['setup'] + su['first_step']:.2f}",
+        )
+        sol.add_row(
+            str(n),
+            label,
+            str(pair_passes(sim)),
+            f"{steps_per_T:,.0f}",
+            f"{ms_step * steps_per_T / 1e3:.2f}",
+            "-" if err != err else f"{100 * err:.1f} %",
+            f"{peak / 1e6:,.0f}",
+            f"{peak / st.particles.n:,.0f}",
+        )
         shares = [sum(timings.get(k, 0.0) for k in keys) / wall for _, keys in PARTS]
-        parts.add_row(str(n), label, *(f"{100 * v:.1f} %" for v in shares),
-                      f"{100 * max(0.0, 1 - sum(shares)):.1f} %")
+        parts.add_row(
+            str(n),
+            label,
+            *(f"{100 * v:.1f} %" for v in shares),
+            f"{100 * max(0.0, 1 - sum(shares)):.1f} %",
+        )
     con.print(_table.machine_line())
     con.print(t)
     con.print(sol)

@@ -37,11 +37,21 @@ def main(args: argparse.Namespace) -> int:
     search = registry.get("neighbour_search", "cell_list")()  # type: ignore[call-arg]  # a registered plugin declares its kind
     t = _table.table(
         "summation density, cubic spline compiled in, CSR list from cell_list (2D lattice)",
-        [("threads", "right"), ("N", "right"), ("pairs/particle", "right"),
-         ("best [ms]", "right"), ("median [ms]", "right"), ("pair evals/s", "right"),
-         ("speed-up", "right"), ("median rho/rho0", "right")],
-        caption=(f"best and median of {args.repeat} passes after one warm-up pass "
-                 f"(h = {kernel.h_factor} dx); the list is built once, untimed."))
+        [
+            ("threads", "right"),
+            ("N", "right"),
+            ("pairs/particle", "right"),
+            ("best [ms]", "right"),
+            ("median [ms]", "right"),
+            ("pair evals/s", "right"),
+            ("speed-up", "right"),
+            ("median rho/rho0", "right"),
+        ],
+        caption=(
+            f"best and median of {args.repeat} passes after one warm-up pass "
+            f"(h = {kernel.h_factor} dx); the list is built once, untimed."
+        ),
+    )
     for n in sizes:
         x, dx = _table.jittered_lattice(n, 2)
         ck = kernel.compiled(kernel.h_factor * dx, 2)
@@ -56,9 +66,16 @@ def main(args: argparse.Namespace) -> int:
                 numba.set_num_threads(threads)
             if serial is None:
                 serial = tm.best
-            t.add_row(str(nthreads), f"{x.shape[0]:,}", f"{nl.n_pairs / x.shape[0]:.2f}",
-                      _table.ms(tm.best), _table.ms(tm.median), _table.rate(nl.n_pairs / tm.best),
-                      f"{serial / tm.best:.2f}x", f"{np.median(tm.result) / RHO0:.4f}")
+            t.add_row(
+                str(nthreads),
+                f"{x.shape[0]:,}",
+                f"{nl.n_pairs / x.shape[0]:.2f}",
+                _table.ms(tm.best),
+                _table.ms(tm.median),
+                _table.rate(nl.n_pairs / tm.best),
+                f"{serial / tm.best:.2f}x",
+                f"{np.median(tm.result) / RHO0:.4f}",
+            )
         t.add_section()
         del nl
     con.print(_table.machine_line())

@@ -25,8 +25,11 @@ ALL_PAIRS_MAX = 10**4
 
 def _runs(n: int) -> list[tuple[str, str, int | None]]:
     """(row label, plugin name, threads or None for all) timed at n particles."""
-    runs = [("cell_list", "cell_list", None), ("cell_list (1 thread)", "cell_list", 1),
-            ("kdtree", "kdtree", None)]
+    runs = [
+        ("cell_list", "cell_list", None),
+        ("cell_list (1 thread)", "cell_list", 1),
+        ("kdtree", "kdtree", None),
+    ]
     if n <= ALL_PAIRS_MAX:
         runs.append(("all_pairs", "all_pairs", None))
     return runs
@@ -38,11 +41,21 @@ def main(args: argparse.Namespace) -> int:
     threads = numba.get_num_threads()
     t = _table.table(
         "neighbour search: full CSR build, 2D jittered lattice, r = 2.6 dx",
-        [("search", "left"), ("N", "right"), ("pairs/particle", "right"),
-         ("best [ms]", "right"), ("median [ms]", "right"), ("pairs/s", "right"),
-         ("vs cell_list", "right"), ("same count", "center")],
-        caption=(f"best and median of {args.repeat} builds after one warm-up build; pairs = "
-                 "entries of the CSR list. kdtree is scipy's cKDTree (single-threaded)."))
+        [
+            ("search", "left"),
+            ("N", "right"),
+            ("pairs/particle", "right"),
+            ("best [ms]", "right"),
+            ("median [ms]", "right"),
+            ("pairs/s", "right"),
+            ("vs cell_list", "right"),
+            ("same count", "center"),
+        ],
+        caption=(
+            f"best and median of {args.repeat} builds after one warm-up build; pairs = "
+            "entries of the CSR list. kdtree is scipy's cKDTree (single-threaded)."
+        ),
+    )
     for n in sizes:
         x, dx = _table.jittered_lattice(n, 2)
         radius = _table.RADIUS_OVER_DX * dx
@@ -59,9 +72,16 @@ def main(args: argparse.Namespace) -> int:
             pairs = nl.n_pairs
             if base is None:
                 base, ref_pairs = tm.best, pairs
-            t.add_row(label, f"{x.shape[0]:,}", f"{pairs / x.shape[0]:.2f}", _table.ms(tm.best),
-                      _table.ms(tm.median), _table.rate(pairs / tm.best),
-                      f"{tm.best / base:.2f}x", "yes" if pairs == ref_pairs else "NO")
+            t.add_row(
+                label,
+                f"{x.shape[0]:,}",
+                f"{pairs / x.shape[0]:.2f}",
+                _table.ms(tm.best),
+                _table.ms(tm.median),
+                _table.rate(pairs / tm.best),
+                f"{tm.best / base:.2f}x",
+                "yes" if pairs == ref_pairs else "NO",
+            )
             del nl, tm
         t.add_section()
     con.print(_table.machine_line())

@@ -83,8 +83,7 @@ class Cleared:
     failed: list[tuple[Path, str]] = field(default_factory=list)
 
 
-def clear(root: Path, older_than_days: float | None = None,
-          now: float | None = None) -> Cleared:
+def clear(root: Path, older_than_days: float | None = None, now: float | None = None) -> Cleared:
     """Remove the generated modules of ``root`` (all, or those not used for
     ``older_than_days``) with their numba files. A module in use by a running process keeps
     running (its code is loaded); the next process generates and compiles it again. A file

@@ -30,8 +30,9 @@ import os
 import sys
 import tempfile
 import types
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any
 
 _PACKAGE = "_sphframe_jit"
 
@@ -171,9 +172,16 @@ def generated_module(stem: str, src: str, functions: Mapping[str, Callable]) -> 
         exec(compile(src, f"<sphframe generated {stem}>", "exec"), mod.__dict__)
         return mod
     modules = sorted({p[0] for p in paths if p is not None})
-    digest = hashlib.sha1("\n".join(
-        [src, numba.__version__, _module_source_hash(__name__),
-         *[m + _module_source_hash(m) for m in modules]]).encode()).hexdigest()[:16]
+    digest = hashlib.sha1(
+        "\n".join(
+            [
+                src,
+                numba.__version__,
+                _module_source_hash(__name__),
+                *[m + _module_source_hash(m) for m in modules],
+            ]
+        ).encode()
+    ).hexdigest()[:16]
     return import_generated(f"{stem}_{digest}", src)
 
 
@@ -206,8 +214,13 @@ class SizedLoop:
 
 def _renamed(py_func: Callable, suffix: str) -> Callable:
     """A copy of ``py_func`` (same code, globals and module) whose name ends in ``suffix``."""
-    twin = types.FunctionType(py_func.__code__, py_func.__globals__, py_func.__name__ + suffix,
-                              py_func.__defaults__, py_func.__closure__)
+    twin = types.FunctionType(
+        py_func.__code__,
+        py_func.__globals__,
+        py_func.__name__ + suffix,
+        py_func.__defaults__,
+        py_func.__closure__,
+    )
     twin.__qualname__ = py_func.__qualname__ + suffix
     twin.__module__ = py_func.__module__
     twin.__doc__ = py_func.__doc__

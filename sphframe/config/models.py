@@ -56,20 +56,28 @@ class AdaptiveTimeStep(_Strict):
     """
 
     kind: Literal["adaptive"] = "adaptive"
-    cfl: float = Field(0.125, gt=0, le=1, description="acoustic coefficient C_a (of R = kappa h) [-]")
+    cfl: float = Field(
+        0.125, gt=0, le=1, description="acoustic coefficient C_a (of R = kappa h) [-]"
+    )
     # Morris et al. (1997): dt <= 0.125 h^2 / nu for the quintic spline, whose support is 3h;
     # written for R = 3h that is 0.125 / 9 = 0.0139, safe for every first-party kernel
     viscous: float = Field(0.0139, gt=0, le=1, description="viscous coefficient C_nu [-]")
     force: float = Field(0.125, gt=0, le=1, description="force coefficient C_f [-]")
     diffusion: float = Field(0.03, gt=0, le=1, description="diffusion coefficient C_D [-]")
     criteria: dict[str, Annotated[float, Field(gt=0, le=10)]] = Field(
-        default_factory=dict, description="coefficients of further criteria by name (those "
-        "that other equations declare in their dt_criteria), overriding their defaults [-]")
+        default_factory=dict,
+        description="coefficients of further criteria by name (those "
+        "that other equations declare in their dt_criteria), overriding their defaults [-]",
+    )
     dt_max: float = Field(1.0, gt=0, description="upper bound on dt [s]")
 
     #: the named criteria whose coefficients are fields of this model
     FIELD_OF_CRITERION: ClassVar[dict[str, str]] = {
-        "acoustic": "cfl", "viscous": "viscous", "force": "force", "diffusion": "diffusion"}
+        "acoustic": "cfl",
+        "viscous": "viscous",
+        "force": "force",
+        "diffusion": "diffusion",
+    }
 
     def coefficient(self, criterion: str, default: float) -> float:
         """The configured coefficient of a named criterion (else ``default``)."""
@@ -85,13 +93,19 @@ TimeStep = Annotated[FixedTimeStep | AdaptiveTimeStep, Field(discriminator="kind
 class OutputConfig(_Strict):
     """Where and what a run writes."""
 
-    folder: str = Field("runs/{scene}-{time}", description="output folder; {scene} and {time} expand")
-    snapshots: int = Field(10, ge=0, le=100000, description="number of snapshots written over the run")
+    folder: str = Field(
+        "runs/{scene}-{time}", description="output folder; {scene} and {time} expand"
+    )
+    snapshots: int = Field(
+        10, ge=0, le=100000, description="number of snapshots written over the run"
+    )
     vtk: bool = Field(True, description="also write VTK (.vtu) files that ParaView opens")
     plots: bool = Field(True, description="write PNG figures of the final state and the reference")
     checkpoint_every: float | str | None = Field(
-        None, description="write a checkpoint every this many simulated seconds (0.05) or "
-                          "steps ('200 steps'); unset: none (see sphframe run --resume)")
+        None,
+        description="write a checkpoint every this many simulated seconds (0.05) or "
+        "steps ('200 steps'); unset: none (see sphframe run --resume)",
+    )
 
     @field_validator("checkpoint_every")
     @classmethod
@@ -121,8 +135,10 @@ def parse_every(value: Any) -> tuple[float | None, int | None]:
             t = math.nan
         if math.isfinite(t) and t > 0:
             return t, None
-    raise ValueError(f"checkpoint_every = {value!r}: give a time in seconds (0.05, "
-                     f"'0.05 s') or a number of steps ('200 steps')")
+    raise ValueError(
+        f"checkpoint_every = {value!r}: give a time in seconds (0.05, "
+        f"'0.05 s') or a number of steps ('200 steps')"
+    )
 
 
 def plugin_union(group: str) -> Any:
@@ -152,8 +168,10 @@ def config_model(scene: str) -> type[BaseModel]:
             fields[section] = (TimeStep, Field(description="time-step policy"))
         elif section in ("equations", "boundaries"):
             union = plugin_union(SECTION_GROUPS[section])
-            fields[section] = (list[union],  # type: ignore[valid-type]  # made at run time
-                               Field(default_factory=list))
+            fields[section] = (
+                list[union],  # type: ignore[valid-type]  # made at run time
+                Field(default_factory=list),
+            )
         elif section in SECTION_GROUPS:
             fields[section] = (plugin_union(SECTION_GROUPS[section]), ...)
         else:

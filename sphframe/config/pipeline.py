@@ -35,9 +35,21 @@ from sphframe.config.models import OutputConfig, config_model
 from sphframe.errors import ConfigError
 
 __all__ = [
-    "ConfigError", "read_target", "apply_overrides", "set_value", "defaults_for", "merged",
-    "validate_data", "load_config", "resolve_config", "load_toml", "to_dict", "to_toml",
-    "save_toml", "diff_toml", "check_scene",
+    "ConfigError",
+    "read_target",
+    "apply_overrides",
+    "set_value",
+    "defaults_for",
+    "merged",
+    "validate_data",
+    "load_config",
+    "resolve_config",
+    "load_toml",
+    "to_dict",
+    "to_toml",
+    "save_toml",
+    "diff_toml",
+    "check_scene",
 ]
 
 
@@ -76,7 +88,7 @@ def _format_errors(exc: ValidationError, data: Any) -> list[str]:
         where = ".".join(path).replace(".[", "[") or "(config)"
         msg = err["msg"]
         if msg.startswith("Value error, "):
-            msg = msg[len("Value error, "):]
+            msg = msg[len("Value error, ") :]
         if err["type"] == "union_tag_invalid" or err["type"] == "union_tag_not_found":
             msg = msg.replace("Input tag", "kind")
         lines.append(f"{where}: {msg}")
@@ -89,7 +101,9 @@ def defaults_for(scene: str, scene_params: dict[str, Any] | None = None) -> dict
     try:
         sc = scene_cls(**(scene_params or {}))
     except ValidationError as exc:
-        raise ConfigError([f"scene.{line}" for line in _format_errors(exc, scene_params or {})]) from None
+        raise ConfigError(
+            [f"scene.{line}" for line in _format_errors(exc, scene_params or {})]
+        ) from None
     d = {"scene": sc.parameters(), **copy.deepcopy(sc.defaults())}
     d.setdefault("output", OutputConfig().model_dump())
     return d
@@ -104,12 +118,17 @@ def load_config(data: dict[str, Any] | BaseModel) -> BaseModel:
         data = {**data, "scene": {"kind": scene}}
         scene = data["scene"]
     if not isinstance(scene, dict) or "kind" not in scene:
-        raise ConfigError(["scene.kind: Field required (one of: "
-                           f"{', '.join(registry.available('scenes'))})"])
+        raise ConfigError(
+            [f"scene.kind: Field required (one of: {', '.join(registry.available('scenes'))})"]
+        )
     kind = scene["kind"]
     if kind not in registry.available("scenes"):
-        raise ConfigError([f"scene.kind: unknown scene {kind!r}; available: "
-                           f"{', '.join(registry.available('scenes'))}"])
+        raise ConfigError(
+            [
+                f"scene.kind: unknown scene {kind!r}; available: "
+                f"{', '.join(registry.available('scenes'))}"
+            ]
+        )
     scene_params = {k: v for k, v in scene.items()}
     defaults = defaults_for(kind, scene_params)
     merged = _merge(defaults, data)
@@ -177,7 +196,7 @@ def set_value(data: dict[str, Any], dotted: str, raw: str) -> None:
             continue
         node = node.setdefault(key, {})
         if not isinstance(node, (dict, list)):
-            raise ConfigError([f"{'.'.join(keys[:i + 1])}: is a value, cannot set {dotted}"])
+            raise ConfigError([f"{'.'.join(keys[: i + 1])}: is a value, cannot set {dotted}"])
     last = keys[-1]
     if isinstance(node, list):
         node[int(last)] = value
@@ -191,8 +210,12 @@ def set_value(data: dict[str, Any], dotted: str, raw: str) -> None:
 # ---- reading a target and applying overrides (``sphframe run TARGET --set ...``) ------------
 def _looks_like_file(target: str) -> bool:
     p = Path(target)
-    return p.suffix.lower() == ".toml" or "/" in target or "\\" in target or (
-        p.is_file() and target not in registry.discover("scenes"))
+    return (
+        p.suffix.lower() == ".toml"
+        or "/" in target
+        or "\\" in target
+        or (p.is_file() and target not in registry.discover("scenes"))
+    )
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
@@ -214,8 +237,9 @@ def check_scene(name: str, target: bool = False) -> None:
     close = difflib.get_close_matches(name, list(found), n=1, cutoff=0.6)
     hint = f"did you mean {close[0]!r}? " if close else ""
     tail = " (a TOML file needs the .toml suffix or a path)" if target else ""
-    raise ConfigError([f"scene: unknown scene {name!r}; {hint}available: "
-                       f"{', '.join(ok) or 'none'}{tail}"])
+    raise ConfigError(
+        [f"scene: unknown scene {name!r}; {hint}available: {', '.join(ok) or 'none'}{tail}"]
+    )
 
 
 def _check_scene_params(scene: dict[str, Any]) -> None:
@@ -226,8 +250,9 @@ def _check_scene_params(scene: dict[str, Any]) -> None:
         cls.model_validate(scene)
     except ValidationError as exc:
         lines = _format_errors(exc, scene)
-        raise ConfigError([ln if ln.startswith("(config)") else f"scene.{ln}"
-                           for ln in lines]) from None
+        raise ConfigError(
+            [ln if ln.startswith("(config)") else f"scene.{ln}" for ln in lines]
+        ) from None
 
 
 def _prefill_lists(data: dict[str, Any], keys: list[str]) -> None:
@@ -253,8 +278,7 @@ def _prefill_lists(data: dict[str, Any], keys: list[str]) -> None:
                     return
                 check_scene(scene["kind"])
                 _check_scene_params(scene)
-                defaults = defaults_for(scene["kind"],
-                                        {k: v for k, v in scene.items()})
+                defaults = defaults_for(scene["kind"], {k: v for k, v in scene.items()})
             d: Any = defaults
             for k in [*path, key]:
                 if isinstance(d, dict):
@@ -297,12 +321,16 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
         except ConfigError:
             raise
         except IndexError:
-            raise ConfigError([f"{path}: no such list item (items are numbered from 0; the "
-                               "index after the last appends one)"]
-                              ) from None
+            raise ConfigError(
+                [
+                    f"{path}: no such list item (items are numbered from 0; the "
+                    "index after the last appends one)"
+                ]
+            ) from None
         except (ValueError, TypeError, AttributeError, KeyError) as exc:
-            raise ConfigError([f"{path}: cannot set this path ({type(exc).__name__}: {exc})"]
-                              ) from None
+            raise ConfigError(
+                [f"{path}: cannot set this path ({type(exc).__name__}: {exc})"]
+            ) from None
         except RecursionError:
             raise ConfigError([f"{path}: the value is nested too deeply"]) from None
     return data
@@ -331,8 +359,12 @@ def read_target(target: str) -> dict[str, Any]:
     if _looks_like_file(target):
         data = _read_toml(Path(target))
         if not isinstance(data.get("scene"), (dict, str)):
-            raise ConfigError([f"{target}: scene: missing; a config needs a [scene] table with "
-                               f"kind = one of {', '.join(registry.available('scenes'))}"])
+            raise ConfigError(
+                [
+                    f"{target}: scene: missing; a config needs a [scene] table with "
+                    f"kind = one of {', '.join(registry.available('scenes'))}"
+                ]
+            )
         if isinstance(data["scene"], str):
             data["scene"] = {"kind": data["scene"]}
         if isinstance(data["scene"].get("kind"), str):
@@ -369,9 +401,11 @@ def merged(data: dict[str, Any]) -> dict[str, Any]:
     return _merge(defaults, data)
 
 
-def diff_toml(old: str, new: str, old_name: str = "scene defaults",
-              new_name: str = "this config") -> str:
+def diff_toml(
+    old: str, new: str, old_name: str = "scene defaults", new_name: str = "this config"
+) -> str:
     """A unified diff of two TOML texts ('' when they are equal)."""
-    lines = difflib.unified_diff(old.splitlines(), new.splitlines(), old_name, new_name,
-                                 lineterm="", n=1)
+    lines = difflib.unified_diff(
+        old.splitlines(), new.splitlines(), old_name, new_name, lineterm="", n=1
+    )
     return "\n".join(lines)

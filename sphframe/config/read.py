@@ -55,8 +55,9 @@ def read_text(path: str | Path) -> str:
     if not stat.S_ISREG(st.st_mode):
         raise ConfigError([f"{path}: {_kind(st.st_mode)}"])
     if st.st_size > MAX_BYTES:
-        raise ConfigError([f"{path}: {st.st_size:,} bytes; a config may have at most "
-                           f"{MAX_BYTES:,}"])
+        raise ConfigError(
+            [f"{path}: {st.st_size:,} bytes; a config may have at most {MAX_BYTES:,}"]
+        )
     try:
         # O_NONBLOCK: should the path have been swapped for a FIFO since the stat, opening it
         # does not wait for a writer; the fstat below then refuses it
@@ -80,8 +81,7 @@ def read_text(path: str | Path) -> str:
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ConfigError([f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})"]
-                          ) from None
+        raise ConfigError([f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})"]) from None
 
 
 def _depth(obj: Any, limit: int) -> int:

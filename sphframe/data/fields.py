@@ -57,8 +57,9 @@ CORE_FIELDS = (
 def rate_spec(spec: FieldSpec) -> FieldSpec:
     """The declaration implied for the rate of an evolved field (same components, unit/s)."""
     assert spec.rate is not None, f"{spec.name!r} is an evolved field (it names its rate)"
-    return FieldSpec(spec.rate, vector=spec.vector, unit=f"({spec.unit})/s",
-                     description=f"rate of {spec.name}")
+    return FieldSpec(
+        spec.rate, vector=spec.vector, unit=f"({spec.unit})/s", description=f"rate of {spec.name}"
+    )
 
 
 class FieldConflict(ValueError):
@@ -95,10 +96,12 @@ def merge_fields(components: Iterable[Any]) -> tuple[dict[str, FieldSpec], dict[
         if problems:
             raise FieldConflict(
                 f"field {spec.name!r} is declared incompatibly by {owner[spec.name]} and {who}: "
-                + "; ".join(problems))
+                + "; ".join(problems)
+            )
         if spec.rate and not old.rate:  # one declares it evolved: it is
-            specs[spec.name] = FieldSpec(old.name, old.vector, old.unit, old.initial, spec.rate,
-                                         old.description)
+            specs[spec.name] = FieldSpec(
+                old.name, old.vector, old.unit, old.initial, spec.rate, old.description
+            )
 
     for spec in CORE_FIELDS:
         add(spec, "sphframe (core field)")

@@ -34,7 +34,7 @@ class NeighbourList:
         return int(self.indices.shape[0])
 
     def row(self, i: int) -> np.ndarray:
-        return self.indices[self.offsets[i]:self.offsets[i + 1]]
+        return self.indices[self.offsets[i] : self.offsets[i + 1]]
 
     def counts(self) -> np.ndarray:
         return np.diff(self.offsets)
@@ -44,8 +44,9 @@ class NeighbourList:
         return [frozenset(self.row(i).tolist()) for i in range(self.n)]
 
     @classmethod
-    def from_rows(cls, rows: list[np.ndarray], radius: float,
-                  period: np.ndarray | None = None) -> NeighbourList:
+    def from_rows(
+        cls, rows: list[np.ndarray], radius: float, period: np.ndarray | None = None
+    ) -> NeighbourList:
         counts = np.array([len(r) for r in rows], dtype=np.int64)
         offsets = np.zeros(len(rows) + 1, dtype=np.int64)
         np.cumsum(counts, out=offsets[1:])

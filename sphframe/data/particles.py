@@ -58,8 +58,10 @@ class ParticleSet:
         try:
             return self.fields[name]
         except KeyError:
-            raise KeyError(f"particle field {name!r} is not allocated "
-                           f"(present: {', '.join(sorted(self.fields))})") from None
+            raise KeyError(
+                f"particle field {name!r} is not allocated "
+                f"(present: {', '.join(sorted(self.fields))})"
+            ) from None
 
     def __contains__(self, name: str) -> bool:
         return name in self.fields
@@ -100,5 +102,6 @@ class ParticleSet:
             start += n
         for name in names or ():
             fields[name] = np.ascontiguousarray(
-                np.concatenate([np.asarray(parts[g][name], dtype=np.float64) for g in parts]))
+                np.concatenate([np.asarray(parts[g][name], dtype=np.float64) for g in parts])
+            )
         return cls(dim=dim, fields=fields, groups=groups)

@@ -31,5 +31,17 @@ from sphframe.interfaces.tracked import ReferenceCurve, Tracked
 #: the plugin interfaces, one per entry-point group, in the order they are listed
 INTERFACES = (Kernel, NeighbourSearch, Equation, Boundary, Integrator, Scene)
 
-__all__ = ["Kernel", "NeighbourSearch", "Equation", "EquationOfState", "Boundary", "Integrator",
-           "Scene", "Stage", "BuildContext", "Recorder", "Tracked", "ReferenceCurve"]
+__all__ = [
+    "Kernel",
+    "NeighbourSearch",
+    "Equation",
+    "EquationOfState",
+    "Boundary",
+    "Integrator",
+    "Scene",
+    "Stage",
+    "BuildContext",
+    "Recorder",
+    "Tracked",
+    "ReferenceCurve",
+]

@@ -51,4 +51,3 @@ class Boundary(_Component):
     def before_neighbours(self, state: SolverState) -> None:
         """Called before the neighbour list is checked, for moving particles (e.g. wrap
         positions back into a periodic box)."""
-

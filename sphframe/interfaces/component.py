@@ -15,7 +15,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from sphframe.solver.state import SolverState
 
 
-
 class Stage(enum.IntEnum):
     """When a component runs within one rate evaluation (a stable order: within a stage the
     configured order is kept)."""
@@ -60,4 +59,3 @@ class _Component(PluginSpec, abc.ABC):
         """Named upper bounds on the time step that this component imposes (empty if none);
         the names are those of :attr:`dt_criteria`."""
         return {}
-

@@ -34,8 +34,9 @@ class BuildContext:
     eos: EquationOfState | None = None
 
     @classmethod
-    def for_scene(cls, scene: Scene, kernel: Kernel,
-                  eos: EquationOfState | None = None) -> BuildContext:
+    def for_scene(
+        cls, scene: Scene, kernel: Kernel, eos: EquationOfState | None = None
+    ) -> BuildContext:
         """The context of ``scene`` composed with ``kernel`` (and ``eos``)."""
         dx = float(scene.spacing())
         return cls(dx=dx, h=kernel.h_factor * dx, dim=int(scene.dim), kernel=kernel, eos=eos)
@@ -48,6 +49,8 @@ class BuildContext:
     def require_eos(self, who: str) -> EquationOfState:
         """The equation of state, or ``ValueError`` saying that ``who`` needs one."""
         if self.eos is None:
-            raise ValueError(f"equations: {who} needs an equation of state (an "
-                             "EquationOfState plugin such as 'tait' or 'linear_eos')")
+            raise ValueError(
+                f"equations: {who} needs an equation of state (an "
+                "EquationOfState plugin such as 'tait' or 'linear_eos')"
+            )
         return self.eos

@@ -141,4 +141,3 @@ class EquationOfState(Equation):
         p, f = state.particles, state.free
         rho0, c0 = float(state.constant("rho0")), float(state.constant("c0"))
         p["p"][f] = self.pressure(p["rho"][f], rho0, c0)
-

@@ -42,4 +42,3 @@ class Integrator(PluginSpec, abc.ABC):
     @abc.abstractmethod
     def step(self, state: SolverState, dt: float) -> None:
         """Advance ``state`` by ``dt``."""
-

@@ -19,7 +19,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from sphframe.compile.kernel_eval import CompiledKernel
 
 
-
 class Kernel(PluginSpec, abc.ABC):
     r"""A smoothing kernel :math:`W(r, h) = \sigma_d h^{-d} w(q)`, :math:`q = r/h`.
 
@@ -114,8 +113,9 @@ class Kernel(PluginSpec, abc.ABC):
         if declared is None:
             return
         if not isinstance(declared, str) or not re.fullmatch(r"\.*\w+(\.\w+)*(:\w+)?", declared):
-            raise TypeError(f"{cls.__qualname__}.shapes must be 'module:prefix' or 'module', "
-                            f"not {declared!r}")
+            raise TypeError(
+                f"{cls.__qualname__}.shapes must be 'module:prefix' or 'module', not {declared!r}"
+            )
         for name in ("shape_functions", "gradient_factor", "second_derivative"):
             if name not in vars(cls):
                 setattr(cls, name, getattr(Kernel, f"_declared_{name}"))
@@ -131,18 +131,22 @@ class Kernel(PluginSpec, abc.ABC):
         try:
             found = importlib.import_module(module, package or None)
         except (ImportError, TypeError) as exc:  # TypeError: relative, outside a package
-            raise PluginError(f"kernel {self.kind!r}: shapes = {declared!r}: cannot import "
-                              f"{module!r}: {exc}") from exc
+            raise PluginError(
+                f"kernel {self.kind!r}: shapes = {declared!r}: cannot import {module!r}: {exc}"
+            ) from exc
         return [getattr(found, f"{prefix}_{s}" if prefix else s, None) for s in suffixes]
 
-    def _declared_shape_functions(self) -> tuple[Callable[[float], float],
-                                                 Callable[[float], float]]:
+    def _declared_shape_functions(
+        self,
+    ) -> tuple[Callable[[float], float], Callable[[float], float]]:
         """The numba-compiled scalar functions ``(w, dwdq)`` of q = r/h, from ``shapes``
         (``<prefix>_w``, ``<prefix>_dwdq``)."""
         w, dwdq = self._declared("w", "dwdq")
         if w is None or dwdq is None:
-            raise PluginError(f"kernel {self.kind!r}: shapes = {self.shapes!r} names no "
-                              f"{'w' if w is None else 'dwdq'} function in its module")
+            raise PluginError(
+                f"kernel {self.kind!r}: shapes = {self.shapes!r} names no "
+                f"{'w' if w is None else 'dwdq'} function in its module"
+            )
         return w, dwdq
 
     def _declared_gradient_factor(self) -> Callable[[float], float] | None:
@@ -161,6 +165,7 @@ class Kernel(PluginSpec, abc.ABC):
         the class that gave it: that factor belongs to other shapes, so the pair loops then
         divide the new ``dwdq`` by q (a kernel deriving from a built-in one with new shapes
         must not inherit its w'/q)."""
+
         def owner(name: str) -> type:
             return next(k for k in type(self).__mro__ if name in vars(k))
 
@@ -168,8 +173,10 @@ class Kernel(PluginSpec, abc.ABC):
             return None
         f = self.gradient_factor()
         if f is not None and not hasattr(f, "py_func"):
-            raise PluginError(f"kernel {self.kind!r}: gradient_factor() must return a numba "
-                              f"@njit function of q (or None), not {type(f).__name__} {f!r}")
+            raise PluginError(
+                f"kernel {self.kind!r}: gradient_factor() must return a numba "
+                f"@njit function of q (or None), not {type(f).__name__} {f!r}"
+            )
         return f
 
     def check_dimension(self, dim: int) -> None:
@@ -194,8 +201,15 @@ class Kernel(PluginSpec, abc.ABC):
         from sphframe.compile.kernel_eval import CompiledKernel
 
         w, dwdq = self.shape_functions()
-        return CompiledKernel(w=w, dwdq=dwdq, h=float(h), norm=self.norm(h, dim),
-                              radius=self.radius(h), dim=dim, f=self.gradient_factor_in_use())
+        return CompiledKernel(
+            w=w,
+            dwdq=dwdq,
+            h=float(h),
+            norm=self.norm(h, dim),
+            radius=self.radius(h),
+            dim=dim,
+            f=self.gradient_factor_in_use(),
+        )
 
     def W(self, r: Any, h: float, dim: int) -> np.ndarray:
         """Kernel value for an array of distances r (vectorised, numba inside)."""
@@ -236,8 +250,10 @@ class Kernel(PluginSpec, abc.ABC):
 
         d2wdq2 = self.second_derivative()
         if d2wdq2 is None:
-            raise ValueError(f"kernel {self.kind!r} provides no second_derivative(), so ∇²W is "
-                             "not available; use the Brookshaw Laplacian")
+            raise ValueError(
+                f"kernel {self.kind!r} provides no second_derivative(), so ∇²W is "
+                "not available; use the Brookshaw Laplacian"
+            )
         _, dwdq = self.shape_functions()
         r = np.asarray(r, dtype=float)
         q = r.ravel() / h
@@ -251,4 +267,3 @@ class Kernel(PluginSpec, abc.ABC):
         xij = np.atleast_2d(np.asarray(xij, dtype=float))
         r = np.sqrt((xij**2).sum(axis=1))
         return self.F(r, h, dim)[:, None] * xij
-

@@ -14,7 +14,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from sphframe.data.neighbours import NeighbourList
 
 
-
 class NeighbourSearch(PluginSpec, abc.ABC):
     """Finds, for every particle, the particles within a radius; returns a CSR list.
 
@@ -45,13 +44,20 @@ class NeighbourSearch(PluginSpec, abc.ABC):
     )
     # off by default: on the dam break re-sorting did not pay (docs/performance.md)
     reorder: int = Field(
-        0, ge=0, description="re-sort moving particles into spatial order at every N-th "
+        0,
+        ge=0,
+        description="re-sort moving particles into spatial order at every N-th "
         "neighbour rebuild, for cache locality (0: never); snapshots keep each particle's "
-        "'id'")
+        "'id'",
+    )
 
     @abc.abstractmethod
-    def build(self, x: np.ndarray, radius: float,
-              period: np.ndarray | None = None, lo: np.ndarray | None = None) -> NeighbourList:
+    def build(
+        self,
+        x: np.ndarray,
+        radius: float,
+        period: np.ndarray | None = None,
+        lo: np.ndarray | None = None,
+    ) -> NeighbourList:
         """All pairs within ``radius``. ``period[k] > 0`` makes direction k periodic with that
         length, the box starting at ``lo[k]`` (0 by default)."""
-

@@ -63,7 +63,12 @@ class Scene(PluginSpec, abc.ABC):
     group: ClassVar[str] = "scenes"
     section: ClassVar[str] = "scene"
     sections: ClassVar[tuple[str, ...]] = (
-        "kernel", "neighbour_search", "equations", "boundaries", "integrator", "time_step",
+        "kernel",
+        "neighbour_search",
+        "equations",
+        "boundaries",
+        "integrator",
+        "time_step",
     )
 
     #: the name of the error (a key of :meth:`errors`) that a study plots and tabulates unless
@@ -151,5 +156,10 @@ class Scene(PluginSpec, abc.ABC):
             v = q["v"][free]
             return st.t, 0.5 * float((q["m"][free] * (v * v).sum(axis=1)).sum())
 
-        return Tracked("kinetic energy E_k [J/m]", kinetic, f"{self.kind}: kinetic energy",
-                       ylabel="E_k", legend="topright")
+        return Tracked(
+            "kinetic energy E_k [J/m]",
+            kinetic,
+            f"{self.kind}: kinetic energy",
+            ylabel="E_k",
+            legend="topright",
+        )

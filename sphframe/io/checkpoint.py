@@ -128,11 +128,15 @@ class Checkpointer(Observer):
             return Path(self.writer.tmp) / FOLDER / FILE
         guard = _guard(sim)
         data = {
-            "format": FORMAT_VERSION, "sphframe": __version__,
-            "config": _resolved(self.config), "plugins": plugin_info(self.config),
-            "folder": str(self.writer.folder), "command": self.command,
+            "format": FORMAT_VERSION,
+            "sphframe": __version__,
+            "config": _resolved(self.config),
+            "plugins": plugin_info(self.config),
+            "folder": str(self.writer.folder),
+            "command": self.command,
             "checkpoint_every": [self.every_t, self.every_steps],
-            "sim": sim.state_dict(), "writer": self.writer.state_dict(),
+            "sim": sim.state_dict(),
+            "writer": self.writer.state_dict(),
             "guard": guard.state_dict() if guard is not None else None,
         }
         folder = Path(self.writer.tmp) / FOLDER
@@ -194,8 +198,9 @@ def locate(run_dir: str | Path) -> Path:
     if has_checkpoint(p):
         m = TMP_PATTERN.match(p.name)
         if m and pid_alive(int(m["pid"])):
-            raise ConfigError([f"--resume: {p} belongs to a run that is still going "
-                               f"(process {m['pid']})"])
+            raise ConfigError(
+                [f"--resume: {p} belongs to a run that is still going (process {m['pid']})"]
+            )
         return p
     parent = p.parent if str(p.parent) else Path(".")
     found: list[Path] = []
@@ -211,9 +216,13 @@ def locate(run_dir: str | Path) -> Path:
         raise ConfigError([f"--resume: the run writing {p} is still going ({alive[0]})"])
     if (p / "manifest.json").is_file():
         raise ConfigError([f"--resume: {p} is a finished run; there is nothing to resume"])
-    raise ConfigError([f"--resume: no checkpoint for {p} (looked in {p}/{FOLDER} and in "
-                       f"{parent}/.{p.name}.tmp-*/{FOLDER}); a run writes checkpoints only "
-                       f"with output.checkpoint_every set"])
+    raise ConfigError(
+        [
+            f"--resume: no checkpoint for {p} (looked in {p}/{FOLDER} and in "
+            f"{parent}/.{p.name}.tmp-*/{FOLDER}); a run writes checkpoints only "
+            f"with output.checkpoint_every set"
+        ]
+    )
 
 
 def load(folder: str | Path) -> dict[str, Any]:
@@ -222,8 +231,7 @@ def load(folder: str | Path) -> dict[str, Any]:
         with open(path, "rb") as fh:
             data = pickle.load(fh)
     except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError) as exc:
-        raise ConfigError([f"--resume: cannot read {path} ({type(exc).__name__}: {exc})"]
-                          ) from None
+        raise ConfigError([f"--resume: cannot read {path} ({type(exc).__name__}: {exc})"]) from None
     if not isinstance(data, dict) or data.get("format") != FORMAT_VERSION:
         raise ConfigError([f"--resume: {path} is not a checkpoint of format {FORMAT_VERSION}"])
     return data
@@ -242,7 +250,11 @@ def _diff(a: Any, b: Any, path: str = "") -> list[str]:
                 out += _diff(a[k], b[k], sub)
         return out
     if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
-        return [d for i, (x, y) in enumerate(zip(a, b, strict=True)) for d in _diff(x, y, f"{path}[{i}]")]
+        return [
+            d
+            for i, (x, y) in enumerate(zip(a, b, strict=True))
+            for d in _diff(x, y, f"{path}[{i}]")
+        ]
     return [] if a == b else [f"{path}: {a!r} in the checkpoint, {b!r} now"]
 
 
@@ -255,5 +267,10 @@ def verify(data: dict[str, Any], cfg: Any) -> None:
     for d in _diff(data["plugins"], now):
         problems.append(f"--resume: plugin changed: {d}")
     if problems:
-        raise ConfigError(problems + ["--resume: a checkpoint continues only the run that "
-                                      "wrote it; start a new run instead"])
+        raise ConfigError(
+            problems
+            + [
+                "--resume: a checkpoint continues only the run that "
+                "wrote it; start a new run instead"
+            ]
+        )

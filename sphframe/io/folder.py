@@ -35,16 +35,21 @@ def expand_folder(template: str, scene: str, now: datetime | None = None) -> Pat
     try:
         return Path(template.format(scene=scene, time=now.strftime(TIME_FORMAT)))
     except (KeyError, IndexError, ValueError) as exc:
-        raise ConfigError([f"output.folder: cannot expand {template!r} ({exc}); "
-                           "only {scene} and {time} are known"]) from None
+        raise ConfigError(
+            [
+                f"output.folder: cannot expand {template!r} ({exc}); "
+                "only {scene} and {time} are known"
+            ]
+        ) from None
 
 
 def nonempty_dir(p: Path) -> bool:
     return p.is_dir() and any(p.iterdir())
 
 
-def resolve_folder(template: str, scene: str, explicit: bool = False,
-                   now: datetime | None = None) -> Path:
+def resolve_folder(
+    template: str, scene: str, explicit: bool = False, now: datetime | None = None
+) -> Path:
     """The folder a run will write: ``template`` with ``{scene}`` and ``{time}`` expanded.
 
     A folder that exists and is not empty is refused (``ConfigError``) before the run, unless
@@ -61,8 +66,9 @@ def resolve_folder(template: str, scene: str, explicit: bool = False,
     if nonempty_dir(folder):
         if not unique:
             where = "--out" if out is not None else "output.folder"
-            raise ConfigError([f"{where}: {folder} exists and is not empty; remove it or "
-                               "choose another folder"])
+            raise ConfigError(
+                [f"{where}: {folder} exists and is not empty; remove it or choose another folder"]
+            )
         base, k = folder, 2
         while folder.exists():
             folder = base.with_name(f"{base.name}-{k}")

@@ -39,8 +39,12 @@ def plugin_info(cfg: Any) -> dict[str, Any]:
     def one(group: str, kind: str) -> dict[str, str]:
         try:
             pi = registry.info(group, kind)
-            return {"kind": kind, "distribution": pi.distribution, "version": pi.version,
-                    "class": pi.value}
+            return {
+                "kind": kind,
+                "distribution": pi.distribution,
+                "version": pi.version,
+                "class": pi.value,
+            }
         except PluginError:
             return {"kind": kind, "distribution": "<unknown>", "version": "", "class": ""}
 
@@ -65,9 +69,18 @@ def environment() -> dict[str, Any]:
     except Exception:  # noqa: BLE001 - informational only
         threads = None
     return {
-        "versions": {"sphframe": __version__, "numba": numba.__version__,
-                     "numpy": np.__version__, "python": platform.python_version()},
-        "machine": {"platform": platform.platform(), "machine": platform.machine(),
-                    "processor": platform.processor(), "cpu_count": os.cpu_count(),
-                    "numba_threads": threads, "hostname": platform.node()},
+        "versions": {
+            "sphframe": __version__,
+            "numba": numba.__version__,
+            "numpy": np.__version__,
+            "python": platform.python_version(),
+        },
+        "machine": {
+            "platform": platform.platform(),
+            "machine": platform.machine(),
+            "processor": platform.processor(),
+            "cpu_count": os.cpu_count(),
+            "numba_threads": threads,
+            "hostname": platform.node(),
+        },
     }

@@ -43,6 +43,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from sphframe.solver.simulation import RunResult, Simulation
 
 MANIFEST_VERSION = 1
+
+
 def snapshot_times(n: int, t_end: float) -> list[float]:
     """The simulated times of ``n`` evenly spaced snapshots (both ends included)."""
     if n <= 0:
@@ -61,8 +63,13 @@ def write_npz(path: Path, particles: Any, t: float, step: int) -> Path:
     for i, g in enumerate(names):
         group[particles.groups[g]] = i
     arrays: dict[str, Any] = {k: np.asarray(v) for k, v in particles.fields.items()}
-    arrays.update(t=np.float64(t), step=np.int64(step), group=group,
-                  group_names=np.array(names, dtype=str), id=np.asarray(particles.ids))
+    arrays.update(
+        t=np.float64(t),
+        step=np.int64(step),
+        group=group,
+        group_names=np.array(names, dtype=str),
+        id=np.asarray(particles.ids),
+    )
     tmp = path.with_name(path.name + ".part")
     with open(tmp, "wb") as fh:
         np.savez(fh, **arrays)
@@ -86,7 +93,7 @@ def write_vtu(path: Path, particles: Any, t: float, step: int) -> Path:
         arr = np.asarray(arr, float)
         if arr.ndim == 2:
             pad = np.zeros((n, 3))
-            pad[:, :arr.shape[1]] = arr
+            pad[:, : arr.shape[1]] = arr
             arr = pad
         point_data[name] = arr
     group = np.full(n, -1, dtype=np.int32)
@@ -94,8 +101,9 @@ def write_vtu(path: Path, particles: Any, t: float, step: int) -> Path:
         group[particles.groups[g]] = i
     point_data["group"] = group
     point_data["id"] = np.asarray(particles.ids, dtype=np.int64)
-    mesh = meshio.Mesh(points, [("vertex", np.arange(n, dtype=np.int64).reshape(-1, 1))],
-                       point_data=point_data)
+    mesh = meshio.Mesh(
+        points, [("vertex", np.arange(n, dtype=np.int64).reshape(-1, 1))], point_data=point_data
+    )
     meshio.write(path, mesh, file_format="vtu")
     return path
 
@@ -119,9 +127,15 @@ class OutputWriter(Observer):
     not stop the run (a figure that failed to draw).
     """
 
-    def __init__(self, folder: str | Path, config: Any = None, command: str = "",
-                 snapshots: int | None = None, vtk: bool | None = None,
-                 plots: bool | None = None):
+    def __init__(
+        self,
+        folder: str | Path,
+        config: Any = None,
+        command: str = "",
+        snapshots: int | None = None,
+        vtk: bool | None = None,
+        plots: bool | None = None,
+    ):
         self.folder = Path(folder)
         out = getattr(config, "output", None)
         self.config = config
@@ -198,8 +212,16 @@ class OutputWriter(Observer):
             self.discard()
 
     # ---- checkpoint support ---------------------------------------------------------------
-    _STATE = ("snapshots", "figures", "output_time", "loop_time", "_times", "_next",
-              "_last_step", "warnings")
+    _STATE = (
+        "snapshots",
+        "figures",
+        "output_time",
+        "loop_time",
+        "_times",
+        "_next",
+        "_last_step",
+        "warnings",
+    )
 
     def state_dict(self) -> dict[str, Any]:
         """What a checkpoint needs to continue this writer's folder."""
@@ -291,15 +313,18 @@ class OutputWriter(Observer):
             figures = list(sim.scene.figures(st, record) or [])
         except Exception as exc:  # noqa: BLE001 - a figure must not cost the run's data
             figures = []
-            self.warnings.append(f"scene {sim.scene.kind!r} figures failed: "
-                                 f"{type(exc).__name__}: {exc}")
+            self.warnings.append(
+                f"scene {sim.scene.kind!r} figures failed: {type(exc).__name__}: {exc}"
+            )
         for fig in figures:
             try:
                 self.figures.append(self._relative(draw(fig, folder)))
             except Exception as exc:  # noqa: BLE001
-                self.warnings.append(f"scene {sim.scene.kind!r} figure "
-                                     f"{getattr(fig, 'name', fig)!r} failed: "
-                                     f"{type(exc).__name__}: {exc}")
+                self.warnings.append(
+                    f"scene {sim.scene.kind!r} figure "
+                    f"{getattr(fig, 'name', fig)!r} failed: "
+                    f"{type(exc).__name__}: {exc}"
+                )
         try:
             name, values, label = main_field(st.particles)
             x = st.particles["x"]
@@ -325,30 +350,34 @@ class OutputWriter(Observer):
 
         cfg = self.config if self.config is not None else sim.config
         env = environment()
-        return jsonable({
-            "manifest_version": MANIFEST_VERSION,
-            "created": datetime.now(UTC).isoformat(timespec="seconds"),
-            "command": self.command or " ".join(sys.argv),
-            "scene": sim.scene.kind,
-            "config": to_dict(cfg) if cfg is not None else None,
-            "plugins": plugin_info(cfg) if cfg is not None else None,
-            **env,
-            "result": result.summary(),
-            "output_time_s": self.output_time,
-            "output_time_in_wall_time_s": self.loop_time,
-            "snapshots": self.snapshots,
-            "pvd": "snapshots.pvd" if self.vtk and self.snapshots else None,
-            "plots": self.figures,
-            "warnings": self.warnings,
-        })
+        return jsonable(
+            {
+                "manifest_version": MANIFEST_VERSION,
+                "created": datetime.now(UTC).isoformat(timespec="seconds"),
+                "command": self.command or " ".join(sys.argv),
+                "scene": sim.scene.kind,
+                "config": to_dict(cfg) if cfg is not None else None,
+                "plugins": plugin_info(cfg) if cfg is not None else None,
+                **env,
+                "result": result.summary(),
+                "output_time_s": self.output_time,
+                "output_time_in_wall_time_s": self.loop_time,
+                "snapshots": self.snapshots,
+                "pvd": "snapshots.pvd" if self.vtk and self.snapshots else None,
+                "plots": self.figures,
+                "warnings": self.warnings,
+            }
+        )
 
     def on_end(self, sim: Simulation, result: RunResult) -> None:
         if self.n_snapshots > 0:
             self._snapshot(sim)  # the final state (no-op if this step was just written)
         t0 = time.perf_counter()
         if self.vtk and self.snapshots:
-            write_pvd(self._open_tmp / "snapshots.pvd",
-                      [(s["t"], s["vtu"]) for s in self.snapshots if "vtu" in s])
+            write_pvd(
+                self._open_tmp / "snapshots.pvd",
+                [(s["t"], s["vtu"]) for s in self.snapshots if "vtu" in s],
+            )
         if self.plots:
             self._figures(sim)
         cfg = self.config if self.config is not None else sim.config

@@ -28,8 +28,17 @@ from typing import Any, cast
 
 import numpy as np
 
-__all__ = ["Curve", "LinePanel", "FieldPanel", "Figure", "draw", "comparison",
-           "scatter_field", "line_compare", "main_field"]
+__all__ = [
+    "Curve",
+    "LinePanel",
+    "FieldPanel",
+    "Figure",
+    "draw",
+    "comparison",
+    "scatter_field",
+    "line_compare",
+    "main_field",
+]
 
 
 # ---- the spec ----------------------------------------------------------------------------------
@@ -131,9 +140,18 @@ def _marker_size(ax_width_in: float, x: np.ndarray) -> float:
     return float(np.clip(side * side, 0.5, 60.0))
 
 
-def _scatter(fig, ax, x: np.ndarray, values: np.ndarray, label: str, cmap: str = "viridis",
-             vmin: float | None = None, vmax: float | None = None, marker: str = "o",
-             width_in: float = 4.0):
+def _scatter(
+    fig,
+    ax,
+    x: np.ndarray,
+    values: np.ndarray,
+    label: str,
+    cmap: str = "viridis",
+    vmin: float | None = None,
+    vmax: float | None = None,
+    marker: str = "o",
+    width_in: float = 4.0,
+):
     x = np.asarray(x, float)
     if x.ndim == 1:
         x = x[:, None]
@@ -143,8 +161,17 @@ def _scatter(fig, ax, x: np.ndarray, values: np.ndarray, label: str, cmap: str =
         ax.set_xlabel("x [m]")
         ax.set_ylabel(label)
         return None
-    sc = ax.scatter(x[:, 0], x[:, 1], c=values, s=_marker_size(width_in, x), cmap=cmap,
-                    vmin=vmin, vmax=vmax, marker=marker, linewidths=0)
+    sc = ax.scatter(
+        x[:, 0],
+        x[:, 1],
+        c=values,
+        s=_marker_size(width_in, x),
+        cmap=cmap,
+        vmin=vmin,
+        vmax=vmax,
+        marker=marker,
+        linewidths=0,
+    )
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -190,9 +217,18 @@ def _draw_field(fig, ax, panel: FieldPanel, width_in: float) -> None:
         vmin = float(values[finite].min())
     if vmax is None and finite.any():
         vmax = float(values[finite].max())
-    _scatter(fig, ax, x, values, panel.label, cmap=panel.cmap, vmin=vmin, vmax=vmax,
-             marker=panel.marker,
-             width_in=panel.panel_width if panel.panel_width is not None else width_in)
+    _scatter(
+        fig,
+        ax,
+        x,
+        values,
+        panel.label,
+        cmap=panel.cmap,
+        vmin=vmin,
+        vmax=vmax,
+        marker=panel.marker,
+        width_in=panel.panel_width if panel.panel_width is not None else width_in,
+    )
     title = panel.title
     if x.ndim == 2 and x.shape[1] == 3:
         title = f"{title} (projected on x-y)" if title else "projected on x-y"
@@ -226,10 +262,16 @@ def draw(figure: Figure, folder: str | Path) -> Path:
     return _save(_render(figure), Path(folder) / f"{name}.png")
 
 
-def comparison(xs: np.ndarray, ys_sim: np.ndarray, ys_ref: np.ndarray | None,
-               xlabel: str = "", ylabel: str = "", title: str = "",
-               labels: Sequence[str] = ("SPH", "reference"),
-               xs_ref: np.ndarray | None = None) -> LinePanel:
+def comparison(
+    xs: np.ndarray,
+    ys_sim: np.ndarray,
+    ys_ref: np.ndarray | None,
+    xlabel: str = "",
+    ylabel: str = "",
+    title: str = "",
+    labels: Sequence[str] = ("SPH", "reference"),
+    xs_ref: np.ndarray | None = None,
+) -> LinePanel:
     """A simulated profile (hollow markers) against its reference (a black line), as a panel.
 
     ``ys_ref`` is sampled at ``xs_ref`` when given (e.g. a fine grid for an analytic solution),
@@ -240,34 +282,67 @@ def comparison(xs: np.ndarray, ys_sim: np.ndarray, ys_ref: np.ndarray | None,
     if ys_ref is not None:
         xr = xs if xs_ref is None else np.asarray(xs_ref, float)
         order = np.argsort(xr)
-        curves.append(Curve(xr[order], np.asarray(ys_ref, float)[order],
-                            label=labels[1] if len(labels) > 1 else "reference", style="-",
-                            color="k", width=1.2, reference=True))
+        curves.append(
+            Curve(
+                xr[order],
+                np.asarray(ys_ref, float)[order],
+                label=labels[1] if len(labels) > 1 else "reference",
+                style="-",
+                color="k",
+                width=1.2,
+                reference=True,
+            )
+        )
     order = np.argsort(xs)
-    curves.append(Curve(xs[order], np.asarray(ys_sim, float)[order],
-                        label=labels[0] if labels else "SPH", style="o", color="C0",
-                        marker_size=4, hollow=True))
+    curves.append(
+        Curve(
+            xs[order],
+            np.asarray(ys_sim, float)[order],
+            label=labels[0] if labels else "SPH",
+            style="o",
+            color="C0",
+            marker_size=4,
+            hollow=True,
+        )
+    )
     return LinePanel(curves, title=title, xlabel=xlabel, ylabel=ylabel, grid=True)
 
 
-def scatter_field(x: np.ndarray, values: np.ndarray, path: str | Path, title: str = "",
-                  label: str = "", cmap: str = "viridis") -> Path:
+def scatter_field(
+    x: np.ndarray,
+    values: np.ndarray,
+    path: str | Path,
+    title: str = "",
+    label: str = "",
+    cmap: str = "viridis",
+) -> Path:
     """Particles at ``x`` (shape (n, dim)) coloured by ``values`` (shape (n,)); one PNG.
 
     In 1D the field is drawn against x; in 3D the particles are projected on the x-y plane.
     """
-    fig = Figure(Path(path).stem, [FieldPanel(x, values, label=label, title=title, cmap=cmap)],
-                 size=(5.5, 4.5))
+    fig = Figure(
+        Path(path).stem,
+        [FieldPanel(x, values, label=label, title=title, cmap=cmap)],
+        size=(5.5, 4.5),
+    )
     return _save(_render(fig), path)
 
 
-def line_compare(xs: np.ndarray, ys_sim: np.ndarray, ys_ref: np.ndarray | None,
-                 path: str | Path, xlabel: str = "", ylabel: str = "", title: str = "",
-                 labels: Sequence[str] = ("SPH", "reference"),
-                 xs_ref: np.ndarray | None = None) -> Path:
+def line_compare(
+    xs: np.ndarray,
+    ys_sim: np.ndarray,
+    ys_ref: np.ndarray | None,
+    path: str | Path,
+    xlabel: str = "",
+    ylabel: str = "",
+    title: str = "",
+    labels: Sequence[str] = ("SPH", "reference"),
+    xs_ref: np.ndarray | None = None,
+) -> Path:
     """:func:`comparison` drawn to one PNG."""
-    panel = comparison(xs, ys_sim, ys_ref, xlabel=xlabel, ylabel=ylabel, title=title,
-                       labels=labels, xs_ref=xs_ref)
+    panel = comparison(
+        xs, ys_sim, ys_ref, xlabel=xlabel, ylabel=ylabel, title=title, labels=labels, xs_ref=xs_ref
+    )
     return _save(_render(Figure(Path(path).stem, [panel], size=(5.5, 4.0))), path)
 
 

@@ -31,19 +31,58 @@ Importing this package imports numba (compilation happens on first call). See
 """
 
 from sphframe.ops.approximation import approximate
-from sphframe.ops.continuity import CONTINUITY_FORMS, continuity, continuity_difference, continuity_direct, continuity_monaghan
+from sphframe.ops.continuity import (
+    CONTINUITY_FORMS,
+    continuity,
+    continuity_difference,
+    continuity_direct,
+    continuity_monaghan,
+)
 from sphframe.ops.density import shepard_density, summation_density
-from sphframe.ops.divergence import DIVERGENCE_FORMS, divergence, divergence_difference, divergence_plain
-from sphframe.ops.gradient import GRADIENT_FORMS, gradient, gradient_difference, gradient_plain, gradient_symmetric
-from sphframe.ops.laplacian import ETA_DEFAULT, LAPLACIAN_FORMS, laplacian, laplacian_brookshaw, laplacian_w2, resolve_second_derivative
+from sphframe.ops.divergence import (
+    DIVERGENCE_FORMS,
+    divergence,
+    divergence_difference,
+    divergence_plain,
+)
+from sphframe.ops.gradient import (
+    GRADIENT_FORMS,
+    gradient,
+    gradient_difference,
+    gradient_plain,
+    gradient_symmetric,
+)
+from sphframe.ops.laplacian import (
+    ETA_DEFAULT,
+    LAPLACIAN_FORMS,
+    laplacian,
+    laplacian_brookshaw,
+    laplacian_w2,
+    resolve_second_derivative,
+)
 
 __all__ = [
     "approximate",
-    "summation_density", "shepard_density",
-    "gradient", "gradient_plain", "gradient_difference", "gradient_symmetric", "GRADIENT_FORMS",
-    "divergence", "divergence_difference", "divergence_plain", "DIVERGENCE_FORMS",
-    "laplacian", "laplacian_brookshaw", "laplacian_w2", "resolve_second_derivative",
-    "LAPLACIAN_FORMS", "ETA_DEFAULT",
-    "continuity", "continuity_direct", "continuity_difference", "continuity_monaghan",
+    "summation_density",
+    "shepard_density",
+    "gradient",
+    "gradient_plain",
+    "gradient_difference",
+    "gradient_symmetric",
+    "GRADIENT_FORMS",
+    "divergence",
+    "divergence_difference",
+    "divergence_plain",
+    "DIVERGENCE_FORMS",
+    "laplacian",
+    "laplacian_brookshaw",
+    "laplacian_w2",
+    "resolve_second_derivative",
+    "LAPLACIAN_FORMS",
+    "ETA_DEFAULT",
+    "continuity",
+    "continuity_direct",
+    "continuity_difference",
+    "continuity_monaghan",
     "CONTINUITY_FORMS",
 ]

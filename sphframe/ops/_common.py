@@ -31,8 +31,7 @@ def positions(kernel: Any, x: Any, nl: NeighbourList, period: Any):
         raise ValueError(f"neighbour list has {nl.n} rows for {n} particles")
     if period is None:
         period = nl.period
-    return (np.ascontiguousarray(x), period_array(period, dim),
-            nl.offsets, nl.indices)
+    return (np.ascontiguousarray(x), period_array(period, dim), nl.offsets, nl.indices)
 
 
 def per_particle(a: Any, n: int, name: str) -> np.ndarray:
@@ -66,15 +65,20 @@ def vector_field(v: Any, n: int, dim: int, name: str = "v") -> np.ndarray:
     return np.ascontiguousarray(v)
 
 
-def operands(kernel: Any, x: Any, f: Any, m: Any, rho: Any, nl: NeighbourList,
-             period: Any) -> tuple[dict[str, np.ndarray], np.ndarray, bool, np.ndarray]:
+def operands(
+    kernel: Any, x: Any, f: Any, m: Any, rho: Any, nl: NeighbourList, period: Any
+) -> tuple[dict[str, np.ndarray], np.ndarray, bool, np.ndarray]:
     """The inputs of an operator on a field ``f`` with volumes ``m/rho``: ``(fields, f as
     (n, c), whether f was scalar, period)``, ``fields`` holding ``x``, ``m`` and ``rho``."""
     x, per, _, _ = positions(kernel, x, nl, period)
     n = x.shape[0]
     f2, scalar = field(f, n)
-    return ({"x": x, "m": per_particle(m, n, "m"), "rho": per_particle(rho, n, "rho")},
-            f2, scalar, per)
+    return (
+        {"x": x, "m": per_particle(m, n, "m"), "rho": per_particle(rho, n, "rho")},
+        f2,
+        scalar,
+        per,
+    )
 
 
 def pick_form(form: Any, names: dict[Any, str], what: str) -> str:

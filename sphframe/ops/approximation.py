@@ -31,8 +31,7 @@ __all__ = ["approximate"]
 _TERM = PairTerm(terms.approximation_pair, into=("out",), include_self=True)
 
 
-def approximate(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList,
-                period=None) -> np.ndarray:
+def approximate(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList, period=None) -> np.ndarray:
     r"""Particle approximation :math:`\langle f\rangle_i = \sum_j (m_j/\rho_j) f_j W_{ij}`.
 
     Parameters

@@ -38,14 +38,20 @@ from sphframe.data.neighbours import NeighbourList
 from sphframe.ops import _common, terms
 from sphframe.ops.run import run_terms
 
-__all__ = ["continuity", "continuity_direct", "continuity_difference", "continuity_monaghan",
-           "CONTINUITY_FORMS"]
+__all__ = [
+    "continuity",
+    "continuity_direct",
+    "continuity_difference",
+    "continuity_monaghan",
+    "CONTINUITY_FORMS",
+]
 
 CONTINUITY_FORMS = {1: "direct", 2: "difference", 3: "monaghan"}
 
 
-def continuity(kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList, period=None,
-               form: int | str = 3) -> np.ndarray:
+def continuity(
+    kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList, period=None, form: int | str = 3
+) -> np.ndarray:
     r"""Density rate :math:`d\rho_i/dt`, shape ``(n,)``.
 
     ``form``: 1 / ``"direct"`` :math:`-\rho_i\sum_j V_j\mathbf{v}_j\cdot\nabla_i W_{ij}`,
@@ -60,29 +66,34 @@ def continuity(kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList, period=N
         term = PairTerm(terms.continuity_monaghan_pair, into=("drho",))
     else:
         fields["rho"] = _common.per_particle(rho, n, "rho")
-        pair = (terms.continuity_direct_pair if name == "direct"
-                else terms.continuity_difference_pair)
+        pair = (
+            terms.continuity_direct_pair if name == "direct" else terms.continuity_difference_pair
+        )
         term = PairTerm(pair, into=("acc",), finish=terms.times_rho_finish)
-    return run_terms(kernel, nl, fields, [term], out={"drho": 1}, period=per,
-                     name=f"continuity ({name})")["drho"]
+    return run_terms(
+        kernel, nl, fields, [term], out={"drho": 1}, period=per, name=f"continuity ({name})"
+    )["drho"]
 
 
-def continuity_direct(kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList,
-                      period=None) -> np.ndarray:
+def continuity_direct(
+    kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList, period=None
+) -> np.ndarray:
     r"""Form 1: :math:`\dot\rho_i = -\rho_i\sum_j \frac{m_j}{\rho_j}\mathbf{v}_j\cdot
     \nabla_i W_{ij}`."""
     return continuity(kernel, x, v, m, rho, nl, period, form=1)
 
 
-def continuity_difference(kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList,
-                          period=None) -> np.ndarray:
+def continuity_difference(
+    kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList, period=None
+) -> np.ndarray:
     r"""Form 2: :math:`\dot\rho_i = \rho_i\sum_j \frac{m_j}{\rho_j}\mathbf{v}_{ij}\cdot
     \nabla_i W_{ij}`."""
     return continuity(kernel, x, v, m, rho, nl, period, form=2)
 
 
-def continuity_monaghan(kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList,
-                        period=None) -> np.ndarray:
+def continuity_monaghan(
+    kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList, period=None
+) -> np.ndarray:
     r"""Form 3 (Monaghan 1992): :math:`\dot\rho_i = \sum_j m_j\,\mathbf{v}_{ij}\cdot
     \nabla_i W_{ij}`. ``rho`` is not used (it may be None)."""
     return continuity(kernel, x, v, m, rho, nl, period, form=3)

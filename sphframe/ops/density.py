@@ -33,12 +33,18 @@ __all__ = ["summation_density", "shepard_density"]
 
 def _run(kernel, x, fields, term, nl, period):
     x, per, _, _ = _common.positions(kernel, x, nl, period)
-    return run_terms(kernel, nl, {"x": x, **fields}, [PairTerm(**term)], out={"rho": 1},
-                     period=per, name="density")["rho"]
+    return run_terms(
+        kernel,
+        nl,
+        {"x": x, **fields},
+        [PairTerm(**term)],
+        out={"rho": 1},
+        period=per,
+        name="density",
+    )["rho"]
 
 
-def summation_density(kernel: CompiledKernel, x, m, nl: NeighbourList,
-                      period=None) -> np.ndarray:
+def summation_density(kernel: CompiledKernel, x, m, nl: NeighbourList, period=None) -> np.ndarray:
     r"""Summation density :math:`\rho_i = \sum_j m_j W_{ij}` (self term included).
 
     Parameters
@@ -53,12 +59,19 @@ def summation_density(kernel: CompiledKernel, x, m, nl: NeighbourList,
     """
     n = np.shape(x)[0]
     m = _common.per_particle(m, n, "m")
-    return _run(kernel, x, {"m": m}, dict(pair=terms.summation_pair, into=("rho",), assign=True,
-                                           include_self=True), nl, period)
+    return _run(
+        kernel,
+        x,
+        {"m": m},
+        dict(pair=terms.summation_pair, into=("rho",), assign=True, include_self=True),
+        nl,
+        period,
+    )
 
 
-def shepard_density(kernel: CompiledKernel, x, m, rho, nl: NeighbourList,
-                    period=None) -> np.ndarray:
+def shepard_density(
+    kernel: CompiledKernel, x, m, rho, nl: NeighbourList, period=None
+) -> np.ndarray:
     r"""Shepard-normalised summation density
 
     .. math::
@@ -74,6 +87,16 @@ def shepard_density(kernel: CompiledKernel, x, m, rho, nl: NeighbourList,
     m = _common.per_particle(m, n, "m")
     rho = _common.per_particle(rho, n, "rho")
     # in place is exact: the volumes V_j = m_j / rho_j are taken before any row is written
-    return _run(kernel, x, {"m": m, "rho": rho},
-                dict(pair=terms.shepard_pair, into=("mass", "volume"),
-                     finish=terms.shepard_finish, include_self=True), nl, period)
+    return _run(
+        kernel,
+        x,
+        {"m": m, "rho": rho},
+        dict(
+            pair=terms.shepard_pair,
+            into=("mass", "volume"),
+            finish=terms.shepard_finish,
+            include_self=True,
+        ),
+        nl,
+        period,
+    )

@@ -38,8 +38,16 @@ DIVERGENCE_FORMS = {1: "plain", 2: "difference"}
 _PAIRS = {"plain": terms.divergence_plain_pair, "difference": terms.divergence_difference_pair}
 
 
-def divergence(kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList, period=None,
-               form: int | str = "difference") -> np.ndarray:
+def divergence(
+    kernel: CompiledKernel,
+    x,
+    v,
+    m,
+    rho,
+    nl: NeighbourList,
+    period=None,
+    form: int | str = "difference",
+) -> np.ndarray:
     r"""SPH divergence of ``v`` (shape ``(n, dim)``); returns ``(n,)``.
 
     ``form``: 2 / ``"difference"`` (default)
@@ -49,21 +57,34 @@ def divergence(kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList, period=N
     name = _common.pick_form(form, DIVERGENCE_FORMS, "divergence")
     x, per, _, _ = _common.positions(kernel, x, nl, period)
     n, dim = x.shape
-    fields = {"x": x, "v": _common.vector_field(v, n, dim), "m": _common.per_particle(m, n, "m"),
-              "rho": _common.per_particle(rho, n, "rho")}
-    return run_terms(kernel, nl, fields, [PairTerm(_PAIRS[name], into=("div",))],
-                     out={"div": 1}, period=per, name=f"divergence ({name})")["div"]
+    fields = {
+        "x": x,
+        "v": _common.vector_field(v, n, dim),
+        "m": _common.per_particle(m, n, "m"),
+        "rho": _common.per_particle(rho, n, "rho"),
+    }
+    return run_terms(
+        kernel,
+        nl,
+        fields,
+        [PairTerm(_PAIRS[name], into=("div",))],
+        out={"div": 1},
+        period=per,
+        name=f"divergence ({name})",
+    )["div"]
 
 
-def divergence_difference(kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList,
-                          period=None) -> np.ndarray:
+def divergence_difference(
+    kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList, period=None
+) -> np.ndarray:
     r""":math:`\langle\nabla\cdot\mathbf{v}\rangle_i = \sum_j \frac{m_j}{\rho_j}
     (\mathbf{v}_j - \mathbf{v}_i)\cdot\nabla_i W_{ij}`."""
     return divergence(kernel, x, v, m, rho, nl, period, form="difference")
 
 
-def divergence_plain(kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList,
-                     period=None) -> np.ndarray:
+def divergence_plain(
+    kernel: CompiledKernel, x, v, m, rho, nl: NeighbourList, period=None
+) -> np.ndarray:
     r""":math:`\langle\nabla\cdot\mathbf{v}\rangle_i = \sum_j \frac{m_j}{\rho_j}
     \mathbf{v}_j\cdot\nabla_i W_{ij}`."""
     return divergence(kernel, x, v, m, rho, nl, period, form="plain")

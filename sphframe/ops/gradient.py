@@ -52,18 +52,33 @@ from sphframe.data.neighbours import NeighbourList
 from sphframe.ops import _common, terms
 from sphframe.ops.run import VECTOR, run_components
 
-__all__ = ["gradient", "gradient_plain", "gradient_difference", "gradient_symmetric",
-           "GRADIENT_FORMS"]
+__all__ = [
+    "gradient",
+    "gradient_plain",
+    "gradient_difference",
+    "gradient_symmetric",
+    "GRADIENT_FORMS",
+]
 
 #: form number -> name; ``gradient(form=...)`` takes either.
 GRADIENT_FORMS = {1: "plain", 2: "difference", 3: "symmetric"}
 _PAIRS: dict[str, Callable[..., Any]] = {
-    "plain": terms.gradient_plain_pair, "difference": terms.gradient_difference_pair,
-    "symmetric": terms.gradient_symmetric_pair}
+    "plain": terms.gradient_plain_pair,
+    "difference": terms.gradient_difference_pair,
+    "symmetric": terms.gradient_symmetric_pair,
+}
 
 
-def gradient(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList, period=None,
-             form: int | str = "difference") -> np.ndarray:
+def gradient(
+    kernel: CompiledKernel,
+    x,
+    f,
+    m,
+    rho,
+    nl: NeighbourList,
+    period=None,
+    form: int | str = "difference",
+) -> np.ndarray:
     r"""SPH gradient of a scalar ``(n,)`` or vector ``(n, c)`` field.
 
     ``form``: 1 / ``"plain"`` :math:`\sum_j V_j f_j\nabla_i W_{ij}`, 2 / ``"difference"``
@@ -78,28 +93,39 @@ def gradient(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList, period=Non
     """
     name = _common.pick_form(form, GRADIENT_FORMS, "gradient")
     fields, f2, scalar, per = _common.operands(kernel, x, f, m, rho, nl, period)
-    out = run_components(kernel, nl, fields, f2, PairTerm(_PAIRS[name], into=("grad",)),
-                         VECTOR, per, f"gradient ({name})")
+    out = run_components(
+        kernel,
+        nl,
+        fields,
+        f2,
+        PairTerm(_PAIRS[name], into=("grad",)),
+        VECTOR,
+        per,
+        f"gradient ({name})",
+    )
     return out[:, 0, :] if scalar else out
 
 
-def gradient_plain(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList,
-                   period=None) -> np.ndarray:
+def gradient_plain(
+    kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList, period=None
+) -> np.ndarray:
     r"""Form 1: :math:`\langle\nabla f\rangle_i = \sum_j \frac{m_j}{\rho_j} f_j \nabla_i W_{ij}`
     (Monaghan 1992)."""
     return gradient(kernel, x, f, m, rho, nl, period, form="plain")
 
 
-def gradient_difference(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList,
-                        period=None) -> np.ndarray:
+def gradient_difference(
+    kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList, period=None
+) -> np.ndarray:
     r"""Form 2: :math:`\langle\nabla f\rangle_i = \sum_j \frac{m_j}{\rho_j}(f_j - f_i)
     \nabla_i W_{ij}`, zero for a constant on any particle set (Monaghan 1992;
     Liu & Liu 2003)."""
     return gradient(kernel, x, f, m, rho, nl, period, form="difference")
 
 
-def gradient_symmetric(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList,
-                       period=None) -> np.ndarray:
+def gradient_symmetric(
+    kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList, period=None
+) -> np.ndarray:
     r"""Form 3: :math:`\langle\nabla f\rangle_i = \rho_i\sum_j m_j\left(\frac{f_i}{\rho_i^2}
     + \frac{f_j}{\rho_j^2}\right)\nabla_i W_{ij}`, the pressure-gradient form
     (Monaghan 1992; Monaghan 2005)."""

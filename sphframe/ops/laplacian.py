@@ -46,7 +46,8 @@ Liu, G.R. & Liu, M.B. (2003), *Smoothed Particle Hydrodynamics*, World Scientifi
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -56,8 +57,14 @@ from sphframe.data.neighbours import NeighbourList
 from sphframe.ops import _common, terms
 from sphframe.ops.run import run_components
 
-__all__ = ["laplacian", "laplacian_brookshaw", "laplacian_w2", "resolve_second_derivative",
-           "LAPLACIAN_FORMS", "ETA_DEFAULT"]
+__all__ = [
+    "laplacian",
+    "laplacian_brookshaw",
+    "laplacian_w2",
+    "resolve_second_derivative",
+    "LAPLACIAN_FORMS",
+    "ETA_DEFAULT",
+]
 
 LAPLACIAN_FORMS = {"a": "w2", "b": "brookshaw", 1: "w2", 2: "brookshaw", "filho": "brookshaw"}
 
@@ -94,14 +101,16 @@ def resolve_second_derivative(kernel: Any, second_derivative: Any = None) -> Cal
         raise ValueError(
             f"kernel {_kernel_name(source)!r} provides no second derivative d2w/dq2 "
             "(Kernel.second_derivative()), which the nabla^2 W Laplacian needs; use the "
-            "Brookshaw form (laplacian_brookshaw), which needs only dw/dq")
+            "Brookshaw form (laplacian_brookshaw), which needs only dw/dq"
+        )
     if not callable(d2):
         raise TypeError(f"second derivative of kernel {_kernel_name(source)!r} is not callable")
     return d2
 
 
-def laplacian_brookshaw(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList,
-                        period=None, eta: float = ETA_DEFAULT) -> np.ndarray:
+def laplacian_brookshaw(
+    kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList, period=None, eta: float = ETA_DEFAULT
+) -> np.ndarray:
     r"""Brookshaw (1985) Laplacian
 
     .. math::
@@ -115,14 +124,23 @@ def laplacian_brookshaw(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList,
         raise ValueError(f"eta must be >= 0 (in units of h), got {eta}")
     fields, f2, scalar, per = _common.operands(kernel, x, f, m, rho, nl, period)
     # the same pair function as the diffusion equation, one component at a time
-    term = PairTerm(terms.laplacian_brookshaw_pair, into=("lap",),
-                    constants={"eta2": (eta * kernel.h) ** 2})
+    term = PairTerm(
+        terms.laplacian_brookshaw_pair, into=("lap",), constants={"eta2": (eta * kernel.h) ** 2}
+    )
     out = run_components(kernel, nl, fields, f2, term, 1, per, "laplacian (brookshaw)")
     return out[:, 0] if scalar else out
 
 
-def laplacian_w2(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList, period=None,
-                 second_derivative: Any = None) -> np.ndarray:
+def laplacian_w2(
+    kernel: CompiledKernel,
+    x,
+    f,
+    m,
+    rho,
+    nl: NeighbourList,
+    period=None,
+    second_derivative: Any = None,
+) -> np.ndarray:
     r"""Second-derivative Laplacian
     :math:`\langle\nabla^2 f\rangle_i = \sum_j \frac{m_j}{\rho_j}(f_j - f_i)\nabla^2 W_{ij}`,
     :math:`\nabla^2 W = W'' + \frac{d-1}{r}W'`.
@@ -133,15 +151,25 @@ def laplacian_w2(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList, period
     """
     d2 = resolve_second_derivative(kernel, second_derivative)
     fields, f2, scalar, per = _common.operands(kernel, x, f, m, rho, nl, period)
-    term = PairTerm(terms.laplacian_w2_pair, into=("lap",),
-                    constants={"norm": kernel.norm, "d2wdq2": d2})
+    term = PairTerm(
+        terms.laplacian_w2_pair, into=("lap",), constants={"norm": kernel.norm, "d2wdq2": d2}
+    )
     out = run_components(kernel, nl, fields, f2, term, 1, per, "laplacian (w2)")
     return out[:, 0] if scalar else out
 
 
-def laplacian(kernel: CompiledKernel, x, f, m, rho, nl: NeighbourList, period=None,
-              form: int | str = "brookshaw", eta: float = ETA_DEFAULT,
-              second_derivative: Any = None) -> np.ndarray:
+def laplacian(
+    kernel: CompiledKernel,
+    x,
+    f,
+    m,
+    rho,
+    nl: NeighbourList,
+    period=None,
+    form: int | str = "brookshaw",
+    eta: float = ETA_DEFAULT,
+    second_derivative: Any = None,
+) -> np.ndarray:
     r"""SPH Laplacian of a scalar or vector field.
 
     ``form``: ``"brookshaw"`` / ``"b"`` / ``2`` (default, :func:`laplacian_brookshaw`) or

@@ -18,7 +18,9 @@ def min_image(d, length):
     return d
 
 
-@numba.njit(inline="always")  # called with a kernel function: no cache of its own (see sphframe.compile.jit)
+@numba.njit(
+    inline="always"
+)  # called with a kernel function: no cache of its own (see sphframe.compile.jit)
 def grad_factor(dwdq, r, h, norm):
     r"""F(r) = (1/r) dW/dr = norm / h^2 * w'(q)/q, finite at r = 0, so that
     :math:`\nabla_i W_{ij} = F\,\mathbf{x}_{ij}`."""

@@ -12,13 +12,14 @@ one implementation (:mod:`sphframe.ops.terms`), evaluated by the same generated 
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
-from sphframe.data.fields import FieldSpec
 from sphframe.compile.fusion import FusedLoop, PairTerm
+from sphframe.data.fields import FieldSpec
 from sphframe.data.neighbours import NeighbourList, period_array
 from sphframe.data.particles import ParticleSet
 
@@ -59,9 +60,15 @@ class _OperatorState:
         return self.particles.dim
 
 
-def run_terms(kernel: Any, nl: NeighbourList, fields: Mapping[str, np.ndarray],
-              terms: Sequence[PairTerm], out: Mapping[str, int | str], period: Any = None,
-              name: str = "operator") -> dict[str, np.ndarray]:
+def run_terms(
+    kernel: Any,
+    nl: NeighbourList,
+    fields: Mapping[str, np.ndarray],
+    terms: Sequence[PairTerm],
+    out: Mapping[str, int | str],
+    period: Any = None,
+    name: str = "operator",
+) -> dict[str, np.ndarray]:
     """Evaluate ``terms`` over every particle (all rows, every particle counted as free) and
     return the fields named in ``out``, allocated zero (or copied from the input of the same
     name). ``out`` maps a name to its kind: 1 a scalar field ``(n,)``; :data:`VECTOR`
@@ -87,9 +94,16 @@ def run_terms(kernel: Any, nl: NeighbourList, fields: Mapping[str, np.ndarray],
     return {k: arrays[k] for k in out}
 
 
-def run_components(kernel: Any, nl: NeighbourList, fields: Mapping[str, np.ndarray],
-                   f: np.ndarray, term: PairTerm, kind: int | str = 1, period: Any = None,
-                   name: str = "operator") -> np.ndarray:
+def run_components(
+    kernel: Any,
+    nl: NeighbourList,
+    fields: Mapping[str, np.ndarray],
+    f: np.ndarray,
+    term: PairTerm,
+    kind: int | str = 1,
+    period: Any = None,
+    name: str = "operator",
+) -> np.ndarray:
     """Run ``term`` once per column of ``f`` (shape ``(n, c)``), offered to its pair function
     as the scalar field ``f`` (``f_i``, ``f_j``), and stack the results: ``(n, c)`` for a
     scalar sum (``kind`` 1), ``(n, c, dim)`` for a vector one (:data:`VECTOR`). The term sums
@@ -98,6 +112,18 @@ def run_components(kernel: Any, nl: NeighbourList, fields: Mapping[str, np.ndarr
     A pair function takes a field's value at i and j as a number or a 3-tuple, so a field of
     several components is taken one column at a time, each a scalar field of its own."""
     (key,) = term.into
-    return np.stack([run_terms(kernel, nl, {**fields, "f": f[:, c]}, [term], out={key: kind},
-                               period=period, name=name)[key] for c in range(f.shape[1])],
-                    axis=1)
+    return np.stack(
+        [
+            run_terms(
+                kernel,
+                nl,
+                {**fields, "f": f[:, c]},
+                [term],
+                out={key: kind},
+                period=period,
+                name=name,
+            )[key]
+            for c in range(f.shape[1])
+        ],
+        axis=1,
+    )

@@ -30,8 +30,15 @@ from importlib import resources
 
 import numpy as np
 
-__all__ = ["FRONT_DATASETS", "DEFAULT_DATASET", "front", "column_height", "ritter_front",
-           "header", "relative_rms"]
+__all__ = [
+    "FRONT_DATASETS",
+    "DEFAULT_DATASET",
+    "front",
+    "column_height",
+    "ritter_front",
+    "header",
+    "relative_rms",
+]
 
 #: the datasets in ``dam_break_front.csv``
 FRONT_DATASETS = ("mm_a2.25in", "mm_a1.125in", "ko1996")
@@ -58,8 +65,9 @@ def front(dataset: str = DEFAULT_DATASET) -> tuple[np.ndarray, np.ndarray]:
     """Surge-front data ``(T, Z)``: :math:`T = t\\sqrt{2g/a}`, :math:`Z = z/a`, sorted by T."""
     names, rows = _table("dam_break_front.csv")
     if dataset not in FRONT_DATASETS:
-        raise ValueError(f"unknown dam-break dataset {dataset!r}; "
-                         f"available: {', '.join(FRONT_DATASETS)}")
+        raise ValueError(
+            f"unknown dam-break dataset {dataset!r}; available: {', '.join(FRONT_DATASETS)}"
+        )
     i_set, i_t, i_z = names.index("dataset"), names.index("T"), names.index("Z")
     sel = [(float(r[i_t]), float(r[i_z])) for r in rows if r[i_set] == dataset]
     arr = np.array(sorted(sel))

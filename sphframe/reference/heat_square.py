@@ -18,8 +18,9 @@ from __future__ import annotations
 import numpy as np
 
 
-def steady(x: np.ndarray, y: np.ndarray, t_bottom: float = 100.0,
-           terms: int | None = None) -> np.ndarray:
+def steady(
+    x: np.ndarray, y: np.ndarray, t_bottom: float = 100.0, terms: int | None = None
+) -> np.ndarray:
     """Steady temperature; the sinh ratio is written with exponentials (no overflow).
 
     The m-th term decays like exp(-m pi y): by default enough terms are summed that the first
@@ -31,13 +32,22 @@ def steady(x: np.ndarray, y: np.ndarray, t_bottom: float = 100.0,
         ymin = float(y[y > 0].min()) if np.any(y > 0) else 1.0
         terms = int(min(20000, np.ceil(37.0 / (np.pi * ymin) / 2) + 10))
     m = np.arange(1, 2 * terms, 2, dtype=float)
-    ratio = np.exp(-m * np.pi * y) * (1 - np.exp(-2 * m * np.pi * (1 - y))) / (
-        1 - np.exp(-2 * m * np.pi))
+    ratio = (
+        np.exp(-m * np.pi * y)
+        * (1 - np.exp(-2 * m * np.pi * (1 - y)))
+        / (1 - np.exp(-2 * m * np.pi))
+    )
     return (4 * t_bottom / (m * np.pi) * np.sin(m * np.pi * x) * ratio).sum(axis=-1)
 
 
-def transient(x: np.ndarray, y: np.ndarray, t: float, D: float = 1.0, t_bottom: float = 100.0,
-              terms: int | None = None) -> np.ndarray:
+def transient(
+    x: np.ndarray,
+    y: np.ndarray,
+    t: float,
+    D: float = 1.0,
+    t_bottom: float = 100.0,
+    terms: int | None = None,
+) -> np.ndarray:
     """Temperature at time t > 0 (the series needs more terms as t -> 0)."""
     if t <= 0:
         return np.where(np.asarray(y) <= 0, t_bottom, 0.0) * np.ones_like(np.asarray(x, float))
@@ -48,7 +58,13 @@ def transient(x: np.ndarray, y: np.ndarray, t: float, D: float = 1.0, t_bottom: 
     m = np.arange(1, 2 * terms, 2, dtype=float)
     n = np.arange(1, 2 * terms + 1, dtype=float)
     M, N = np.meshgrid(m, n, indexing="ij")
-    b = 8 * t_bottom * N / (M * np.pi**2 * (M**2 + N**2)) * np.exp(-D * np.pi**2 * (M**2 + N**2) * t)
+    b = (
+        8
+        * t_bottom
+        * N
+        / (M * np.pi**2 * (M**2 + N**2))
+        * np.exp(-D * np.pi**2 * (M**2 + N**2) * t)
+    )
     sx = np.sin(np.pi * np.outer(x, m))  # (P, M)
     sy = np.sin(np.pi * np.outer(y, n))  # (P, N)
     decay = np.einsum("pm,mn,pn->p", sx, b, sy)

@@ -36,8 +36,9 @@ def steady(y: np.ndarray, F: float, L: float, nu: float) -> np.ndarray:
     return F / (2.0 * nu) * y * (L - y)
 
 
-def velocity(y: np.ndarray, t: float, F: float, L: float, nu: float,
-             tol: float = 1e-14) -> np.ndarray:
+def velocity(
+    y: np.ndarray, t: float, F: float, L: float, nu: float, tol: float = 1e-14
+) -> np.ndarray:
     """u(y, t) from the series, summed until the next term is below ``tol`` u_max.
 
     ``t = inf`` (or any t where every mode has decayed) gives the steady profile.

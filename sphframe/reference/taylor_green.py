@@ -33,8 +33,9 @@ def max_speed(t: float, U: float = 1.0, L: float = 1.0, nu: float = 0.01) -> flo
     return U * float(np.exp(decay_rate(L, nu) * t))
 
 
-def velocity(x: np.ndarray, t: float, U: float = 1.0, L: float = 1.0,
-             nu: float = 0.01) -> np.ndarray:
+def velocity(
+    x: np.ndarray, t: float, U: float = 1.0, L: float = 1.0, nu: float = 0.01
+) -> np.ndarray:
     """Velocity at points ``x`` (shape (n, 2)) and time t; shape (n, 2) [m/s]."""
     x = np.asarray(x, dtype=float)
     k = 2.0 * np.pi / L
@@ -43,8 +44,15 @@ def velocity(x: np.ndarray, t: float, U: float = 1.0, L: float = 1.0,
     return np.column_stack([-a * np.cos(kx) * np.sin(ky), a * np.sin(kx) * np.cos(ky)])
 
 
-def pressure(x: np.ndarray, t: float, U: float = 1.0, L: float = 1.0, nu: float = 0.01,
-             rho: float = 1.0, p_background: float = 0.0) -> np.ndarray:
+def pressure(
+    x: np.ndarray,
+    t: float,
+    U: float = 1.0,
+    L: float = 1.0,
+    nu: float = 0.01,
+    rho: float = 1.0,
+    p_background: float = 0.0,
+) -> np.ndarray:
     """Pressure at points ``x`` and time t (mean ``p_background``) [Pa]."""
     x = np.asarray(x, dtype=float)
     k = 2.0 * np.pi / L

@@ -19,8 +19,10 @@ def _dt_limit_text(counts: dict[str, int]) -> str:
     total = sum(counts.values())
     if not total:
         return "n/a"
-    parts = [f"{name} {100.0 * c / total:.0f}%" for name, c in
-             sorted(counts.items(), key=lambda kv: -kv[1])]
+    parts = [
+        f"{name} {100.0 * c / total:.0f}%"
+        for name, c in sorted(counts.items(), key=lambda kv: -kv[1])
+    ]
     return ", ".join(parts[:3]) + (", ..." if len(parts) > 3 else "")
 
 
@@ -32,8 +34,7 @@ def _format_value(value: float) -> str:
     return f"{v:.4e}"
 
 
-def result_table(result: Any, t_end: float, stopped_early: bool = False,
-                 writing: float = 0.0):
+def result_table(result: Any, t_end: float, stopped_early: bool = False, writing: float = 0.0):
     """The end-of-run report (a rich ``Table``): errors against the reference, then the cost.
 
     ``t_end``: the run's end time (the simulated-time row names it, or says the scene stopped
@@ -43,18 +44,24 @@ def result_table(result: Any, t_end: float, stopped_early: bool = False,
     from rich.markup import escape
     from rich.table import Table
 
-    table = Table(title=f"sphframe run {result.scene}", title_justify="left",
-                  show_header=True, header_style="bold")
+    table = Table(
+        title=f"sphframe run {result.scene}",
+        title_justify="left",
+        show_header=True,
+        header_style="bold",
+    )
     table.add_column("quantity")
     table.add_column("value", justify="right")
     table.add_column("", style="dim")
     for i, (name, value) in enumerate(result.errors.items()):
         table.add_row(f"error {escape(name)}", _format_value(value), "" if i else "vs reference")
     why = "scene stopped (end condition)" if stopped_early else "t_end reached"
-    table.add_row("simulated time", f"{result.t:.6g} s", escape(why) if stopped_early else
-                  f"t_end = {t_end:g} s")
-    table.add_row("wall time", _fmt_s(result.wall_time), "stepping, excl. first step",
-                  style="bold")
+    table.add_row(
+        "simulated time",
+        f"{result.t:.6g} s",
+        escape(why) if stopped_early else f"t_end = {t_end:g} s",
+    )
+    table.add_row("wall time", _fmt_s(result.wall_time), "stepping, excl. first step", style="bold")
     if writing > 0.0:
         table.add_row("  of which output", _fmt_s(writing), "writing snapshots")
     table.add_row("startup", _fmt_s(result.startup_time), "setup, compile, first step")
@@ -63,8 +70,11 @@ def result_table(result: Any, t_end: float, stopped_early: bool = False,
     pss = result.particle_steps_per_second
     table.add_row("particle-steps/s", "n/a" if not math.isfinite(pss) else f"{pss:.3g}", "")
     if math.isfinite(result.dt_min):
-        rng = (f"{result.dt_min:.3g} s" if math.isclose(result.dt_min, result.dt_max, rel_tol=1e-6)
-               else f"{result.dt_min:.3g} - {result.dt_max:.3g} s")
+        rng = (
+            f"{result.dt_min:.3g} s"
+            if math.isclose(result.dt_min, result.dt_max, rel_tol=1e-6)
+            else f"{result.dt_min:.3g} - {result.dt_max:.3g} s"
+        )
     else:
         rng = "n/a"
     table.add_row("dt", rng, "")

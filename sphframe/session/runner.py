@@ -72,8 +72,11 @@ class _Announce:
         if ts is not None:
             bits.append(f"dt {ts.kind}" + (f" {ts.dt:g} s" if ts.kind == "fixed" else ""))
         dest = f" -> {self.folder}" if self.folder is not None else " (no output)"
-        self.console.print(escape(f"running {sim.scene.kind}: {', '.join(bits)}{dest}"),
-                           highlight=False, soft_wrap=True)
+        self.console.print(
+            escape(f"running {sim.scene.kind}: {', '.join(bits)}{dest}"),
+            highlight=False,
+            soft_wrap=True,
+        )
 
     def on_step(self, sim: Any) -> None: ...
 
@@ -110,10 +113,15 @@ def run_command(args: Any) -> int:
     elif not args.no_output:
         from sphframe.io.folder import resolve_folder
 
-        folder = resolve_folder(cfg.output.folder, cfg.scene.kind,
-                                explicit=args.out is not None)
-    session = RunSession(cfg, folder=folder, command=command_line(args), resume=resume,
-                         checks=not getattr(args, "no_checks", False), signals=True)
+        folder = resolve_folder(cfg.output.folder, cfg.scene.kind, explicit=args.out is not None)
+    session = RunSession(
+        cfg,
+        folder=folder,
+        command=command_line(args),
+        resume=resume,
+        checks=not getattr(args, "no_checks", False),
+        signals=True,
+    )
     console = Console(highlight=False)
     err = Console(stderr=True, highlight=False)
     for f in session.prepare():
@@ -129,8 +137,10 @@ def run_command(args: Any) -> int:
 
             observers.append(ProgressBar(console=console))
         if session.folder is None and cfg.output.checkpoint_every is not None:
-            err.print("[yellow]warning:[/] output.checkpoint_every needs an output folder; "
-                      "no checkpoints are written with --no-output")
+            err.print(
+                "[yellow]warning:[/] output.checkpoint_every needs an output folder; "
+                "no checkpoints are written with --no-output"
+            )
     return _report(session.execute(observers), session.folder is not None, console, err)
 
 
@@ -145,14 +155,19 @@ def _resolve(args: Any) -> tuple[Any, Any]:
 
     ck = Resume.find(resume)
     if args.out is not None:
-        raise ConfigError(["--resume: a resumed run writes the folder it was writing; "
-                           "--out cannot change it"])
+        raise ConfigError(
+            ["--resume: a resumed run writes the folder it was writing; --out cannot change it"]
+        )
     if args.target is not None:
         cfg = resolve_config(args.target, args.overrides or [])
     else:
         if args.overrides:
-            raise ConfigError(["--resume: --set needs the TARGET it applies to; a resumed "
-                               "run takes its config from the checkpoint"])
+            raise ConfigError(
+                [
+                    "--resume: --set needs the TARGET it applies to; a resumed "
+                    "run takes its config from the checkpoint"
+                ]
+            )
         cfg = load_config(ck.config())
     ck.verify(cfg)
     return cfg, ck
@@ -170,8 +185,11 @@ def _sweep(folder: Path | None, resume: Any, err: Any) -> None:
         err.print(f"removed the temporary folder of a dead run: {_esc(p)}", soft_wrap=True)
     for p in kept:
         if resume is None or p.resolve() != resume.folder.resolve():
-            err.print(f"[yellow]note:[/] {_esc(p)} holds the checkpoint of a killed run; "
-                      f"continue it with: sphframe run --resume {_esc(p)}", soft_wrap=True)
+            err.print(
+                f"[yellow]note:[/] {_esc(p)} holds the checkpoint of a killed run; "
+                f"continue it with: sphframe run --resume {_esc(p)}",
+                soft_wrap=True,
+            )
 
 
 def _report(outcome: Outcome, output: bool, console: Any, err: Any) -> int:
@@ -188,11 +206,14 @@ def _report(outcome: Outcome, output: bool, console: Any, err: Any) -> int:
         err.print("no output written" if output else "")
         return EXIT_UNSTABLE
     if status is Status.CANCELLED:
-        where = f" at step {outcome.step}, t = {outcome.t:.6g} s" if outcome.step is not None \
-            else ""
+        where = (
+            f" at step {outcome.step}, t = {outcome.t:.6g} s" if outcome.step is not None else ""
+        )
         if outcome.checkpoint is not None:
-            tail = (f"checkpoint written; continue with: sphframe run --resume "
-                    f"{shlex.quote(str(outcome.checkpoint))}")
+            tail = (
+                f"checkpoint written; continue with: sphframe run --resume "
+                f"{shlex.quote(str(outcome.checkpoint))}"
+            )
         else:
             tail = "no output written" if output else "nothing written"
         sig = Signals(outcome.signal).name if outcome.signal is not None else "SIGINT"
@@ -202,11 +223,15 @@ def _report(outcome: Outcome, output: bool, console: Any, err: Any) -> int:
         exc = outcome.error
         assert isinstance(exc, OSError), "the output fails with an OSError"
         where = exc.filename
-        err.print(f"sphframe: cannot write the output: {_esc(exc.strerror or exc)}"
-                  f"{': ' + _esc(where) if where else ''}; nothing written", soft_wrap=True)
+        err.print(
+            f"sphframe: cannot write the output: {_esc(exc.strerror or exc)}"
+            f"{': ' + _esc(where) if where else ''}; nothing written",
+            soft_wrap=True,
+        )
         return EXIT_OUTPUT
-    console.print(result_table(outcome.result, outcome.t_end, outcome.stopped_early,
-                               writing=outcome.writing))
+    console.print(
+        result_table(outcome.result, outcome.t_end, outcome.stopped_early, writing=outcome.writing)
+    )
     if output:
         for w in outcome.warnings:
             err.print(f"[yellow]warning:[/] {_esc(w)}")

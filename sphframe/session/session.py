@@ -140,8 +140,9 @@ class Outcome:
         if self.status is Status.UNSTABLE:
             return str(self.diagnosis)
         if self.status is Status.CANCELLED:
-            return "cancelled" if self.signal is None else \
-                f"interrupted ({Signals(self.signal).name})"
+            return (
+                "cancelled" if self.signal is None else f"interrupted ({Signals(self.signal).name})"
+            )
         return f"{type(self.error).__name__}: {self.error}"
 
     def traceback(self) -> str:
@@ -177,9 +178,17 @@ class RunSession:
     :meth:`cancel` may be called from any thread, before or during the run.
     """
 
-    def __init__(self, config: Any, *, folder: str | Path | None = None, command: str = "",
-                 checks: bool = True, checkpoints: bool = True, resume: Resume | None = None,
-                 signals: bool = False):
+    def __init__(
+        self,
+        config: Any,
+        *,
+        folder: str | Path | None = None,
+        command: str = "",
+        checks: bool = True,
+        checkpoints: bool = True,
+        resume: Resume | None = None,
+        signals: bool = False,
+    ):
         self._source = config
         self.resume = resume
         if resume is not None:
@@ -217,8 +226,7 @@ class RunSession:
 
         source = self._source
         try:
-            self.config = load_config(copy.deepcopy(source) if isinstance(source, dict)
-                                      else source)
+            self.config = load_config(copy.deepcopy(source) if isinstance(source, dict) else source)
             self.simulation = sim = Simulation.from_config(self.config)
             if self.checks:
                 self.findings = sim.check()  # sets the simulation up to evaluate them
@@ -257,8 +265,7 @@ class RunSession:
         return self._cancel.is_set()
 
     # ---- the run --------------------------------------------------------------------------
-    def execute(self, observers: Iterable[Observer] = (),
-                max_steps: int | None = None) -> Outcome:
+    def execute(self, observers: Iterable[Observer] = (), max_steps: int | None = None) -> Outcome:
         """Run (preparing first if :meth:`prepare` was not called) with the caller's
         ``observers`` and return the :class:`Outcome`; stop after ``max_steps`` steps when
         given. Every exception of the run is mapped to a status; a second call raises
@@ -277,14 +284,16 @@ class RunSession:
         assert sim is not None, "prepare() built it, or the outcome was a refusal or failure"
         writer, checkpointer = self._output()
         stop = StopOnSignal() if self.signals else None
-        last = [ob for ob in (writer, checkpointer, _CancelCheck(self._cancel), stop)
-                if ob is not None]
+        last = [
+            ob for ob in (writer, checkpointer, _CancelCheck(self._cancel), stop) if ob is not None
+        ]
         # the signal handlers stay installed until the outcome is settled: a second signal
         # while the final checkpoint is written stops that at once
         with stop if stop is not None else contextlib.nullcontext():
             try:
-                result = sim.run([*observers, *last], max_steps=max_steps,
-                                             check=False)  # checked in prepare()
+                result = sim.run(
+                    [*observers, *last], max_steps=max_steps, check=False
+                )  # checked in prepare()
             except SimulationUnstable as exc:
                 _discard(writer)
                 return self._outcome(Status.UNSTABLE, diagnosis=exc)
@@ -299,9 +308,14 @@ class RunSession:
                 return self._outcome(Status.FAILED, error=exc)
         if writer is None:
             return self._outcome(Status.DONE, result=result)
-        return self._outcome(Status.DONE, result=result, folder=writer.folder,
-                             warnings=list(writer.warnings), writing=writer.loop_time,
-                             figures=[writer.folder / f for f in writer.figures])
+        return self._outcome(
+            Status.DONE,
+            result=result,
+            folder=writer.folder,
+            warnings=list(writer.warnings),
+            writing=writer.loop_time,
+            figures=[writer.folder / f for f in writer.figures],
+        )
 
     def _output(self) -> tuple[OutputWriter | None, Checkpointer | None]:
         """The output writer and the checkpointer of this run (None without a folder), with a
@@ -324,8 +338,13 @@ class RunSession:
                 checkpointer.restore(self.resume.data)
         return writer, checkpointer
 
-    def _stopped(self, exc: BaseException, writer: OutputWriter | None,
-                 checkpointer: Checkpointer | None, stop: Any) -> Outcome:
+    def _stopped(
+        self,
+        exc: BaseException,
+        writer: OutputWriter | None,
+        checkpointer: Checkpointer | None,
+        stop: Any,
+    ) -> Outcome:
         """A cancel, a signal or Ctrl-C: a final checkpoint when checkpoints are on and the
         state is whole, else no folder."""
         assert self.simulation is not None, "only a run that started is stopped"
@@ -334,11 +353,18 @@ class RunSession:
         # the step ended (not one raised at once, while compiling or as a second signal, nor
         # a KeyboardInterrupt, which may land in the middle of a step)
         at_boundary = isinstance(exc, Cancelled) or (
-            isinstance(exc, Interrupted) and stop is not None and stop.pending is None)
+            isinstance(exc, Interrupted) and stop is not None and stop.pending is None
+        )
         kept = None
-        if checkpointer is not None and writer is not None and at_boundary \
-                and st is not None and st.step > 0 \
-                and writer.tmp is not None and writer.tmp.exists():
+        if (
+            checkpointer is not None
+            and writer is not None
+            and at_boundary
+            and st is not None
+            and st.step > 0
+            and writer.tmp is not None
+            and writer.tmp.exists()
+        ):
             try:
                 if checkpointer.write(self.simulation) is not None:
                     kept = writer.tmp
@@ -346,16 +372,24 @@ class RunSession:
                 kept = None
         if kept is None:
             _discard(writer)
-        return self._outcome(Status.CANCELLED, error=exc, checkpoint=kept,
-                             signal=exc.signum if isinstance(exc, Interrupted) else None)
+        return self._outcome(
+            Status.CANCELLED,
+            error=exc,
+            checkpoint=kept,
+            signal=exc.signum if isinstance(exc, Interrupted) else None,
+        )
 
     def _outcome(self, status: Status, **kw: Any) -> Outcome:
         sim = self.simulation
         st = sim.state if sim is not None else None
         if st is not None:
             kw.update(step=st.step, t=st.t, n_particles=st.particles.n, n_free=st.n_free)
-        return Outcome(status, findings=list(self.findings),
-                       t_end=sim.t_end if sim is not None else math.nan, **kw)
+        return Outcome(
+            status,
+            findings=list(self.findings),
+            t_end=sim.t_end if sim is not None else math.nan,
+            **kw,
+        )
 
 
 def _discard(writer: OutputWriter | None) -> None:

@@ -17,8 +17,9 @@ from typing import Any
 
 from sphframe.interfaces.observer import Observer
 
-SIGNALS = tuple(s for s in (getattr(signal, n, None) for n in ("SIGINT", "SIGTERM", "SIGHUP"))
-                if s is not None)
+SIGNALS = tuple(
+    s for s in (getattr(signal, n, None) for n in ("SIGINT", "SIGTERM", "SIGHUP")) if s is not None
+)
 
 
 class Interrupted(KeyboardInterrupt):

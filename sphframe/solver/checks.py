@@ -126,8 +126,15 @@ def check_finite(cfg: Any) -> list[Finding]:
     data = cfg.model_dump() if hasattr(cfg, "model_dump") else cfg
     for path, value in _walk(data, ""):
         if not math.isfinite(value):
-            out.append(Finding("error", path, f"{value!r} is not a finite number",
-                               "every number in a config must be finite", "non_finite"))
+            out.append(
+                Finding(
+                    "error",
+                    path,
+                    f"{value!r} is not a finite number",
+                    "every number in a config must be finite",
+                    "non_finite",
+                )
+            )
     return out
 
 
@@ -160,22 +167,36 @@ def check_neighbours(cfg: Any) -> list[Finding]:
         return []  # no form in this dimension: config validation reports it
     need = MIN_NEIGHBOURS.get(dim, 2 * dim)
     hf = kernel.h_factor
-    where = (f"kernel {kernel.kind!r} with h_factor = {hf:g} (support R = "
-             f"{kernel.support * hf:g} dx)")
+    where = (
+        f"kernel {kernel.kind!r} with h_factor = {hf:g} (support R = {kernel.support * hf:g} dx)"
+    )
     # the smallest h_factor that satisfies both rules, for the suggestion
     fix = _smallest_h_factor(kernel, dim)
     hint = f"use h_factor >= {fix:g}" if fix else "use a larger h_factor"
     if count < need:
-        return [Finding("error", "kernel.h_factor",
-                        f"{where} has {count} neighbours per particle on the {dim}D lattice; "
-                        f"at least {need} are needed in {dim}D", hint, "neighbours")]
+        return [
+            Finding(
+                "error",
+                "kernel.h_factor",
+                f"{where} has {count} neighbours per particle on the {dim}D lattice; "
+                f"at least {need} are needed in {dim}D",
+                hint,
+                "neighbours",
+            )
+        ]
     worst = max(zeroth, first)
     if worst > MAX_CONSISTENCY_ERROR:
         which = "sum V W = 1" if zeroth >= first else "sum V x dW/dx = -1"
-        return [Finding("error", "kernel.h_factor",
-                        f"{where}: with {count} neighbours the discrete kernel misses {which} "
-                        f"by {worst:.0%} (at most {MAX_CONSISTENCY_ERROR:.0%})", hint,
-                        "neighbours")]
+        return [
+            Finding(
+                "error",
+                "kernel.h_factor",
+                f"{where}: with {count} neighbours the discrete kernel misses {which} "
+                f"by {worst:.0%} (at most {MAX_CONSISTENCY_ERROR:.0%})",
+                hint,
+                "neighbours",
+            )
+        ]
     return []
 
 
@@ -201,12 +222,17 @@ def check_integrator(cfg: Any) -> list[Finding]:
     if not nonlinear and eqs:
         return []
     what = ", ".join(map(repr, nonlinear)) or "no equation"
-    return [Finding("error", "integrator.kind",
-                    f"{integ.kind!r} is implicit and solves linear equations only; "
-                    f"{what} {'is' if len(nonlinear) == 1 else 'are'} not linear "
-                    f"(no linear_operator)",
-                    "use an explicit integrator (kdk, symplectic_euler, predictor_corrector, "
-                    "euler)", "integrator")]
+    return [
+        Finding(
+            "error",
+            "integrator.kind",
+            f"{integ.kind!r} is implicit and solves linear equations only; "
+            f"{what} {'is' if len(nonlinear) == 1 else 'are'} not linear "
+            f"(no linear_operator)",
+            "use an explicit integrator (kdk, symplectic_euler, predictor_corrector, euler)",
+            "integrator",
+        )
+    ]
 
 
 def config_findings(cfg: Any) -> list[Finding]:
@@ -228,15 +254,20 @@ class ExplicitLimit:
     unstable_above: float | None = None
 
     def describe(self) -> str:
-        crit = ", ".join(f"{k} {v:.4g} s" for k, v in sorted(self.limits.items(),
-                                                              key=lambda kv: kv[1]))
+        crit = ", ".join(
+            f"{k} {v:.4g} s" for k, v in sorted(self.limits.items(), key=lambda kv: kv[1])
+        )
         if self.exact is not None:
-            return (f"{self.dt:.4g} s (exact bound 2/rho(A) of the linear operator; "
-                    f"the adaptive criteria give {crit or 'none'})")
+            return (
+                f"{self.dt:.4g} s (exact bound 2/rho(A) of the linear operator; "
+                f"the adaptive criteria give {crit or 'none'})"
+            )
         if self.criterion == "gershgorin":
-            return (f"{self.dt:.4g} s (2 / Gershgorin's bound of rho(A), a sufficient "
-                    f"condition; certainly unstable above {self.unstable_above:.4g} s; the "
-                    f"adaptive criteria give {crit or 'none'})")
+            return (
+                f"{self.dt:.4g} s (2 / Gershgorin's bound of rho(A), a sufficient "
+                f"condition; certainly unstable above {self.unstable_above:.4g} s; the "
+                f"adaptive criteria give {crit or 'none'})"
+            )
         return f"{self.dt:.4g} s ({self.criterion}; adaptive criteria: {crit})"
 
 
@@ -278,8 +309,7 @@ def _linear_bounds(sim: Any) -> tuple[float, float, float] | None:
         try:
             from scipy.sparse.linalg import eigs
 
-            lam = eigs(Aff, k=1, which="LM", return_eigenvectors=False, tol=1e-8,
-                       maxiter=5000)
+            lam = eigs(Aff, k=1, which="LM", return_eigenvectors=False, tol=1e-8, maxiter=5000)
             rho = float(np.abs(lam).max())
             return rho, rho, diag
         except Exception:  # noqa: BLE001 - ARPACK did not converge: bracket it instead
@@ -315,10 +345,13 @@ def explicit_limit(sim: Any) -> ExplicitLimit | None:
         low, high, diag = lin
         beta = float(sim.integrator.real_stability_bound)
         if high > 0:
-            lim = ExplicitLimit(dt=beta / high, criterion="exact" if low == high else
-                                "gershgorin", limits=limits,
-                                exact=beta / high if low == high else None,
-                                monotone=1.0 / diag if diag > 0 else None)
+            lim = ExplicitLimit(
+                dt=beta / high,
+                criterion="exact" if low == high else "gershgorin",
+                limits=limits,
+                exact=beta / high if low == high else None,
+                monotone=1.0 / diag if diag > 0 else None,
+            )
             lim.unstable_above = beta / low if low > 0 else math.inf
             return lim
     if not limits:
@@ -337,26 +370,47 @@ def check_dt(sim: Any) -> list[Finding]:
     dt = float(ts.dt)
     alternatives = ["time_step.kind = 'adaptive'"]
     if sim.equations and all(e.is_linear() for e in sim.equations):
-        alternatives.append("an implicit integrator (integrator.kind = 'backward_euler' or "
-                            "'crank_nicolson'), stable at any dt")
+        alternatives.append(
+            "an implicit integrator (integrator.kind = 'backward_euler' or "
+            "'crank_nicolson'), stable at any dt"
+        )
     alternatives.insert(0, f"time_step.dt <= {_round_down(lim.dt):.3g}")
     hard = lim.unstable_above if lim.criterion == "gershgorin" else lim.dt
     if lim.criterion == "gershgorin" and lim.dt * (1.0 + 1e-9) < dt <= hard:
-        return [Finding("warning", "time_step.dt",
-                        f"{dt:g} s is above the guaranteed explicit limit {lim.describe()}; it "
-                        f"may be unstable", "use " + ", or ".join(alternatives), "dt")]
+        return [
+            Finding(
+                "warning",
+                "time_step.dt",
+                f"{dt:g} s is above the guaranteed explicit limit {lim.describe()}; it "
+                f"may be unstable",
+                "use " + ", or ".join(alternatives),
+                "dt",
+            )
+        ]
     if dt > hard * (1.0 + 1e-9):
-        return [Finding("error", "time_step.dt",
-                        f"{dt:g} s is {dt / lim.dt:.3g} x the explicit stability limit of "
-                        f"this composition (integrator {sim.integrator.kind!r}): the largest "
-                        f"stable dt is {lim.describe()}",
-                        "use " + ", or ".join(alternatives), "dt")]
+        return [
+            Finding(
+                "error",
+                "time_step.dt",
+                f"{dt:g} s is {dt / lim.dt:.3g} x the explicit stability limit of "
+                f"this composition (integrator {sim.integrator.kind!r}): the largest "
+                f"stable dt is {lim.describe()}",
+                "use " + ", or ".join(alternatives),
+                "dt",
+            )
+        ]
     if lim.monotone is not None and dt > lim.monotone * (1.0 + 1e-9):
-        return [Finding("warning", "time_step.dt",
-                        f"{dt:g} s is stable (limit {lim.dt:.4g} s) but above "
-                        f"1/max|A_ii| = {lim.monotone:.4g} s, where the maximum principle "
-                        f"can fail (overshoots)",
-                        f"time_step.dt <= {_round_down(lim.monotone):.3g} keeps it", "dt")]
+        return [
+            Finding(
+                "warning",
+                "time_step.dt",
+                f"{dt:g} s is stable (limit {lim.dt:.4g} s) but above "
+                f"1/max|A_ii| = {lim.monotone:.4g} s, where the maximum principle "
+                f"can fail (overshoots)",
+                f"time_step.dt <= {_round_down(lim.monotone):.3g} keeps it",
+                "dt",
+            )
+        ]
     return []
 
 
@@ -404,11 +458,17 @@ def check_sound_speed(sim: Any) -> list[Finding]:
     if u <= 0 or c0 >= SOUND_SPEED_FACTOR * u * (1 - 1e-9):
         return []
     field = "scene.c0_factor" if "c0_factor" in type(sim.scene).model_fields else "scene"
-    return [Finding("warning", field,
-                    f"sound speed c0 = {c0:.4g} m/s is {c0 / u:.3g} x the expected speed "
-                    f"{u:.4g} m/s (at least {SOUND_SPEED_FACTOR:g} x keeps density variations "
-                    f"near 1 %)", "raise the sound speed (dt shrinks in proportion)",
-                    "sound_speed")]
+    return [
+        Finding(
+            "warning",
+            field,
+            f"sound speed c0 = {c0:.4g} m/s is {c0 / u:.3g} x the expected speed "
+            f"{u:.4g} m/s (at least {SOUND_SPEED_FACTOR:g} x keeps density variations "
+            f"near 1 %)",
+            "raise the sound speed (dt shrinks in proportion)",
+            "sound_speed",
+        )
+    ]
 
 
 def simulation_findings(sim: Any) -> list[Finding]:

@@ -48,9 +48,15 @@ class StabilityGuard(Observer):
     * (adaptive dt) the time step not collapsed below ``dt_floor`` times the first one.
     """
 
-    def __init__(self, dt_floor: float = 1e-6, rho_low: float = 0.5, rho_high: float = 1.5,
-                 wall_tolerance: float = 0.5, field_tolerance: float = 0.01,
-                 every: int | None = None):
+    def __init__(
+        self,
+        dt_floor: float = 1e-6,
+        rho_low: float = 0.5,
+        rho_high: float = 1.5,
+        wall_tolerance: float = 0.5,
+        field_tolerance: float = 0.01,
+        every: int | None = None,
+    ):
         self.dt_floor, self.rho_low, self.rho_high = dt_floor, rho_low, rho_high
         self.wall_tolerance, self.field_tolerance = wall_tolerance, field_tolerance
         self._dt0: float | None = None
@@ -172,36 +178,64 @@ class StabilityGuard(Observer):
             if i < 0:
                 continue
             if name == "rho":
-                self._fail(sim, f"density {p['rho'][i]:.4g} kg/m^3 left [{lo:.4g}, {hi:.4g}] "
-                                f"(rho0 = {st.constants['rho0']:g})", i, label)
-            self._fail(sim, f"field {name!r} = {p[name][i]:.6g} left [{lo:.6g}, {hi:.6g}], "
-                            f"the range of its initial and boundary values (maximum "
-                            f"principle of diffusion)", i, label)
+                self._fail(
+                    sim,
+                    f"density {p['rho'][i]:.4g} kg/m^3 left [{lo:.4g}, {hi:.4g}] "
+                    f"(rho0 = {st.constants['rho0']:g})",
+                    i,
+                    label,
+                )
+            self._fail(
+                sim,
+                f"field {name!r} = {p[name][i]:.6g} left [{lo:.6g}, {hi:.6g}], "
+                f"the range of its initial and boundary values (maximum "
+                f"principle of diffusion)",
+                i,
+                label,
+            )
         if st.moves:
             c0 = st.constants.get("c0")
-            if c0 and "v" in p.fields and max_row_norm2(p["v"], f.start, f.stop) > float(c0)**2:
+            if c0 and "v" in p.fields and max_row_norm2(p["v"], f.start, f.stop) > float(c0) ** 2:
                 s2, i = max_speed2(p["v"], f.start, f.stop)
                 if s2 > float(c0) ** 2:
-                    self._fail(sim, f"speed {np.sqrt(s2):.4g} m/s exceeded the artificial sound "
-                                    f"speed c0 = {float(c0):.4g} m/s", i, label)
+                    self._fail(
+                        sim,
+                        f"speed {np.sqrt(s2):.4g} m/s exceeded the artificial sound "
+                        f"speed c0 = {float(c0):.4g} m/s",
+                        i,
+                        label,
+                    )
             if self._box is not None:
                 box_lo, box_hi = self._box
                 i = _first(count_outside_box, outside_box, p["x"], f.start, f.stop, box_lo, box_hi)
                 if i >= 0:
-                    self._fail(sim, f"particle left the domain [{_vec(box_lo)}, {_vec(box_hi)}] "
-                                    f"(or went through a wall)", i, label)
+                    self._fail(
+                        sim,
+                        f"particle left the domain [{_vec(box_lo)}, {_vec(box_hi)}] "
+                        f"(or went through a wall)",
+                        i,
+                        label,
+                    )
         if sim.time_step.adaptive and st.step > 0:
             if self._dt0 is None:
                 self._dt0 = st.dt
             elif st.dt < self.dt_floor * self._dt0 and st.t < sim.t_end * (1 - 1e-9):
-                self._fail(sim, f"time step collapsed to {st.dt:.3g} s (first step "
-                                f"{self._dt0:.3g} s)", None, label)
+                self._fail(
+                    sim,
+                    f"time step collapsed to {st.dt:.3g} s (first step {self._dt0:.3g} s)",
+                    None,
+                    label,
+                )
         self.checked_step = st.step
 
     def state_dict(self) -> dict[str, Any]:
         """The reference scales taken at the start (a resumed run keeps them)."""
-        return {"dt0": self._dt0, "rho": self._rho, "box": self._box,
-                "bounded": dict(self._bounded)}
+        return {
+            "dt0": self._dt0,
+            "rho": self._rho,
+            "box": self._box,
+            "bounded": dict(self._bounded),
+        }
 
     def load_state_dict(self, data: dict[str, Any]) -> None:
         self._dt0, self._rho, self._box = data["dt0"], data["rho"], data["box"]
@@ -220,32 +254,58 @@ class StabilityGuard(Observer):
         when = f" in {label}" if label else ""
         criterion = sim.dt_limit or ("fixed" if sim.time_step.config.kind == "fixed" else "")
         cause = self._cause(sim, what)
-        msg = (f"{what}{where}{when} at step {st.step}, t = {st.t:.6g} s; "
-               f"dt = {st.dt:.4g} s, set by the {criterion or 'n/a'} criterion. "
-               f"Likely cause: {cause}")
-        raise SimulationUnstable(msg, what=what, particle=i, position=pos, step=st.step,
-                                 t=st.t, dt=st.dt, criterion=criterion, cause=cause)
+        msg = (
+            f"{what}{where}{when} at step {st.step}, t = {st.t:.6g} s; "
+            f"dt = {st.dt:.4g} s, set by the {criterion or 'n/a'} criterion. "
+            f"Likely cause: {cause}"
+        )
+        raise SimulationUnstable(
+            msg,
+            what=what,
+            particle=i,
+            position=pos,
+            step=st.step,
+            t=st.t,
+            dt=st.dt,
+            criterion=criterion,
+            cause=cause,
+        )
 
     def _cause(self, sim: Simulation, what: str) -> str:
         st = sim.current_state
         lim = sim.explicit_limit
         if sim.time_step.config.kind == "fixed" and lim is not None and st.dt > lim.dt * 1.0001:
-            return (f"the fixed dt = {st.dt:.4g} s is {st.dt / lim.dt:.3g} x the explicit "
-                    f"stability limit {lim.describe()}; use time_step.kind = 'adaptive' or a "
-                    f"smaller dt")
-        if sim.time_step.config.kind == "fixed" and lim is not None \
-                and lim.monotone is not None and st.dt > lim.monotone and "maximum" in what:
-            return (f"dt = {st.dt:.4g} s is above 1/max|A_ii| = {lim.monotone:.4g} s, where "
-                    f"explicit diffusion stops keeping the maximum principle")
+            return (
+                f"the fixed dt = {st.dt:.4g} s is {st.dt / lim.dt:.3g} x the explicit "
+                f"stability limit {lim.describe()}; use time_step.kind = 'adaptive' or a "
+                f"smaller dt"
+            )
+        if (
+            sim.time_step.config.kind == "fixed"
+            and lim is not None
+            and lim.monotone is not None
+            and st.dt > lim.monotone
+            and "maximum" in what
+        ):
+            return (
+                f"dt = {st.dt:.4g} s is above 1/max|A_ii| = {lim.monotone:.4g} s, where "
+                f"explicit diffusion stops keeping the maximum principle"
+            )
         if "sound speed" in what:
-            return ("the flow is faster than the weakly compressible model allows: raise the "
-                    "sound speed (c0 >= 10 x the largest speed)")
+            return (
+                "the flow is faster than the weakly compressible model allows: raise the "
+                "sound speed (c0 >= 10 x the largest speed)"
+            )
         if "density" in what or "domain" in what:
-            return ("the particles lost their order (pressure waves or wall penetration): "
-                    "a smaller dt, artificial viscosity / delta-SPH, a larger sound speed, or "
-                    "more wall layers")
-        return ("an explicit integrator past its stability limit, or a composition that is "
-                "not well posed: reduce the time step or use the adaptive policy")
+            return (
+                "the particles lost their order (pressure waves or wall penetration): "
+                "a smaller dt, artificial viscosity / delta-SPH, a larger sound speed, or "
+                "more wall layers"
+            )
+        return (
+            "an explicit integrator past its stability limit, or a composition that is "
+            "not well posed: reduce the time step or use the adaptive policy"
+        )
 
 
 def _first(count: Callable[..., int], locate: Callable[..., int], *args: Any) -> int:

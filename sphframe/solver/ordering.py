@@ -35,8 +35,11 @@ def sweep_axes(extent: np.ndarray, previous: tuple[int, ...] | None = None) -> t
     axis is at least 0.9 of the longest: a square cloud then does not flip its sweep (and
     move every particle) from one rebuild to the next."""
     axes = tuple(int(a) for a in np.argsort(-extent, kind="stable"))
-    if previous is not None and len(previous) == len(axes) \
-            and extent[previous[0]] >= 0.9 * extent[axes[0]]:
+    if (
+        previous is not None
+        and len(previous) == len(axes)
+        and extent[previous[0]] >= 0.9 * extent[axes[0]]
+    ):
         return previous
     return axes
 

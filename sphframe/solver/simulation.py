@@ -78,28 +78,43 @@ class RunResult:
 
     def summary(self) -> dict[str, Any]:
         return {
-            "scene": self.scene, "errors": self.errors, "wall_time_s": self.wall_time,
-            "startup_time_s": self.startup_time, "steps": self.steps, "t_end": self.t,
-            "particles": self.n_particles, "free_particles": self.n_free,
-            "rate_evaluations": self.rate_evaluations, "neighbour_builds": self.neighbour_builds,
-            "dt_min": self.dt_min, "dt_max": self.dt_max, "dt_limits": self.dt_limits,
-            "particle_steps_per_s": self.particle_steps_per_second, **self.extras,
+            "scene": self.scene,
+            "errors": self.errors,
+            "wall_time_s": self.wall_time,
+            "startup_time_s": self.startup_time,
+            "steps": self.steps,
+            "t_end": self.t,
+            "particles": self.n_particles,
+            "free_particles": self.n_free,
+            "rate_evaluations": self.rate_evaluations,
+            "neighbour_builds": self.neighbour_builds,
+            "dt_min": self.dt_min,
+            "dt_max": self.dt_max,
+            "dt_limits": self.dt_limits,
+            "particle_steps_per_s": self.particle_steps_per_second,
+            **self.extras,
         }
 
 
 class Simulation:
     """A composed simulation. Build it from a config or from plugin objects::
 
-        sim = Simulation.from_config({"scene": "diffusion"})
-        result = sim.run()
+    sim = Simulation.from_config({"scene": "diffusion"})
+    result = sim.run()
     """
 
-    def __init__(self, scene: Scene, kernel: Kernel | None = None,
-                 neighbour_search: NeighbourSearch | None = None,
-                 equations: Sequence[Equation] = (), boundaries: Sequence[Boundary] = (),
-                 integrator: Integrator | None = None,
-                 time_step: FixedTimeStep | AdaptiveTimeStep | None = None,
-                 observers: Iterable[Observer] = (), config: Any = None):
+    def __init__(
+        self,
+        scene: Scene,
+        kernel: Kernel | None = None,
+        neighbour_search: NeighbourSearch | None = None,
+        equations: Sequence[Equation] = (),
+        boundaries: Sequence[Boundary] = (),
+        integrator: Integrator | None = None,
+        time_step: FixedTimeStep | AdaptiveTimeStep | None = None,
+        observers: Iterable[Observer] = (),
+        config: Any = None,
+    ):
         if kernel is None or neighbour_search is None or integrator is None:
             raise ValueError("a simulation needs a kernel, a neighbour search and an integrator")
         self.scene = scene
@@ -109,8 +124,9 @@ class Simulation:
         self._plan: list[Callable[[SolverState], None]] = []
         self.boundaries = list(boundaries)
         self.integrator = integrator
-        self.time_step = TimeStepPolicy(time_step or FixedTimeStep(),
-                                        [*self.equations, *self.boundaries], integrator.implicit)
+        self.time_step = TimeStepPolicy(
+            time_step or FixedTimeStep(), [*self.equations, *self.boundaries], integrator.implicit
+        )
         self.observers: list[Observer] = [StabilityGuard(), *observers]
         self.config = config
         self.t_end = scene.t_end
@@ -134,11 +150,24 @@ class Simulation:
     def from_config(cls, config: Any, observers: Iterable[Observer] = ()) -> Simulation:
         """From a config dict, a TOML-loaded model or a validated scene config model."""
         cfg = load_config(config)
-        kw = {name: getattr(cfg, name) for name in
-              ("kernel", "neighbour_search", "equations", "boundaries", "integrator", "time_step")
-              if name in type(cfg).model_fields}
-        return cls(cfg.scene,  # type: ignore[attr-defined]  # the scene's model is made at run time
-                   observers=observers, config=cfg, **kw)
+        kw = {
+            name: getattr(cfg, name)
+            for name in (
+                "kernel",
+                "neighbour_search",
+                "equations",
+                "boundaries",
+                "integrator",
+                "time_step",
+            )
+            if name in type(cfg).model_fields
+        }
+        return cls(
+            cfg.scene,  # type: ignore[attr-defined]  # the scene's model is made at run time
+            observers=observers,
+            config=cfg,
+            **kw,
+        )
 
     @property
     def components(self) -> list[Any]:
@@ -162,19 +191,23 @@ class Simulation:
             if missing:
                 raise CompositionError(
                     f"{who} reads {', '.join(map(repr, missing))}, which neither the scene "
-                    f"{self.scene.kind!r} nor any composed component provides")
-            undeclared = [f for f in comp.writes if f not in provided
-                          and not any(s.rate == f for s in specs.values())]
+                    f"{self.scene.kind!r} nor any composed component provides"
+                )
+            undeclared = [
+                f
+                for f in comp.writes
+                if f not in provided and not any(s.rate == f for s in specs.values())
+            ]
             if undeclared:
                 raise CompositionError(
                     f"{who} writes {', '.join(map(repr, undeclared))}, which no component "
-                    "declares in its `fields` (and the scene does not provide)")
+                    "declares in its `fields` (and the scene does not provide)"
+                )
         used = reads | writes | declared | optional | {"x", "m"}
         for name in list(particles.fields):  # leave out what nobody uses
             if name not in used:
                 del particles.fields[name]
-        needed = declared | writes | {s.rate for s in specs.values()
-                                      if s.rate and s.rate in writes}
+        needed = declared | writes | {s.rate for s in specs.values() if s.rate and s.rate in writes}
         for name in sorted(needed):
             spec = specs.get(name)
             if spec is None:  # a scene field written by a component (its shape is the scene's)
@@ -183,9 +216,11 @@ class Simulation:
                 particles.allocate(spec)
             except ValueError as exc:
                 raise CompositionError(f"field {name!r}: {exc}") from None
-        integrated = [(s.name, s.rate) for s in specs.values()
-                      if s.rate and s.rate in writes and s.name in particles.fields
-                      and s.name != "x"]
+        integrated = [
+            (s.name, s.rate)
+            for s in specs.values()
+            if s.rate and s.rate in writes and s.name in particles.fields and s.name != "x"
+        ]
         if any(f == "v" for f, _ in integrated):
             integrated.append(("x", "v"))
         return integrated
@@ -197,14 +232,18 @@ class Simulation:
                 if g == free:
                     raise CompositionError(
                         f"{owner_name(b)} holds group {g!r} fixed, but it is the group the "
-                        f"scene {self.scene.kind!r} integrates")
+                        f"scene {self.scene.kind!r} integrates"
+                    )
 
     def build_context(self) -> BuildContext:
         """What the scene builds from: spacing, h, dimension, kernel, the composed EOS."""
         eos = [e for e in self.equations if isinstance(e, EquationOfState)]
         if len(eos) > 1:
-            raise CompositionError("equations: " + " and ".join(repr(e.kind) for e in eos)
-                                   + " are both equations of state; compose one")
+            raise CompositionError(
+                "equations: "
+                + " and ".join(repr(e.kind) for e in eos)
+                + " are both equations of state; compose one"
+            )
         return BuildContext.for_scene(self.scene, self.kernel, eos[0] if eos else None)
 
     @property
@@ -233,18 +272,28 @@ class Simulation:
         for b in self.boundaries:
             for ax in b.periodic_axes():
                 if box is None:
-                    raise ValueError(f"boundary {b.kind!r} makes axis {ax} periodic but scene "
-                                     f"{scene.kind!r} has no box")
+                    raise ValueError(
+                        f"boundary {b.kind!r} makes axis {ax} periodic but scene "
+                        f"{scene.kind!r} has no box"
+                    )
                 if ax >= dim:
                     raise ValueError(f"boundaries: periodic axis {ax} does not exist in {dim}D")
                 lo[ax], period[ax] = box[0][ax], box[1][ax] - box[0][ax]
         h = kernel.h_factor * dx
         free = particles.group(scene.free_group())
         self.state = st = SolverState(
-            particles=particles, kernel=kernel, ck=kernel.compiled(h, dim), dx=dx,
-            period=period, lo=lo, constants=dict(scene.constants()), integrated=integrated,
-            free=free, dt_coefficients=self.time_step.coefficients(),
-            equations=list(self.equations))
+            particles=particles,
+            kernel=kernel,
+            ck=kernel.compiled(h, dim),
+            dx=dx,
+            period=period,
+            lo=lo,
+            constants=dict(scene.constants()),
+            integrated=integrated,
+            free=free,
+            dt_coefficients=self.time_step.coefficients(),
+            equations=list(self.equations),
+        )
         st.compute_rates = self.compute_rates
         st.moves = moves
         st.eos = self.build_context().eos
@@ -326,8 +375,7 @@ class Simulation:
         from sphframe.ops.displacement import skin_used_up
 
         # a common drift of every particle does not use up the skin (ops.displacement)
-        return skin_used_up(st.particles["x"], self._x_at_build, st.period,
-                            half_skin * half_skin)
+        return skin_used_up(st.particles["x"], self._x_at_build, st.period, half_skin * half_skin)
 
     def compute_rates(self) -> None:
         """The plan of :meth:`_make_plan` (density, state, boundaries, rates); the rates are
@@ -379,9 +427,14 @@ class Simulation:
                 f"step {st.step + 1} from t = {st.t:.6g} s failed with {type(exc).__name__} "
                 f"({exc}): a non-finite or degenerate value (a zero density, coincident "
                 f"particles) arose within the step; dt = {dt:.4g} s, set by the "
-                f"{self.dt_limit} criterion", what=type(exc).__name__, step=st.step + 1,
-                t=st.t, dt=dt, criterion=self.dt_limit,
-                cause="the state blew up within one step") from exc
+                f"{self.dt_limit} criterion",
+                what=type(exc).__name__,
+                step=st.step + 1,
+                t=st.t,
+                dt=dt,
+                criterion=self.dt_limit,
+                cause="the state blew up within one step",
+            ) from exc
         finally:
             self._stepping = False
         t2 = clock()
@@ -411,8 +464,10 @@ class Simulation:
         st = self.state
         assert st is not None, "the simulation is set up (setup() sets the state)"
         why = "t_end" if st.t >= self.t_end * (1 - 1e-12) else "the scene's end condition"
-        return (f"the simulation has already reached {why} (t = {st.t:.6g} s, step {st.step}); "
-                f"raise sim.t_end to continue it, or build a new Simulation to rerun")
+        return (
+            f"the simulation has already reached {why} (t = {st.t:.6g} s, step {st.step}); "
+            f"raise sim.t_end to continue it, or build a new Simulation to rerun"
+        )
 
     def find_explicit_limit(self) -> ExplicitLimit | None:
         """Compute the explicit stability limit of the fixed time step on the current state,
@@ -426,8 +481,9 @@ class Simulation:
         from sphframe.solver.checks import explicit_limit
 
         fixed = self.time_step.config.kind == "fixed"
-        self.explicit_limit = (explicit_limit(self) if fixed and not self.integrator.implicit
-                               else None)
+        self.explicit_limit = (
+            explicit_limit(self) if fixed and not self.integrator.implicit else None
+        )
         return self.explicit_limit
 
     def check(self) -> list:
@@ -439,14 +495,21 @@ class Simulation:
         if cfg is None:  # composed from objects: check what there is
             from types import SimpleNamespace
 
-            cfg = SimpleNamespace(scene=self.scene, kernel=self.kernel,
-                                  integrator=self.integrator, equations=self.equations,
-                                  model_dump=lambda: {"scene": self.scene.model_dump(),
-                                                      "kernel": self.kernel.model_dump()})
+            cfg = SimpleNamespace(
+                scene=self.scene,
+                kernel=self.kernel,
+                integrator=self.integrator,
+                equations=self.equations,
+                model_dump=lambda: {
+                    "scene": self.scene.model_dump(),
+                    "kernel": self.kernel.model_dump(),
+                },
+            )
         return run_checks(cfg, self)
 
-    def run(self, observers: Iterable[Observer] = (), max_steps: int | None = None,
-            check: bool = True) -> RunResult:
+    def run(
+        self, observers: Iterable[Observer] = (), max_steps: int | None = None, check: bool = True
+    ) -> RunResult:
         """Run to ``t_end`` (or the scene's end condition) and return the result.
 
         ``check``: first run the pre-run checks and raise
@@ -491,13 +554,21 @@ class Simulation:
         assert st is not None and record is not None, "setup() sets the state and the record"
         dts = np.asarray(self._dt_history)
         return RunResult(
-            scene=self.scene.kind, errors=self.scene.errors(st, record), wall_time=wall_time,
-            startup_time=startup_time, steps=st.step, t=st.t, n_particles=st.particles.n,
-            n_free=st.n_free, rate_evaluations=st.rate_evaluations,
+            scene=self.scene.kind,
+            errors=self.scene.errors(st, record),
+            wall_time=wall_time,
+            startup_time=startup_time,
+            steps=st.step,
+            t=st.t,
+            n_particles=st.particles.n,
+            n_free=st.n_free,
+            rate_evaluations=st.rate_evaluations,
             neighbour_builds=st.neighbour_builds,
             dt_min=float(dts.min()) if dts.size else math.nan,
             dt_max=float(dts.max()) if dts.size else math.nan,
-            dt_limits=dict(self._limit_counts), dt_history=dts)
+            dt_limits=dict(self._limit_counts),
+            dt_history=dts,
+        )
 
     @property
     def particles(self):
@@ -515,16 +586,22 @@ class Simulation:
         return {
             "fields": {k: np.array(v, copy=True) for k, v in st.particles.fields.items()},
             "ids": st.particles.ids.copy() if st.particles.reordered else None,
-            "sorter": None if self._sorter is None else (self._sorter.axes,
-                                                         self._sorter.rebuilds),
+            "sorter": None if self._sorter is None else (self._sorter.axes, self._sorter.rebuilds),
             "groups": {g: (s.start, s.stop) for g, s in st.particles.groups.items()},
-            "t": st.t, "step": st.step, "dt": st.dt, "rates_valid": st.rates_valid,
-            "rate_evaluations": st.rate_evaluations, "neighbour_builds": st.neighbour_builds,
+            "t": st.t,
+            "step": st.step,
+            "dt": st.dt,
+            "rates_valid": st.rates_valid,
+            "rate_evaluations": st.rate_evaluations,
+            "neighbour_builds": st.neighbour_builds,
             "x_at_build": None if self._x_at_build is None else self._x_at_build.copy(),
-            "dt_history": list(self._dt_history), "limit_counts": dict(self._limit_counts),
+            "dt_history": list(self._dt_history),
+            "limit_counts": dict(self._limit_counts),
             "dt_limit": self.dt_limit,
-            "private": {"scene": _private_state(self.scene),
-                        "integrator": _private_state(self.integrator)},
+            "private": {
+                "scene": _private_state(self.scene),
+                "integrator": _private_state(self.integrator),
+            },
             "recorder": _picklable(vars(self.recorder)),
         }
 
@@ -534,8 +611,10 @@ class Simulation:
         p = st.particles
         groups = {g: (s.start, s.stop) for g, s in p.groups.items()}
         if groups != {g: tuple(v) for g, v in data["groups"].items()}:
-            raise ValueError(f"checkpoint: particle groups {data['groups']} differ from this "
-                             f"composition's {groups}")
+            raise ValueError(
+                f"checkpoint: particle groups {data['groups']} differ from this "
+                f"composition's {groups}"
+            )
         for name, arr in data["fields"].items():
             if name in p.fields and p.fields[name].shape == arr.shape:
                 p.fields[name][...] = arr  # in place: plugins may hold the array
@@ -559,8 +638,10 @@ class Simulation:
             st.nl = self.neighbour_search.build(ref, radius, st.period, st.lo)
             self._x_at_build = np.array(ref, copy=True)
         st.neighbour_builds = int(data["neighbour_builds"])
-        for obj, saved in ((self.scene, data["private"].get("scene", {})),
-                           (self.integrator, data["private"].get("integrator", {}))):
+        for obj, saved in (
+            (self.scene, data["private"].get("scene", {})),
+            (self.integrator, data["private"].get("integrator", {})),
+        ):
             priv = getattr(obj, "__pydantic_private__", None)
             if priv is not None:
                 priv.update(saved)

@@ -102,12 +102,16 @@ class SolverState:
         try:
             return self.dt_coefficients[criterion]
         except KeyError:
-            raise KeyError(f"no coefficient for the time-step criterion {criterion!r}: declare "
-                           "it in the equation's dt_criteria") from None
+            raise KeyError(
+                f"no coefficient for the time-step criterion {criterion!r}: declare "
+                "it in the equation's dt_criteria"
+            ) from None
 
     def constant(self, name: str) -> Any:
         try:
             return self.constants[name]
         except KeyError:
-            raise KeyError(f"this scene provides no constant {name!r} "
-                           f"(it has: {', '.join(sorted(self.constants)) or 'none'})") from None
+            raise KeyError(
+                f"this scene provides no constant {name!r} "
+                f"(it has: {', '.join(sorted(self.constants)) or 'none'})"
+            ) from None

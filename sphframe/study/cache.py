@@ -34,8 +34,10 @@ def versions() -> dict[str, str]:
     """Versions of what computes the numbers (without importing numba)."""
     import platform
 
-    return {**{d: _version(d) for d in ("sphframe", "numba", "numpy", "scipy")},
-            "python": platform.python_version()}
+    return {
+        **{d: _version(d) for d in ("sphframe", "numba", "numpy", "scipy")},
+        "python": platform.python_version(),
+    }
 
 
 def run_key(cfg: Any, protocol: dict[str, Any]) -> str:
@@ -46,8 +48,13 @@ def run_key(cfg: Any, protocol: dict[str, Any]) -> str:
     data = to_dict(cfg)
     data.pop("output", None)
     plugins = plugin_info(cfg)
-    payload = {"format": FORMAT, "config": data, "plugins": plugins, "versions": versions(),
-               "protocol": protocol}
+    payload = {
+        "format": FORMAT,
+        "config": data,
+        "plugins": plugins,
+        "versions": versions(),
+        "protocol": protocol,
+    }
     text = json.dumps(payload, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 

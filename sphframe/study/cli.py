@@ -34,35 +34,82 @@ Exit status: 0 done (failed runs are rows), 2 bad arguments (nothing run), 130 i
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("target", metavar="SCENE|CONFIG.toml",
-                   help="a scene name or a TOML config (as `sphframe run` takes)")
-    p.add_argument("--sweep", dest="sweeps", action="append", default=[],
-                   metavar="PATH=V1,V2,...",
-                   help="a swept setting: any PATH that --set takes, with its values "
-                        "(repeatable; the grid is the product of the sweeps)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
-                   help="override a setting of every run (as in `sphframe run`)")
-    p.add_argument("--zip", action="store_true",
-                   help="pair the sweeps value by value instead of the Cartesian product")
-    p.add_argument("--repeat", type=int, default=1, metavar="N",
-                   help="timed runs per configuration after one warm-up; the minimum wall "
-                        "time is kept (default 1)")
-    p.add_argument("--jobs", type=int, default=None, metavar="N",
-                   help="worker processes, one numba thread each (default: the CPU count); "
-                        "with --scheduler local, the LocalCluster's workers")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS|local",
-                   help="run on a dask.distributed cluster at ADDRESS, or on a LocalCluster "
-                        "started for the study")
-    p.add_argument("--out", default=None, metavar="DIR",
-                   help="output folder (default studies/SCENE); its cache/ keeps the runs")
+    p.add_argument(
+        "target",
+        metavar="SCENE|CONFIG.toml",
+        help="a scene name or a TOML config (as `sphframe run` takes)",
+    )
+    p.add_argument(
+        "--sweep",
+        dest="sweeps",
+        action="append",
+        default=[],
+        metavar="PATH=V1,V2,...",
+        help="a swept setting: any PATH that --set takes, with its values "
+        "(repeatable; the grid is the product of the sweeps)",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="override a setting of every run (as in `sphframe run`)",
+    )
+    p.add_argument(
+        "--zip",
+        action="store_true",
+        help="pair the sweeps value by value instead of the Cartesian product",
+    )
+    p.add_argument(
+        "--repeat",
+        type=int,
+        default=1,
+        metavar="N",
+        help="timed runs per configuration after one warm-up; the minimum wall "
+        "time is kept (default 1)",
+    )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="worker processes, one numba thread each (default: the CPU count); "
+        "with --scheduler local, the LocalCluster's workers",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS|local",
+        help="run on a dask.distributed cluster at ADDRESS, or on a LocalCluster "
+        "started for the study",
+    )
+    p.add_argument(
+        "--out",
+        default=None,
+        metavar="DIR",
+        help="output folder (default studies/SCENE); its cache/ keeps the runs",
+    )
     p.add_argument("--force", action="store_true", help="rerun every run, cached or not")
-    p.add_argument("--max-runs", type=int, default=None, metavar="N",
-                   help="allow a grid of up to N runs (default limit 1,000)")
-    p.add_argument("--error", default=None, metavar="NAME",
-                   help="the error to plot (default: the scene's primary error; see "
-                        "sphframe.study.errors)")
-    p.add_argument("--resolution", default=None, metavar="PATH",
-                   help="the swept path that is the resolution (default scene.n when swept)")
+    p.add_argument(
+        "--max-runs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="allow a grid of up to N runs (default limit 1,000)",
+    )
+    p.add_argument(
+        "--error",
+        default=None,
+        metavar="NAME",
+        help="the error to plot (default: the scene's primary error; see sphframe.study.errors)",
+    )
+    p.add_argument(
+        "--resolution",
+        default=None,
+        metavar="PATH",
+        help="the swept path that is the resolution (default scene.n when swept)",
+    )
     p.add_argument("--no-figures", action="store_true", help="write no figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -96,35 +143,55 @@ def study_command(args: Any) -> int:
         console = Console(highlight=False, width=max(console.width, 160))
     err = Console(stderr=True, highlight=False)
     if not args.sweeps:
-        raise ConfigError(["--sweep: a study needs at least one sweep, e.g. "
-                           "--sweep scene.n=10,20,40"])
+        raise ConfigError(
+            ["--sweep: a study needs at least one sweep, e.g. --sweep scene.n=10,20,40"]
+        )
     out = args.out
     if out is None:
         from sphframe.config.pipeline import resolve_config
 
         out = f"studies/{resolve_config(args.target, args.overrides).scene.kind}"
     try:
-        table = run_study(args.target, args.sweeps, zip=args.zip, repeat=args.repeat,
-                          jobs=args.jobs, scheduler=args.scheduler, out=out, force=args.force,
-                          max_runs=args.max_runs, error=args.error, overrides=args.overrides,
-                          resolution=args.resolution, figures=not args.no_figures,
-                          progress=not args.quiet, console=console,
-                          command=command_line(args))
+        table = run_study(
+            args.target,
+            args.sweeps,
+            zip=args.zip,
+            repeat=args.repeat,
+            jobs=args.jobs,
+            scheduler=args.scheduler,
+            out=out,
+            force=args.force,
+            max_runs=args.max_runs,
+            error=args.error,
+            overrides=args.overrides,
+            resolution=args.resolution,
+            figures=not args.no_figures,
+            progress=not args.quiet,
+            console=console,
+            command=command_line(args),
+        )
     except StudyInterrupted as exc:
-        err.print(f"sphframe: study interrupted after {exc.done} of {exc.total} runs; the "
-                  f"finished ones are cached in {escape(str(exc.cache))}: rerun the same "
-                  f"command to go on" if exc.cache else f"sphframe: {exc}")
+        err.print(
+            f"sphframe: study interrupted after {exc.done} of {exc.total} runs; the "
+            f"finished ones are cached in {escape(str(exc.cache))}: rerun the same "
+            f"command to go on"
+            if exc.cache
+            else f"sphframe: {exc}"
+        )
         return 130
     console.print(table.rich_table())
     ok, failed = len(table.ok), len(table.failed)
     cached = sum(1 for r in table if r.get("cached"))
-    console.print(f"{len(table)} runs: {ok} ok, {failed} failed or refused, {cached} from the "
-                  f"cache; error plotted: {escape(str(table.error_name))}")
+    console.print(
+        f"{len(table)} runs: {ok} ok, {failed} failed or refused, {cached} from the "
+        f"cache; error plotted: {escape(str(table.error_name))}"
+    )
     names = table.error_names()
     if table.ok and table.error_name not in names:
-        err.print(f"[yellow]warning:[/] no run reported an error {escape(str(table.error_name))!s}"
-                  f"; the scene reports: {escape(', '.join(names))} (choose one with --error)")
+        err.print(
+            f"[yellow]warning:[/] no run reported an error {escape(str(table.error_name))!s}"
+            f"; the scene reports: {escape(', '.join(names))} (choose one with --error)"
+        )
     files = [f"{out}/study.csv", f"{out}/study.json", *table.meta.get("figures", [])]
     console.print("wrote " + escape(", ".join(str(f) for f in files)), soft_wrap=True)
     return 0
-

@@ -28,9 +28,13 @@ from sphframe.study.records import StudyTable
 from sphframe.study.run import run_study
 
 TARGET = 0.01  # "reaches 1 % error"
-TITLES = {"diffusion": "Diffusion", "taylor_green": "Taylor–Green vortex",
-          "poiseuille": "Poiseuille flow", "hydrostatic": "Hydrostatic column",
-          "dam_break": "Dam break"}
+TITLES = {
+    "diffusion": "Diffusion",
+    "taylor_green": "Taylor–Green vortex",
+    "poiseuille": "Poiseuille flow",
+    "hydrostatic": "Hydrostatic column",
+    "dam_break": "Dam break",
+}
 
 
 @dataclass
@@ -49,45 +53,73 @@ def kernels_for(dim: int) -> list[str]:
     """Every usable kernel with a form in ``dim`` dimensions (``Kernel.dimensions``)."""
     from sphframe import registry
 
-    return [k for k in registry.available("kernels")
-            if dim in getattr(registry.get("kernels", k), "dimensions", (1, 2, 3))]
+    return [
+        k
+        for k in registry.available("kernels")
+        if dim in getattr(registry.get("kernels", k), "dimensions", (1, 2, 3))
+    ]
 
 
 def studies() -> list[DocStudy]:
     return [
-        DocStudy("diffusion", "diffusion", ["scene.t_end=0.1", "scene.steady_tol=0"],
-                 {"scene.n": [10, 20, 40]},
-                 "t_end = 0.1 s instead of the run to steady state (about 0.46 s); forward "
-                 "Euler with the scene's fixed dt = 1e-5 s (10,000 steps at every resolution)"),
-        DocStudy("diffusion_integrators", "diffusion",
-                 ["scene.t_end=0.1", "scene.steady_tol=0", "scene.n=20"],
-                 {"integrator.kind": ["euler", "backward_euler", "crank_nicolson"],
-                  "time_step.dt": [1e-5, 1e-4, 5e-4, 1e-3, 2.5e-3, 5e-3, 1e-2]},
-                 "n = 20, t_end = 0.1 s, cubic spline; the time step swept from 1e-5 to 1e-2 s",
-                 kernels=False,
-                 remark="at n = 20 the spatial error is the floor that every small enough time "
-                        "step reaches, so the orders fitted in dt over the whole range are near "
-                        "zero; the time-step error shows at the largest steps only, and forward "
-                        "Euler is unstable past its stability limit (the unstable rows below)"),
-        DocStudy("taylor_green", "taylor_green", ["scene.t_end=0.25"],
-                 {"scene.n": [16, 24, 32, 48]},
-                 "t_end = 0.25 s instead of 0.5 s; 16 x 16 to 48 x 48 particles (the "
-                 "validation uses 50 x 50)"),
-        DocStudy("poiseuille", "poiseuille", ["scene.t_end=0.5"],
-                 {"scene.n": [10, 15, 20, 30]},
-                 "t_end = 0.5 s instead of 1 s (the flow is within 0.1 % of u_max of steady "
-                 "by then); 10 to 30 particles across the channel"),
-        DocStudy("hydrostatic", "hydrostatic", ["scene.t_end=0.5"],
-                 {"scene.n": [20, 30, 40]},
-                 "t_end = 0.5 s instead of 1 s (four acoustic periods); 20 to 40 particles "
-                 "over the height"),
-        DocStudy("dam_break", "dam_break", ["scene.T_end=3"],
-                 {"scene.n": [10, 15, 25]},
-                 "T_end = 3 instead of 3.5 (front_rms uses the measurements at T <= 3 either "
-                 "way); a/dx = 10 to 25 (the default is 25)",
-                 remark="the simulated front runs ahead of Martin & Moyce's, more so as dx "
-                        "falls: the SPH column starts moving at once, the experiment's was "
-                        "released by a gate (docs/validation.md)"),
+        DocStudy(
+            "diffusion",
+            "diffusion",
+            ["scene.t_end=0.1", "scene.steady_tol=0"],
+            {"scene.n": [10, 20, 40]},
+            "t_end = 0.1 s instead of the run to steady state (about 0.46 s); forward "
+            "Euler with the scene's fixed dt = 1e-5 s (10,000 steps at every resolution)",
+        ),
+        DocStudy(
+            "diffusion_integrators",
+            "diffusion",
+            ["scene.t_end=0.1", "scene.steady_tol=0", "scene.n=20"],
+            {
+                "integrator.kind": ["euler", "backward_euler", "crank_nicolson"],
+                "time_step.dt": [1e-5, 1e-4, 5e-4, 1e-3, 2.5e-3, 5e-3, 1e-2],
+            },
+            "n = 20, t_end = 0.1 s, cubic spline; the time step swept from 1e-5 to 1e-2 s",
+            kernels=False,
+            remark="at n = 20 the spatial error is the floor that every small enough time "
+            "step reaches, so the orders fitted in dt over the whole range are near "
+            "zero; the time-step error shows at the largest steps only, and forward "
+            "Euler is unstable past its stability limit (the unstable rows below)",
+        ),
+        DocStudy(
+            "taylor_green",
+            "taylor_green",
+            ["scene.t_end=0.25"],
+            {"scene.n": [16, 24, 32, 48]},
+            "t_end = 0.25 s instead of 0.5 s; 16 x 16 to 48 x 48 particles (the "
+            "validation uses 50 x 50)",
+        ),
+        DocStudy(
+            "poiseuille",
+            "poiseuille",
+            ["scene.t_end=0.5"],
+            {"scene.n": [10, 15, 20, 30]},
+            "t_end = 0.5 s instead of 1 s (the flow is within 0.1 % of u_max of steady "
+            "by then); 10 to 30 particles across the channel",
+        ),
+        DocStudy(
+            "hydrostatic",
+            "hydrostatic",
+            ["scene.t_end=0.5"],
+            {"scene.n": [20, 30, 40]},
+            "t_end = 0.5 s instead of 1 s (four acoustic periods); 20 to 40 particles "
+            "over the height",
+        ),
+        DocStudy(
+            "dam_break",
+            "dam_break",
+            ["scene.T_end=3"],
+            {"scene.n": [10, 15, 25]},
+            "T_end = 3 instead of 3.5 (front_rms uses the measurements at T <= 3 either "
+            "way); a/dx = 10 to 25 (the default is 25)",
+            remark="the simulated front runs ahead of Martin & Moyce's, more so as dx "
+            "falls: the SPH column starts moving at once, the experiment's was "
+            "released by a gate (docs/validation.md)",
+        ),
     ]
 
 
@@ -108,8 +140,9 @@ def orders(table: StudyTable) -> dict[str, float]:
     if along is None:
         return out
     for name, runs in families(table, along).items():
-        out[name] = fitted_order([number(r["settings"][along]) for r in runs],
-                                 [r["error"] for r in runs])
+        out[name] = fitted_order(
+            [number(r["settings"][along]) for r in runs], [r["error"] for r in runs]
+        )
     return out
 
 
@@ -143,26 +176,49 @@ def _composition(table: StudyTable, rec: dict[str, Any]) -> str:
 
 def run_table(table: StudyTable) -> list[str]:
     cols = [*table.sweeps]
-    head = ["run", *(c.removeprefix("scene.") for c in cols), "particles", "steps",
-            f"error `{table.error_name}`", "wall", "particle-steps/s", "outcome"]
+    head = [
+        "run",
+        *(c.removeprefix("scene.") for c in cols),
+        "particles",
+        "steps",
+        f"error `{table.error_name}`",
+        "wall",
+        "particle-steps/s",
+        "outcome",
+    ]
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
     for r in table:
         why = r["outcome"]
         if why != "ok":
             why = f"{why}: {' '.join(str(r.get('reason', '')).split())[:90]}"
         pss = r.get("particle_steps_per_s")
-        lines.append("| " + " | ".join([
-            str(r["run"]), *(f"`{r['settings'][c]}`" for c in cols),
-            f"{r['particles']:,}" if _finite(r.get("particles")) else "–",
-            f"{r['steps']:,}" if _finite(r.get("steps")) else "–",
-            _pct(r.get("error")), _wall(r.get("wall_s")),
-            f"{pss:.3g}" if _finite(pss) else "–", why.replace("|", "/")]) + " |")
+        lines.append(
+            "| "
+            + " | ".join(
+                [
+                    str(r["run"]),
+                    *(f"`{r['settings'][c]}`" for c in cols),
+                    f"{r['particles']:,}" if _finite(r.get("particles")) else "–",
+                    f"{r['steps']:,}" if _finite(r.get("steps")) else "–",
+                    _pct(r.get("error")),
+                    _wall(r.get("wall_s")),
+                    f"{pss:.3g}" if _finite(pss) else "–",
+                    why.replace("|", "/"),
+                ]
+            )
+            + " |"
+        )
     return lines
 
 
 # ---- the page -------------------------------------------------------------------------------
-def page(results: list[tuple[DocStudy, StudyTable]], command: str, elapsed: float,
-         figdir: str, jobs: int = 2) -> str:
+def page(
+    results: list[tuple[DocStudy, StudyTable]],
+    command: str,
+    elapsed: float,
+    figdir: str,
+    jobs: int = 2,
+) -> str:
     env = results[0][1].meta if results else {}
     m = env.get("machine", {})
     total = sum(len(t) for _, t in results)
@@ -199,7 +255,8 @@ def page(results: list[tuple[DocStudy, StudyTable]], command: str, elapsed: floa
         f"Machine: {m.get('cpu_count', '?')} cores ({m.get('processor') or m.get('machine', '')}"
         f", {m.get('platform', '')}), shared with other jobs while this ran, so wall times "
         "vary by tens of percent between repeats; read them as ratios. Versions: "
-        + ", ".join(f"{k} {val}" for k, val in v.items() if val) + ".",
+        + ", ".join(f"{k} {val}" for k, val in v.items() if val)
+        + ".",
         "",
         "**Sizes.** To keep the page to minutes the resolutions are coarse and end times "
         "shortened where the scene allows; each section says how. A kernel is swept by its "
@@ -221,8 +278,11 @@ def page(results: list[tuple[DocStudy, StudyTable]], command: str, elapsed: floa
             fast = f"{_composition(t, best)}: {_pct(best['error'])} in {_wall(best['wall_s'])}"
         else:
             s = smallest(t)
-            fast = ("none reaches 1 %; smallest " + f"{_pct(s['error'])} ({_composition(t, s)})"
-                    if s else "no run finished")
+            fast = (
+                "none reaches 1 %; smallest " + f"{_pct(s['error'])} ({_composition(t, s)})"
+                if s
+                else "no run finished"
+            )
         od = ", ".join(f"{k} {p:.2f}" for k, p in orders(t).items() if math.isfinite(p))
         out.append(f"| {st.scene} | `{t.error_name}` | {fast} | {od} |")
     out.append("")
@@ -232,37 +292,58 @@ def page(results: list[tuple[DocStudy, StudyTable]], command: str, elapsed: floa
 
 
 def section(st: DocStudy, t: StudyTable, figdir: str) -> list[str]:
-    title = ("Diffusion: explicit and implicit integrators" if st.name == "diffusion_integrators"
-             else TITLES.get(st.scene, st.scene))
-    sweeps = " ".join(f"--sweep {p}={','.join(map(str, v))}"
-                      for p, v in t.meta["grid"]["sweeps"].items())
+    title = (
+        "Diffusion: explicit and implicit integrators"
+        if st.name == "diffusion_integrators"
+        else TITLES.get(st.scene, st.scene)
+    )
+    sweeps = " ".join(
+        f"--sweep {p}={','.join(map(str, v))}" for p, v in t.meta["grid"]["sweeps"].items()
+    )
     sets = " ".join(f"--set {o}" for o in st.overrides)
-    out = [f"## {title}", "", f"**Settings.** {st.shortened}. Equivalent command: "
-           f"`sphframe study {st.scene} {sets} {sweeps}`.", ""]
+    out = [
+        f"## {title}",
+        "",
+        f"**Settings.** {st.shortened}. Equivalent command: "
+        f"`sphframe study {st.scene} {sets} {sweeps}`.",
+        "",
+    ]
     out.append(_sentence(st, t))
     out.append("")
     od = orders(t)
     if st.name != "diffusion_integrators" and od:
-        out.append("Fitted order p (least squares of log error on log n; error ~ n^-p): "
-                   + ", ".join(f"{k} **{p:.2f}**" if math.isfinite(p) else f"{k} –"
-                               for k, p in od.items()) + ".")
+        out.append(
+            "Fitted order p (least squares of log error on log n; error ~ n^-p): "
+            + ", ".join(f"{k} **{p:.2f}**" if math.isfinite(p) else f"{k} –" for k, p in od.items())
+            + "."
+        )
         out.append("")
     if any(math.isfinite(p) and p < 0 for p in od.values()):
-        out.append("A negative order means that the error against the reference grows as the "
-                   "spacing falls: what is left is the model's error, not the discretisation's"
-                   + (f" ({st.remark})" if st.remark else "") + ".")
+        out.append(
+            "A negative order means that the error against the reference grows as the "
+            "spacing falls: what is left is the model's error, not the discretisation's"
+            + (f" ({st.remark})" if st.remark else "")
+            + "."
+        )
         out.append("")
     elif st.remark:
         out += [st.remark[0].upper() + st.remark[1:] + ".", ""]
     if st.name == "diffusion_integrators":
         out += _equal_error(t)
     out += run_table(t)
-    out += ["", f"![work-precision, {st.name}]({figdir}/study_{st.name}_work_precision.png)",
-            f"![convergence, {st.name}]({figdir}/study_{st.name}_convergence.png)", ""]
+    out += [
+        "",
+        f"![work-precision, {st.name}]({figdir}/study_{st.name}_work_precision.png)",
+        f"![convergence, {st.name}]({figdir}/study_{st.name}_convergence.png)",
+        "",
+    ]
     left = [r for r in t if r["outcome"] != "ok"]
     if left:
-        out.append(f"Left out of the figures: {len(left)} run(s), "
-                   + "; ".join(f"{t.label(r)} ({r['outcome']})" for r in left) + ".")
+        out.append(
+            f"Left out of the figures: {len(left)} run(s), "
+            + "; ".join(f"{t.label(r)} ({r['outcome']})" for r in left)
+            + "."
+        )
         out.append("")
     return out
 
@@ -270,21 +351,36 @@ def section(st: DocStudy, t: StudyTable, figdir: str) -> list[str]:
 def _sentence(st: DocStudy, t: StudyTable) -> str:
     best = fastest_below(t, TARGET)
     if best is not None:
-        close = [r for r in t.ok if r is not best and _finite(r.get("error"))
-                 and r["error"] <= TARGET and r["wall_s"] <= 2 * best["wall_s"]]
+        close = [
+            r
+            for r in t.ok
+            if r is not best
+            and _finite(r.get("error"))
+            and r["error"] <= TARGET
+            and r["wall_s"] <= 2 * best["wall_s"]
+        ]
         tail = ""
         if close:  # on a shared machine a factor below 2 is within the timing noise
-            tail = (" Within a factor 2 of its time (closer than this machine's timing noise) "
-                    "also: " + "; ".join(f"{_composition(t, r)} ({_pct(r['error'])}, "
-                                         f"{_wall(r['wall_s'])})" for r in
-                                         sorted(close, key=lambda r: r["wall_s"])) + ".")
-        return (f"**Fastest to 1 %:** {_composition(t, best)} reaches "
-                f"{_pct(best['error'])} in {_wall(best['wall_s'])} of stepping.{tail}")
+            tail = (
+                " Within a factor 2 of its time (closer than this machine's timing noise) "
+                "also: "
+                + "; ".join(
+                    f"{_composition(t, r)} ({_pct(r['error'])}, {_wall(r['wall_s'])})"
+                    for r in sorted(close, key=lambda r: r["wall_s"])
+                )
+                + "."
+            )
+        return (
+            f"**Fastest to 1 %:** {_composition(t, best)} reaches "
+            f"{_pct(best['error'])} in {_wall(best['wall_s'])} of stepping.{tail}"
+        )
     s = smallest(t)
     if s is None:
         return "**No run finished.**"
-    return (f"**No combination reaches 1 %** ({t.error_name}); the smallest error, "
-            f"{_pct(s['error'])}, comes from {_composition(t, s)} in {_wall(s['wall_s'])}.")
+    return (
+        f"**No combination reaches 1 %** ({t.error_name}); the smallest error, "
+        f"{_pct(s['error'])}, comes from {_composition(t, s)} in {_wall(s['wall_s'])}."
+    )
 
 
 def _equal_error(t: StudyTable) -> list[str]:
@@ -297,33 +393,50 @@ def _equal_error(t: StudyTable) -> list[str]:
     if not best:
         return []
     level = 1.05 * max(best.values())
-    lines = [f"At equal error (the fastest run of each integrator within {_pct(level)}, an "
-             "error every integrator reaches):", "",
-             "| integrator | dt | steps | error | wall |", "|---|---|---|---|---|"]
+    lines = [
+        f"At equal error (the fastest run of each integrator within {_pct(level)}, an "
+        "error every integrator reaches):",
+        "",
+        "| integrator | dt | steps | error | wall |",
+        "|---|---|---|---|---|",
+    ]
     for k in best:
-        runs = [r for r in t.ok if r["settings"]["integrator.kind"] == k
-                and _finite(r.get("error")) and r["error"] <= level]
+        runs = [
+            r
+            for r in t.ok
+            if r["settings"]["integrator.kind"] == k
+            and _finite(r.get("error"))
+            and r["error"] <= level
+        ]
         r = min(runs, key=lambda r: r["wall_s"])
-        lines.append(f"| `{k}` | {r['settings']['time_step.dt']} s | {r['steps']:,} | "
-                     f"{_pct(r['error'])} | {_wall(r['wall_s'])} |")
+        lines.append(
+            f"| `{k}` | {r['settings']['time_step.dt']} s | {r['steps']:,} | "
+            f"{_pct(r['error'])} | {_wall(r['wall_s'])} |"
+        )
     return [*lines, ""]
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m sphframe.study.docs",
-                                 description="Run the studies of docs/studies.md and write it.")
+    ap = argparse.ArgumentParser(
+        prog="python -m sphframe.study.docs",
+        description="Run the studies of docs/studies.md and write it.",
+    )
     ap.add_argument("--out", default="docs", help="the docs folder (default docs)")
     ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     ap.add_argument("--repeat", type=int, default=3, help="timed runs per configuration")
-    ap.add_argument("--only", action="append", default=None, metavar="NAME",
-                    help="only this study (repeatable; the page then has only these)")
+    ap.add_argument(
+        "--only",
+        action="append",
+        default=None,
+        metavar="NAME",
+        help="only this study (repeatable; the page then has only these)",
+    )
     ap.add_argument("--force", action="store_true", help="rerun cached runs")
     args = ap.parse_args(argv)
     docs = Path(args.out)
     figs = docs / "figures"
     figs.mkdir(parents=True, exist_ok=True)
-    command = "python -m sphframe.study.docs" + (f" --out {args.out}" if args.out != "docs"
-                                                 else "")
+    command = "python -m sphframe.study.docs" + (f" --out {args.out}" if args.out != "docs" else "")
     t0 = time.perf_counter()
     results = []
     for st in studies():
@@ -335,15 +448,24 @@ def main(argv: list[str] | None = None) -> int:
 
             dim = resolve_config(st.scene, st.overrides).scene.dim
             sweeps = {"kernel.kind": kernels_for(dim), **sweeps}
-        print(f"== {st.name}: {' x '.join(str(len(v)) for v in sweeps.values())} runs",
-              flush=True)
-        table = run_study(st.scene, sweeps, overrides=st.overrides, out=docs / "studies" /
-                          st.name, jobs=args.jobs, repeat=args.repeat, force=args.force,
-                          figures=False, command=command)
-        work_precision(table, figs / f"study_{st.name}_work_precision.png",
-                       title=f"work-precision: {st.name}")
-        convergence(table, figs / f"study_{st.name}_convergence.png",
-                    title=f"convergence: {st.name}")
+        print(f"== {st.name}: {' x '.join(str(len(v)) for v in sweeps.values())} runs", flush=True)
+        table = run_study(
+            st.scene,
+            sweeps,
+            overrides=st.overrides,
+            out=docs / "studies" / st.name,
+            jobs=args.jobs,
+            repeat=args.repeat,
+            force=args.force,
+            figures=False,
+            command=command,
+        )
+        work_precision(
+            table, figs / f"study_{st.name}_work_precision.png", title=f"work-precision: {st.name}"
+        )
+        convergence(
+            table, figs / f"study_{st.name}_convergence.png", title=f"convergence: {st.name}"
+        )
         results.append((st, table))
     elapsed = time.perf_counter() - t0
     text = page(results, command, elapsed, "figures", jobs=max(1, args.jobs))

@@ -66,7 +66,7 @@ def mean_neighbours(state: Any) -> float:
     f = state.free
     x = state.particles["x"]
     lo, hi = int(nl.offsets[f.start]), int(nl.offsets[f.stop])
-    counts = np.diff(nl.offsets[f.start:f.stop + 1])
+    counts = np.diff(nl.offsets[f.start : f.stop + 1])
     i = np.repeat(np.arange(f.start, f.stop), counts)
     j = nl.indices[lo:hi]
     d = x[j] - x[i]
@@ -80,8 +80,13 @@ def mean_neighbours(state: Any) -> float:
 
 
 #: a session's status as a study row's ``outcome`` (``cancelled`` has none: it stops the study)
-ROW_OUTCOME = {Status.DONE: "ok", Status.REFUSED: "refused", Status.UNSTABLE: "unstable",
-               Status.OUTPUT_FAILED: "error", Status.FAILED: "error"}
+ROW_OUTCOME = {
+    Status.DONE: "ok",
+    Status.REFUSED: "refused",
+    Status.UNSTABLE: "unstable",
+    Status.OUTPUT_FAILED: "error",
+    Status.FAILED: "error",
+}
 
 
 def execute(task: dict[str, Any]) -> dict[str, Any]:
@@ -96,11 +101,15 @@ def execute(task: dict[str, Any]) -> dict[str, Any]:
     from sphframe.study.errors import with_end_aliases
 
     started = time.perf_counter()
-    rec: dict[str, Any] = {"outcome": "ok", "reason": "", "errors": {},
-                           "pid": os.getpid(), "host": _host()}
+    rec: dict[str, Any] = {
+        "outcome": "ok",
+        "reason": "",
+        "errors": {},
+        "pid": os.getpid(),
+        "host": _host(),
+    }
     t0 = time.perf_counter()
-    outcome = RunSession(task["config"]).execute(
-        max_steps=task.get("warmup_steps", WARMUP_STEPS))
+    outcome = RunSession(task["config"]).execute(max_steps=task.get("warmup_steps", WARMUP_STEPS))
     if outcome.status is Status.DONE:
         assert outcome.result is not None, "a finished run has its result"
         rec["startup_s"] = outcome.result.startup_time
@@ -127,8 +136,12 @@ def execute(task: dict[str, Any]) -> dict[str, Any]:
     if outcome.status is not Status.DONE:
         rec.update(outcome=ROW_OUTCOME[outcome.status], reason=outcome.reason)
         if outcome.step is not None:
-            rec.update(steps=outcome.step, t=outcome.t, particles=outcome.n_particles,
-                       free_particles=outcome.n_free)
+            rec.update(
+                steps=outcome.step,
+                t=outcome.t,
+                particles=outcome.n_particles,
+                free_particles=outcome.n_free,
+            )
     rec["numba_threads"] = _numba_threads()
     rec["elapsed_s"] = time.perf_counter() - started  # all of it: warm-up, repeats, errors
     return rec
@@ -139,13 +152,20 @@ def _figures(res: Any, walls: list[float]) -> dict[str, Any]:
     steps = max(res.steps - 1, 0)  # the first step is not in the wall time
     total = sum(res.dt_limits.values()) or 1
     return {
-        "wall_s": wall, "wall_all_s": walls, "steps": res.steps, "t": res.t,
-        "particles": res.n_particles, "free_particles": res.n_free,
+        "wall_s": wall,
+        "wall_all_s": walls,
+        "steps": res.steps,
+        "t": res.t,
+        "particles": res.n_particles,
+        "free_particles": res.n_free,
         "particle_steps_per_s": res.n_particles * steps / wall if wall > 0 else math.nan,
-        "rate_evaluations": res.rate_evaluations, "neighbour_builds": res.neighbour_builds,
-        "dt_min": res.dt_min, "dt_max": res.dt_max,
-        "dt_limits": {k: v / total for k, v in sorted(res.dt_limits.items(),
-                                                      key=lambda kv: -kv[1])},
+        "rate_evaluations": res.rate_evaluations,
+        "neighbour_builds": res.neighbour_builds,
+        "dt_min": res.dt_min,
+        "dt_max": res.dt_max,
+        "dt_limits": {
+            k: v / total for k, v in sorted(res.dt_limits.items(), key=lambda kv: -kv[1])
+        },
     }
 
 
@@ -176,21 +196,30 @@ def connect(scheduler: str, jobs: int, timeout: float | None = None):
     try:
         import distributed
     except ImportError:
-        raise ConfigError([f"--scheduler {scheduler}: needs dask.distributed; install "
-                           f"sphframe[dask]"]) from None
+        raise ConfigError(
+            [f"--scheduler {scheduler}: needs dask.distributed; install sphframe[dask]"]
+        ) from None
     if scheduler == "local":
         import logging
 
         cluster = distributed.LocalCluster(
-            n_workers=max(1, jobs), threads_per_worker=1, processes=True,
-            dashboard_address=None, silence_logs=logging.ERROR,
-            env={"NUMBA_NUM_THREADS": "1"})
+            n_workers=max(1, jobs),
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+            env={"NUMBA_NUM_THREADS": "1"},
+        )
         return distributed.Client(cluster), cluster
     try:
         client = distributed.Client(scheduler, timeout=timeout)
     except (OSError, TimeoutError, ValueError, TypeError) as exc:
-        raise ConfigError([f"--scheduler {scheduler}: cannot reach a dask scheduler there "
-                           f"within {timeout:g} s ({type(exc).__name__}: {exc})"]) from None
+        raise ConfigError(
+            [
+                f"--scheduler {scheduler}: cannot reach a dask scheduler there "
+                f"within {timeout:g} s ({type(exc).__name__}: {exc})"
+            ]
+        ) from None
     return client, None
 
 
@@ -199,8 +228,11 @@ def run_pool(tasks: list[dict[str, Any]], jobs: int, done: Done) -> None:
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    ex = ProcessPoolExecutor(max_workers=max(1, min(jobs, len(tasks))),
-                             mp_context=mp.get_context("spawn"), initializer=_pool_initializer)
+    ex = ProcessPoolExecutor(
+        max_workers=max(1, min(jobs, len(tasks))),
+        mp_context=mp.get_context("spawn"),
+        initializer=_pool_initializer,
+    )
     try:
         futures = {ex.submit(execute, t): i for i, t in enumerate(tasks)}
         for fut in as_completed(futures):
@@ -248,5 +280,8 @@ def _record_of(fut: Any) -> dict[str, Any]:
     except KeyboardInterrupt:
         raise
     except BaseException as exc:  # noqa: BLE001 - BrokenProcessPool, a killed dask worker
-        return {"outcome": "error", "reason": f"worker failed: {type(exc).__name__}: {exc}",
-                "errors": {}}
+        return {
+            "outcome": "error",
+            "reason": f"worker failed: {type(exc).__name__}: {exc}",
+            "errors": {},
+        }

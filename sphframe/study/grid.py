@@ -43,8 +43,9 @@ class Sweep:
     def parse(cls, item: str) -> Sweep:
         """``PATH=V1,V2,...``; commas inside brackets, braces or quotes do not split."""
         if "=" not in item:
-            raise ConfigError([f"--sweep {item}: expected PATH=V1,V2,... "
-                               f"(e.g. --sweep scene.n=10,20,40)"])
+            raise ConfigError(
+                [f"--sweep {item}: expected PATH=V1,V2,... (e.g. --sweep scene.n=10,20,40)"]
+            )
         path, raw = (s.strip() for s in item.split("=", 1))
         return cls.make(path, split_values(raw), text=f"--sweep {item}")
 
@@ -57,9 +58,13 @@ class Sweep:
         if not path or any(not k for k in keys):
             raise ConfigError([f"{where}: PATH must be dotted names, e.g. kernel.h_factor"])
         if not vals or any(v == "" for v in vals):
-            raise ConfigError([f"{where}: empty sweep (give one or more values, "
-                               f"separated by commas)" if not vals or all(v == "" for v in vals)
-                               else f"{where}: an empty value (two commas in a row?)"])
+            raise ConfigError(
+                [
+                    f"{where}: empty sweep (give one or more values, separated by commas)"
+                    if not vals or all(v == "" for v in vals)
+                    else f"{where}: an empty value (two commas in a row?)"
+                ]
+            )
         dup = sorted({v for v in vals if vals.count(v) > 1})
         if dup:
             raise ConfigError([f"{where}: value {dup[0]} given twice"])
@@ -100,11 +105,15 @@ def toml_value(v: Any) -> str:
     if isinstance(v, str):
         return v
     if isinstance(v, Mapping):
-        return "{" + ", ".join(f"{k} = {toml_value(x) if not isinstance(x, str) else _q(x)}"
-                               for k, x in v.items()) + "}"
+        return (
+            "{"
+            + ", ".join(
+                f"{k} = {toml_value(x) if not isinstance(x, str) else _q(x)}" for k, x in v.items()
+            )
+            + "}"
+        )
     if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(toml_value(x) if not isinstance(x, str) else _q(x)
-                               for x in v) + "]"
+        return "[" + ", ".join(toml_value(x) if not isinstance(x, str) else _q(x) for x in v) + "]"
     raise ConfigError([f"sweep value {v!r}: cannot be written as a config value"])
 
 
@@ -115,8 +124,9 @@ def _q(s: str) -> str:
 def as_sweeps(sweeps: Any) -> list[Sweep]:
     """Sweeps from ``["scene.n=10,20"]``, ``{"scene.n": [10, 20]}`` or ``Sweep`` objects."""
     if isinstance(sweeps, Mapping):
-        sweeps = [Sweep.make(p, v if isinstance(v, (list, tuple)) else [v])
-                  for p, v in sweeps.items()]
+        sweeps = [
+            Sweep.make(p, v if isinstance(v, (list, tuple)) else [v]) for p, v in sweeps.items()
+        ]
     out = [s if isinstance(s, Sweep) else Sweep.parse(s) for s in sweeps]
     if not out:
         raise ConfigError(["--sweep: a study needs at least one sweep (--sweep PATH=V1,V2)"])
@@ -147,7 +157,6 @@ class Plan:
     base_overrides: list[str] = field(default_factory=list)
 
 
-
 def resolver(base: Any, base_overrides: Sequence[str] = ()):
     """A function ``overrides -> validated config`` for a base given as a scene name, a TOML
     path, a (sparse) config dict or a validated config model."""
@@ -163,8 +172,12 @@ def resolver(base: Any, base_overrides: Sequence[str] = ()):
     elif isinstance(base, Mapping):
         data = dict(base)
     else:
-        raise ConfigError([f"study base: expected a scene name, a TOML path, a config dict or a "
-                           f"config model, not {type(base).__name__}"])
+        raise ConfigError(
+            [
+                f"study base: expected a scene name, a TOML path, a config dict or a "
+                f"config model, not {type(base).__name__}"
+            ]
+        )
     return lambda over: resolve_data(copy.deepcopy(data), [*sets, *over])
 
 
@@ -172,32 +185,50 @@ def combinations(sweeps: list[Sweep], zipped: bool) -> list[dict[str, str]]:
     if zipped:
         lengths = {len(s.values) for s in sweeps}
         if len(lengths) > 1:
-            raise ConfigError(["--zip: the sweeps must have as many values each; "
-                               + "; ".join(f"{s.text} has {len(s.values)}" for s in sweeps)])
-        return [dict(zip([s.path for s in sweeps], vals, strict=True))
-                for vals in zip(*[s.values for s in sweeps], strict=True)]
-    return [dict(zip([s.path for s in sweeps], vals, strict=True))
-            for vals in itertools.product(*[s.values for s in sweeps])]
+            raise ConfigError(
+                [
+                    "--zip: the sweeps must have as many values each; "
+                    + "; ".join(f"{s.text} has {len(s.values)}" for s in sweeps)
+                ]
+            )
+        return [
+            dict(zip([s.path for s in sweeps], vals, strict=True))
+            for vals in zip(*[s.values for s in sweeps], strict=True)
+        ]
+    return [
+        dict(zip([s.path for s in sweeps], vals, strict=True))
+        for vals in itertools.product(*[s.values for s in sweeps])
+    ]
 
 
 def grid_size(sweeps: list[Sweep], zipped: bool) -> int:
     return len(sweeps[0].values) if zipped else math.prod(len(s.values) for s in sweeps)
 
 
-def plan(base: Any, sweeps: Any, zipped: bool = False, base_overrides: Sequence[str] = (),
-         max_runs: int | None = None) -> Plan:
+def plan(
+    base: Any,
+    sweeps: Any,
+    zipped: bool = False,
+    base_overrides: Sequence[str] = (),
+    max_runs: int | None = None,
+) -> Plan:
     """Validate the base, the sweeps and every point; raise ``ConfigError`` on the user's error."""
     sweeps = as_sweeps(sweeps)
     limit = DEFAULT_MAX_RUNS if max_runs is None else max_runs
     if limit < 1:
         raise ConfigError([f"--max-runs {limit}: must be at least 1"])
-    size = grid_size(sweeps, zipped) if not zipped or len({len(s.values) for s in sweeps}) == 1 \
-        else 0
+    size = (
+        grid_size(sweeps, zipped) if not zipped or len({len(s.values) for s in sweeps}) == 1 else 0
+    )
     if size > limit:
         shape = " x ".join(str(len(s.values)) for s in sweeps)
-        raise ConfigError([f"{' '.join(s.text for s in sweeps)}: the grid has {size:,} runs "
-                           f"({shape}), over the limit of {limit:,}; pass --max-runs {size} to "
-                           f"run it anyway"])
+        raise ConfigError(
+            [
+                f"{' '.join(s.text for s in sweeps)}: the grid has {size:,} runs "
+                f"({shape}), over the limit of {limit:,}; pass --max-runs {size} to "
+                f"run it anyway"
+            ]
+        )
     resolve = resolver(base, base_overrides)
     base_cfg = resolve([])  # a bad base config is refused as it is, with no sweep named
     points = []
@@ -242,6 +273,6 @@ def _mentions(problem: str, path: str) -> bool:
         parts = [k for k in where.split(".") if k]
         # the problem is at the path, below it, or at its parent (an unknown key is reported
         # at the section that does not allow it)
-        if parts[:len(keys)] == keys or (parts and keys[:len(parts)] == parts):
+        if parts[: len(keys)] == keys or (parts and keys[: len(parts)] == parts):
             return True
     return False

@@ -52,8 +52,14 @@ def fitted_order(x: Any, e: Any, decreasing: bool = True) -> float:
 
 def plottable(rec: dict[str, Any]) -> bool:
     e = rec.get("error")
-    return (rec["outcome"] == "ok" and isinstance(e, (int, float)) and math.isfinite(e)
-            and e > 0 and isinstance(rec.get("wall_s"), (int, float)) and rec["wall_s"] > 0)
+    return (
+        rec["outcome"] == "ok"
+        and isinstance(e, (int, float))
+        and math.isfinite(e)
+        and e > 0
+        and isinstance(rec.get("wall_s"), (int, float))
+        and rec["wall_s"] > 0
+    )
 
 
 def left_out(table: StudyTable) -> list[str]:
@@ -66,8 +72,11 @@ def left_out(table: StudyTable) -> list[str]:
             why = f"{r['outcome']}: {r.get('reason', '')}"
         else:
             e = r.get("error")
-            why = (f"no error {table.error_name!r} reported" if e is None or e != e
-                   else f"error {e:g} cannot be drawn on a log axis")
+            why = (
+                f"no error {table.error_name!r} reported"
+                if e is None or e != e
+                else f"error {e:g} cannot be drawn on a log axis"
+            )
         lines.append(f"{table.label(r)} -- {' '.join(why.split())}")
     return lines
 
@@ -113,8 +122,7 @@ def _figure(nplots: int, footer_lines: int):
     fig = Figure(figsize=(6.4 * nplots, h), dpi=110)
     FigureCanvasAgg(fig)
     bottom = (0.13 * footer_lines + 0.55) / h
-    fig.subplots_adjust(left=0.12 / nplots + 0.02, right=0.98, top=0.88, bottom=bottom,
-                        wspace=0.25)
+    fig.subplots_adjust(left=0.12 / nplots + 0.02, right=0.98, top=0.88, bottom=bottom, wspace=0.25)
     return fig, [fig.add_subplot(1, nplots, k + 1) for k in range(nplots)]
 
 
@@ -144,19 +152,26 @@ def work_precision(table: StudyTable, path: str | Path, title: str | None = None
         for r in runs:
             lab = r["settings"][along] if along else ""
             if along and lab:  # lab is "" without along
-                ax.annotate(f"{_short(along)}={lab}" if len(runs) == 1 else lab,
-                            (r["wall_s"], r["error"]), textcoords="offset points",
-                            xytext=(4, 3), fontsize=7, color=f"C{k % 10}")
+                ax.annotate(
+                    f"{_short(along)}={lab}" if len(runs) == 1 else lab,
+                    (r["wall_s"], r["error"]),
+                    textcoords="offset points",
+                    xytext=(4, 3),
+                    fontsize=7,
+                    color=f"C{k % 10}",
+                )
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("wall time [s] (stepping, compilation excluded)")
     ax.set_ylabel(f"error {table.error_name}")
     ax.grid(True, which="both", alpha=0.3)
     label_paths = [p for p in table.sweeps if p != along]
-    sub = (f"lines: {', '.join(_short(p) for p in label_paths)}; " if label_paths else "") + \
-          (f"points labelled by {_short(along)}" if along else "")
-    ax.set_title((title or f"work-precision: {table.scene}") + (f"\n{sub}" if sub else ""),
-                 fontsize=10)
+    sub = (f"lines: {', '.join(_short(p) for p in label_paths)}; " if label_paths else "") + (
+        f"points labelled by {_short(along)}" if along else ""
+    )
+    ax.set_title(
+        (title or f"work-precision: {table.scene}") + (f"\n{sub}" if sub else ""), fontsize=10
+    )
     if fams:
         ax.legend(fontsize=7, loc="best")
     else:
@@ -169,9 +184,16 @@ def convergence(table: StudyTable, path: str | Path, title: str | None = None) -
     path = Path(path)
     axes_for = [p for p in (table.resolution, table.dt_path) if p is not None]
     if not axes_for:  # nothing to converge in: use the first numeric sweep
-        axes_for = [next((p for p in table.sweeps
-                          if all(math.isfinite(number(r["settings"][p])) for r in table.records)),
-                         table.sweeps[0])]
+        axes_for = [
+            next(
+                (
+                    p
+                    for p in table.sweeps
+                    if all(math.isfinite(number(r["settings"][p])) for r in table.records)
+                ),
+                table.sweeps[0],
+            )
+        ]
     lines = left_out(table)
     fig, axes = _figure(len(axes_for), _footer_lines(lines))
     _footer(fig, table, lines)
@@ -181,25 +203,44 @@ def convergence(table: StudyTable, path: str | Path, title: str | None = None) -
             x = np.array([number(r["settings"][along]) for r in runs])
             e = np.array([r["error"] for r in runs])
             p = fitted_order(x, e, decreasing=not is_step)
-            ax.plot(x, e, "o-", color=f"C{k % 10}", ms=4, lw=1.2,
-                    label=f"{name}: order {p:.2f}" if math.isfinite(p) else f"{name}")
+            ax.plot(
+                x,
+                e,
+                "o-",
+                color=f"C{k % 10}",
+                ms=4,
+                lw=1.2,
+                label=f"{name}: order {p:.2f}" if math.isfinite(p) else f"{name}",
+            )
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel(_short(along) + (" (larger: coarser)" if is_step else
-                                       " (larger: finer)"))
+        ax.set_xlabel(_short(along) + (" (larger: coarser)" if is_step else " (larger: finer)"))
         ax.set_ylabel(f"error {table.error_name}")
         ax.grid(True, which="both", alpha=0.3)
         ax.set_title(title or f"convergence: {table.scene}", fontsize=11)
         if ax.lines:
-            ax.legend(fontsize=7, loc="best",
-                      title=("order p: error ~ " + ("dt^p" if along == table.dt_path else
-                             "dx^p" if is_step else f"{_short(along)}^-p")),
-                      title_fontsize=7)
+            ax.legend(
+                fontsize=7,
+                loc="best",
+                title=(
+                    "order p: error ~ "
+                    + (
+                        "dt^p"
+                        if along == table.dt_path
+                        else "dx^p"
+                        if is_step
+                        else f"{_short(along)}^-p"
+                    )
+                ),
+                title_fontsize=7,
+            )
     return _save(fig, path)
 
 
 def write_figures(table: StudyTable, folder: str | Path) -> list[Path]:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    return [work_precision(table, folder / "work_precision.png"),
-            convergence(table, folder / "convergence.png")]
+    return [
+        work_precision(table, folder / "work_precision.png"),
+        convergence(table, folder / "convergence.png"),
+    ]

@@ -23,9 +23,25 @@ from pathlib import Path
 from typing import Any
 
 #: the measured figures, in column order (after the settings, outcome and errors)
-FIGURES = ("wall_s", "startup_s", "steps", "t", "particles", "free_particles",
-           "particle_steps_per_s", "mean_neighbours", "dt_min", "dt_max", "dt_limits",
-           "rate_evaluations", "neighbour_builds", "numba_threads", "elapsed_s", "cached", "key")
+FIGURES = (
+    "wall_s",
+    "startup_s",
+    "steps",
+    "t",
+    "particles",
+    "free_particles",
+    "particle_steps_per_s",
+    "mean_neighbours",
+    "dt_min",
+    "dt_max",
+    "dt_limits",
+    "rate_evaluations",
+    "neighbour_builds",
+    "numba_threads",
+    "elapsed_s",
+    "cached",
+    "key",
+)
 
 
 @dataclass
@@ -70,16 +86,29 @@ class StudyTable:
 
     # ---- flat rows --------------------------------------------------------------------------
     def columns(self) -> list[str]:
-        return ["run", *self.sweeps, "outcome", "reason", "error_name", "error", *FIGURES,
-                *(f"errors.{n}" for n in self.error_names())]
+        return [
+            "run",
+            *self.sweeps,
+            "outcome",
+            "reason",
+            "error_name",
+            "error",
+            *FIGURES,
+            *(f"errors.{n}" for n in self.error_names()),
+        ]
 
     def rows(self) -> list[dict[str, Any]]:
         """One flat dict per run (the CSV's rows, ``to_pandas``'s frame)."""
         out = []
         for r in self.records:
-            row = {"run": r["run"], **{p: r["settings"][p] for p in self.sweeps},
-                   "outcome": r["outcome"], "reason": r.get("reason", ""),
-                   "error_name": self.error_name, "error": r.get("error", math.nan)}
+            row = {
+                "run": r["run"],
+                **{p: r["settings"][p] for p in self.sweeps},
+                "outcome": r["outcome"],
+                "reason": r.get("reason", ""),
+                "error_name": self.error_name,
+                "error": r.get("error", math.nan),
+            }
             for k in FIGURES:
                 row[k] = r.get(k)
             row["dt_limits"] = _limits_text(r.get("dt_limits"))
@@ -93,15 +122,18 @@ class StudyTable:
         try:
             import pandas as pd
         except ImportError:
-            raise ImportError("StudyTable.to_pandas() needs pandas (pip install pandas); "
-                              "StudyTable.rows() gives the same rows as dicts") from None
+            raise ImportError(
+                "StudyTable.to_pandas() needs pandas (pip install pandas); "
+                "StudyTable.rows() gives the same rows as dicts"
+            ) from None
         return pd.DataFrame(self.rows(), columns=self.columns())
 
     # ---- files ----------------------------------------------------------------------------
     def csv_text(self) -> str:
         buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=self.columns(), extrasaction="ignore",
-                           lineterminator="\n")
+        w = csv.DictWriter(
+            buf, fieldnames=self.columns(), extrasaction="ignore", lineterminator="\n"
+        )
         w.writeheader()
         for row in self.rows():
             w.writerow({k: _csv_cell(v) for k, v in row.items()})
@@ -110,19 +142,27 @@ class StudyTable:
     def json_data(self) -> dict[str, Any]:
         from sphframe.io.manifest import jsonable
 
-        return jsonable({
-            "scene": self.scene, "sweeps": self.sweeps, "error_name": self.error_name,
-            "resolution": self.resolution, "dt_path": self.dt_path, **self.meta,
-            "runs": self.records,
-        })
+        return jsonable(
+            {
+                "scene": self.scene,
+                "sweeps": self.sweeps,
+                "error_name": self.error_name,
+                "resolution": self.resolution,
+                "dt_path": self.dt_path,
+                **self.meta,
+                "runs": self.records,
+            }
+        )
 
     def write(self, folder: str | Path) -> list[Path]:
         """``study.csv`` and ``study.json`` in ``folder``, each written aside and renamed."""
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
         out = []
-        for name, text in (("study.csv", self.csv_text()),
-                           ("study.json", json.dumps(self.json_data(), indent=1))):
+        for name, text in (
+            ("study.csv", self.csv_text()),
+            ("study.json", json.dumps(self.json_data(), indent=1)),
+        ):
             dest = folder / name
             tmp = dest.with_name(f".{name}.tmp")
             tmp.write_text(text)
@@ -134,8 +174,9 @@ class StudyTable:
         from rich.markup import escape
         from rich.table import Table
 
-        t = Table(title=title or f"sphframe study {self.scene}", title_justify="left",
-                  header_style="bold")
+        t = Table(
+            title=title or f"sphframe study {self.scene}", title_justify="left", header_style="bold"
+        )
         t.add_column("#", justify="right")
         for p in self.sweeps:
             t.add_column(escape(_short(p)))
@@ -148,11 +189,20 @@ class StudyTable:
             why = r["outcome"] + (" (cached)" if r.get("cached") else "")
             if r["outcome"] != "ok":
                 why = f"{r['outcome']}: {_clip(r.get('reason', ''), 60)}"
-            t.add_row(str(r["run"]), *(escape(r["settings"][p]) for p in self.sweeps),
-                      _e(r.get("error")), _s(r.get("wall_s")), _s(r.get("startup_s")),
-                      _i(r.get("steps")), _i(r.get("particles")),
-                      _g(r.get("particle_steps_per_s")), _g(r.get("mean_neighbours"), 3),
-                      escape(_limits_text(r.get("dt_limits"), 2)), escape(why), style=style)
+            t.add_row(
+                str(r["run"]),
+                *(escape(r["settings"][p]) for p in self.sweeps),
+                _e(r.get("error")),
+                _s(r.get("wall_s")),
+                _s(r.get("startup_s")),
+                _i(r.get("steps")),
+                _i(r.get("particles")),
+                _g(r.get("particle_steps_per_s")),
+                _g(r.get("mean_neighbours"), 3),
+                escape(_limits_text(r.get("dt_limits"), 2)),
+                escape(why),
+                style=style,
+            )
         return t
 
 

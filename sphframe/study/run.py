@@ -40,13 +40,27 @@ class StudyInterrupted(KeyboardInterrupt):
         super().__init__(f"interrupted after {done} of {total} runs")
 
 
-def run_study(base_config: Any, sweeps: Any, *, zip: bool = False, repeat: int = 1,
-              jobs: int | None = None, scheduler: str | None = None,
-              out: str | Path | None = None, force: bool = False, max_runs: int | None = None,
-              error: str | None = None, overrides: Sequence[str] = (),
-              resolution: str | None = None, cache: str | Path | None = None,
-              figures: bool = True, progress: bool = True, console: Any = None,
-              command: str = "", warmup_steps: int = execution.WARMUP_STEPS) -> StudyTable:
+def run_study(
+    base_config: Any,
+    sweeps: Any,
+    *,
+    zip: bool = False,
+    repeat: int = 1,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    out: str | Path | None = None,
+    force: bool = False,
+    max_runs: int | None = None,
+    error: str | None = None,
+    overrides: Sequence[str] = (),
+    resolution: str | None = None,
+    cache: str | Path | None = None,
+    figures: bool = True,
+    progress: bool = True,
+    console: Any = None,
+    command: str = "",
+    warmup_steps: int = execution.WARMUP_STEPS,
+) -> StudyTable:
     """Run the grid of ``sweeps`` over ``base_config`` and return the table of records.
 
     ``base_config``: a scene name, a TOML path, a config dict or a validated config model;
@@ -73,8 +87,9 @@ def run_study(base_config: Any, sweeps: Any, *, zip: bool = False, repeat: int =
     pl = plan(base_config, sweeps, zipped=zip, base_overrides=overrides, max_runs=max_runs)
     paths = [s.path for s in pl.sweeps]
     if resolution is not None and resolution not in paths:
-        raise ConfigError([f"--resolution {resolution}: not a swept path "
-                           f"(swept: {', '.join(paths)})"])
+        raise ConfigError(
+            [f"--resolution {resolution}: not a swept path (swept: {', '.join(paths)})"]
+        )
     scene = pl.base.scene.kind
     error_name = error or primary_error(scene)
 
@@ -82,9 +97,18 @@ def run_study(base_config: Any, sweeps: Any, *, zip: bool = False, repeat: int =
     if scheduler is not None:
         client, cluster = execution.connect(scheduler, jobs or 1)
     try:
-        records = _run(pl, repeat, warmup_steps, jobs, client, force,
-                       Path(cache) if cache is not None else (Path(out) / "cache" if out else None),
-                       error_name, progress, console)
+        records = _run(
+            pl,
+            repeat,
+            warmup_steps,
+            jobs,
+            client,
+            force,
+            Path(cache) if cache is not None else (Path(out) / "cache" if out else None),
+            error_name,
+            progress,
+            console,
+        )
     finally:
         if client is not None:
             client.close()
@@ -96,10 +120,14 @@ def run_study(base_config: Any, sweeps: Any, *, zip: bool = False, repeat: int =
         for r in records:
             r["error"] = pick(r.get("errors", {}), error_name)[1]
     table = StudyTable(
-        scene=scene, sweeps=paths, records=records, error_name=error_name,
+        scene=scene,
+        sweeps=paths,
+        records=records,
+        error_name=error_name,
         resolution=resolution or next((p for p in RESOLUTION_PATHS if p in paths), None),
         dt_path=next((p for p in DT_PATHS if p in paths), None),
-        meta=_meta(pl, repeat, warmup_steps, jobs, scheduler, command))
+        meta=_meta(pl, repeat, warmup_steps, jobs, scheduler, command),
+    )
     if out is not None:
         table.write(out)
         if figures:
@@ -113,9 +141,18 @@ def _protocol(repeat: int, warmup_steps: int) -> dict[str, Any]:
     return {"repeat": repeat, "warmup_steps": warmup_steps}
 
 
-def _run(pl: Plan, repeat: int, warmup_steps: int, jobs: int, client: Any, force: bool,
-         cache_dir: Path | None, error_name: str | None, progress: bool,
-         console: Any) -> list[dict[str, Any]]:
+def _run(
+    pl: Plan,
+    repeat: int,
+    warmup_steps: int,
+    jobs: int,
+    client: Any,
+    force: bool,
+    cache_dir: Path | None,
+    error_name: str | None,
+    progress: bool,
+    console: Any,
+) -> list[dict[str, Any]]:
     from sphframe.config.pipeline import to_dict
 
     store = RunCache(cache_dir) if cache_dir is not None else None
@@ -125,8 +162,13 @@ def _run(pl: Plan, repeat: int, warmup_steps: int, jobs: int, client: Any, force
     for p in pl.points:
         base = {"run": p.index, "settings": dict(p.settings)}
         if p.refused is not None:
-            records[p.index] = {**base, "outcome": "refused", "reason": p.refused,
-                                "errors": {}, "cached": False}
+            records[p.index] = {
+                **base,
+                "outcome": "refused",
+                "reason": p.refused,
+                "errors": {},
+                "cached": False,
+            }
             continue
         key = run_key(p.config, proto)
         hit = store.get(key) if store is not None and not force else None
@@ -135,16 +177,26 @@ def _run(pl: Plan, repeat: int, warmup_steps: int, jobs: int, client: Any, force
         else:
             todo.append((p.index, key, {"config": to_dict(p.config), **proto}))
 
-    bar = _Progress(len(pl.points), len(pl.points) - len(todo),
-                    sum(1 for r in records if r is not None and r["outcome"] != "ok"),
-                    pl.base.scene.kind, progress, console)
+    bar = _Progress(
+        len(pl.points),
+        len(pl.points) - len(todo),
+        sum(1 for r in records if r is not None and r["outcome"] != "ok"),
+        pl.base.scene.kind,
+        progress,
+        console,
+    )
 
     def done(k: int, rec: dict[str, Any]) -> None:
         index, key, _ = todo[k]
         if store is not None and rec["outcome"] in ("ok", "unstable", "refused"):
             store.put(key, rec)  # an unexpected error may be transient: run it again next time
-        records[index] = {**rec, "run": index, "settings": dict(pl.points[index].settings),
-                          "cached": False, "key": key}
+        records[index] = {
+            **rec,
+            "run": index,
+            "settings": dict(pl.points[index].settings),
+            "cached": False,
+            "key": key,
+        }
         bar.advance(rec["outcome"] != "ok")
 
     res = next((p for p in RESOLUTION_PATHS if p in pl.points[0].settings), None)
@@ -165,33 +217,44 @@ def _run(pl: Plan, repeat: int, warmup_steps: int, jobs: int, client: Any, force
             else:
                 execution.run_pool(tasks, jobs, done)
     except KeyboardInterrupt:
-        raise StudyInterrupted(sum(r is not None for r in records), len(records),
-                               str(cache_dir) if cache_dir is not None else None) from None
+        raise StudyInterrupted(
+            sum(r is not None for r in records),
+            len(records),
+            str(cache_dir) if cache_dir is not None else None,
+        ) from None
     out = [r for r in records if r is not None]
     for r in out:
         r["error"] = pick(r.get("errors", {}), error_name)[1] if error_name else math.nan
     return out
 
 
-def _meta(pl: Plan, repeat: int, warmup_steps: int, jobs: int, scheduler: str | None,
-          command: str) -> dict[str, Any]:
+def _meta(
+    pl: Plan, repeat: int, warmup_steps: int, jobs: int, scheduler: str | None, command: str
+) -> dict[str, Any]:
     from sphframe.config.pipeline import to_dict
     from sphframe.io.manifest import environment, plugin_info
 
     env = environment()
     env["versions"].update(versions())
     return {
-        "command": command, "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        "base_config": to_dict(pl.base), "base_overrides": pl.base_overrides,
+        "command": command,
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "base_config": to_dict(pl.base),
+        "base_overrides": pl.base_overrides,
         "base_plugins": plugin_info(pl.base),
-        "grid": {"sweeps": {s.path: list(s.values) for s in pl.sweeps},
-                 "zip": pl.zipped, "runs": len(pl.points)},
-        "protocol": {**_protocol(repeat, warmup_steps),
-                     "wall_time": "minimum over the repeats of the stepping time, first step "
-                                  "(compilation) excluded",
-                     "workers": "dask" if scheduler else (jobs or "this process"),
-                     "scheduler": scheduler, "numba_threads_per_worker": 1 if jobs or
-                     scheduler else None},
+        "grid": {
+            "sweeps": {s.path: list(s.values) for s in pl.sweeps},
+            "zip": pl.zipped,
+            "runs": len(pl.points),
+        },
+        "protocol": {
+            **_protocol(repeat, warmup_steps),
+            "wall_time": "minimum over the repeats of the stepping time, first step "
+            "(compilation) excluded",
+            "workers": "dask" if scheduler else (jobs or "this process"),
+            "scheduler": scheduler,
+            "numba_threads_per_worker": 1 if jobs or scheduler else None,
+        },
         **env,
     }
 
@@ -199,8 +262,7 @@ def _meta(pl: Plan, repeat: int, warmup_steps: int, jobs: int, scheduler: str | 
 class _Progress:
     """A rich progress bar counting finished and failed runs (nothing when off)."""
 
-    def __init__(self, total: int, already: int, failed: int, scene: str, on: bool,
-                 console: Any):
+    def __init__(self, total: int, already: int, failed: int, scene: str, on: bool, console: Any):
         self.total, self.done, self.failed = total, already, failed
         self.on, self.console, self.scene = on and total > already, console, scene
         self._p = None
@@ -216,14 +278,21 @@ class _Progress:
                 TimeRemainingColumn,
             )
 
-            self._p = Progress(TextColumn("[bold]study {task.description}"), BarColumn(),
-                               MofNCompleteColumn(), TextColumn("runs"),
-                               TextColumn("[red]{task.fields[failed]} failed"),
-                               TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
-                               console=self.console)
+            self._p = Progress(
+                TextColumn("[bold]study {task.description}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("runs"),
+                TextColumn("[red]{task.fields[failed]} failed"),
+                TimeElapsedColumn(),
+                TextColumn("ETA"),
+                TimeRemainingColumn(),
+                console=self.console,
+            )
             self._p.start()
-            self._task = self._p.add_task(self.scene, total=self.total, completed=self.done,
-                                          failed=self.failed)
+            self._task = self._p.add_task(
+                self.scene, total=self.total, completed=self.done, failed=self.failed
+            )
         return self
 
     def advance(self, failed: bool) -> None:

@@ -18,8 +18,13 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["check_reference_state", "check_inverse", "check_sound_speed",
-           "check_excess_density_function", "ALL_CHECKS"]
+__all__ = [
+    "check_reference_state",
+    "check_inverse",
+    "check_sound_speed",
+    "check_excess_density_function",
+    "ALL_CHECKS",
+]
 
 RHO0, C0 = 1000.0, 30.0
 #: densities within +-3 % of rho0: the weakly compressible range (Mach 0.1 gives ~1 %)
@@ -44,8 +49,9 @@ def check_inverse(eos, rho0: float = RHO0, c0: float = C0) -> None:
 
 def check_sound_speed(eos, rho0: float = RHO0, c0: float = C0) -> None:
     d = 1e-6 * rho0
-    dpdrho = (np.asarray(eos.pressure(RHO + d, rho0, c0)) - np.asarray(
-        eos.pressure(RHO - d, rho0, c0))) / (2 * d)
+    dpdrho = (
+        np.asarray(eos.pressure(RHO + d, rho0, c0)) - np.asarray(eos.pressure(RHO - d, rho0, c0))
+    ) / (2 * d)
     c2 = np.asarray(eos.sound_speed(RHO, rho0, c0), float) ** 2
     err = np.abs(dpdrho - c2).max() / c0**2
     assert err < 1e-5, f"{_name(eos)}: dp/drho differs from sound_speed^2 by {err:.3g} c0^2"
@@ -59,9 +65,14 @@ def check_excess_density_function(eos, rho0: float = RHO0, c0: float = C0) -> No
     scalar = rho0 + np.array([fn(float(pi), rho0, c0, float(k)) for pi in p])
     ref = np.asarray(eos.density(p, rho0, c0), float)
     err = np.abs(scalar - ref).max() / rho0
-    assert err < 1e-8, (f"{_name(eos)}: the compiled density function differs from density() "
-                        f"by {err:.3g} rho0")
+    assert err < 1e-8, (
+        f"{_name(eos)}: the compiled density function differs from density() by {err:.3g} rho0"
+    )
 
 
-ALL_CHECKS = (check_reference_state, check_inverse, check_sound_speed,
-              check_excess_density_function)
+ALL_CHECKS = (
+    check_reference_state,
+    check_inverse,
+    check_sound_speed,
+    check_excess_density_function,
+)

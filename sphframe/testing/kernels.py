@@ -60,11 +60,22 @@ if TYPE_CHECKING:  # pragma: no cover
     from sphframe.interfaces import Kernel
 
 __all__ = [
-    "CheckResult", "check_kernel", "check_kernel_report", "assert_kernel_conforms",
-    "check_normalisation", "check_symmetry", "check_radial_gradient", "check_compact_support",
-    "check_derivative", "check_second_derivative", "check_gradient_factor",
+    "CheckResult",
+    "check_kernel",
+    "check_kernel_report",
+    "assert_kernel_conforms",
+    "check_normalisation",
+    "check_symmetry",
+    "check_radial_gradient",
+    "check_compact_support",
+    "check_derivative",
+    "check_second_derivative",
+    "check_gradient_factor",
     "check_gradient_at_origin",
-    "check_delta_limit", "check_lattice_consistency", "check_laplacian", "check_non_negative",
+    "check_delta_limit",
+    "check_lattice_consistency",
+    "check_laplacian",
+    "check_non_negative",
 ]
 
 #: |∫W dV - 1| allowed
@@ -124,14 +135,21 @@ def _breakpoints(kernel: Kernel, h: float) -> list[float]:
     return [h * q for q in np.arange(0.25, kappa, 0.25) if q < kappa]
 
 
-def _radial_integral(kernel: Kernel, h: float, dim: int, f: Callable[[float], float],
-                     epsabs: float = 0.0) -> tuple[float, float]:
+def _radial_integral(
+    kernel: Kernel, h: float, dim: int, f: Callable[[float], float], epsabs: float = 0.0
+) -> tuple[float, float]:
     r""":math:`\int_0^R f(r) S_d(r)\,dr` by adaptive quadrature; returns (value, error estimate)."""
     from scipy.integrate import quad
 
-    value, err = quad(lambda r: f(r) * _surface(dim, r), 0.0, kernel.radius(h),
-                      points=_breakpoints(kernel, h) or None, limit=400,
-                      epsabs=epsabs, epsrel=1e-11)
+    value, err = quad(
+        lambda r: f(r) * _surface(dim, r),
+        0.0,
+        kernel.radius(h),
+        points=_breakpoints(kernel, h) or None,
+        limit=400,
+        epsabs=epsabs,
+        epsrel=1e-11,
+    )
     return value, err
 
 
@@ -173,13 +191,15 @@ def _guard(name: str, dim: int | None, fn: Callable[[], CheckResult]) -> CheckRe
     try:
         return fn()
     except Exception as exc:  # noqa: BLE001 - a broken kernel must be reported, not crash
-        return CheckResult(name, dim, False, f"{_label(name, dim)}: raised "
-                                             f"{type(exc).__name__}: {exc}")
+        return CheckResult(
+            name, dim, False, f"{_label(name, dim)}: raised {type(exc).__name__}: {exc}"
+        )
 
 
 # ---- checks -------------------------------------------------------------------------------
-def check_normalisation(kernel: Kernel, dim: int, hs: Sequence[float] = (0.37, 1.0, 2.9),
-                        tol: float = NORMALISATION_TOL) -> CheckResult:
+def check_normalisation(
+    kernel: Kernel, dim: int, hs: Sequence[float] = (0.37, 1.0, 2.9), tol: float = NORMALISATION_TOL
+) -> CheckResult:
     r""":math:`\int W\,dV = 1` in dimension d for every h in ``hs`` (the worst one is reported)."""
     worst_h, worst = hs[0], None
     for h in hs:
@@ -189,16 +209,34 @@ def check_normalisation(kernel: Kernel, dim: int, hs: Sequence[float] = (0.37, 1
     assert worst is not None, "hs is not empty (hs[0] above)"
     dev = abs(worst - 1.0)
     ok = dev <= tol
-    msg = (f"normalisation {dim}D: ∫W dV = {worst:.10g} (h = {worst_h:g}, |∫W dV − 1| = "
-           f"{dev:.2g}), expected 1 ± {tol:g}"
-           + ("" if ok else f"; off by {worst - 1.0:+.3g} (is sigma({dim}) = "
-                            f"{kernel.sigma(dim):.10g} the constant of this w(q)?)"))
-    return CheckResult("normalisation", dim, ok, msg, value=dev, tolerance=tol,
-                       numbers={"integral": worst, "h": worst_h})
+    msg = (
+        f"normalisation {dim}D: ∫W dV = {worst:.10g} (h = {worst_h:g}, |∫W dV − 1| = "
+        f"{dev:.2g}), expected 1 ± {tol:g}"
+        + (
+            ""
+            if ok
+            else f"; off by {worst - 1.0:+.3g} (is sigma({dim}) = "
+            f"{kernel.sigma(dim):.10g} the constant of this w(q)?)"
+        )
+    )
+    return CheckResult(
+        "normalisation",
+        dim,
+        ok,
+        msg,
+        value=dev,
+        tolerance=tol,
+        numbers={"integral": worst, "h": worst_h},
+    )
 
 
-def check_symmetry(kernel: Kernel, dim: int, h: float = 1.0, points: np.ndarray | None = None,
-                   tol: float = ROUNDING_TOL) -> CheckResult:
+def check_symmetry(
+    kernel: Kernel,
+    dim: int,
+    h: float = 1.0,
+    points: np.ndarray | None = None,
+    tol: float = ROUNDING_TOL,
+) -> CheckResult:
     r""":math:`W(\mathbf{x}) = W(-\mathbf{x})` and
     :math:`\nabla W(\mathbf{x}) = -\nabla W(-\mathbf{x})` on separation vectors ``points``
     (rows), relative to :math:`W(0)` and max |∇W|."""
@@ -210,15 +248,28 @@ def check_symmetry(kernel: Kernel, dim: int, h: float = 1.0, points: np.ndarray 
     dev_w = float(np.max(np.abs(kernel.W(rp, h, dim) - kernel.W(rm, h, dim)))) / w_scale
     dev_g = float(np.max(np.abs(kernel.gradW(x, h, dim) + kernel.gradW(-x, h, dim)))) / g_scale
     ok = dev_w <= tol and dev_g <= tol
-    msg = (f"symmetry {dim}D: max |W(x) − W(−x)| = {dev_w:.3g}·W(0), "
-           f"max |∇W(x) + ∇W(−x)| = {dev_g:.3g}·max|∇W|, expected ≤ {tol:g}")
-    return CheckResult("symmetry", dim, ok, msg, value=max(dev_w, dev_g), tolerance=tol,
-                       numbers={"W": dev_w, "gradW": dev_g, "h": h, "points": len(x)})
+    msg = (
+        f"symmetry {dim}D: max |W(x) − W(−x)| = {dev_w:.3g}·W(0), "
+        f"max |∇W(x) + ∇W(−x)| = {dev_g:.3g}·max|∇W|, expected ≤ {tol:g}"
+    )
+    return CheckResult(
+        "symmetry",
+        dim,
+        ok,
+        msg,
+        value=max(dev_w, dev_g),
+        tolerance=tol,
+        numbers={"W": dev_w, "gradW": dev_g, "h": h, "points": len(x)},
+    )
 
 
-def check_radial_gradient(kernel: Kernel, dim: int, h: float = 1.0,
-                          points: np.ndarray | None = None,
-                          tol: float = ROUNDING_TOL) -> CheckResult:
+def check_radial_gradient(
+    kernel: Kernel,
+    dim: int,
+    h: float = 1.0,
+    points: np.ndarray | None = None,
+    tol: float = ROUNDING_TOL,
+) -> CheckResult:
     r""":math:`\nabla W(\mathbf{x}) = \frac{\partial W}{\partial r}\,\mathbf{x}/r` (r > 0):
     ``gradW``, ``F`` and ``dWdr`` agree, so the 1/r folded into F is right."""
     x = _default_points(dim, kernel.radius(h)) if points is None else np.asarray(points, float)
@@ -228,15 +279,27 @@ def check_radial_gradient(kernel: Kernel, dim: int, h: float = 1.0,
     x, r = x[keep], r[keep]
     g_scale = _max_abs_grad(kernel, h, dim) or 1.0
     if len(r) == 0:
-        return CheckResult("radial gradient", dim, True, f"radial gradient {dim}D: no r > 0 "
-                           "sampled", value=0.0, tolerance=tol)
+        return CheckResult(
+            "radial gradient",
+            dim,
+            True,
+            f"radial gradient {dim}D: no r > 0 sampled",
+            value=0.0,
+            tolerance=tol,
+        )
     expected = (kernel.dWdr(r, h, dim) / r)[:, None] * x
     dev = float(np.max(np.abs(kernel.gradW(x, h, dim) - expected))) / g_scale
     ok = dev <= tol
-    msg = (f"radial gradient {dim}D: max |∇W − (∂W/∂r) x/r| = {dev:.3g}·max|∇W|, "
-           f"expected ≤ {tol:g}")
-    return CheckResult("radial gradient", dim, ok, msg, value=dev, tolerance=tol,
-                       numbers={"h": h, "points": len(r)})
+    msg = f"radial gradient {dim}D: max |∇W − (∂W/∂r) x/r| = {dev:.3g}·max|∇W|, expected ≤ {tol:g}"
+    return CheckResult(
+        "radial gradient",
+        dim,
+        ok,
+        msg,
+        value=dev,
+        tolerance=tol,
+        numbers={"h": h, "points": len(r)},
+    )
 
 
 def _beyond_support(kernel: Kernel, dim: int, h: float, points: np.ndarray | None) -> np.ndarray:
@@ -254,15 +317,20 @@ def _beyond_support(kernel: Kernel, dim: int, h: float, points: np.ndarray | Non
     return x[r / h >= kernel.support]
 
 
-def check_compact_support(kernel: Kernel, dim: int, h: float = 1.0,
-                          points: np.ndarray | None = None) -> CheckResult:
+def check_compact_support(
+    kernel: Kernel, dim: int, h: float = 1.0, points: np.ndarray | None = None
+) -> CheckResult:
     r"""W, ∂W/∂r, F and ∇W are exactly 0 for :math:`r \ge R = \kappa h`, sampled at R, just
     beyond and far beyond (plus any of ``points`` beyond R)."""
     x = _beyond_support(kernel, dim, h, points)
     r = np.sqrt((x * x).sum(axis=1))
     radius = kernel.radius(h)
-    found = {"W": kernel.W(r, h, dim), "∂W/∂r": kernel.dWdr(r, h, dim),
-             "F": kernel.F(r, h, dim), "|∇W|": np.linalg.norm(kernel.gradW(x, h, dim), axis=1)}
+    found = {
+        "W": kernel.W(r, h, dim),
+        "∂W/∂r": kernel.dWdr(r, h, dim),
+        "F": kernel.F(r, h, dim),
+        "|∇W|": np.linalg.norm(kernel.gradW(x, h, dim), axis=1),
+    }
     worst_name, worst_i, worst = "W", 0, 0.0
     for name, values in found.items():
         i = int(np.argmax(np.abs(values)))
@@ -270,11 +338,20 @@ def check_compact_support(kernel: Kernel, dim: int, h: float = 1.0,
             worst_name, worst_i, worst = name, i, float(abs(values[i]))
     ok = worst == 0.0
     where = f" at r = {r[worst_i] / radius:.6g} R" if not ok else ""
-    msg = (f"compact support {dim}D: max |{worst_name}| = {worst:.3g}{where} beyond the support "
-           f"radius R = {kernel.support:g} h = {radius:g}, expected exactly 0 "
-           f"({len(r)} points sampled)")
-    return CheckResult("compact support", dim, ok, msg, value=worst, tolerance=0.0,
-                       numbers={"h": h, "points": len(r), "worst": worst_name})
+    msg = (
+        f"compact support {dim}D: max |{worst_name}| = {worst:.3g}{where} beyond the support "
+        f"radius R = {kernel.support:g} h = {radius:g}, expected exactly 0 "
+        f"({len(r)} points sampled)"
+    )
+    return CheckResult(
+        "compact support",
+        dim,
+        ok,
+        msg,
+        value=worst,
+        tolerance=0.0,
+        numbers={"h": h, "points": len(r), "worst": worst_name},
+    )
 
 
 def _fd_check(name: str, f, dfdq, what: str, kernel: Kernel, tol: float) -> CheckResult:
@@ -289,11 +366,14 @@ def _fd_check(name: str, f, dfdq, what: str, kernel: Kernel, tol: float) -> Chec
     err = np.abs(exact - fd) / scale
     i = int(np.argmax(err))
     ok = bool(err[i] <= tol)
-    msg = (f"{name}: max |{what} − central difference| = {err[i]:.3g}·max|{what}| at q = "
-           f"{q[i]:.4g} ({what} = {exact[i]:.6g}, difference quotient {fd[i]:.6g}), "
-           f"expected ≤ {tol:g}")
-    return CheckResult(name, None, ok, msg, value=float(err[i]), tolerance=tol,
-                       numbers={"q": float(q[i])})
+    msg = (
+        f"{name}: max |{what} − central difference| = {err[i]:.3g}·max|{what}| at q = "
+        f"{q[i]:.4g} ({what} = {exact[i]:.6g}, difference quotient {fd[i]:.6g}), "
+        f"expected ≤ {tol:g}"
+    )
+    return CheckResult(
+        name, None, ok, msg, value=float(err[i]), tolerance=tol, numbers={"q": float(q[i])}
+    )
 
 
 def check_derivative(kernel: Kernel, tol: float = DERIVATIVE_TOL) -> CheckResult:
@@ -306,14 +386,20 @@ def check_second_derivative(kernel: Kernel, tol: float = DERIVATIVE_TOL) -> Chec
     """``second_derivative()`` (if provided) is the derivative of ``dwdq``."""
     d2 = kernel.second_derivative()
     if d2 is None:
-        return CheckResult("second derivative", None, True, "second derivative: not provided "
-                           "(optional; needed for ∇²W)", skipped=True)
+        return CheckResult(
+            "second derivative",
+            None,
+            True,
+            "second derivative: not provided (optional; needed for ∇²W)",
+            skipped=True,
+        )
     _, dwdq = kernel.shape_functions()
     return _fd_check("second derivative", dwdq, d2, "d²w/dq²", kernel, tol)
 
 
-def check_gradient_at_origin(kernel: Kernel, dim: int, h: float = 1.0,
-                             tol: float = ORIGIN_TOL) -> CheckResult:
+def check_gradient_at_origin(
+    kernel: Kernel, dim: int, h: float = 1.0, tol: float = ORIGIN_TOL
+) -> CheckResult:
     r""":math:`F(0) = \lim_{r\to 0} \frac1r\frac{\partial W}{\partial r}` is finite and right.
 
     The limit is estimated from w' alone by Richardson extrapolation,
@@ -327,18 +413,23 @@ def check_gradient_at_origin(kernel: Kernel, dim: int, h: float = 1.0,
     scale = max(abs(limit), norm * float(np.max(np.abs(_eval(dwdq, _q_grid(kernel))))))
     dev = abs(f0 - limit) / scale if math.isfinite(f0) else math.inf
     ok = dev <= tol
-    msg = (f"finite F(0) {dim}D: F(0) = (1/r) ∂W/∂r at r = 0 is {f0:.6g}, its limit "
-           f"{limit:.6g}; deviation {dev:.3g}, expected ≤ {tol:g}")
+    msg = (
+        f"finite F(0) {dim}D: F(0) = (1/r) ∂W/∂r at r = 0 is {f0:.6g}, its limit "
+        f"{limit:.6g}; deviation {dev:.3g}, expected ≤ {tol:g}"
+    )
     if not ok and dwdq(0.0) != 0.0:
         msg += f" (dw/dq(0) = {dwdq(0.0):.6g} ≠ 0: the kernel has a cusp at r = 0)"
     elif not ok:
         from sphframe.compile.kernel_eval import Q_TINY
 
-        msg += (" (dw/dq loses its relative accuracy as q → 0, as when terms of O(1) cancel to "
-                f"O(q); F(0) is evaluated as dw/dq(q)/q at q = {Q_TINY:g}: write dw/dq as "
-                "q·g(q))")
-    return CheckResult("finite F(0)", dim, ok, msg, value=dev, tolerance=tol,
-                       numbers={"F0": f0, "limit": limit})
+        msg += (
+            " (dw/dq loses its relative accuracy as q → 0, as when terms of O(1) cancel to "
+            f"O(q); F(0) is evaluated as dw/dq(q)/q at q = {Q_TINY:g}: write dw/dq as "
+            "q·g(q))"
+        )
+    return CheckResult(
+        "finite F(0)", dim, ok, msg, value=dev, tolerance=tol, numbers={"F0": f0, "limit": limit}
+    )
 
 
 def check_gradient_factor(kernel: Kernel, tol: float = 1e-12) -> CheckResult:
@@ -348,9 +439,15 @@ def check_gradient_factor(kernel: Kernel, tol: float = 1e-12) -> CheckResult:
     :math:`w'(q)/q` to ``ORIGIN_TOL`` of :math:`\max|w'/q|`."""
     f = kernel.gradient_factor_in_use()
     if f is None:
-        return CheckResult("gradient factor", None, True, "gradient factor: not provided, or "
-                           "inherited with other shapes (optional; pair loops divide dw/dq by "
-                           "q)", skipped=True)
+        return CheckResult(
+            "gradient factor",
+            None,
+            True,
+            "gradient factor: not provided, or "
+            "inherited with other shapes (optional; pair loops divide dw/dq by "
+            "q)",
+            skipped=True,
+        )
     _, dwdq = kernel.shape_functions()
     q = np.concatenate([_q_grid(kernel), kernel.support * np.array([1.0, 1.25, 2.0])])
     exact = _eval(dwdq, q)
@@ -362,11 +459,20 @@ def check_gradient_factor(kernel: Kernel, tol: float = 1e-12) -> CheckResult:
     fscale = max(abs(limit), float(np.max(np.abs(_eval(f, q)))))
     dev0 = abs(f(0.0) - limit) / fscale if math.isfinite(f(0.0)) else math.inf
     ok = bool(err[i] <= tol and dev0 <= ORIGIN_TOL)
-    msg = (f"gradient factor: max |q·f(q) − dw/dq| = {err[i]:.3g}·max|dw/dq| at q = {q[i]:.4g} "
-           f"(expected ≤ {tol:g}); f(0) = {f(0.0):.9g} against the limit {limit:.9g} of "
-           f"dw/dq / q (deviation {dev0:.3g}, expected ≤ {ORIGIN_TOL:g})")
-    return CheckResult("gradient factor", None, ok, msg, value=float(max(err[i], dev0)),
-                       tolerance=tol, numbers={"q": float(q[i]), "f0": float(f(0.0))})
+    msg = (
+        f"gradient factor: max |q·f(q) − dw/dq| = {err[i]:.3g}·max|dw/dq| at q = {q[i]:.4g} "
+        f"(expected ≤ {tol:g}); f(0) = {f(0.0):.9g} against the limit {limit:.9g} of "
+        f"dw/dq / q (deviation {dev0:.3g}, expected ≤ {ORIGIN_TOL:g})"
+    )
+    return CheckResult(
+        "gradient factor",
+        None,
+        ok,
+        msg,
+        value=float(max(err[i], dev0)),
+        tolerance=tol,
+        numbers={"q": float(q[i]), "f0": float(f(0.0))},
+    )
 
 
 def _plane_wave_response(kernel: Kernel, h: float, dim: int, k: float) -> float:
@@ -380,25 +486,39 @@ def _plane_wave_response(kernel: Kernel, h: float, dim: int, k: float) -> float:
     return value
 
 
-def check_delta_limit(kernel: Kernel, dim: int,
-                      radii: Sequence[float] = (0.8, 0.4, 0.2, 0.1), k: float = 1.0,
-                      order: float = DELTA_ORDER,
-                      slack: float = DELTA_ORDER_SLACK) -> CheckResult:
+def check_delta_limit(
+    kernel: Kernel,
+    dim: int,
+    radii: Sequence[float] = (0.8, 0.4, 0.2, 0.1),
+    k: float = 1.0,
+    order: float = DELTA_ORDER,
+    slack: float = DELTA_ORDER_SLACK,
+) -> CheckResult:
     r"""The kernel estimate of :math:`f = \cos(\mathbf{k}\cdot\mathbf{x})` tends to f as the
     support radius falls through ``radii`` (h = radius/κ), the error falling as :math:`h^2`."""
     hs = [R / kernel.support for R in radii]
     errors = [abs(_plane_wave_response(kernel, h, dim, k) - 1.0) for h in hs]
-    orders = [math.log2(a / b) if a > 0 and b > 0 else math.nan
-              for a, b in itertools.pairwise(errors)]
+    orders = [
+        math.log2(a / b) if a > 0 and b > 0 else math.nan for a, b in itertools.pairwise(errors)
+    ]
     falling = all(b < a for a, b in itertools.pairwise(errors))
     ok = falling and abs(orders[-1] - order) <= slack
-    msg = (f"delta limit {dim}D: |⟨f⟩ − f| = {', '.join(f'{e:.3g}' for e in errors)} for "
-           f"kR = {', '.join(f'{k * R:g}' for R in radii)} (f = cos(k·x)); observed order "
-           f"{orders[-1]:.3f}, expected {order:g} ± {slack:g}")
+    msg = (
+        f"delta limit {dim}D: |⟨f⟩ − f| = {', '.join(f'{e:.3g}' for e in errors)} for "
+        f"kR = {', '.join(f'{k * R:g}' for R in radii)} (f = cos(k·x)); observed order "
+        f"{orders[-1]:.3f}, expected {order:g} ± {slack:g}"
+    )
     if not falling:
         msg += "; the error does not fall as h → 0"
-    return CheckResult("delta limit", dim, ok, msg, value=orders[-1], tolerance=slack,
-                       numbers={"errors": errors, "orders": orders, "radii": list(radii)})
+    return CheckResult(
+        "delta limit",
+        dim,
+        ok,
+        msg,
+        value=orders[-1],
+        tolerance=slack,
+        numbers={"errors": errors, "orders": orders, "radii": list(radii)},
+    )
 
 
 def _lattice(dim: int, m: int, dx: float) -> tuple[np.ndarray, np.ndarray]:
@@ -447,8 +567,7 @@ class _RangeMax:
         return out
 
 
-def _pair_lipschitz(kernel: Kernel, dim: int, h: float, a: np.ndarray,
-                    b: np.ndarray) -> np.ndarray:
+def _pair_lipschitz(kernel: Kernel, dim: int, h: float, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     r"""For each row, a Lipschitz constant of ∇W on the segment from separation a to b: the
     largest Hessian norm :math:`\sigma_d h^{-d-2}\max(|w''|, |w'/q|)` over the q the segment
     passes through (sampled every 5e-5 κ, widened by one grid point each side, plus
@@ -464,8 +583,9 @@ def _pair_lipschitz(kernel: Kernel, dim: int, h: float, a: np.ndarray,
     return (1.0 + _SAMPLING_ALLOWANCE) * kernel.norm(h, dim) / h**2 * table(lo, hi)
 
 
-def _lattice_sums(kernel: Kernel, dim: int, h: float, x: np.ndarray, centre: np.ndarray,
-                  volume: float) -> tuple[np.ndarray, np.ndarray]:
+def _lattice_sums(
+    kernel: Kernel, dim: int, h: float, x: np.ndarray, centre: np.ndarray, volume: float
+) -> tuple[np.ndarray, np.ndarray]:
     r"""For each centre particle i: :math:`\sum_j V \nabla W_{ij}` (rows) and
     :math:`\sum_j V |\nabla W_{ij}|`, by brute force over all j."""
     sums, scales = [], []
@@ -476,9 +596,14 @@ def _lattice_sums(kernel: Kernel, dim: int, h: float, x: np.ndarray, centre: np.
     return np.array(sums), np.array(scales)
 
 
-def check_lattice_consistency(kernel: Kernel, dim: int, perturbation: float = 0.0,
-                              seed: int = 0, dx: float = 0.1,
-                              tol: float = ROUNDING_TOL) -> CheckResult:
+def check_lattice_consistency(
+    kernel: Kernel,
+    dim: int,
+    perturbation: float = 0.0,
+    seed: int = 0,
+    dx: float = 0.1,
+    tol: float = ROUNDING_TOL,
+) -> CheckResult:
     r""":math:`\sum_j V_j \nabla W_{ij} \approx 0` at interior particles of a lattice of spacing
     dx, :math:`V_j = dx^d`, :math:`h = h_\mathrm{factor}\,dx`.
 
@@ -500,10 +625,19 @@ def check_lattice_consistency(kernel: Kernel, dim: int, perturbation: float = 0.
     if eps == 0:
         rel = float(np.max(res0 / scale0))
         ok = rel <= tol
-        msg = (f"{name} {dim}D: max |Σ_j V ∇W_ij| = {rel:.3g}·Σ_j V|∇W_ij| on a regular "
-               f"lattice (h = {kernel.h_factor:g} dx), expected ≤ {tol:g} (rounding)")
-        return CheckResult(name, dim, ok, msg, value=rel, tolerance=tol,
-                           numbers={"relative residual": rel, "particles": len(x0)})
+        msg = (
+            f"{name} {dim}D: max |Σ_j V ∇W_ij| = {rel:.3g}·Σ_j V|∇W_ij| on a regular "
+            f"lattice (h = {kernel.h_factor:g} dx), expected ≤ {tol:g} (rounding)"
+        )
+        return CheckResult(
+            name,
+            dim,
+            ok,
+            msg,
+            value=rel,
+            tolerance=tol,
+            numbers={"relative residual": rel, "particles": len(x0)},
+        )
     eta = np.random.default_rng(seed).uniform(-eps, eps, size=x0.shape)
     s, scale = _lattice_sums(kernel, dim, h, x0 + eta, centre, volume)
     res = np.linalg.norm(s, axis=1)
@@ -513,16 +647,25 @@ def check_lattice_consistency(kernel: Kernel, dim: int, perturbation: float = 0.
     ratio = float(res[worst] / bound[worst])
     rel = float(np.max(res / scale))
     ok = ratio <= 1.0
-    msg = (f"{name} {dim}D: max |Σ_j V ∇W_ij| = {rel:.3g}·Σ_j V|∇W_ij| (h = "
-           f"{kernel.h_factor:g} dx, displacements ≤ {perturbation:g} dx); residual/bound = "
-           f"{ratio:.3g}, expected ≤ 1 (bound Σ_j V L_ij |η_i − η_j|)")
-    return CheckResult(name, dim, ok, msg, value=ratio, tolerance=1.0,
-                       numbers={"relative residual": rel, "residual/bound": ratio,
-                                "particles": len(x0)})
+    msg = (
+        f"{name} {dim}D: max |Σ_j V ∇W_ij| = {rel:.3g}·Σ_j V|∇W_ij| (h = "
+        f"{kernel.h_factor:g} dx, displacements ≤ {perturbation:g} dx); residual/bound = "
+        f"{ratio:.3g}, expected ≤ 1 (bound Σ_j V L_ij |η_i − η_j|)"
+    )
+    return CheckResult(
+        name,
+        dim,
+        ok,
+        msg,
+        value=ratio,
+        tolerance=1.0,
+        numbers={"relative residual": rel, "residual/bound": ratio, "particles": len(x0)},
+    )
 
 
-def _perturbation_bound(kernel: Kernel, dim: int, h: float, x0: np.ndarray, eta: np.ndarray,
-                        i: int, volume: float) -> float:
+def _perturbation_bound(
+    kernel: Kernel, dim: int, h: float, x0: np.ndarray, eta: np.ndarray, i: int, volume: float
+) -> float:
     r""":math:`\sum_j V L_{ij} |\boldsymbol\eta_i - \boldsymbol\eta_j|`: how far the sum at i
     can move from its regular-lattice value 0 when the particles move by η (mean-value theorem
     on each term, :math:`L_{ij}` the Lipschitz constant of ∇W between the two separations)."""
@@ -534,13 +677,19 @@ def _perturbation_bound(kernel: Kernel, dim: int, h: float, x0: np.ndarray, eta:
     return float(volume * (lip * np.linalg.norm(b - a, axis=1)).sum())
 
 
-def check_laplacian(kernel: Kernel, dim: int, h: float = 1.0,
-                    tol: float = NORMALISATION_TOL) -> CheckResult:
+def check_laplacian(
+    kernel: Kernel, dim: int, h: float = 1.0, tol: float = NORMALISATION_TOL
+) -> CheckResult:
     r""":math:`\int \nabla^2 W\,dV = 0` and :math:`\int r^2\nabla^2 W\,dV = 2d`, through
     :meth:`~sphframe.interfaces.Kernel.lap` (kernels with ``second_derivative()`` only)."""
     if kernel.second_derivative() is None:
-        return CheckResult("laplacian", dim, True, f"laplacian {dim}D: no second_derivative() "
-                           "(optional)", skipped=True)
+        return CheckResult(
+            "laplacian",
+            dim,
+            True,
+            f"laplacian {dim}D: no second_derivative() (optional)",
+            skipped=True,
+        )
 
     def lap(r: float) -> float:
         return float(kernel.lap(np.array([r]), h, dim)[0])
@@ -550,10 +699,19 @@ def check_laplacian(kernel: Kernel, dim: int, h: float = 1.0,
     m2, _ = _radial_integral(kernel, h, dim, lambda r: r * r * lap(r))
     dev0, dev2 = abs(m0) / absolute, abs(m2 / (2 * dim) - 1.0)
     ok = dev0 <= tol and dev2 <= tol
-    msg = (f"laplacian {dim}D: ∫∇²W dV = {m0:.3g} (= {dev0:.3g}·∫|∇²W| dV, expected 0), "
-           f"∫r²∇²W dV = {m2:.10g} (expected 2d = {2 * dim}), tolerance {tol:g}")
-    return CheckResult("laplacian", dim, ok, msg, value=max(dev0, dev2), tolerance=tol,
-                       numbers={"moment0": m0, "moment2": m2})
+    msg = (
+        f"laplacian {dim}D: ∫∇²W dV = {m0:.3g} (= {dev0:.3g}·∫|∇²W| dV, expected 0), "
+        f"∫r²∇²W dV = {m2:.10g} (expected 2d = {2 * dim}), tolerance {tol:g}"
+    )
+    return CheckResult(
+        "laplacian",
+        dim,
+        ok,
+        msg,
+        value=max(dev0, dev2),
+        tolerance=tol,
+        numbers={"moment0": m0, "moment2": m2},
+    )
 
 
 def check_non_negative(kernel: Kernel) -> CheckResult:
@@ -564,13 +722,23 @@ def check_non_negative(kernel: Kernel) -> CheckResult:
     i = int(np.argmin(values))
     lowest = f"min w = {values[i]:.6g} at q = {q[i]:.4g}"
     if not getattr(kernel, "non_negative", True):
-        return CheckResult("non-negativity", None, True, f"non-negativity: not claimed "
-                           f"(non_negative = False); {lowest}", value=float(values[i]),
-                           skipped=True)
+        return CheckResult(
+            "non-negativity",
+            None,
+            True,
+            f"non-negativity: not claimed (non_negative = False); {lowest}",
+            value=float(values[i]),
+            skipped=True,
+        )
     ok = bool(values[i] >= 0.0)
-    return CheckResult("non-negativity", None, ok, f"non-negativity: {lowest}, expected ≥ 0 "
-                       "(declare non_negative = False if intended)", value=float(values[i]),
-                       tolerance=0.0)
+    return CheckResult(
+        "non-negativity",
+        None,
+        ok,
+        f"non-negativity: {lowest}, expected ≥ 0 (declare non_negative = False if intended)",
+        value=float(values[i]),
+        tolerance=0.0,
+    )
 
 
 # ---- all checks ---------------------------------------------------------------------------
@@ -583,8 +751,10 @@ def _dimension_checks(kernel: Kernel, dim: int) -> list[CheckResult]:
         ("finite F(0)", lambda: check_gradient_at_origin(kernel, dim)),
         ("delta limit", lambda: check_delta_limit(kernel, dim)),
         ("consistency (regular)", lambda: check_lattice_consistency(kernel, dim)),
-        (f"consistency ({PERTURBATION:.0%} perturbed)",
-         lambda: check_lattice_consistency(kernel, dim, perturbation=PERTURBATION)),
+        (
+            f"consistency ({PERTURBATION:.0%} perturbed)",
+            lambda: check_lattice_consistency(kernel, dim, perturbation=PERTURBATION),
+        ),
         ("laplacian", lambda: check_laplacian(kernel, dim)),
     ]
     return [_guard(name, dim, fn) for name, fn in checks]
@@ -601,7 +771,7 @@ def check_kernel(kernel: Kernel, dims: Iterable[int] | None = None) -> list[Chec
         _guard("gradient factor", None, lambda: check_gradient_factor(kernel)),
         _guard("non-negativity", None, lambda: check_non_negative(kernel)),
     ]
-    for dim in (kernel.dimensions if dims is None else dims):
+    for dim in kernel.dimensions if dims is None else dims:
         try:
             kernel.check_dimension(dim)
         except ValueError as exc:
@@ -620,12 +790,15 @@ def assert_kernel_conforms(kernel: Kernel, dims: Iterable[int] | None = None) ->
     """Raise ``AssertionError`` listing every failed check (for a plugin author's test suite)."""
     bad = failures(check_kernel(kernel, dims))
     if bad:
-        raise AssertionError(f"kernel {kernel.kind!r} fails {len(bad)} check(s):\n  "
-                             + "\n  ".join(r.message for r in bad))
+        raise AssertionError(
+            f"kernel {kernel.kind!r} fails {len(bad)} check(s):\n  "
+            + "\n  ".join(r.message for r in bad)
+        )
 
 
-def check_kernel_report(kernel: Kernel, console: Console | None = None,
-                        dims: Iterable[int] | None = None) -> bool:
+def check_kernel_report(
+    kernel: Kernel, console: Console | None = None, dims: Iterable[int] | None = None
+) -> bool:
     """Run :func:`check_kernel`, print a table, return whether every check passed."""
     from rich.console import Console
     from rich.markup import escape
@@ -638,13 +811,19 @@ def check_kernel_report(kernel: Kernel, console: Console | None = None,
         table.add_column(col, overflow="fold")
     style = {"pass": "green", "FAIL": "bold red", "skip": "yellow"}
     for r in results:
-        table.add_row(r.name, "" if r.dim is None else f"{r.dim}D",
-                      f"[{style[r.status]}]{r.status}[/]", escape(r.message))
+        table.add_row(
+            r.name,
+            "" if r.dim is None else f"{r.dim}D",
+            f"[{style[r.status]}]{r.status}[/]",
+            escape(r.message),
+        )
     console.print(table)
     bad = failures(results)
     if bad:
-        console.print(f"[bold red]{len(bad)} of {len(results)} checks failed:[/] "
-                      + "; ".join(r.label for r in bad))
+        console.print(
+            f"[bold red]{len(bad)} of {len(results)} checks failed:[/] "
+            + "; ".join(r.label for r in bad)
+        )
     else:
         console.print(f"[green]all {len(results)} checks passed[/]")
     return not bad

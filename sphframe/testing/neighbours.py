@@ -57,8 +57,10 @@ class Cloud:
     def __repr__(self) -> str:
         # every digit, so that a failing example printed by hypothesis can be pasted back
         with np.printoptions(floatmode="unique", threshold=10_000):
-            return (f"Cloud(kind={self.kind!r}, radius={self.radius!r}, period={self.period!r}, "
-                    f"lo={self.lo!r}, x=np.{self.x!r})")
+            return (
+                f"Cloud(kind={self.kind!r}, radius={self.radius!r}, period={self.period!r}, "
+                f"lo={self.lo!r}, x=np.{self.x!r})"
+            )
 
     def _repr_pretty_(self, p, cycle) -> None:  # hypothesis' pretty printer uses this hook
         p.text(repr(self))
@@ -91,37 +93,51 @@ def _row_of(offsets: np.ndarray) -> np.ndarray:
 def check_csr(nl: Any, n: int, name: str = "search") -> None:
     """Assert that ``nl`` is a well-formed CSR list for ``n`` particles, self pairs included."""
     assert isinstance(nl, NeighbourList), (
-        f"{name}.build returned {type(nl).__name__}, not a sphframe.data.neighbours.NeighbourList")
+        f"{name}.build returned {type(nl).__name__}, not a sphframe.data.neighbours.NeighbourList"
+    )
     off, idx = nl.offsets, nl.indices
     assert off.ndim == 1 and off.shape[0] == n + 1, (
-        f"{name}: offsets has shape {off.shape}, expected ({n + 1},) for {n} particles")
+        f"{name}: offsets has shape {off.shape}, expected ({n + 1},) for {n} particles"
+    )
     assert off[0] == 0, f"{name}: offsets[0] is {off[0]}, not 0"
     steps = np.diff(off)
     bad = np.flatnonzero(steps < 0)
     assert bad.size == 0, (
         f"{name}: offsets decrease at rows {bad[:_SHOW].tolist()} "
-        f"(offsets there {off[bad[:_SHOW]].tolist()} -> {off[bad[:_SHOW] + 1].tolist()})")
+        f"(offsets there {off[bad[:_SHOW]].tolist()} -> {off[bad[:_SHOW] + 1].tolist()})"
+    )
     assert off[-1] == idx.shape[0], (
-        f"{name}: offsets[-1] = {off[-1]} but there are {idx.shape[0]} indices")
+        f"{name}: offsets[-1] = {off[-1]} but there are {idx.shape[0]} indices"
+    )
     out = np.flatnonzero((idx < 0) | (idx >= n))
     assert out.size == 0, (
         f"{name}: indices out of [0, {n}) at positions {out[:_SHOW].tolist()}: "
-        f"{idx[out[:_SHOW]].tolist()}")
+        f"{idx[out[:_SHOW]].tolist()}"
+    )
     keys = _row_of(off) * max(n, 1) + idx
     uniq, count = np.unique(keys, return_counts=True)
     dup = uniq[count > 1]
-    assert dup.size == 0, (
-        f"{name}: rows repeat an index: " + ", ".join(
-            f"row {k // n} holds {k % n} {c}x" for k, c in zip(dup[:_SHOW], count[count > 1][:_SHOW], strict=True)))
+    assert dup.size == 0, f"{name}: rows repeat an index: " + ", ".join(
+        f"row {k // n} holds {k % n} {c}x"
+        for k, c in zip(dup[:_SHOW], count[count > 1][:_SHOW], strict=True)
+    )
     selfk = np.arange(n, dtype=np.int64) * (n + 1)
     missing = selfk[~np.isin(selfk, uniq)] // max(n, 1)
     assert missing.size == 0, (
         f"{name}: rows do not contain their own particle: {missing[:_SHOW].tolist()}"
-        f"{' ...' if missing.size > _SHOW else ''} ({missing.size} rows)")
+        f"{' ...' if missing.size > _SHOW else ''} ({missing.size} rows)"
+    )
 
 
-def check_search(search: Any, x, radius: float, period=None, lo=None, rtol: float = 0.0,
-                 ref: NeighbourList | None = None) -> NeighbourList:
+def check_search(
+    search: Any,
+    x,
+    radius: float,
+    period=None,
+    lo=None,
+    rtol: float = 0.0,
+    ref: NeighbourList | None = None,
+) -> NeighbourList:
     """Build with ``search`` and assert that the list is well formed and equal, row by row as
     sets, to the all-pairs reference (or to ``ref``). Returns the list built.
 
@@ -152,19 +168,23 @@ def check_search(search: Any, x, radius: float, period=None, lo=None, rtol: floa
             keep = np.abs(d - radius) > rtol * radius
             i, j, d = i[keep], j[keep], d[keep]
         for a, b, dist in list(zip(i.tolist(), j.tolist(), d.tolist(), strict=True))[:_SHOW]:
-            problems.append(f"{label} pair ({a}, {b}) at distance {dist!r} "
-                            f"(radius {radius!r}, d - r = {dist - radius:.3g})")
+            problems.append(
+                f"{label} pair ({a}, {b}) at distance {dist!r} "
+                f"(radius {radius!r}, d - r = {dist - radius:.3g})"
+            )
         if i.size > _SHOW:
             problems.append(f"... {i.size - _SHOW} more {label} pairs")
     assert not problems, (
         f"{name} disagrees with the all-pairs reference on {n} points in {xa.shape[1]}D "
-        f"(period={None if period is None else per.tolist()}):\n  " + "\n  ".join(problems))
+        f"(period={None if period is None else per.tolist()}):\n  " + "\n  ".join(problems)
+    )
     return nl
 
 
 # ---------------------------------------------------------------------------------------------
-def clouds(dim: int | Sequence[int] = (1, 2, 3), kinds: str | Sequence[str] = CLOUD_KINDS,
-           max_n: int = 60):
+def clouds(
+    dim: int | Sequence[int] = (1, 2, 3), kinds: str | Sequence[str] = CLOUD_KINDS, max_n: int = 60
+):
     """A hypothesis strategy of :class:`Cloud` s.
 
     Kinds:
@@ -193,9 +213,22 @@ def clouds(dim: int | Sequence[int] = (1, 2, 3), kinds: str | Sequence[str] = CL
         raise ValueError(f"unknown cloud kinds {sorted(unknown)}; kinds are {CLOUD_KINDS}")
 
     def points(draw, n, d, lower, upper):
-        cols = [draw(hnp.arrays(np.float64, n, elements=st.floats(
-            float(lower[k]), float(upper[k]), allow_nan=False, allow_infinity=False,
-            exclude_max=True))) for k in range(d)]
+        cols = [
+            draw(
+                hnp.arrays(
+                    np.float64,
+                    n,
+                    elements=st.floats(
+                        float(lower[k]),
+                        float(upper[k]),
+                        allow_nan=False,
+                        allow_infinity=False,
+                        exclude_max=True,
+                    ),
+                )
+            )
+            for k in range(d)
+        ]
         return np.stack(cols, axis=1) if n else np.zeros((0, d))
 
     @st.composite

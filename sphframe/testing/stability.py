@@ -77,13 +77,18 @@ def _finite(sim) -> bool:
 def _kernels() -> list[str]:
     from sphframe import registry
 
-    return [k for k in registry.available("kernels")
-            if 2 in getattr(registry.get("kernels", k), "dimensions", (2,))]
+    return [
+        k
+        for k in registry.available("kernels")
+        if 2 in getattr(registry.get("kernels", k), "dimensions", (2,))
+    ]
 
 
 def _diffusion_cfg(kernel: str, n: int = 10, **scene) -> dict[str, Any]:
-    return {"scene": {"kind": "diffusion", "n": n, "steady_tol": 0, "report_times": [],
-                      **scene}, "kernel": {"kind": kernel}}
+    return {
+        "scene": {"kind": "diffusion", "n": n, "steady_tol": 0, "report_times": [], **scene},
+        "kernel": {"kind": kernel},
+    }
 
 
 def _exact_limit(kernel: str) -> float:
@@ -109,8 +114,7 @@ def _explicit_diffusion(kernel: str, factor: float) -> Outcome:
         sim.run()
         T = sim.state.particles["T"]
         ok = _finite(sim) and T.min() >= -1.0 and T.max() <= 101.0
-        return Outcome(ok, f"stable: {sim.state.step} steps, T in [{T.min():.3g}, "
-                           f"{T.max():.4g}] K")
+        return Outcome(ok, f"stable: {sim.state.step} steps, T in [{T.min():.3g}, {T.max():.4g}] K")
     try:
         sim.run()
         return Outcome(False, "not refused by the pre-run check")
@@ -121,8 +125,10 @@ def _explicit_diffusion(kernel: str, factor: float) -> Outcome:
         sim.run(check=False)
         return Outcome(False, f"refused, but run anyway it was not caught in {steps} steps")
     except SimulationUnstable as exc:
-        return Outcome(refused, f"refused; run anyway, caught at step {exc.step} "
-                                f"({exc.what.split(' left')[0]})")
+        return Outcome(
+            refused,
+            f"refused; run anyway, caught at step {exc.step} ({exc.what.split(' left')[0]})",
+        )
 
 
 def _implicit(integrator: str) -> Outcome:
@@ -144,21 +150,32 @@ def _implicit(integrator: str) -> Outcome:
     steady = spsolve(A[free][:, free].tocsc(), -(A[free][:, ~free] @ T[~free]))
     err = float(np.abs(T[free] - steady).max()) / sim.scene.T_bottom
     ok = _finite(sim) and err < 0.01
-    return Outcome(ok, f"stable at dt = {dt:.3g} s (100 x {limit:.3g} s); steady state off "
-                       f"by {err:.1e} T_b after {st.step} steps")
+    return Outcome(
+        ok,
+        f"stable at dt = {dt:.3g} s (100 x {limit:.3g} s); steady state off "
+        f"by {err:.1e} T_b after {st.step} steps",
+    )
 
 
 def _dam(kernel: str = "cubic_spline", T_end: float = 1.0, **scene) -> dict[str, Any]:
-    return {"scene": {"kind": "dam_break", "n": 10, "T_end": T_end, **scene},
-            "kernel": {"kind": kernel}}
+    return {
+        "scene": {"kind": "dam_break", "n": 10, "T_end": T_end, **scene},
+        "kernel": {"kind": kernel},
+    }
 
 
 def _dam_ok(sim, result) -> tuple[bool, str]:
     e = result.errors
-    ok = (_finite(sim) and e["wall_crossings"] == 0 and abs(e["volume_change"]) < 0.01
-          and result.t >= sim.t_end * (1 - 1e-9))
-    return ok, (f"stable: {result.steps} steps to T = {result.t / sim.scene.time_unit:.2g}, "
-                f"{int(e['wall_crossings'])} wall crossings, volume {e['volume_change']:+.2%}")
+    ok = (
+        _finite(sim)
+        and e["wall_crossings"] == 0
+        and abs(e["volume_change"]) < 0.01
+        and result.t >= sim.t_end * (1 - 1e-9)
+    )
+    return ok, (
+        f"stable: {result.steps} steps to T = {result.t / sim.scene.time_unit:.2g}, "
+        f"{int(e['wall_crossings'])} wall crossings, volume {e['volume_change']:+.2%}"
+    )
 
 
 def _dam_kernel(kernel: str) -> Outcome:
@@ -183,8 +200,11 @@ def _poiseuille() -> Outcome:
     worst = max(errs.values()) if errs else math.nan
     limits = sorted(r.dt_limits)
     ok = _finite(sim) and worst < 0.05 and "viscous" in limits
-    return Outcome(ok, f"Re = {re:.3g}; stable, dt set by {', '.join(limits)}; profile error "
-                       f"{worst:.2%} at t = 0.1 s")
+    return Outcome(
+        ok,
+        f"Re = {re:.3g}; stable, dt set by {', '.join(limits)}; profile error "
+        f"{worst:.2%} at t = 0.1 s",
+    )
 
 
 def _stiff_eos() -> Outcome:
@@ -205,7 +225,8 @@ def _stiff_eos() -> Outcome:
             {"kind": "delta_sph", "delta": 0.1 * s, "hydrostatic_correction": True},
             {"kind": "tait", "gamma": 7.0},
             {"kind": "momentum", "viscosity": True, "gravity": True, "wall_suction": False},
-            {"kind": "artificial_viscosity", "alpha": 0.05 * s}]
+            {"kind": "artificial_viscosity", "alpha": 0.05 * s},
+        ]
         sim = _sim(cfg)
         r = sim.run()
         st = sim.state
@@ -214,19 +235,36 @@ def _stiff_eos() -> Outcome:
     ratio = r10.dt_min / r100.dt_min
     d_coarse = float(np.abs(c30 - c10).max())
     d_fine = float(np.abs(c100 - c30).max())
-    ok = (_finite(s100) and 8 < ratio < 12.5 and set(r100.dt_limits) <= {"acoustic", "t_end"}
-          and d_fine < d_coarse and float(np.abs(c100 - c10).max()) < 0.01)
-    return Outcome(ok, f"dt {ratio:.3g} x smaller ({'/'.join(sorted(r100.dt_limits))}); centre "
-                       f"of mass moves {d_coarse:.2g} a from c0 10 to 30, {d_fine:.2g} a from "
-                       f"30 to 100 (converging)")
+    ok = (
+        _finite(s100)
+        and 8 < ratio < 12.5
+        and set(r100.dt_limits) <= {"acoustic", "t_end"}
+        and d_fine < d_coarse
+        and float(np.abs(c100 - c10).max()) < 0.01
+    )
+    return Outcome(
+        ok,
+        f"dt {ratio:.3g} x smaller ({'/'.join(sorted(r100.dt_limits))}); centre "
+        f"of mass moves {d_coarse:.2g} a from c0 10 to 30, {d_fine:.2g} a from "
+        f"30 to 100 (converging)",
+    )
 
 
 def _coincident() -> Outcome:
     # the pair terms of weakly compressible SPH (particle shifting's advection correction is
     # not pairwise antisymmetric, so it is left out of this momentum check)
-    sim = _sim({"scene": {"kind": "taylor_green", "n": 8, "t_end": 0.01}, "equations": [
-        {"kind": "continuity"}, {"kind": "delta_sph"}, {"kind": "linear_eos"},
-        {"kind": "momentum"}, {"kind": "artificial_viscosity"}]})
+    sim = _sim(
+        {
+            "scene": {"kind": "taylor_green", "n": 8, "t_end": 0.01},
+            "equations": [
+                {"kind": "continuity"},
+                {"kind": "delta_sph"},
+                {"kind": "linear_eos"},
+                {"kind": "momentum"},
+                {"kind": "artificial_viscosity"},
+            ],
+        }
+    )
     st = sim.setup()
     x = st.particles["x"]
     x[1] = x[0]  # coincident
@@ -279,24 +317,40 @@ def _ballistic() -> Outcome:
             return {"rho0": 1000.0, "c0": 50.0, "g": [0.0, -9.81], "nu": 0.0}
 
         def build(self, ctx):
-            return ParticleSet.from_groups(2, {"fluid": {
-                "x": np.array([[0.1, 0.2]]), "v": np.array([[1.0, 2.0]]),
-                "m": np.array([0.1]), "rho": np.array([1000.0]), "p": np.zeros(1)}})
+            return ParticleSet.from_groups(
+                2,
+                {
+                    "fluid": {
+                        "x": np.array([[0.1, 0.2]]),
+                        "v": np.array([[1.0, 2.0]]),
+                        "m": np.array([0.1]),
+                        "rho": np.array([1000.0]),
+                        "p": np.zeros(1),
+                    }
+                },
+            )
 
         def errors(self, state, record=None):
             return {}
 
-    sim = Simulation(Ballistic(), kernel=CubicSpline(), neighbour_search=AllPairs(),
-                     equations=[Continuity(), Tait(), Momentum(viscosity=False)],
-                     integrator=KickDriftKick(), time_step=AdaptiveTimeStep(dt_max=1e-3))
+    sim = Simulation(
+        Ballistic(),
+        kernel=CubicSpline(),
+        neighbour_search=AllPairs(),
+        equations=[Continuity(), Tait(), Momentum(viscosity=False)],
+        integrator=KickDriftKick(),
+        time_step=AdaptiveTimeStep(dt_max=1e-3),
+    )
     r = sim.run()
     assert sim.state is not None, "run() sets it up"
     t = sim.state.t
     exact = np.array([0.1 + 1.0 * t, 0.2 + 2.0 * t - 0.5 * 9.81 * t * t])
     vexact = np.array([1.0, 2.0 - 9.81 * t])
     x, v = sim.state.particles["x"][0], sim.state.particles["v"][0]
-    err = max(np.abs(x - exact).max() / np.abs(exact).max(),
-              np.abs(v - vexact).max() / np.abs(vexact).max())
+    err = max(
+        np.abs(x - exact).max() / np.abs(exact).max(),
+        np.abs(v - vexact).max() / np.abs(vexact).max(),
+    )
     ok = _finite(sim) and err < 1e-12 and r.steps > 100
     return Outcome(ok, f"{r.steps} steps: relative error of x and v {err:.1e}")
 
@@ -355,8 +409,11 @@ def _h_large() -> Outcome:
     T = sim.state.particles["T"]
     ok = _finite(sim) and T.min() >= -1.0 and T.max() <= 101.0 and r.steps == 100
     nb = int(np.diff(sim.state.nl.offsets).mean())
-    return Outcome(ok, f"stable: {r.steps} steps at 0.5 x its limit {limit:.3g} s, {nb} "
-                       f"neighbours per particle, T in [{T.min():.3g}, {T.max():.4g}] K")
+    return Outcome(
+        ok,
+        f"stable: {r.steps} steps at 0.5 x its limit {limit:.3g} s, {nb} "
+        f"neighbours per particle, T in [{T.min():.3g}, {T.max():.4g}] K",
+    )
 
 
 def cases() -> list[Case]:
@@ -364,33 +421,59 @@ def cases() -> list[Case]:
     out: list[Case] = []
     for k in _kernels():
         for f in FACTORS:
-            exp = ("stable, T in [0, T_b]" if f < 1 else
-                   "refused by the check; caught by the guard if run")
-            out.append(Case(f"diffusion[{k}-{f:g}x]", f"explicit Euler at {f:g} x 2/rho(A): "
-                            f"{exp}", functools.partial(_explicit_diffusion, k, f)))
+            exp = (
+                "stable, T in [0, T_b]"
+                if f < 1
+                else "refused by the check; caught by the guard if run"
+            )
+            out.append(
+                Case(
+                    f"diffusion[{k}-{f:g}x]",
+                    f"explicit Euler at {f:g} x 2/rho(A): {exp}",
+                    functools.partial(_explicit_diffusion, k, f),
+                )
+            )
     for integ in ("backward_euler", "crank_nicolson"):
-        out.append(Case(f"implicit[{integ}]", "100 x the explicit limit: stable, steady "
-                        "state within 1 %", functools.partial(_implicit, integ)))
+        out.append(
+            Case(
+                f"implicit[{integ}]",
+                "100 x the explicit limit: stable, steady state within 1 %",
+                functools.partial(_implicit, integ),
+            )
+        )
     out += [
-        Case("lucy_default_dt", "Lucy kernel (support h), default adaptive dt: stable",
-             _lucy_default),
-        Case("poiseuille_Re0.01", "Re ~ 0.01: stable, viscous limit, profile within 5 %",
-             _poiseuille),
-        Case("stiff_eos", "c0 = 100 x v_max: only dt shrinks (~10 x), the result converges",
-             _stiff_eos),
-        Case("coincident", "coincident / near-coincident particles: finite, equal and "
-             "opposite forces", _coincident),
-        Case("ballistic", "one particle under gravity, kdk: ballistic to round-off",
-             _ballistic),
-        Case("fast_particle", "crosses the tank in one step: caught before any step",
-             _fast_particle),
+        Case(
+            "lucy_default_dt", "Lucy kernel (support h), default adaptive dt: stable", _lucy_default
+        ),
+        Case(
+            "poiseuille_Re0.01", "Re ~ 0.01: stable, viscous limit, profile within 5 %", _poiseuille
+        ),
+        Case(
+            "stiff_eos",
+            "c0 = 100 x v_max: only dt shrinks (~10 x), the result converges",
+            _stiff_eos,
+        ),
+        Case(
+            "coincident",
+            "coincident / near-coincident particles: finite, equal and opposite forces",
+            _coincident,
+        ),
+        Case("ballistic", "one particle under gravity, kdk: ballistic to round-off", _ballistic),
+        Case(
+            "fast_particle", "crosses the tank in one step: caught before any step", _fast_particle
+        ),
         Case("disordered", "fluid displaced by up to 0.3 dx: stable", _disordered),
         Case("h_small", "h_factor 0.5 (support = dx): refused", _h_small),
         Case("h_large", "h_factor 4: stable", _h_large),
     ]
     for k in _kernels():
-        out.append(Case(f"dam_break[{k}]", "stable, no wall crossing, volume within 1 %",
-                        functools.partial(_dam_kernel, k)))
+        out.append(
+            Case(
+                f"dam_break[{k}]",
+                "stable, no wall crossing, volume within 1 %",
+                functools.partial(_dam_kernel, k),
+            )
+        )
     return out
 
 
@@ -421,10 +504,16 @@ def run_suite(console: Any = None, select: str | None = None) -> bool:
             t0 = time.perf_counter()
             out = run_case(c)
             ok &= out.passed
-            table.add_row(escape(c.name), escape(c.expected), escape(out.text),
-                          "[green]pass[/]" if out.passed else "[bold red]FAIL[/]",
-                          f"{time.perf_counter() - t0:.2f} s")
+            table.add_row(
+                escape(c.name),
+                escape(c.expected),
+                escape(out.text),
+                "[green]pass[/]" if out.passed else "[bold red]FAIL[/]",
+                f"{time.perf_counter() - t0:.2f} s",
+            )
     console.print(table)
-    console.print(f"{sum(1 for _ in chosen)} cases, "
-                  + ("all as expected" if ok else "[bold red]some not as expected[/]"))
+    console.print(
+        f"{sum(1 for _ in chosen)} cases, "
+        + ("all as expected" if ok else "[bold red]some not as expected[/]")
+    )
     return ok

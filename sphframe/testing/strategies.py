@@ -22,8 +22,13 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 __all__ = [
-    "smoothing_lengths", "dimensions", "separations", "point_clouds", "periodic_boxes",
-    "kernel_names", "kernels",
+    "smoothing_lengths",
+    "dimensions",
+    "separations",
+    "point_clouds",
+    "periodic_boxes",
+    "kernel_names",
+    "kernels",
 ]
 
 
@@ -42,8 +47,14 @@ def dimensions(kernel: Any = None) -> st.SearchStrategy[int]:
 
 
 @st.composite
-def separations(draw: st.DrawFn, dim: int, max_radius: float, min_radius: float = 0.0,
-                min_size: int = 1, max_size: int = 32) -> np.ndarray:
+def separations(
+    draw: st.DrawFn,
+    dim: int,
+    max_radius: float,
+    min_radius: float = 0.0,
+    min_size: int = 1,
+    max_size: int = 32,
+) -> np.ndarray:
     """Rows of separation vectors ``x_i - x_j`` of shape (n, dim) with norms in
     [min_radius, max_radius] (up to rounding; the zero vector is possible when min_radius = 0).
 
@@ -62,8 +73,14 @@ def separations(draw: st.DrawFn, dim: int, max_radius: float, min_radius: float 
 
 
 @st.composite
-def point_clouds(draw: st.DrawFn, dim: int | None = None, min_n: int = 0, max_n: int = 64,
-                 box: float | Sequence[float] = 1.0, coincident: bool = True) -> np.ndarray:
+def point_clouds(
+    draw: st.DrawFn,
+    dim: int | None = None,
+    min_n: int = 0,
+    max_n: int = 64,
+    box: float | Sequence[float] = 1.0,
+    coincident: bool = True,
+) -> np.ndarray:
     """Particle positions of shape (n, dim) in ``[0, box)`` along each axis.
 
     With ``coincident=True`` some points may be exact copies of others (coincident particles
@@ -72,20 +89,25 @@ def point_clouds(draw: st.DrawFn, dim: int | None = None, min_n: int = 0, max_n:
     d = dim if dim is not None else draw(st.integers(1, 3))
     length = np.broadcast_to(np.asarray(box, dtype=float), (d,))
     n = draw(st.integers(min_n, max_n))
-    unit = draw(hnp.arrays(np.float64, (n, d),
-                           elements=st.floats(0.0, 1.0, exclude_max=True, width=64)))
+    unit = draw(
+        hnp.arrays(np.float64, (n, d), elements=st.floats(0.0, 1.0, exclude_max=True, width=64))
+    )
     x = unit * length
     if coincident and n > 1:
-        pairs = draw(st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)),
-                              max_size=max(1, n // 4)))
+        pairs = draw(
+            st.lists(
+                st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)), max_size=max(1, n // 4)
+            )
+        )
         for dst, src in pairs:
             x[dst] = x[src]
     return np.minimum(x, np.nextafter(length, 0.0))  # stay in [0, box) after scaling
 
 
 @st.composite
-def periodic_boxes(draw: st.DrawFn, dim: int, radius: float,
-                   max_length: float | None = None) -> np.ndarray:
+def periodic_boxes(
+    draw: st.DrawFn, dim: int, radius: float, max_length: float | None = None
+) -> np.ndarray:
     """Box lengths per axis for a periodic search: 0 (not periodic) or a length >= 2 radius,
     as :class:`~sphframe.interfaces.NeighbourSearch` may assume."""
     top = max_length if max_length is not None else 10.0 * radius

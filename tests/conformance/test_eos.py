@@ -13,8 +13,11 @@ from sphframe_plugins.equations.eos import LinearEOS, Tait
 
 
 def _eos_names():
-    return [n for n in registry.available("equations")
-            if issubclass(registry.get("equations", n), EquationOfState)]
+    return [
+        n
+        for n in registry.available("equations")
+        if issubclass(registry.get("equations", n), EquationOfState)
+    ]
 
 
 def test_the_first_party_laws_are_registered():
@@ -55,12 +58,15 @@ class _WrongCompiled(Tait):
         return linear_excess_density, 0.0
 
 
-@pytest.mark.parametrize(("broken", "check"), [
-    (_WrongStiffness(), ec.check_sound_speed),
-    (_WrongInverse(), ec.check_inverse),
-    (_Offset(), ec.check_reference_state),
-    (_WrongCompiled(), ec.check_excess_density_function),
-])
+@pytest.mark.parametrize(
+    ("broken", "check"),
+    [
+        (_WrongStiffness(), ec.check_sound_speed),
+        (_WrongInverse(), ec.check_inverse),
+        (_Offset(), ec.check_reference_state),
+        (_WrongCompiled(), ec.check_excess_density_function),
+    ],
+)
 def test_the_checks_catch_broken_laws(broken, check):
     with pytest.raises(AssertionError):
         check(broken)
@@ -71,5 +77,6 @@ def test_tait_density_clamps_beyond_the_tension_limit():
     t = Tait()
     fn, k = t.excess_density_function()
     b = t.stiffness(1000.0, 30.0)
-    assert np.isclose(1000.0 + fn(-2 * b, 1000.0, 30.0, k),
-                      t.density(np.array([-2 * b]), 1000.0, 30.0)[0])
+    assert np.isclose(
+        1000.0 + fn(-2 * b, 1000.0, 30.0, k), t.density(np.array([-2 * b]), 1000.0, 30.0)[0]
+    )

@@ -37,9 +37,11 @@ def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
     names = registry.available("kernels")
     if "dim" in metafunc.fixturenames:
         cases = [(n, d) for n in names for d in registry.get("kernels", n).dimensions]
-        metafunc.parametrize(("kernel", "dim"),
-                             [(registry.get("kernels", n)(), d) for n, d in cases],
-                             ids=[f"{n}-{d}d" for n, d in cases])
+        metafunc.parametrize(
+            ("kernel", "dim"),
+            [(registry.get("kernels", n)(), d) for n, d in cases],
+            ids=[f"{n}-{d}d" for n, d in cases],
+        )
     else:
         metafunc.parametrize("kernel", [registry.get("kernels", n)() for n in names], ids=names)
 
@@ -145,10 +147,16 @@ def _first_party(name: str) -> Kernel:
     return registry.get("kernels", name)()
 
 
-@pytest.mark.parametrize("name, support, h_factor", [
-    ("cubic_spline", 2.0, 1.3), ("lucy_quartic", 1.0, 2.6), ("liu_quartic", 2.0, 1.3),
-    ("quintic_spline", 3.0, 1.0), ("wendland_c2", 2.0, 1.3),
-])
+@pytest.mark.parametrize(
+    "name, support, h_factor",
+    [
+        ("cubic_spline", 2.0, 1.3),
+        ("lucy_quartic", 1.0, 2.6),
+        ("liu_quartic", 2.0, 1.3),
+        ("quintic_spline", 3.0, 1.0),
+        ("wendland_c2", 2.0, 1.3),
+    ],
+)
 def test_support_radius_and_default_spacing(name: str, support: float, h_factor: float) -> None:
     """The support radius is κh (Lucy's is h, not 2h); the defaults give 2.6-3 dx."""
     k = _first_party(name)
@@ -172,8 +180,9 @@ def test_wendland_1d_is_lucy_rescaled() -> None:
     """Wendland's C2 function of 1D, (1 - r)^3 (1 + 3r), is Lucy's w(q) (support 1)."""
     lucy_w, _ = _first_party("lucy_quartic").shape_functions()
     r = np.linspace(0.0, 1.0, 41)
-    np.testing.assert_allclose([lucy_w(x) for x in r], (1 - r) ** 3 * (1 + 3 * r), rtol=1e-14,
-                               atol=1e-16)
+    np.testing.assert_allclose(
+        [lucy_w(x) for x in r], (1 - r) ** 3 * (1 + 3 * r), rtol=1e-14, atol=1e-16
+    )
 
 
 def test_every_first_party_kernel_has_a_second_derivative() -> None:
@@ -181,8 +190,9 @@ def test_every_first_party_kernel_has_a_second_derivative() -> None:
         assert _first_party(name).second_derivative() is not None, name
 
 
-@pytest.mark.parametrize("name, dim", [("cubic_spline", 2), ("quintic_spline", 3),
-                                       ("lucy_quartic", 1)])
+@pytest.mark.parametrize(
+    "name, dim", [("cubic_spline", 2), ("quintic_spline", 3), ("lucy_quartic", 1)]
+)
 def test_laplacian_at_origin_is_d_times_w2(name: str, dim: int) -> None:
     r""":math:`\nabla^2 W(0) = d\,\sigma_d h^{-d-2} w''(0)` (the (d-1) W'/r term → (d-1) W'')."""
     k = _first_party(name)
@@ -377,8 +387,11 @@ BROKEN = [
     (Spiky(), 2, {"finite F(0)"}),
     (CancellingQuintic(), 3, {"finite F(0)"}),
     (WrongSecondDerivative(), 2, {"second derivative", "laplacian"}),
-    (OffsetGradient(), 2, {"symmetry", "radial gradient", "compact support",
-                           "consistency (regular)"}),
+    (
+        OffsetGradient(),
+        2,
+        {"symmetry", "radial gradient", "compact support", "consistency (regular)"},
+    ),
     (WrongF(), 2, {"radial gradient", "finite F(0)"}),
     (RoughGradient(), 1, {"radial gradient", "consistency (5% perturbed)"}),
     (ClaimsNonNegative(), 2, {"non-negativity"}),
@@ -479,14 +492,21 @@ def test_a_gradient_factor_that_is_not_compiled_is_refused_by_name() -> None:
         def gradient_factor(self):
             return lambda q: -3.0 + 2.25 * q
 
-    with pytest.raises(PluginError, match="kernel 'python_factor': gradient_factor\\(\\) must "
-                                          "return a numba @njit function"):
+    with pytest.raises(
+        PluginError,
+        match="kernel 'python_factor': gradient_factor\\(\\) must return a numba @njit function",
+    ):
         PythonFactor().compiled(0.1, 2)
 
 
 # ---- shape functions declared once (``shapes``) or written by hand -----------------------
-FIRST_PARTY_PREFIXES = {"cubic_spline": "cubic", "lucy_quartic": "lucy", "liu_quartic": "liu",
-                        "quintic_spline": "quintic", "wendland_c2": "wendland_c2"}
+FIRST_PARTY_PREFIXES = {
+    "cubic_spline": "cubic",
+    "lucy_quartic": "lucy",
+    "liu_quartic": "liu",
+    "quintic_spline": "quintic",
+    "wendland_c2": "wendland_c2",
+}
 
 
 @pytest.mark.parametrize("name", sorted(FIRST_PARTY_PREFIXES))
@@ -496,8 +516,10 @@ def test_first_party_kernels_resolve_their_declared_shapes(name: str) -> None:
     prefix = FIRST_PARTY_PREFIXES[name]
     k = _first_party(name)
     assert type(k).shapes == f".shapes:{prefix}"
-    assert k.shape_functions() == (getattr(shapes, f"{prefix}_w"),
-                                   getattr(shapes, f"{prefix}_dwdq"))
+    assert k.shape_functions() == (
+        getattr(shapes, f"{prefix}_w"),
+        getattr(shapes, f"{prefix}_dwdq"),
+    )
     assert k.gradient_factor() is getattr(shapes, f"{prefix}_f")
     assert k.gradient_factor_in_use() is getattr(shapes, f"{prefix}_f")
     assert k.second_derivative() is getattr(shapes, f"{prefix}_d2wdq2")
@@ -554,8 +576,16 @@ def test_a_subclass_writing_new_shapes_does_not_inherit_the_declared_factor() ->
 @pytest.mark.parametrize("declared", ["", "x:", ":cubic", "a b:c", "shapes:cubic:w", 3])
 def test_a_malformed_shapes_declaration_is_refused_when_the_class_is_made(declared) -> None:
     with pytest.raises(TypeError, match="shapes must be 'module:prefix' or 'module'"):
-        type("Malformed", (CubicSpline,), {"__module__": __name__, "shapes": declared,
-                                           "__annotations__": {"kind": str}, "kind": "m"})
+        type(
+            "Malformed",
+            (CubicSpline,),
+            {
+                "__module__": __name__,
+                "shapes": declared,
+                "__annotations__": {"kind": str},
+                "kind": "m",
+            },
+        )
 
 
 def test_a_declaration_naming_missing_functions_is_refused_by_name() -> None:
@@ -576,8 +606,10 @@ def test_a_declaration_naming_missing_functions_is_refused_by_name() -> None:
     with pytest.raises(PluginError, match="kernel 'no_such_prefix': shapes = .* names no w "):
         NoSuchPrefix().compiled(0.1, 2)
     assert NoSuchPrefix().second_derivative() is None
-    with pytest.raises(PluginError, match="kernel 'no_such_module': .*cannot import "
-                                          "'sphframe_plugins.kernels.no_such_module'"):
+    with pytest.raises(
+        PluginError,
+        match="kernel 'no_such_module': .*cannot import 'sphframe_plugins.kernels.no_such_module'",
+    ):
         NoSuchModule().shape_functions()
     with pytest.raises(PluginError, match="kernel 'relative_outside': .*cannot import"):
         RelativeOutsideAPackage().gradient_factor()

@@ -31,8 +31,11 @@ from sphframe.testing.neighbours import CLOUD_KINDS, check_search, clouds, refer
 RTOL = {"kdtree": 1e-9}
 DIMS = (1, 2, 3)
 
-fast = settings(max_examples=25, deadline=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+fast = settings(
+    max_examples=25,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 
 
 def pytest_generate_tests(metafunc):
@@ -45,8 +48,9 @@ def pytest_generate_tests(metafunc):
 
 def _check(search_name, cloud):
     search = registry.get("neighbour_search", search_name)()
-    return check_search(search, cloud.x, cloud.radius, cloud.period, cloud.lo,
-                        rtol=RTOL.get(search_name, 0.0))
+    return check_search(
+        search, cloud.x, cloud.radius, cloud.period, cloud.lo, rtol=RTOL.get(search_name, 0.0)
+    )
 
 
 # ---- hypothesis clouds ----------------------------------------------------------------------
@@ -95,11 +99,17 @@ def test_few_periodic_cells(search_name, dim, ratio):
     length = ratio * r
     x = rng.uniform(0.0, length, (40, dim)) + 1.0
     x[:3, 0] = [1.0, 1.0 + length - 1e-12, 1.0 + length / 2]  # on and near the faces
-    check_search(_search(search_name), x, r, np.full(dim, length), np.full(dim, 1.0),
-                 rtol=RTOL.get(search_name, 0.0))
+    check_search(
+        _search(search_name),
+        x,
+        r,
+        np.full(dim, length),
+        np.full(dim, 1.0),
+        rtol=RTOL.get(search_name, 0.0),
+    )
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _larger_cloud(dim):
     rng = np.random.default_rng(dim)
     n = 4500  # above SERIAL_BELOW (sphframe.compile.jit): its threaded stages, two sort chunks
@@ -127,8 +137,9 @@ def test_plugin_module_does_not_import_numba(search_name):
     """Listing plugins must stay free of numba (numba is imported in ``build``)."""
     module = registry.info("neighbour_search", search_name).value.split(":")[0]
     code = f"import sys, {module}; print('numba' in sys.modules)"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout.strip()
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout.strip()
     assert out == "False", f"importing {module} imports numba"
 
 
@@ -159,7 +170,7 @@ def test_reference_against_numpy_in_3d(periodic):
         if length > 0:
             d[..., k] -= length * np.round(d[..., k] / length)
     dist = np.sqrt((d * d).sum(axis=2))
-    for i, (a, b) in enumerate(zip(got, want)):
+    for i, (a, b) in enumerate(zip(got, want, strict=True)):
         diff = set(a) ^ b
         assert all(abs(dist[i, j] - r) <= 1e-9 * r for j in diff), (i, sorted(diff))
 
@@ -180,8 +191,7 @@ def test_3d_lattice_interior_counts(search_name):
     inner = np.all((x >= 3.25) & (x <= 5.25), axis=1)
     assert inner.sum() == 27
     assert (nl.counts()[inner] == LATTICE_NEIGHBOURS_2_6).all()
-    nl = check_search(search, x, 2.6, np.full(3, 9.0), np.zeros(3),
-                      rtol=RTOL.get(search_name, 0.0))
+    nl = check_search(search, x, 2.6, np.full(3, 9.0), np.zeros(3), rtol=RTOL.get(search_name, 0.0))
     assert (nl.counts() == LATTICE_NEIGHBOURS_2_6).all()
 
 
@@ -191,14 +201,27 @@ def test_3d_dam_break_tank(search_name, depth_boundary):
     many distances are lattice distances), open or periodic in z, against the reference."""
     from sphframe import Simulation
 
-    scene = {"kind": "dam_break", "n": 5, "dim": 3, "depth": 1.2, "tank_length": 2.0,
-             "tank_height": 2.0, "depth_boundary": depth_boundary}
+    scene = {
+        "kind": "dam_break",
+        "n": 5,
+        "dim": 3,
+        "depth": 1.2,
+        "tank_length": 2.0,
+        "tank_height": 2.0,
+        "depth_boundary": depth_boundary,
+    }
     sim = Simulation.from_config({"scene": scene})
     particles = sim.scene.build(sim.build_context())
     x = particles["x"]
     lo, hi = sim.scene.box()
     period = np.array([0.0, 0.0, hi[2] - lo[2]]) if depth_boundary == "periodic" else None
     radius = sim.kernel.radius(sim.kernel.h_factor * sim.scene.spacing())
-    nl = check_search(_search(search_name), x, radius, period, lo if period is not None else None,
-                      rtol=RTOL.get(search_name, 0.0))
+    nl = check_search(
+        _search(search_name),
+        x,
+        radius,
+        period,
+        lo if period is not None else None,
+        rtol=RTOL.get(search_name, 0.0),
+    )
     assert nl.counts().max() <= LATTICE_NEIGHBOURS_2_6

@@ -10,14 +10,15 @@ the right-hand side gives.
 from __future__ import annotations
 
 import copy
-from typing import Any, Literal, Sequence
+from collections.abc import Sequence
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import PrivateAttr
 
 from sphframe.config.models import FixedTimeStep
-from sphframe.interfaces import Scene
 from sphframe.data.particles import ParticleSet
+from sphframe.interfaces import Scene
 from sphframe.solver.simulation import Simulation
 
 H_FACTOR = 1.3
@@ -62,9 +63,15 @@ def particle_set(dim: int, groups: dict[str, dict[str, np.ndarray]]) -> Particle
     return ParticleSet.from_groups(dim, parts)
 
 
-def simulate(particles: ParticleSet, dx: float, equations: Sequence[Any],
-             boundaries: Sequence[Any] = (), constants: dict | None = None,
-             period: Sequence[float] | None = None, kernel: Any = None) -> Simulation:
+def simulate(
+    particles: ParticleSet,
+    dx: float,
+    equations: Sequence[Any],
+    boundaries: Sequence[Any] = (),
+    constants: dict | None = None,
+    period: Sequence[float] | None = None,
+    kernel: Any = None,
+) -> Simulation:
     """Set up a Simulation of ``particles`` with the given components (see the module doc)."""
     from sphframe_plugins.boundaries.periodic import Periodic
     from sphframe_plugins.integrators.explicit import Euler
@@ -80,8 +87,14 @@ def simulate(particles: ParticleSet, dx: float, equations: Sequence[Any],
     axes = [k for k, L in enumerate(per) if L > 0]
     if axes:
         bnds.append(Periodic(axes=axes))
-    sim = Simulation(scene, kernel=kernel or CubicSpline(h_factor=H_FACTOR),
-                     neighbour_search=CellList(), equations=list(equations), boundaries=bnds,
-                     integrator=Euler(), time_step=FixedTimeStep(dt=1e-9))
+    sim = Simulation(
+        scene,
+        kernel=kernel or CubicSpline(h_factor=H_FACTOR),
+        neighbour_search=CellList(),
+        equations=list(equations),
+        boundaries=bnds,
+        integrator=Euler(),
+        time_step=FixedTimeStep(dt=1e-9),
+    )
     sim.setup()
     return sim

@@ -1,8 +1,8 @@
 r"""Naive numpy oracles of the first-party pair terms, over all pairs (O(n²)).
 
 Written from the formulas in the equations' docstrings, with nothing from the generated loops:
-no import of :mod:`sphframe.compile.fusion`, :mod:`sphframe.ops` or of the njit pair functions, and the
-cubic spline written out again here (:func:`cubic_w`, :func:`cubic_f`; checked against
+no import of :mod:`sphframe.compile.fusion`, :mod:`sphframe.ops` or of the njit pair functions,
+and the cubic spline written out again here (:func:`cubic_w`, :func:`cubic_f`; checked against
 ``Kernel.W``/``Kernel.F`` in the tests). Every pair (i, j) with :math:`r_{ij} < R = 2h` is
 visited, with the minimum image along periodic axes.
 
@@ -29,8 +29,11 @@ def cubic_w(r: np.ndarray, h: float, dim: int) -> np.ndarray:
     r"""Monaghan & Lattanzio (1985): :math:`\sigma_d h^{-d}` times :math:`1 - \tfrac32q^2 +
     \tfrac34q^3` on [0, 1), :math:`\tfrac14(2 - q)^3` on [1, 2), 0 beyond."""
     q = np.asarray(r, float) / h
-    w = np.where(q < 1.0, 1.0 - 1.5 * q**2 + 0.75 * q**3,
-                 np.where(q < 2.0, 0.25 * (2.0 - np.minimum(q, 2.0)) ** 3, 0.0))
+    w = np.where(
+        q < 1.0,
+        1.0 - 1.5 * q**2 + 0.75 * q**3,
+        np.where(q < 2.0, 0.25 * (2.0 - np.minimum(q, 2.0)) ** 3, 0.0),
+    )
     return SIGMA[dim] / h**dim * w
 
 
@@ -40,8 +43,11 @@ def cubic_f(r: np.ndarray, h: float, dim: int) -> np.ndarray:
     :math:`-\tfrac34(2 - q)^2/q` on [1, 2)."""
     q = np.asarray(r, float) / h
     qs = np.where(q > 0.5, q, 1.0)  # no division by q where the inner branch applies
-    f = np.where(q < 1.0, -3.0 + 2.25 * q,
-                 np.where(q < 2.0, -0.75 * (2.0 - np.minimum(q, 2.0)) ** 2 / qs, 0.0))
+    f = np.where(
+        q < 1.0,
+        -3.0 + 2.25 * q,
+        np.where(q < 2.0, -0.75 * (2.0 - np.minimum(q, 2.0)) ** 2 / qs, 0.0),
+    )
     return SIGMA[dim] / h ** (dim + 2) * f
 
 
@@ -300,8 +306,12 @@ def adami_wall(P: Pairs, p, rho, v, wall_volume, g, no_slip, clamp, inverse):
     ok = sw > 0
     safe = np.where(ok, sw, 1.0)
     pw = np.where(ok, (sp + sg) / safe, 0.0)
-    pw_abs = np.where(ok, ((W * np.abs(p)[None, :]).sum(axis=1)
-                           + (W * np.abs(rho)[None, :] * gx_abs).sum(axis=1)) / safe, 0.0)
+    pw_abs = np.where(
+        ok,
+        ((W * np.abs(p)[None, :]).sum(axis=1) + (W * np.abs(rho)[None, :] * gx_abs).sum(axis=1))
+        / safe,
+        0.0,
+    )
     if clamp:
         pw_abs = np.where(pw < 0, 0.0, pw_abs)
         pw = np.maximum(pw, 0.0)
@@ -320,8 +330,12 @@ def adami_wall(P: Pairs, p, rho, v, wall_volume, g, no_slip, clamp, inverse):
     else:
         vw = np.zeros_like(sv)
         vw_abs = np.zeros_like(sv)
-    return {"p": (pw, pw_abs), "rho": (rw, rw_abs), "m": (rw * V, rw_abs * V),
-            "vw": (vw[:, : P.dim], vw_abs[:, : P.dim])}
+    return {
+        "p": (pw, pw_abs),
+        "rho": (rw, rw_abs),
+        "m": (rw * V, rw_abs * V),
+        "vw": (vw[:, : P.dim], vw_abs[:, : P.dim]),
+    }
 
 
 # ---- comparing -------------------------------------------------------------------------------
@@ -337,9 +351,11 @@ def assert_close(got, want, scale, rtol: float, what: str) -> None:
     bound = rtol * scale + np.finfo(float).tiny
     bad = err > bound
     if bad.any():
-        k = np.unravel_index(np.argmax(np.where(bad, err / np.maximum(bound, 1e-300), 0)),
-                             err.shape)
+        k = np.unravel_index(
+            np.argmax(np.where(bad, err / np.maximum(bound, 1e-300), 0)), err.shape
+        )
         raise AssertionError(
             f"{what}: {int(bad.sum())} of {bad.size} entries differ; worst at {k}: "
             f"loop {got[k]!r}, oracle {want[k]!r}, |diff| {err[k]:.3e} > {rtol:g} x scale "
-            f"{scale[k]:.3e}")
+            f"{scale[k]:.3e}"
+        )

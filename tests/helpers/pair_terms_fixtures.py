@@ -14,8 +14,8 @@ from typing import ClassVar, Literal
 import numba
 from pydantic import Field
 
-from sphframe.data.fields import FieldSpec
 from sphframe.compile.fusion import PairTerm
+from sphframe.data.fields import FieldSpec
 from sphframe.interfaces import Equation
 
 
@@ -57,7 +57,8 @@ class PassiveScalar(Equation):
     reads: ClassVar[tuple[str, ...]] = ("x", "m", "rho", "c")
     writes: ClassVar[tuple[str, ...]] = ("dc",)
     fields: ClassVar[tuple[FieldSpec, ...]] = (
-        FieldSpec("c", unit="kg/kg", initial=0.0, rate="dc", description="dye concentration"),)
+        FieldSpec("c", unit="kg/kg", initial=0.0, rate="dc", description="dye concentration"),
+    )
 
     kappa: float = Field(1e-3, ge=0, description="diffusivity [m^2/s]")
 

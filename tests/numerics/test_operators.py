@@ -34,9 +34,9 @@ from scipy.integrate import quad
 from scipy.spatial import cKDTree
 
 from sphframe import ops
-from sphframe.interfaces import Kernel
 from sphframe.compile.kernel_eval import eval_w
 from sphframe.data.neighbours import NeighbourList
+from sphframe.interfaces import Kernel
 from sphframe_plugins.kernels.cubic_spline import CubicSpline
 
 RHO0 = 1000.0
@@ -102,9 +102,16 @@ class Case(NamedTuple):
     period: np.ndarray | None
 
 
-@functools.lru_cache(maxsize=None)
-def case(n: int, dim: int, hf: float = 1.3, jitter: float = 0.0, periodic: bool = False,
-         kernel: str = "cubic", seed: int = 1) -> Case:
+@functools.cache
+def case(
+    n: int,
+    dim: int,
+    hf: float = 1.3,
+    jitter: float = 0.0,
+    periodic: bool = False,
+    kernel: str = "cubic",
+    seed: int = 1,
+) -> Case:
     dx = 1.0 / n
     g = (np.arange(n) + 0.5) * dx
     x = np.stack(np.meshgrid(*([g] * dim), indexing="ij"), -1).reshape(-1, dim)
@@ -157,8 +164,9 @@ def rel(err: np.ndarray, scale: float) -> float:
 
 
 # ==== density ===============================================================================
-@pytest.mark.parametrize("dim,n,bound", [(1, 60, 1e-2), (2, 30, 1e-3), (3, 12, 1e-2)],
-                         ids=["1d", "2d", "3d"])
+@pytest.mark.parametrize(
+    "dim,n,bound", [(1, 60, 1e-2), (2, 30, 1e-3), (3, 12, 1e-2)], ids=["1d", "2d", "3d"]
+)
 def test_summation_density_uniform_lattice(dim, n, bound):
     # Periodic lattice, every particle. The error is the lattice quadrature error of
     # sum_j W_ij dx^d against int W dV = 1, at h = 1.3 dx measured +3.5e-3 (1D), -5.3e-5 (2D),
@@ -173,8 +181,8 @@ def test_summation_density_uniform_lattice(dim, n, bound):
 def test_free_surface_deficit_and_shepard():
     # Without neighbours outside the box a particle half a spacing from two faces misses a
     # large part of its support: its summation density is far below rho0 (measured 0.58 rho0
-    # at the corners, 0.76 along the faces). The Shepard form divides by sum (m/rho) W and gives rho0
-    # exactly for a uniform lattice with m = rho0 dx^d (the sums cancel; roundoff only).
+    # at the corners, 0.76 along the faces). The Shepard form divides by sum (m/rho) W and
+    # gives rho0 exactly for a uniform lattice with m = rho0 dx^d (the sums cancel; roundoff only).
     c = case(30, 2)
     rho = ops.summation_density(c.ck, c.x, c.m, c.nl)
     assert rho.min() < 0.65 * RHO0
@@ -215,8 +223,9 @@ def test_approximation_smoothing_error_of_quadratic(dim, n):
     one = ops.approximate(c.ck, c.x, np.ones_like(f), c.m, RHO0, c.nl)
     a = ops.approximate(c.ck, c.x, f, c.m, RHO0, c.nl)
     surface = {1: 2.0, 2: 2.0 * math.pi, 3: 4.0 * math.pi}[dim]
-    mu2 = quad(lambda r: r**2 * CUBIC.W(r, 1.0, dim) * surface * r ** (dim - 1), 0.0, 2.0,
-               points=[1.0])[0]
+    mu2 = quad(
+        lambda r: r**2 * CUBIC.W(r, 1.0, dim) * surface * r ** (dim - 1), 0.0, 2.0, points=[1.0]
+    )[0]
     if dim == 1:
         assert mu2 == pytest.approx(1.0 / 3.0, rel=1e-10)
     smoothing = (a - f * one)[c.inner] / (mu2 * c.ck.h**2)
@@ -258,8 +267,8 @@ def test_gradient_of_linear_field_regular_lattice(form):
     # On a regular lattice (interior) all three forms give M_i grad f (the f_i terms cancel by
     # symmetry), to roundoff. M_i = (1 - 0.0105) I for the cubic spline at h = 1.3 dx: the
     # lattice error of the second moment (its continuum value is I). So the error against
-    # the analytic gradient is 1.05 % per component (0.88 % of |grad f|); bound 1.5 %. A wrong sign is a 200 % error, a missing
-    # or extra density factor a factor 1000.
+    # the analytic gradient is 1.05 % per component (0.88 % of |grad f|); bound 1.5 %. A wrong
+    # sign is a 200 % error, a missing or extra density factor a factor 1000.
     c = case(30, 2)
     g = ops.gradient(c.ck, c.x, linear(c.x), c.m, RHO0, c.nl, form=form)
     mg = moment(c, c.m / RHO0) @ LIN_G
@@ -341,7 +350,8 @@ def test_gradient_periodic_fourier_mode():
         assert rel(g - exact, k) < 3e-2, form
     # the box lengths default to the list's; given explicitly they give the same result
     np.testing.assert_array_equal(
-        ops.gradient(c.ck, c.x, sx * sy, c.m, RHO0, c.nl, period=[1.0, 1.0], form=3), g)
+        ops.gradient(c.ck, c.x, sx * sy, c.m, RHO0, c.nl, period=[1.0, 1.0], form=3), g
+    )
 
 
 # ==== divergence and continuity =============================================================
@@ -392,10 +402,14 @@ def test_continuity_named_wrappers_and_galilean_invariance():
     direct = ops.continuity_direct(c.ck, c.x, u, c.m, RHO0, c.nl)
     assert rel(direct[c.inner] * c.ck.h, RHO0 * 0.36) > 0.01
     v = c.x @ A2.T
-    for f, fn in [(1, ops.continuity_direct), (2, ops.continuity_difference),
-                  (3, ops.continuity_monaghan)]:
-        np.testing.assert_array_equal(fn(c.ck, c.x, v, c.m, RHO0, c.nl),
-                                      ops.continuity(c.ck, c.x, v, c.m, RHO0, c.nl, form=f))
+    for f, fn in [
+        (1, ops.continuity_direct),
+        (2, ops.continuity_difference),
+        (3, ops.continuity_monaghan),
+    ]:
+        np.testing.assert_array_equal(
+            fn(c.ck, c.x, v, c.m, RHO0, c.nl), ops.continuity(c.ck, c.x, v, c.m, RHO0, c.nl, form=f)
+        )
     # difference and Monaghan forms: -rho0 tr(M A) to roundoff with uniform rho0
     tr = np.einsum("nij,ji->n", moment(c, c.m / RHO0), A2)
     for f in (2, 3):
@@ -412,8 +426,9 @@ def test_unknown_form_is_rejected():
 
 
 # ==== Laplacian =============================================================================
-@pytest.mark.parametrize("dim,n,bound", [(1, 60, 3e-2), (2, 30, 2e-2), (3, 12, 2e-2)],
-                         ids=["1d", "2d", "3d"])
+@pytest.mark.parametrize(
+    "dim,n,bound", [(1, 60, 3e-2), (2, 30, 2e-2), (3, 12, 2e-2)], ids=["1d", "2d", "3d"]
+)
 def test_brookshaw_laplacian_of_quadratic(dim, n, bound):
     # f = |x|^2, lap f = 2 d. On a regular lattice the linear term cancels by symmetry and the
     # result is tr(H M_i)-like: the moment error again, measured 2.22 % (1D), 1.04 % (2D),
@@ -440,7 +455,8 @@ def test_brookshaw_laplacian_perturbed_lattice():
     lv = ops.laplacian_brookshaw(c.ck, c.x, f, c.m, RHO0, c.nl)
     assert lv.shape == f.shape
     np.testing.assert_array_equal(
-        lv[:, 1], ops.laplacian_brookshaw(c.ck, c.x, f[:, 1], c.m, RHO0, c.nl))
+        lv[:, 1], ops.laplacian_brookshaw(c.ck, c.x, f[:, 1], c.m, RHO0, c.nl)
+    )
 
 
 @pytest.mark.parametrize("hf,bound", [(1.3, 0.15), (2.0, 1e-2)], ids=["h1.3dx", "h2dx"])
@@ -454,8 +470,9 @@ def test_w2_laplacian_of_quadratic(hf, bound):
     f = (c.x**2).sum(axis=1)
     lap = ops.laplacian_w2(c.ck, c.x, f, c.m, RHO0, c.nl, second_derivative=CUBIC)
     assert rel(lap[c.inner] / 4.0 - 1.0, 1.0) < bound
-    via = ops.laplacian(c.ck, c.x, f, c.m, RHO0, c.nl, form="a",
-                        second_derivative=CUBIC.second_derivative())
+    via = ops.laplacian(
+        c.ck, c.x, f, c.m, RHO0, c.nl, form="a", second_derivative=CUBIC.second_derivative()
+    )
     np.testing.assert_array_equal(via, lap)
 
 
@@ -484,8 +501,7 @@ def test_laplacian_converges_with_resolution():
         c = case(n, 2, hf=2.0, periodic=True)
         f = np.sin(k * c.x[:, 0]) * np.sin(k * c.x[:, 1])
         for form in errs:
-            lap = ops.laplacian(c.ck, c.x, f, c.m, RHO0, c.nl, form=form,
-                                second_derivative=CUBIC)
+            lap = ops.laplacian(c.ck, c.x, f, c.m, RHO0, c.nl, form=form, second_derivative=CUBIC)
             errs[form].append(rel(lap + 2 * k * k * f, 2 * k * k))
     for form, e in errs.items():
         assert e[0] > e[1] > e[2], (form, e)
@@ -511,8 +527,9 @@ def test_third_party_kernel():
 
 
 # ==== the compiled loops against numpy brute force ==========================================
-@pytest.mark.parametrize("dim,n,periodic", [(1, 40, False), (3, 7, True)],
-                         ids=["1d-open", "3d-periodic"])
+@pytest.mark.parametrize(
+    "dim,n,periodic", [(1, 40, False), (3, 7, True)], ids=["1d-open", "3d-periodic"]
+)
 def test_loops_match_numpy_reference(dim, n, periodic):
     # Perturbed set, random fields and densities; every operator against the formula written
     # out with numpy over the same pairs. Roundoff only (summation order differs).
@@ -534,15 +551,18 @@ def test_loops_match_numpy_reference(dim, n, periodic):
     close(ops.summation_density(c.ck, c.x, m, c.nl), g(m[j] * w))
     close(ops.approximate(c.ck, c.x, f, m, rho, c.nl), g(vol[j] * f[j] * w))
     close(ops.gradient(c.ck, c.x, f, m, rho, c.nl, form=1), g((vol[j] * f[j])[:, None] * gw))
-    close(ops.gradient(c.ck, c.x, f, m, rho, c.nl, form=2),
-          g((vol[j] * (f[j] - f[i]))[:, None] * gw))
+    close(
+        ops.gradient(c.ck, c.x, f, m, rho, c.nl, form=2), g((vol[j] * (f[j] - f[i]))[:, None] * gw)
+    )
     sym = rho[i] * m[j] * (f[i] / rho[i] ** 2 + f[j] / rho[j] ** 2)
     close(ops.gradient(c.ck, c.x, f, m, rho, c.nl, form=3), g(sym[:, None] * gw))
     vdotg = ((v[j] - v[i]) * gw).sum(axis=1)
     close(ops.divergence(c.ck, c.x, v, m, rho, c.nl), g(vol[j] * vdotg))
     close(ops.divergence_plain(c.ck, c.x, v, m, rho, c.nl), g(vol[j] * (v[j] * gw).sum(1)))
-    close(ops.continuity(c.ck, c.x, v, m, rho, c.nl, form=1),
-          -rho * g(vol[j] * (v[j] * gw).sum(axis=1)))
+    close(
+        ops.continuity(c.ck, c.x, v, m, rho, c.nl, form=1),
+        -rho * g(vol[j] * (v[j] * gw).sum(axis=1)),
+    )
     close(ops.continuity(c.ck, c.x, v, m, rho, c.nl, form=2), -rho * g(vol[j] * vdotg))
     close(ops.continuity(c.ck, c.x, v, m, rho, c.nl, form=3), -g(m[j] * vdotg))
     # Laplacians (the self pair contributes nothing: f_i - f_i = 0)
@@ -555,8 +575,10 @@ def test_loops_match_numpy_reference(dim, n, periodic):
     d2 = eval_w(CUBIC.second_derivative(), q)
     d1 = eval_w(CUBIC.shape_functions()[1], q)
     lapw = CUBIC.norm(c.ck.h, dim) / c.ck.h**2 * (d2 + (dim - 1) * d1 / q)
-    close(ops.laplacian_w2(c.ck, c.x, f, m, rho, c.nl, second_derivative=CUBIC),
-          g(np.where(s, vol[j] * (f[j] - f[i]) * lapw, 0.0)))
+    close(
+        ops.laplacian_w2(c.ck, c.x, f, m, rho, c.nl, second_derivative=CUBIC),
+        g(np.where(s, vol[j] * (f[j] - f[i]) * lapw, 0.0)),
+    )
 
 
 def test_argument_checks():

@@ -37,11 +37,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from hypothesis import assume, HealthCheck, given, settings
-from hypothesis import strategies as st
-
 from helpers import pair_oracles as O
 from helpers.cloud import H_FACTOR, particle_set, simulate
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
 from sphframe.compile.fusion import FusedLoop
 from sphframe.testing import strategies as sst
 from sphframe_plugins.boundaries.adami_wall import AdamiWall
@@ -55,8 +55,11 @@ from sphframe_plugins.kernels.cubic_spline import CubicSpline
 
 RTOL = 1e-10
 RHO0 = 1000.0
-EXAMPLES = settings(max_examples=30, deadline=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+EXAMPLES = settings(
+    max_examples=30,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 
 
 @dataclass
@@ -89,23 +92,40 @@ class Cloud:
         return self.rng.uniform(-scale, scale, (self.n, self.dim))
 
     def base_fields(self) -> dict[str, np.ndarray]:
-        return {"x": self.x.copy(), "m": RHO0 * self.dx**self.dim * self.scalar(0.5, 1.5),
-                "rho": RHO0 * (1.0 + 0.05 * self.scalar(-1.0, 1.0)), "v": self.vector()}
+        return {
+            "x": self.x.copy(),
+            "m": RHO0 * self.dx**self.dim * self.scalar(0.5, 1.5),
+            "rho": RHO0 * (1.0 + 0.05 * self.scalar(-1.0, 1.0)),
+            "v": self.vector(),
+        }
 
     def particles(self, fields: dict[str, np.ndarray]):
         nf = self.nf
-        return particle_set(self.dim, {"fluid": {k: a[:nf] for k, a in fields.items()},
-                                       "wall": {k: a[nf:] for k, a in fields.items()}})
+        return particle_set(
+            self.dim,
+            {
+                "fluid": {k: a[:nf] for k, a in fields.items()},
+                "wall": {k: a[nf:] for k, a in fields.items()},
+            },
+        )
 
 
 @st.composite
-def clouds(draw, dims=(1, 2, 3), walls: bool = True, periodic: bool = True, min_n: int = 2,
-           max_n: int = 30, min_walls: int = 0) -> Cloud:
+def clouds(
+    draw,
+    dims=(1, 2, 3),
+    walls: bool = True,
+    periodic: bool = True,
+    min_n: int = 2,
+    max_n: int = 30,
+    min_walls: int = 0,
+) -> Cloud:
     dim = draw(st.sampled_from(dims))
     dx = draw(sst.smoothing_lengths(1e-2, 10.0))
     R = 2.0 * H_FACTOR * dx
-    period = (draw(sst.periodic_boxes(dim, radius=R, max_length=3.0 * R)) if periodic
-              else np.zeros(dim))
+    period = (
+        draw(sst.periodic_boxes(dim, radius=R, max_length=3.0 * R)) if periodic else np.zeros(dim)
+    )
     extent = np.where(period > 0, period, 3.0 * R)
     x = draw(sst.point_clouds(dim, min_n=min_n, max_n=max_n, box=extent, coincident=True))
     # no pair within a relative 1e-6 of the support radius: there (2 - q) is a difference of
@@ -117,14 +137,17 @@ def clouds(draw, dims=(1, 2, 3), walls: bool = True, periodic: bool = True, min_
     r = np.sqrt((d * d).sum(-1))
     assume(not np.any(np.abs(r / R - 1.0) < 1e-6))
     n = x.shape[0]
-    nw = draw(st.integers(min(min_walls, n - 1), max(n // 3, min(min_walls, n - 1)))) if walls else 0
+    nw = (
+        draw(st.integers(min(min_walls, n - 1), max(n // 3, min(min_walls, n - 1)))) if walls else 0
+    )
     seed = draw(st.integers(0, 2**32 - 1))
     return Cloud(dim, dx, period, x, n - nw, np.random.default_rng(seed))
 
 
 def run(cloud: Cloud, fields, equations, boundaries=(), constants=None):
-    sim = simulate(cloud.particles(fields), cloud.dx, equations, boundaries, constants,
-                   period=cloud.period)
+    sim = simulate(
+        cloud.particles(fields), cloud.dx, equations, boundaries, constants, period=cloud.period
+    )
     return sim, sim.state.particles
 
 
@@ -220,8 +243,13 @@ def _gravity(cloud: Cloud) -> list[float]:
 
 
 @EXAMPLES
-@given(cloud=clouds(), viscosity=st.booleans(), gravity=st.booleans(),
-       wall_suction=st.booleans(), with_vw=st.booleans())
+@given(
+    cloud=clouds(),
+    viscosity=st.booleans(),
+    gravity=st.booleans(),
+    wall_suction=st.booleans(),
+    with_vw=st.booleans(),
+)
 def test_momentum_pressure_viscosity_gravity(cloud, viscosity, gravity, wall_suction, with_vw):
     # pressures of both signs, so that the wall_suction switch matters at the walls; the walls
     # carry their own velocity vw (a wall boundary's extrapolation) or, absent it, their v
@@ -234,9 +262,17 @@ def test_momentum_pressure_viscosity_gravity(cloud, viscosity, gravity, wall_suc
     g = _gravity(cloud)
     eq = Momentum(viscosity=viscosity, gravity=gravity, wall_suction=wall_suction)
     sim, p = run(cloud, f, [eq], constants={"nu": nu, "g": g})
-    want, scale = O.momentum(cloud.pairs(), f["m"], f["rho"], f["p"], f["v"], f.get("vw"),
-                             nu if viscosity else 0.0, g if gravity else np.zeros(cloud.dim),
-                             wall_suction)
+    want, scale = O.momentum(
+        cloud.pairs(),
+        f["m"],
+        f["rho"],
+        f["p"],
+        f["v"],
+        f.get("vw"),
+        nu if viscosity else 0.0,
+        g if gravity else np.zeros(cloud.dim),
+        wall_suction,
+    )
     nf, d = cloud.nf, cloud.dim
     O.assert_close(p["dv"][:nf], want[:nf, :d], scale[:nf, :d], RTOL, "momentum")
 
@@ -249,8 +285,9 @@ def test_artificial_viscosity(cloud, with_vw):
         f["vw"] = cloud.vector(2.0)
     alpha, c0 = float(cloud.rng.uniform(0.01, 1.0)), float(cloud.rng.uniform(1.0, 100.0))
     sim, p = run(cloud, f, [ArtificialViscosity(alpha=alpha)], constants={"c0": c0})
-    want, scale = O.artificial_viscosity(cloud.pairs(), f["m"], f["rho"], f["v"], f.get("vw"),
-                                         alpha, c0)
+    want, scale = O.artificial_viscosity(
+        cloud.pairs(), f["m"], f["rho"], f["v"], f.get("vw"), alpha, c0
+    )
     nf, d = cloud.nf, cloud.dim
     O.assert_close(p["dv"][:nf], want[:nf, :d], scale[:nf, :d], RTOL, "artificial viscosity")
 
@@ -278,8 +315,12 @@ def test_artificial_viscosity_acts_on_approaching_pairs_only(dim, approach):
 
 # ---- density diffusion -------------------------------------------------------------------------
 @EXAMPLES
-@given(cloud=clouds(), eos=st.sampled_from(["tait", "linear"]), correct=st.booleans(),
-       gravity=st.booleans())
+@given(
+    cloud=clouds(),
+    eos=st.sampled_from(["tait", "linear"]),
+    correct=st.booleans(),
+    gravity=st.booleans(),
+)
 def test_delta_sph(cloud, eos, correct, gravity):
     f = cloud.base_fields()
     R = 2.0 * cloud.h
@@ -289,12 +330,19 @@ def test_delta_sph(cloud, eos, correct, gravity):
     c0 = 10.0 * np.sqrt(2.0 * 10.0 * np.sqrt(cloud.dim) * 20.0 * R)
     delta = float(cloud.rng.uniform(0.01, 0.5))
     law = Tait(gamma=7.0) if eos == "tait" else LinearEOS()
-    sim, p = run(cloud, f, [law, DeltaSPH(delta=delta, hydrostatic_correction=correct)],
-                 constants={"rho0": RHO0, "c0": c0, "g": g})
+    sim, p = run(
+        cloud,
+        f,
+        [law, DeltaSPH(delta=delta, hydrostatic_correction=correct)],
+        constants={"rho0": RHO0, "c0": c0, "g": g},
+    )
     inverse = None
     if correct and gravity:
-        inverse = ((lambda q: O.tait_inverse(q, RHO0, c0, 7.0)) if eos == "tait"
-                   else (lambda q: O.linear_inverse(q, RHO0, c0)))
+        inverse = (
+            (lambda q: O.tait_inverse(q, RHO0, c0, 7.0))
+            if eos == "tait"
+            else (lambda q: O.linear_inverse(q, RHO0, c0))
+        )
     want, scale = O.delta_sph(cloud.pairs(), f["m"], f["rho"], delta, c0, RHO0, g, inverse)
     nf = cloud.nf
     O.assert_close(p["drho"][:nf], want[:nf], scale[:nf], RTOL, "delta-SPH")
@@ -302,16 +350,22 @@ def test_delta_sph(cloud, eos, correct, gravity):
 
 # ---- particle shifting -------------------------------------------------------------------------
 @EXAMPLES
-@given(cloud=clouds(), C=st.floats(0.5, 20.0), R=st.sampled_from([0.0, 0.2, 0.5]),
-       n=st.integers(1, 6), max_fraction=st.sampled_from([0.01, 0.5, 10.0]),
-       advection=st.booleans())
+@given(
+    cloud=clouds(),
+    C=st.floats(0.5, 20.0),
+    R=st.sampled_from([0.0, 0.2, 0.5]),
+    n=st.integers(1, 6),
+    max_fraction=st.sampled_from([0.01, 0.5, 10.0]),
+    advection=st.booleans(),
+)
 def test_particle_shifting(cloud, C, R, n, max_fraction, advection):
     # max_fraction 0.01 caps nearly every shift, 10 almost none; the scene provides dv (zero),
     # so that what is there after one evaluation is the advection correction alone
     f = cloud.base_fields()
     f["dv"] = np.zeros_like(f["v"])
-    eq = ParticleShifting(coefficient=C, R=R, n=n, max_fraction=max_fraction,
-                          advection_correction=advection)
+    eq = ParticleShifting(
+        coefficient=C, R=R, n=n, max_fraction=max_fraction, advection_correction=advection
+    )
     sim, p = run(cloud, f, [eq])
     P = cloud.pairs()
     vs, vs_scale = O.shifting(P, f["m"], f["rho"], f["v"], cloud.dx, C, R, n, max_fraction)
@@ -322,16 +376,22 @@ def test_particle_shifting(cloud, C, R, n, max_fraction, advection):
     if advection:
         # the correction with the shift of this evaluation (the oracle's)
         want, scale = O.shifting_advection(P, f["m"], f["rho"], f["v"], vs[:, :d])
-        O.assert_close(p["dv"][:nf], want[:nf, :d], scale[:nf, :d], RTOL,
-                       "shifting advection correction")
+        O.assert_close(
+            p["dv"][:nf], want[:nf, :d], scale[:nf, :d], RTOL, "shifting advection correction"
+        )
     else:
         assert np.all(p["dv"] == 0.0)
 
 
 # ---- the generalised wall ----------------------------------------------------------------------
 @EXAMPLES
-@given(cloud=clouds(min_walls=1), eos=st.sampled_from(["tait", "linear"]),
-       no_slip=st.booleans(), negative_pressure=st.booleans(), gravity=st.booleans())
+@given(
+    cloud=clouds(min_walls=1),
+    eos=st.sampled_from(["tait", "linear"]),
+    no_slip=st.booleans(),
+    negative_pressure=st.booleans(),
+    gravity=st.booleans(),
+)
 def test_adami_wall_extrapolation(cloud, eos, no_slip, negative_pressure, gravity):
     f = cloud.base_fields()
     c0 = float(cloud.rng.uniform(5.0, 50.0))
@@ -353,8 +413,17 @@ def test_adami_wall_extrapolation(cloud, eos, no_slip, negative_pressure, gravit
     O.assert_close(p["p"][:nf], want_p[:nf], scale_p[:nf], RTOL, f"{eos} pressure")
     fluid_p = np.where(np.arange(cloud.n) < nf, p["p"], 0.0)  # the walls' own p is not read
     wall_volume = f["m"] / f["rho"]
-    want = O.adami_wall(cloud.pairs(), fluid_p, f["rho"], f["v"], wall_volume, g, no_slip,
-                        not negative_pressure, inverse)
+    want = O.adami_wall(
+        cloud.pairs(),
+        fluid_p,
+        f["rho"],
+        f["v"],
+        wall_volume,
+        g,
+        no_slip,
+        not negative_pressure,
+        inverse,
+    )
     for name in ("p", "rho", "m", "vw"):
         value, scale = want[name]
         O.assert_close(p[name][nf:], value, scale, RTOL, f"Adami wall {name}")
@@ -364,16 +433,28 @@ def test_adami_wall_extrapolation(cloud, eos, no_slip, negative_pressure, gravit
 
 
 # ---- several terms in one loop -----------------------------------------------------------------
-def _wcsph_oracle(P: O.Pairs, p, f_in, consts, form, delta, alpha, wall_suction, inverse,
-                  no_slip=False, clamp=True):
+def _wcsph_oracle(
+    P: O.Pairs,
+    p,
+    f_in,
+    consts,
+    form,
+    delta,
+    alpha,
+    wall_suction,
+    inverse,
+    no_slip=False,
+    clamp=True,
+):
     """The rates of the weakly compressible composition from the separate oracles, on the
     loop's own fluid pressures and wall values ``p`` (each checked first against its oracle):
     continuity + delta-SPH into drho, momentum + artificial viscosity into dv."""
     nf, d = P.nfree, P.dim
     rho0, c0, g, nu = consts["rho0"], consts["c0"], consts["g"], consts["nu"]
     fluid_p = np.where(np.arange(P.n) < nf, p["p"], 0.0)
-    wall = O.adami_wall(P, fluid_p, f_in["rho"], f_in["v"], f_in["wall_volume"], g, no_slip,
-                        clamp, inverse)
+    wall = O.adami_wall(
+        P, fluid_p, f_in["rho"], f_in["v"], f_in["wall_volume"], g, no_slip, clamp, inverse
+    )
     for name in ("p", "rho", "m", "vw"):
         value, scale = wall[name]
         O.assert_close(p[name][nf:], value, scale, RTOL, f"wall {name}")
@@ -382,10 +463,16 @@ def _wcsph_oracle(P: O.Pairs, p, f_in, consts, form, delta, alpha, wall_suction,
     dl, dl_s = O.delta_sph(P, m, rho, delta, c0, rho0, g, inverse)
     mo, mo_s = O.momentum(P, m, rho, pr, v, vw, nu, g, wall_suction)
     av, av_s = O.artificial_viscosity(P, m, rho, v, vw, alpha, c0)
-    O.assert_close(p["drho"][:nf], (c + dl)[:nf], (c_s + dl_s)[:nf], RTOL,
-                   "drho = continuity + delta-SPH")
-    O.assert_close(p["dv"][:nf], (mo + av)[:nf, :d], (mo_s + av_s)[:nf, :d], RTOL,
-                   "dv = momentum + artificial viscosity")
+    O.assert_close(
+        p["drho"][:nf], (c + dl)[:nf], (c_s + dl_s)[:nf], RTOL, "drho = continuity + delta-SPH"
+    )
+    O.assert_close(
+        p["dv"][:nf],
+        (mo + av)[:nf, :d],
+        (mo_s + av_s)[:nf, :d],
+        RTOL,
+        "dv = momentum + artificial viscosity",
+    )
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -396,21 +483,47 @@ def test_fused_rates_equal_the_sum_of_the_separate_oracles(cloud, wall_suction):
     form = 3
     f = cloud.base_fields()
     R = 2.0 * cloud.h
-    consts = {"rho0": RHO0, "c0": 10.0 * np.sqrt(2.0 * 10.0 * np.sqrt(cloud.dim) * 20.0 * R),
-              "g": _gravity(cloud), "nu": float(cloud.rng.uniform(1e-6, 1e-1))}
-    eqs = [Continuity(form=form), DeltaSPH(delta=0.1), Tait(gamma=7.0),
-           Momentum(wall_suction=wall_suction), ArtificialViscosity(alpha=0.1)]
+    consts = {
+        "rho0": RHO0,
+        "c0": 10.0 * np.sqrt(2.0 * 10.0 * np.sqrt(cloud.dim) * 20.0 * R),
+        "g": _gravity(cloud),
+        "nu": float(cloud.rng.uniform(1e-6, 1e-1)),
+    }
+    eqs = [
+        Continuity(form=form),
+        DeltaSPH(delta=0.1),
+        Tait(gamma=7.0),
+        Momentum(wall_suction=wall_suction),
+        ArtificialViscosity(alpha=0.1),
+    ]
     sim, p = run(cloud, f, eqs, [AdamiWall(no_slip=True, negative_pressure=False)], consts)
     loops = fused_loops(sim)
     assert [kinds(lp) for lp in loops] == [
-        ["adami_wall"], ["continuity", "delta_sph", "momentum", "artificial_viscosity"]]
+        ["adami_wall"],
+        ["continuity", "delta_sph", "momentum", "artificial_viscosity"],
+    ]
     B = RHO0 * consts["c0"] ** 2 / 7.0
-    O.assert_close(p["p"][: cloud.nf], (B * ((f["rho"] / RHO0) ** 7 - 1.0))[: cloud.nf],
-                   (B * ((f["rho"] / RHO0) ** 7 + 1.0))[: cloud.nf], RTOL, "Tait pressure")
+    O.assert_close(
+        p["p"][: cloud.nf],
+        (B * ((f["rho"] / RHO0) ** 7 - 1.0))[: cloud.nf],
+        (B * ((f["rho"] / RHO0) ** 7 + 1.0))[: cloud.nf],
+        RTOL,
+        "Tait pressure",
+    )
     f["wall_volume"] = f["m"] / f["rho"]
-    _wcsph_oracle(cloud.pairs(), p, f, consts, form, 0.1, 0.1, wall_suction,
-                  lambda q: O.tait_inverse(q, RHO0, consts["c0"], 7.0), no_slip=True,
-                  clamp=True)
+    _wcsph_oracle(
+        cloud.pairs(),
+        p,
+        f,
+        consts,
+        form,
+        0.1,
+        0.1,
+        wall_suction,
+        lambda q: O.tait_inverse(q, RHO0, consts["c0"], 7.0),
+        no_slip=True,
+        clamp=True,
+    )
 
 
 @settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -437,10 +550,23 @@ def test_dam_break_rates_equal_the_separate_oracles(seed, jitter):
     wall = sim.boundaries[0]
     P = O.Pairs(p["x"].copy(), st_.h, np.zeros(2), nf)
     B = consts["rho0"] * consts["c0"] ** 2 / 7.0
-    O.assert_close(p["p"][fl], B * ((f_in["rho"][fl] / 1000.0) ** 7 - 1.0),
-                   B * ((f_in["rho"][fl] / 1000.0) ** 7 + 1.0), RTOL, "Tait pressure")
-    _wcsph_oracle(P, p, f_in, {**consts, "g": np.asarray(consts["g"])}, eqs["continuity"].form,
-                  eqs["delta_sph"].delta, eqs["artificial_viscosity"].alpha,
-                  eqs["momentum"].wall_suction,
-                  lambda q: O.tait_inverse(q, consts["rho0"], consts["c0"], 7.0),
-                  no_slip=wall.no_slip, clamp=not wall.negative_pressure)
+    O.assert_close(
+        p["p"][fl],
+        B * ((f_in["rho"][fl] / 1000.0) ** 7 - 1.0),
+        B * ((f_in["rho"][fl] / 1000.0) ** 7 + 1.0),
+        RTOL,
+        "Tait pressure",
+    )
+    _wcsph_oracle(
+        P,
+        p,
+        f_in,
+        {**consts, "g": np.asarray(consts["g"])},
+        eqs["continuity"].form,
+        eqs["delta_sph"].delta,
+        eqs["artificial_viscosity"].alpha,
+        eqs["momentum"].wall_suction,
+        lambda q: O.tait_inverse(q, consts["rho0"], consts["c0"], 7.0),
+        no_slip=wall.no_slip,
+        clamp=not wall.negative_pressure,
+    )

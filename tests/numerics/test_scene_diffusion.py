@@ -7,9 +7,17 @@ from sphframe import Simulation
 
 
 def run(n, integrator="euler", dt=None, t_end=0.05, steady_tol=0.0, check=True, **scene):
-    cfg = {"scene": {"kind": "diffusion", "n": n, "t_end": t_end, "steady_tol": steady_tol,
-                     "report_times": [], **scene},
-           "integrator": {"kind": integrator}}
+    cfg = {
+        "scene": {
+            "kind": "diffusion",
+            "n": n,
+            "t_end": t_end,
+            "steady_tol": steady_tol,
+            "report_times": [],
+            **scene,
+        },
+        "integrator": {"kind": integrator},
+    }
     if dt is not None:
         cfg["time_step"] = {"kind": "fixed", "dt": dt}
     sim = Simulation.from_config(cfg)
@@ -67,8 +75,8 @@ def test_implicit_integrators_are_stable_far_beyond_the_explicit_limit(integrato
 
 
 def test_explicit_euler_beyond_its_limit_is_caught():
-    from sphframe.solver.checks import CheckFailed
     from sphframe.errors import SimulationUnstable
+    from sphframe.solver.checks import CheckFailed
 
     with pytest.raises(CheckFailed, match="explicit stability limit"):  # refused before
         run(20, "euler", dt=0.01, t_end=1.0)

@@ -9,8 +9,9 @@ from sphframe import Simulation
 
 
 def run(n=20, t_end=1.0, **config):
-    sim = Simulation.from_config({"scene": {"kind": "hydrostatic", "n": n, "t_end": t_end},
-                                  **config})
+    sim = Simulation.from_config(
+        {"scene": {"kind": "hydrostatic", "n": n, "t_end": t_end}, **config}
+    )
     return sim, sim.run()
 
 

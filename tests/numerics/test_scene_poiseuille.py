@@ -18,10 +18,15 @@ SMALL = {"kind": "poiseuille", "n": 20, "t_end": 0.25, "report_times": [0.0225, 
 
 def run(scene_cls=Poiseuille, **scene):
     cfg = load_config({"scene": {**SMALL, **scene}})
-    sim = Simulation(scene_cls(**cfg.scene.model_dump()), kernel=cfg.kernel,
-                     neighbour_search=cfg.neighbour_search, equations=cfg.equations,
-                     boundaries=cfg.boundaries, integrator=cfg.integrator,
-                     time_step=cfg.time_step)
+    sim = Simulation(
+        scene_cls(**cfg.scene.model_dump()),
+        kernel=cfg.kernel,
+        neighbour_search=cfg.neighbour_search,
+        equations=cfg.equations,
+        boundaries=cfg.boundaries,
+        integrator=cfg.integrator,
+        time_step=cfg.time_step,
+    )
     return sim, sim.run()
 
 
@@ -67,8 +72,9 @@ def test_wrong_viscosity_fails_the_bounds():
 
 def test_composition_needs_walls():
     with pytest.raises(ConfigError, match="adami_wall"):
-        load_config({"scene": {"kind": "poiseuille"},
-                     "boundaries": [{"kind": "periodic", "axes": [0]}]})
+        load_config(
+            {"scene": {"kind": "poiseuille"}, "boundaries": [{"kind": "periodic", "axes": [0]}]}
+        )
 
 
 # ---- the reference itself ---------------------------------------------------------------
@@ -84,8 +90,9 @@ def test_reference_starts_at_rest_and_reaches_the_parabola():
     t = 1e-4
     assert ref.velocity(np.array([L / 2]), t, F, L, NU)[0] == pytest.approx(F * t, rel=1e-6)
     # the slowest mode decays on L^2 / (pi^2 nu): by t = 2 s it is below 1e-8 u_max
-    np.testing.assert_allclose(ref.velocity(y, 2.0, F, L, NU), ref.steady(y, F, L, NU),
-                               atol=1e-8 * UMAX)
+    np.testing.assert_allclose(
+        ref.velocity(y, 2.0, F, L, NU), ref.steady(y, F, L, NU), atol=1e-8 * UMAX
+    )
     np.testing.assert_allclose(ref.velocity(y, np.inf, F, L, NU).max(), UMAX, rtol=1e-12)
     u = ref.velocity(y, 0.1125, F, L, NU)
     assert abs(u[0]) < 1e-12 * UMAX and abs(u[-1]) < 1e-12 * UMAX

@@ -18,12 +18,23 @@ from sphframe.config.pipeline import load_config
 # per scene: a small config and a second composition of the same scene (another time step)
 CASES = {
     # 10 x 10 diffusion to t = 0.01, a report time inside the run (1000 steps; 2000 for B)
-    "diffusion": ({"scene": {"kind": "diffusion", "n": 10, "t_end": 0.01, "steady_tol": 1e-12,
-                             "report_times": [0.005]}},
-                  {"time_step": {"kind": "fixed", "dt": 5e-6}}),
+    "diffusion": (
+        {
+            "scene": {
+                "kind": "diffusion",
+                "n": 10,
+                "t_end": 0.01,
+                "steady_tol": 1e-12,
+                "report_times": [0.005],
+            }
+        },
+        {"time_step": {"kind": "fixed", "dt": 5e-6}},
+    ),
     # the dam break at a/dx = 10 to T = 1 (about 450 steps, 700 particles)
-    "dam_break": ({"scene": {"kind": "dam_break", "n": 10, "T_end": 1.0}},
-                  {"time_step": {"kind": "adaptive", "cfl": 0.1, "force": 0.125}}),
+    "dam_break": (
+        {"scene": {"kind": "dam_break", "n": 10, "T_end": 1.0}},
+        {"time_step": {"kind": "adaptive", "cfl": 0.1, "force": 0.125}},
+    ),
 }
 SECTIONS = ("kernel", "neighbour_search", "equations", "boundaries", "integrator", "time_step")
 
@@ -39,7 +50,8 @@ def _components(cfg):
 
 def _same_errors(a: dict, b: dict) -> bool:
     return a.keys() == b.keys() and all(
-        (math.isnan(a[k]) and math.isnan(b[k])) or a[k] == b[k] for k in a)
+        (math.isnan(a[k]) and math.isnan(b[k])) or a[k] == b[k] for k in a
+    )
 
 
 def _assert_identical(sim_a, res_a, sim_b, res_b):
@@ -83,5 +95,5 @@ def test_one_scene_object_runs_two_compositions_in_lockstep(solo):
         for sim in runs:
             if not sim.done():
                 sim.step()
-    for (_, sim_alone, res_alone), sim in zip(solo, runs):
+    for (_, sim_alone, res_alone), sim in zip(solo, runs, strict=True):
         _assert_identical(sim_alone, res_alone, sim, sim.result())

@@ -15,14 +15,28 @@ from sphframe.reference import dam_break as ref
 #: n = 12 over the 1 m column, a 0.5 m x 0.25 m plan (6 x 3 columns of 12 rows: 216 fluid,
 #: 1,404 wall particles), side walls as high as the column; 0.5 s is four acoustic periods
 #: 4 H0 / c0 and 1.6 sqrt(H0 / g) (the 2D test settles for 1 s at n = 20). About 1 s.
-HYDRO_3D = {"kind": "hydrostatic", "n": 12, "width": 0.5, "depth": 0.25, "wall_height": 1.0,
-            "t_end": 0.5, "dim": 3}
+HYDRO_3D = {
+    "kind": "hydrostatic",
+    "n": 12,
+    "width": 0.5,
+    "depth": 0.25,
+    "wall_height": 1.0,
+    "t_end": 0.5,
+    "dim": 3,
+}
 
 #: a/dx = 8, depth w = a/2 (4 layers), to T = 2 (the experiment's first three points) in a
 #: tank 3 a long and 2 a high (the front reaches 2.3 a): 512 fluid, 4,164 wall particles,
 #: about 730 steps, 5 s on one core.
-DAM_3D = {"kind": "dam_break", "n": 8, "T_end": 2.0, "tank_length": 3.0, "tank_height": 2.0,
-          "depth": 0.5, "dim": 3}
+DAM_3D = {
+    "kind": "dam_break",
+    "n": 8,
+    "T_end": 2.0,
+    "tank_length": 3.0,
+    "tank_height": 2.0,
+    "depth": 0.5,
+    "dim": 3,
+}
 
 
 @pytest.fixture(scope="module")

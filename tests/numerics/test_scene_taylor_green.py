@@ -19,10 +19,15 @@ SMALL = {"kind": "taylor_green", "n": 30, "t_end": 0.25, "report_times": [0.1]}
 
 def run(scene_cls=TaylorGreen, **scene):
     cfg = load_config({"scene": {**SMALL, **scene}})
-    sim = Simulation(scene_cls(**cfg.scene.model_dump()), kernel=cfg.kernel,
-                     neighbour_search=cfg.neighbour_search, equations=cfg.equations,
-                     boundaries=cfg.boundaries, integrator=cfg.integrator,
-                     time_step=cfg.time_step)
+    sim = Simulation(
+        scene_cls(**cfg.scene.model_dump()),
+        kernel=cfg.kernel,
+        neighbour_search=cfg.neighbour_search,
+        equations=cfg.equations,
+        boundaries=cfg.boundaries,
+        integrator=cfg.integrator,
+        time_step=cfg.time_step,
+    )
     return sim, sim.run()
 
 
@@ -75,8 +80,9 @@ def test_wrong_viscosity_fails_the_bounds():
 
 def test_composition_needs_both_periodic_axes():
     with pytest.raises(ConfigError, match="periodic"):
-        load_config({"scene": {"kind": "taylor_green"},
-                     "boundaries": [{"kind": "periodic", "axes": [0]}]})
+        load_config(
+            {"scene": {"kind": "taylor_green"}, "boundaries": [{"kind": "periodic", "axes": [0]}]}
+        )
 
 
 # ---- the reference itself ---------------------------------------------------------------
@@ -99,8 +105,9 @@ def test_reference_solves_navier_stokes():
     dudy = (u(x + ey, t) - u(x - ey, t)) / (2 * e)
     lap = (u(x + ex, t) + u(x - ex, t) + u(x + ey, t) + u(x - ey, t) - 4 * u(x, t)) / e**2
     dudt = (u(x, t + e) - u(x, t - e)) / (2 * e)
-    grad_p = np.column_stack([(p(x + ex, t) - p(x - ex, t)) / (2 * e),
-                              (p(x + ey, t) - p(x - ey, t)) / (2 * e)])
+    grad_p = np.column_stack(
+        [(p(x + ex, t) - p(x - ex, t)) / (2 * e), (p(x + ey, t) - p(x - ey, t)) / (2 * e)]
+    )
     v = u(x, t)
     adv = v[:, :1] * dudx + v[:, 1:] * dudy
     residual = dudt + adv + grad_p / rho - nu * lap

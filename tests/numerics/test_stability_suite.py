@@ -28,9 +28,19 @@ def test_the_suite_covers_every_kernel_and_the_listed_cases():
     for k in registry.available("kernels"):
         assert f"dam_break[{k}]" in names
         assert {f"diffusion[{k}-{f}x]" for f in ("0.5", "0.9", "1.1", "2")} <= names
-    assert {"implicit[backward_euler]", "implicit[crank_nicolson]", "lucy_default_dt",
-            "poiseuille_Re0.01", "stiff_eos", "coincident", "ballistic", "fast_particle",
-            "disordered", "h_small", "h_large"} <= names
+    assert {
+        "implicit[backward_euler]",
+        "implicit[crank_nicolson]",
+        "lucy_default_dt",
+        "poiseuille_Re0.01",
+        "stiff_eos",
+        "coincident",
+        "ballistic",
+        "fast_particle",
+        "disordered",
+        "h_small",
+        "h_large",
+    } <= names
 
 
 def test_a_failing_case_is_reported_not_raised():

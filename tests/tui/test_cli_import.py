@@ -18,8 +18,7 @@ def test_cli_imports_and_runs_plugins_and_dump_config_without_textual() -> None:
         "('textual', 'textual_plot', 'textual_image', 'sphframe_tui'))\n"
         "assert not bad, bad\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=120)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
 
 

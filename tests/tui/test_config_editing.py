@@ -32,8 +32,16 @@ def test_pick_dam_break_switch_to_quintic_change_resolution_equals_cli(tmp_path)
         async with app.run_test(size=SIZE) as pilot:
             # the diffusion scene has no equation of state, gravity or velocity: its sections
             names = [i.id for i in app.query_one("#sections").children]
-            assert names == ["sec-scene", "sec-kernel", "sec-neighbour_search", "sec-equations",
-                             "sec-boundaries", "sec-integrator", "sec-time_step", "sec-output"]
+            assert names == [
+                "sec-scene",
+                "sec-kernel",
+                "sec-neighbour_search",
+                "sec-equations",
+                "sec-boundaries",
+                "sec-integrator",
+                "sec-time_step",
+                "sec-output",
+            ]
             assert not app.query("#f-scene-g")
             await open_picker(pilot, "scene")
             assert isinstance(app.screen, PluginPicker)
@@ -56,8 +64,9 @@ def test_pick_dam_break_switch_to_quintic_change_resolution_equals_cli(tmp_path)
             return app.draft.toml(), app.draft.command_line()
 
     toml_text, command = run(body)
-    assert toml_text == cli_dump(tmp_path, "dam_break", "--set", "kernel.kind=quintic_spline",
-                                 "--set", "scene.n=30")
+    assert toml_text == cli_dump(
+        tmp_path, "dam_break", "--set", "kernel.kind=quintic_spline", "--set", "scene.n=30"
+    )
     assert command == "sphframe run dam_break --set kernel.kind=quintic_spline --set scene.n=30"
 
 
@@ -94,8 +103,9 @@ def test_equations_list_add_remove_reorder_and_composition_errors() -> None:
             i = kinds.index("momentum")
             app.query_one(f"#kind-equations-{i}")  # one block per item
             # remove momentum: the scene refuses the composition, at the section
-            [rm] = [b for b in app.query(Button) if getattr(b, "op", "") == "remove"
-                    and b.index == i]
+            [rm] = [
+                b for b in app.query(Button) if getattr(b, "op", "") == "remove" and b.index == i
+            ]
             await press(pilot, rm)
             assert not app.draft.valid
             shown = str(app.query_one("#section-problems", Static).render())
@@ -106,8 +116,9 @@ def test_equations_list_add_remove_reorder_and_composition_errors() -> None:
             await pick(pilot, "momentum")
             assert app.draft.valid
             n = len(app.draft.list_items("equations"))
-            [up] = [b for b in app.query(Button) if getattr(b, "op", "") == "up"
-                    and b.index == n - 1]
+            [up] = [
+                b for b in app.query(Button) if getattr(b, "op", "") == "up" and b.index == n - 1
+            ]
             await press(pilot, up)
             kinds = [e["kind"] for e in app.draft.list_items("equations")]
             assert kinds[-2] == "momentum" and kinds[-1] == "artificial_viscosity"
@@ -180,8 +191,9 @@ class AcmeKernel(CubicSpline):
 
 def test_third_party_kernel_from_an_entry_point_shows_with_its_parameters(fake_plugins) -> None:
     fake_plugins.add("kernels", "acme_sharp", AcmeKernel, dist="acme-sph", version="2.3")
-    fake_plugins.add("kernels", "acme_broken", value="acme_sph_not_installed:K",
-                     dist="acme-sph", version="2.3")
+    fake_plugins.add(
+        "kernels", "acme_broken", value="acme_sph_not_installed:K", dist="acme-sph", version="2.3"
+    )
 
     async def body():
         app = SphApp(Draft.for_scene("diffusion"), write_output=False)
@@ -189,8 +201,10 @@ def test_third_party_kernel_from_an_entry_point_shows_with_its_parameters(fake_p
             await goto_section(pilot, "kernel")
             await open_picker(pilot, "kernel")
             ol = app.screen.query_one(OptionList)
-            options = {ol.get_option_at_index(i).id: ol.get_option_at_index(i)
-                       for i in range(ol.option_count)}
+            options = {
+                ol.get_option_at_index(i).id: ol.get_option_at_index(i)
+                for i in range(ol.option_count)
+            }
             good, bad = options["acme_sharp"], options["acme_broken"]
             assert not good.disabled and bad.disabled
             assert "acme-sph 2.3" in str(good.prompt) and "sharpened cubic" in str(good.prompt)
@@ -200,10 +214,12 @@ def test_third_party_kernel_from_an_entry_point_shows_with_its_parameters(fake_p
             assert app.query_one("#f-kernel-sharpness").value == "1.5"
             assert app.query_one("#f-kernel-mode").value == "fast"  # a Literal: a select
             assert "sharpening exponent s [-]" in str(
-                app.query_one("#row-kernel-sharpness").query_one(".help").render())
+                app.query_one("#row-kernel-sharpness").query_one(".help").render()
+            )
             await type_into(pilot, "f-kernel-sharpness", "5")
-            assert app.draft.problems == ["kernel.sharpness: Input should be less than or "
-                                          "equal to 4"]
+            assert app.draft.problems == [
+                "kernel.sharpness: Input should be less than or equal to 4"
+            ]
             assert app.query_one("#row-kernel-sharpness").has_class("-invalid")
 
     run(body)
@@ -219,7 +235,18 @@ def test_every_bound_action_is_in_the_command_palette() -> None:
             return titles, footer_keys
 
     titles, keys = run(body)
-    assert {"Run", "Cancel run", "Save config", "Open config", "Config tab", "Monitor tab",
-            "Results tab", "Mark run", "Compare runs", "View figure", "Quit"} <= titles
+    assert {
+        "Run",
+        "Cancel run",
+        "Save config",
+        "Open config",
+        "Config tab",
+        "Monitor tab",
+        "Results tab",
+        "Mark run",
+        "Compare runs",
+        "View figure",
+        "Quit",
+    } <= titles
     assert {"ctrl+r", "ctrl+k", "ctrl+s", "ctrl+o", "f1", "f2", "f3", "ctrl+q"} <= keys
     assert {"New dam_break config", "New diffusion config"} <= titles

@@ -4,6 +4,7 @@ parameters (no Textual involved)."""
 from __future__ import annotations
 
 import math
+
 import numpy as np
 import pytest
 
@@ -38,8 +39,9 @@ def test_dam_break_front_starts_at_one_column_width_and_moves_with_the_particles
 
 
 def test_diffusion_centre_temperature_against_the_series_and_sampling_is_sparse() -> None:
-    sim = Simulation.from_config({"scene": {"kind": "diffusion", "n": 10, "t_end": 0.05,
-                                            "steady_tol": 0}})
+    sim = Simulation.from_config(
+        {"scene": {"kind": "diffusion", "n": 10, "t_end": 0.05, "steady_tol": 0}}
+    )
     tq = TrackedQuantity(every=10.0, marks=20)  # wall-clock sampling off: only the marks
     result = sim.run([tq])
     fig = tq.figure()
@@ -52,7 +54,8 @@ def test_diffusion_centre_temperature_against_the_series_and_sampling_is_sparse(
     assert result.steps == 5000 and len(sph.x) <= 20 + 3
     # the reference curve is the Fourier series at the same point and times
     assert series.y[-1] == pytest.approx(
-        heat_square.transient(np.array([0.5]), np.array([0.5]), result.t, 1.0, 100.0)[0])
+        heat_square.transient(np.array([0.5]), np.array([0.5]), result.t, 1.0, 100.0)[0]
+    )
     # the centre is an interior particle: its error is within the largest one the scene
     # itself reports against the same series at that time (L-infinity, in units of T_b)
     assert abs(sph.y[-1] - series.y[-1]) <= result.errors["Linf@t=0.05"] * 100.0
@@ -68,11 +71,19 @@ def test_a_scene_of_its_own_is_tracked_as_it_declares_with_no_name_known_to_the_
             def mean_T(st):
                 return 2.0 * st.t, float(st.particles["T"][st.free].mean())
 
-            return Tracked("mean temperature", mean_T, "mean T", "2t [s]", "T [K]",
-                           label="mine", references=(
-                               ReferenceCurve("bound", (0.0, 2.0 * t_end), (0.0, 100.0)),
-                               ReferenceCurve("half", at=lambda x: 0.5 * x, colour="grey50")),
-                           legend="topright")
+            return Tracked(
+                "mean temperature",
+                mean_T,
+                "mean T",
+                "2t [s]",
+                "T [K]",
+                label="mine",
+                references=(
+                    ReferenceCurve("bound", (0.0, 2.0 * t_end), (0.0, 100.0)),
+                    ReferenceCurve("half", at=lambda x: 0.5 * x, colour="grey50"),
+                ),
+                legend="topright",
+            )
 
     class Untracked(Diffusion):
         def tracked(self, state, t_end):
@@ -83,7 +94,10 @@ def test_a_scene_of_its_own_is_tracked_as_it_declares_with_no_name_known_to_the_
     sim.run([tq])
     fig = tq.figure()
     assert tq.name == "mean temperature" and (fig.title, fig.xlabel, fig.legend) == (
-        "mean T", "2t [s]", "topright")
+        "mean T",
+        "2t [s]",
+        "topright",
+    )
     bound, half, mine = fig.curves
     assert bound.x == [0.0, 2e-3] and mine.label == "mine" and mine.x[-1] == 2.0 * sim.state.t
     assert half.x == mine.x and half.y == [0.5 * x for x in mine.x] and half.colour == "grey50"
@@ -96,15 +110,27 @@ def test_a_scene_of_its_own_is_tracked_as_it_declares_with_no_name_known_to_the_
 def _parts() -> dict:
     """The diffusion scene's default components, as objects."""
     cfg = Simulation.from_config({"scene": {"kind": "diffusion", "n": 6}}).config
-    return {k: getattr(cfg, k) for k in ("kernel", "neighbour_search", "equations",
-                                        "boundaries", "integrator", "time_step")}
+    return {
+        k: getattr(cfg, k)
+        for k in (
+            "kernel",
+            "neighbour_search",
+            "equations",
+            "boundaries",
+            "integrator",
+            "time_step",
+        )
+    }
 
 
 def test_a_scene_with_velocities_and_nothing_of_its_own_tracks_the_kinetic_energy() -> None:
     sim = Simulation.from_config({"scene": {"kind": "hydrostatic", "n": 6}})
     st = sim.setup()
     spec = sim.scene.tracked(st, sim.t_end)
-    assert (spec.name, spec.title, spec.legend) == ("kinetic energy E_k [J/m]",
-                                                    "hydrostatic: kinetic energy", "topright")
+    assert (spec.name, spec.title, spec.legend) == (
+        "kinetic energy E_k [J/m]",
+        "hydrostatic: kinetic energy",
+        "topright",
+    )
     st.particles["v"][st.free] = 2.0  # |v|^2 = 8 in 2D
     assert spec.measure(st) == (0.0, pytest.approx(4.0 * st.particles["m"][st.free].sum()))

@@ -26,18 +26,28 @@ def test_api_lists_the_interfaces_and_the_plugin_building_blocks():
 
     for name in interfaces.__all__:
         assert name in api.__all__, name
-    for name in ("FieldSpec", "PairTerm", "ParticleSet", "NeighbourList", "SolverState",
-                 "Simulation", "terms", "run_terms", "check_kernel"):
+    for name in (
+        "FieldSpec",
+        "PairTerm",
+        "ParticleSet",
+        "NeighbourList",
+        "SolverState",
+        "Simulation",
+        "terms",
+        "run_terms",
+        "check_kernel",
+    ):
         assert name in api.__all__
     assert api.terms.brookshaw_weight.py_func.__name__ == "brookshaw_weight"
     assert len(set(api.__all__)) == len(api.__all__)
 
 
 def test_importing_the_api_imports_neither_numba_nor_matplotlib():
-    code = ("import sys, sphframe.api; print(sorted(m for m in ('numba', 'matplotlib', "
-            "'hypothesis', 'textual') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True)
+    code = (
+        "import sys, sphframe.api; print(sorted(m for m in ('numba', 'matplotlib', "
+        "'hypothesis', 'textual') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
 
 
@@ -70,6 +80,12 @@ def test_the_example_package_imports_only_the_public_api():
 
 def test_a_private_import_is_caught(tmp_path):
     f = tmp_path / "m.py"
-    f.write_text("from sphframe.compile.fusion import PairTerm\nimport sphframe.solver.state\n"
-                 "from sphframe.api import Equation\n")
-    assert _sphframe_imports(f) == ["sphframe.compile.fusion", "sphframe.solver.state", "sphframe.api"]
+    f.write_text(
+        "from sphframe.compile.fusion import PairTerm\nimport sphframe.solver.state\n"
+        "from sphframe.api import Equation\n"
+    )
+    assert _sphframe_imports(f) == [
+        "sphframe.compile.fusion",
+        "sphframe.solver.state",
+        "sphframe.api",
+    ]

@@ -16,8 +16,12 @@ def _same(a, b):
 
 
 @settings(max_examples=25, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), dim=st.integers(1, 3), n=st.integers(2, 6000),
-       periodic=st.booleans())
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    dim=st.integers(1, 3),
+    n=st.integers(2, 6000),
+    periodic=st.booleans(),
+)
 def test_one_pass_equals_two_passes(seed, dim, n, periodic):
     rng = np.random.default_rng(seed)
     L = 1.0

@@ -16,14 +16,28 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sphframe.cli import main
 from sphframe.io import checkpoint
 from sphframe.io.folder import has_checkpoint
-from sphframe.cli import main
 
-DAM = ["dam_break", "--set", "scene.n=12", "--set", "scene.T_end=3.0",
-       "--set", 'output.checkpoint_every="50 steps"', "--set", "output.vtk=false",
-       "--set", "neighbour_search.reorder=3",  # re-sorted: ids and work arrays resume too
-       "--set", "output.plots=false", "--set", "output.snapshots=5", "--quiet"]
+DAM = [
+    "dam_break",
+    "--set",
+    "scene.n=12",
+    "--set",
+    "scene.T_end=3.0",
+    "--set",
+    'output.checkpoint_every="50 steps"',
+    "--set",
+    "output.vtk=false",
+    "--set",
+    "neighbour_search.reorder=3",  # re-sorted: ids and work arrays resume too
+    "--set",
+    "output.plots=false",
+    "--set",
+    "output.snapshots=5",
+    "--quiet",
+]
 
 
 def _main(argv):
@@ -36,8 +50,11 @@ def _main(argv):
 def _killed_run(folder: Path) -> Path:
     """Start the dam break in a process, SIGKILL it after its first checkpoints; return the
     temporary folder it leaves."""
-    proc = subprocess.Popen([sys.executable, "-m", "sphframe.cli", "run", *DAM, "--out",
-                             str(folder)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "sphframe.cli", "run", *DAM, "--out", str(folder)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     tmp = folder.with_name(f".{folder.name}.tmp-{proc.pid}")
     t0 = time.monotonic()
     while not has_checkpoint(tmp):
@@ -88,8 +105,9 @@ def test_a_killed_run_resumes_to_the_same_final_state(runs):
 
 def test_resume_with_a_changed_config_is_refused(tmp_path):
     tmp = _fake_killed(tmp_path)
-    rc, _, err = _main(["run", DAM[0], *DAM[1:2], "scene.n=14", *DAM[3:], "--resume",
-                        str(tmp_path / "run")])
+    rc, _, err = _main(
+        ["run", DAM[0], *DAM[1:2], "scene.n=14", *DAM[3:], "--resume", str(tmp_path / "run")]
+    )
     assert rc == 2
     assert "--resume: config changed: scene.n: 12 in the checkpoint, 14 now" in err
     assert tmp.exists()
@@ -112,8 +130,9 @@ def test_resume_without_a_checkpoint_is_refused(tmp_path):
 
 @pytest.mark.parametrize("value", ["-1", '"3 parsecs"', "inf", '"0 steps"'])
 def test_a_bad_checkpoint_interval_is_refused(value):
-    rc, _, err = _main(["run", "diffusion", "--set", f"output.checkpoint_every={value}",
-                        "--no-output"])
+    rc, _, err = _main(
+        ["run", "diffusion", "--set", f"output.checkpoint_every={value}", "--no-output"]
+    )
     assert rc == 2 and "output.checkpoint_every" in err
 
 
@@ -129,10 +148,25 @@ def test_checkpoints_in_simulated_time_are_written_atomically(tmp_path, monkeypa
         return path
 
     monkeypatch.setattr(Checkpointer, "write", spy)
-    rc, _, err = _main(["run", "diffusion", "--set", "scene.n=8", "--set", "scene.t_end=0.01",
-                        "--set", "scene.steady_tol=0", "--set", "time_step.dt=1e-4",
-                        "--set", "output.checkpoint_every=0.0025", "--out",
-                        str(tmp_path / "run"), "--quiet"])
+    rc, _, err = _main(
+        [
+            "run",
+            "diffusion",
+            "--set",
+            "scene.n=8",
+            "--set",
+            "scene.t_end=0.01",
+            "--set",
+            "scene.steady_tol=0",
+            "--set",
+            "time_step.dt=1e-4",
+            "--set",
+            "output.checkpoint_every=0.0025",
+            "--out",
+            str(tmp_path / "run"),
+            "--quiet",
+        ]
+    )
     assert rc == 0, err
     assert [round(t, 6) for t, _ in seen] == [0.0025, 0.005, 0.0075, 0.01]
     assert all(names == ["checkpoint.pkl"] for _, names in seen)  # no .part left

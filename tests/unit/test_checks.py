@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from sphframe import Simulation
-from sphframe.solver import checks
 from sphframe.cli import main
+from sphframe.solver import checks
 
 
 def _main(argv):
@@ -38,8 +38,18 @@ def _refused(tmp_path, *argv):
 
 # ---- fixed dt above the explicit limit --------------------------------------------------------
 def test_fixed_dt_above_the_acoustic_limit_is_refused_with_the_limit(tmp_path):
-    err = _refused(tmp_path, "dam_break", "--set", "scene.n=10", "--set", "time_step.kind=fixed",
-                   "--set", "time_step.dt=0.005", "--set", "scene.t_end=0.045")
+    err = _refused(
+        tmp_path,
+        "dam_break",
+        "--set",
+        "scene.n=10",
+        "--set",
+        "time_step.kind=fixed",
+        "--set",
+        "time_step.dt=0.005",
+        "--set",
+        "scene.t_end=0.045",
+    )
     # c0 = 10 sqrt(2 g 2a), R = 2.6 dx: acoustic limit 0.125 R / c0
     a, g = 0.05715, 9.81
     limit = 0.125 * 2.6 * a / 10 / (10 * math.sqrt(2 * g * 2 * a))
@@ -48,10 +58,14 @@ def test_fixed_dt_above_the_acoustic_limit_is_refused_with_the_limit(tmp_path):
     assert "time_step.kind = 'adaptive'" in err
 
 
-@pytest.mark.parametrize("argv", [
-    ["--set", "time_step.dt=1e100", "--set", "scene.t_end=9e100"],
-    ["--set", "time_step.dt=0.006", "--set", "scene.t_end=0.5", "--set", "scene.steady_tol=0"],
-], ids=["dt=1e100", "dt=0.006"])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--set", "time_step.dt=1e100", "--set", "scene.t_end=9e100"],
+        ["--set", "time_step.dt=0.006", "--set", "scene.t_end=0.5", "--set", "scene.steady_tol=0"],
+    ],
+    ids=["dt=1e100", "dt=0.006"],
+)
 def test_fixed_dt_above_the_diffusion_limit_is_refused(tmp_path, argv):
     err = _refused(tmp_path, "diffusion", "--set", "scene.n=10", *argv)
     assert "largest stable dt is 0.005438 s" in err  # 2 / rho(A) at n = 10 (see below)
@@ -80,11 +94,19 @@ def test_the_exact_diffusion_limit_is_where_forward_euler_turns_unstable():
 
 def test_fixed_dt_below_the_limit_is_accepted_and_between_the_bounds_warned():
     lim = checks.explicit_limit(Simulation.from_config({"scene": {"kind": "diffusion", "n": 10}}))
-    ok = _findings({"scene": {"kind": "diffusion", "n": 10},
-                    "time_step": {"kind": "fixed", "dt": 0.9 * lim.monotone}})
+    ok = _findings(
+        {
+            "scene": {"kind": "diffusion", "n": 10},
+            "time_step": {"kind": "fixed", "dt": 0.9 * lim.monotone},
+        }
+    )
     assert ok == []
-    warn = _findings({"scene": {"kind": "diffusion", "n": 10},
-                      "time_step": {"kind": "fixed", "dt": 0.5 * (lim.monotone + lim.exact)}})
+    warn = _findings(
+        {
+            "scene": {"kind": "diffusion", "n": 10},
+            "time_step": {"kind": "fixed", "dt": 0.5 * (lim.monotone + lim.exact)},
+        }
+    )
     assert [f.severity for f in warn] == ["warning"] and "maximum principle" in warn[0].message
 
 
@@ -101,11 +123,20 @@ def test_too_few_neighbours_is_refused(tmp_path):
     assert "use h_factor >=" in err
 
 
-@pytest.mark.parametrize("kind,h,refused", [
-    ("cubic_spline", 0.5, True), ("cubic_spline", 0.8, True), ("cubic_spline", 1.0, False),
-    ("lucy_quartic", 1.4, True), ("lucy_quartic", 2.6, False),
-    ("quintic_spline", 0.5, True), ("quintic_spline", 1.0, False),
-    ("wendland_c2", 0.6, True), ("wendland_c2", 1.3, False)])
+@pytest.mark.parametrize(
+    "kind,h,refused",
+    [
+        ("cubic_spline", 0.5, True),
+        ("cubic_spline", 0.8, True),
+        ("cubic_spline", 1.0, False),
+        ("lucy_quartic", 1.4, True),
+        ("lucy_quartic", 2.6, False),
+        ("quintic_spline", 0.5, True),
+        ("quintic_spline", 1.0, False),
+        ("wendland_c2", 0.6, True),
+        ("wendland_c2", 1.3, False),
+    ],
+)
 def test_neighbour_rule_per_kernel(kind, h, refused):
     from sphframe import registry
 
@@ -127,11 +158,16 @@ def test_lattice_neighbour_count_is_the_number_of_lattice_points_in_the_support(
 
 
 # ---- non-finite values --------------------------------------------------------------------------
-@pytest.mark.parametrize("item,field", [("scene.t_end=inf", "scene.t_end"),
-                                        ("time_step.dt=inf", "time_step.dt"),
-                                        ("scene.D=inf", "scene.D"),
-                                        ("scene.T_bottom=nan", "scene.T_bottom"),
-                                        ("scene.T_bottom=-inf", "scene.T_bottom")])
+@pytest.mark.parametrize(
+    "item,field",
+    [
+        ("scene.t_end=inf", "scene.t_end"),
+        ("time_step.dt=inf", "time_step.dt"),
+        ("scene.D=inf", "scene.D"),
+        ("scene.T_bottom=nan", "scene.T_bottom"),
+        ("scene.T_bottom=-inf", "scene.T_bottom"),
+    ],
+)
 def test_non_finite_values_are_refused(tmp_path, item, field):
     err = _refused(tmp_path, "diffusion", "--set", "scene.n=10", "--set", item)
     assert f"{field}:" in err and "not a finite number" in err
@@ -144,22 +180,42 @@ def test_non_finite_value_in_a_list_is_refused():
 
 # ---- integrator -------------------------------------------------------------------------------
 def test_an_implicit_integrator_on_nonlinear_equations_is_refused(tmp_path):
-    err = _refused(tmp_path, "dam_break", "--set", "scene.n=10",
-                   "--set", "integrator.kind=backward_euler")
+    err = _refused(
+        tmp_path, "dam_break", "--set", "scene.n=10", "--set", "integrator.kind=backward_euler"
+    )
     assert "integrator.kind: 'backward_euler' is implicit" in err
     assert "'momentum'" in err and "'tait'" in err and "use an explicit integrator" in err
 
 
 def test_an_implicit_integrator_on_diffusion_is_accepted():
-    assert _findings({"scene": {"kind": "diffusion", "n": 10},
-                      "integrator": {"kind": "crank_nicolson"},
-                      "time_step": {"kind": "fixed", "dt": 1.0}}) == []
+    assert (
+        _findings(
+            {
+                "scene": {"kind": "diffusion", "n": 10},
+                "integrator": {"kind": "crank_nicolson"},
+                "time_step": {"kind": "fixed", "dt": 1.0},
+            }
+        )
+        == []
+    )
 
 
 # ---- sound speed --------------------------------------------------------------------------------
 def test_a_low_sound_speed_gets_a_warning_and_runs(tmp_path):
-    rc, out, err = _main(["run", "dam_break", "--set", "scene.n=6", "--set", "scene.c0_factor=5",
-                          "--set", "scene.T_end=0.05", "--no-output", "--quiet"])
+    rc, out, err = _main(
+        [
+            "run",
+            "dam_break",
+            "--set",
+            "scene.n=6",
+            "--set",
+            "scene.c0_factor=5",
+            "--set",
+            "scene.T_end=0.05",
+            "--no-output",
+            "--quiet",
+        ]
+    )
     assert rc == 0, err
     assert "warning:" in err and "scene.c0_factor" in err and "expected speed" in err
 
@@ -171,8 +227,12 @@ def test_findings_are_plain_data_for_the_tui():
     # the config-only checks need no simulation
     from sphframe.config.pipeline import load_config
 
-    cfg = load_config({"scene": {"kind": "diffusion", "n": 10},
-                       "kernel": {"kind": "cubic_spline", "h_factor": 0.5}})
+    cfg = load_config(
+        {
+            "scene": {"kind": "diffusion", "n": 10},
+            "kernel": {"kind": "cubic_spline", "h_factor": 0.5},
+        }
+    )
     assert [x.field for x in checks.config_findings(cfg)] == ["kernel.h_factor"]
 
 
@@ -185,16 +245,21 @@ def test_the_script_api_refuses_too(tmp_path):
 def test_large_linear_problems_bracket_the_limit(monkeypatch):
     """Above EXACT_BELOW free particles rho(A) is not computed (ARPACK is slow there) but
     bracketed: Gershgorin's bound (safe) below the exact limit, a Rayleigh quotient above it."""
-    exact = checks.explicit_limit(Simulation.from_config(
-        {"scene": {"kind": "diffusion", "n": 10}})).exact
+    exact = checks.explicit_limit(
+        Simulation.from_config({"scene": {"kind": "diffusion", "n": 10}})
+    ).exact
     monkeypatch.setattr(checks, "EXACT_BELOW", 10)
     lim = checks.explicit_limit(Simulation.from_config({"scene": {"kind": "diffusion", "n": 10}}))
     assert lim.criterion == "gershgorin" and lim.exact is None
     assert lim.dt < exact <= lim.unstable_above < 1.01 * exact
 
     def severity(dt):
-        return [f.severity for f in _findings({"scene": {"kind": "diffusion", "n": 10},
-                                               "time_step": {"kind": "fixed", "dt": dt}})]
+        return [
+            f.severity
+            for f in _findings(
+                {"scene": {"kind": "diffusion", "n": 10}, "time_step": {"kind": "fixed", "dt": dt}}
+            )
+        ]
 
     assert severity(0.9 * lim.dt) == []
     assert severity(0.5 * (lim.dt + exact)) == ["warning"]
@@ -226,8 +291,9 @@ def test_the_checked_limit_is_kept_on_the_simulation_for_the_guard():
     assert isinstance(sim.explicit_limit, checks.ExplicitLimit)
     again = checks.explicit_limit(Simulation.from_config({"scene": {"kind": "diffusion", "n": 10}}))
     assert sim.explicit_limit.dt == pytest.approx(again.dt, rel=1e-9)  # ARPACK's own round-off
-    adaptive = Simulation.from_config({"scene": {"kind": "diffusion", "n": 10},
-                                       "time_step": {"kind": "adaptive"}})
+    adaptive = Simulation.from_config(
+        {"scene": {"kind": "diffusion", "n": 10}, "time_step": {"kind": "adaptive"}}
+    )
     adaptive.check()
     assert adaptive.explicit_limit is None and adaptive.find_explicit_limit() is None
 
@@ -247,9 +313,15 @@ def test_a_scene_and_an_integrator_declare_their_own_scales_on_the_interface():
     sim = Simulation.from_config({"scene": {"kind": "dam_break", "n": 6}})
     sim.setup()
     assert sim.scene.velocity_scale() is None and checks.check_sound_speed(sim) == []
-    fast = Simulation(Fast(n=6), kernel=sim.kernel, neighbour_search=sim.neighbour_search,
-                      equations=sim.equations, boundaries=sim.boundaries,
-                      integrator=sim.integrator, time_step=sim.time_step.config)
+    fast = Simulation(
+        Fast(n=6),
+        kernel=sim.kernel,
+        neighbour_search=sim.neighbour_search,
+        equations=sim.equations,
+        boundaries=sim.boundaries,
+        integrator=sim.integrator,
+        time_step=sim.time_step.config,
+    )
     fast.setup()
     [f] = checks.check_sound_speed(fast)
     assert f.check == "sound_speed" and "is 1 x the expected speed" in f.message
@@ -260,9 +332,16 @@ def test_a_scene_and_an_integrator_declare_their_own_scales_on_the_interface():
     cfg = {"scene": {"kind": "diffusion", "n": 10}}
     wide = checks.explicit_limit(Simulation.from_config(cfg))
     base = Simulation.from_config(cfg)
-    narrow = checks.explicit_limit(Simulation(
-        base.scene, kernel=base.kernel, neighbour_search=base.neighbour_search,
-        equations=base.equations, boundaries=base.boundaries, integrator=Narrow(),
-        time_step=base.time_step.config))
+    narrow = checks.explicit_limit(
+        Simulation(
+            base.scene,
+            kernel=base.kernel,
+            neighbour_search=base.neighbour_search,
+            equations=base.equations,
+            boundaries=base.boundaries,
+            integrator=Narrow(),
+            time_step=base.time_step.config,
+        )
+    )
     assert Euler.real_stability_bound == 2.0
     assert narrow.exact == pytest.approx(0.5 * wide.exact, rel=1e-9)

@@ -18,11 +18,18 @@ import pytest
 
 from sphframe import registry
 from sphframe.cli import main
-from sphframe.config.pipeline import load_toml, to_dict
-from sphframe.config.pipeline import apply_overrides, resolve_config
+from sphframe.config.pipeline import apply_overrides, load_toml, resolve_config, to_dict
 
-SMALL = ["--set", "scene.n=8", "--set", "scene.t_end=0.01", "--set", "scene.steady_tol=0",
-         "--set", "time_step.dt=1e-4"]  # 100 steps; stable (dx^2 / D = 0.016)
+SMALL = [
+    "--set",
+    "scene.n=8",
+    "--set",
+    "scene.t_end=0.01",
+    "--set",
+    "scene.steady_tol=0",
+    "--set",
+    "time_step.dt=1e-4",
+]  # 100 steps; stable (dx^2 / D = 0.016)
 
 
 def _main(argv):
@@ -44,8 +51,17 @@ def test_run_succeeds_and_prints_the_end_table(run_dir):
     assert run_dir["rc"] == 0, run_dir["err"]
     out = run_dir["out"]
     assert out.startswith("running diffusion: 225 particles (49 free)")
-    for row in ("error L2@t=0.01", "error Linf_vs_steady", "wall time", "startup", "steps",
-                "particles", "particle-steps/s", "dt limit", "fixed 100%"):
+    for row in (
+        "error L2@t=0.01",
+        "error Linf_vs_steady",
+        "wall time",
+        "startup",
+        "steps",
+        "particles",
+        "particle-steps/s",
+        "dt limit",
+        "fixed 100%",
+    ):
         assert row in out
     assert f"output: {run_dir['folder']}" in out
     assert "Traceback" not in run_dir["err"]
@@ -133,8 +149,20 @@ def test_existing_output_folder_is_refused_before_running(run_dir):
 
 def test_no_output_writes_nothing(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    rc, out, err = _main(["run", "diffusion", "--set", "scene.n=8", "--set", "scene.t_end=1e-4",
-                          "--set", "scene.steady_tol=0", "--no-output", "--quiet"])
+    rc, out, err = _main(
+        [
+            "run",
+            "diffusion",
+            "--set",
+            "scene.n=8",
+            "--set",
+            "scene.t_end=1e-4",
+            "--set",
+            "scene.steady_tol=0",
+            "--no-output",
+            "--quiet",
+        ]
+    )
     assert rc == 0, err
     assert "output: none" in out and "running" not in out  # --quiet: no start line
     assert list(tmp_path.iterdir()) == []
@@ -155,14 +183,31 @@ def test_dump_config_round_trips(scene, tmp_path):
 
 
 def test_dump_config_to_stdout_has_every_default_and_the_overrides(capsys):
-    rc = main(["run", "diffusion", "--set", "kernel.kind=quintic_spline", "--set", "scene.n=12",
-               "--dump-config"])
+    rc = main(
+        [
+            "run",
+            "diffusion",
+            "--set",
+            "kernel.kind=quintic_spline",
+            "--set",
+            "scene.n=12",
+            "--dump-config",
+        ]
+    )
     assert rc == 0
     data = tomllib.loads(capsys.readouterr().out)
     assert data["scene"]["n"] == 12 and data["scene"]["D"] == 1.0
     assert data["kernel"]["kind"] == "quintic_spline" and "h_factor" in data["kernel"]
-    assert set(data) >= {"scene", "kernel", "neighbour_search", "equations", "boundaries",
-                         "integrator", "time_step", "output"}
+    assert set(data) >= {
+        "scene",
+        "kernel",
+        "neighbour_search",
+        "equations",
+        "boundaries",
+        "integrator",
+        "time_step",
+        "output",
+    }
 
 
 def test_kind_overrides_apply_first_whatever_the_order():
@@ -185,25 +230,29 @@ def test_out_is_recorded_as_the_output_folder():
 # ---- failures are messages, not tracebacks ------------------------------------------------
 def test_bad_value_names_the_field_and_writes_nothing(tmp_path):
     out_dir = tmp_path / "out"
-    rc, out, err = _main(["run", "diffusion", "--set", "kernel.h_factor=-1", "--out",
-                          str(out_dir)])
+    rc, out, err = _main(["run", "diffusion", "--set", "kernel.h_factor=-1", "--out", str(out_dir)])
     assert rc == 2
     assert "kernel.h_factor: Input should be greater than 0" in err
     assert "Traceback" not in err and not out_dir.exists()
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("argv, expected", [
-    (["run", "dambreak"], "scene: unknown scene 'dambreak'"),
-    (["run", "diffusoin"], "did you mean 'diffusion'?"),
-    (["run", "nowhere/run.toml"], "nowhere/run.toml: no such file"),
-    (["run", "diffusion", "--set", "scene.n"], "expected PATH=VALUE"),
-    (["run", "diffusion", "--set", "kernel.hfactor=2"],
-     "kernel.hfactor: Extra inputs are not permitted"),
-    (["run", "diffusion", "--set", "equations.3.kind=diffusion"], "equations.3.kind:"),
-    (["run", "diffusion", "--set", "scene.n=2"], "scene.n: Input should be greater than"),
-    (["run", "diffusion", "--set", "time_step.kind=sometimes"], "time_step: kind 'sometimes'"),
-])
+@pytest.mark.parametrize(
+    "argv, expected",
+    [
+        (["run", "dambreak"], "scene: unknown scene 'dambreak'"),
+        (["run", "diffusoin"], "did you mean 'diffusion'?"),
+        (["run", "nowhere/run.toml"], "nowhere/run.toml: no such file"),
+        (["run", "diffusion", "--set", "scene.n"], "expected PATH=VALUE"),
+        (
+            ["run", "diffusion", "--set", "kernel.hfactor=2"],
+            "kernel.hfactor: Extra inputs are not permitted",
+        ),
+        (["run", "diffusion", "--set", "equations.3.kind=diffusion"], "equations.3.kind:"),
+        (["run", "diffusion", "--set", "scene.n=2"], "scene.n: Input should be greater than"),
+        (["run", "diffusion", "--set", "time_step.kind=sometimes"], "time_step: kind 'sometimes'"),
+    ],
+)
 def test_user_errors_exit_2_with_a_message(argv, expected, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     rc, out, err = _main(argv)

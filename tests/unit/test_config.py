@@ -20,8 +20,11 @@ from sphframe.interfaces import Kernel
 
 def _holder() -> type[BaseModel]:
     """A one-field model ``kernel: <union of registered kernels>``, as a scene config has."""
-    return create_model("Holder", __config__=ConfigDict(extra="forbid"),
-                        kernel=(models.plugin_union("kernels"), ...))
+    return create_model(
+        "Holder",
+        __config__=ConfigDict(extra="forbid"),
+        kernel=(models.plugin_union("kernels"), ...),
+    )
 
 
 def _errors(model: type[BaseModel], data: dict[str, Any]) -> list[str]:
@@ -52,8 +55,9 @@ def acme(isolated_registry):
 
 
 # ---- the kernel union ---------------------------------------------------------------------
-@pytest.mark.parametrize("kind", ["cubic_spline", "lucy_quartic", "liu_quartic",
-                                  "quintic_spline", "wendland_c2"])
+@pytest.mark.parametrize(
+    "kind", ["cubic_spline", "lucy_quartic", "liu_quartic", "quintic_spline", "wendland_c2"]
+)
 def test_union_validates_each_first_party_kernel_by_kind(kind: str) -> None:
     k = _holder().model_validate({"kernel": {"kind": kind}}).kernel
     assert type(k) is registry.get("kernels", kind)
@@ -68,16 +72,20 @@ def test_union_fills_the_chosen_kernels_own_defaults() -> None:
 
 def test_out_of_range_parameter_is_reported_at_its_path() -> None:
     assert _errors(_holder(), {"kernel": {"kind": "cubic_spline", "h_factor": -1}}) == [
-        "kernel.h_factor: Input should be greater than 0"]
+        "kernel.h_factor: Input should be greater than 0"
+    ]
     assert _errors(_holder(), {"kernel": {"kind": "wendland_c2", "h_factor": 11}}) == [
-        "kernel.h_factor: Input should be less than or equal to 10"]
+        "kernel.h_factor: Input should be less than or equal to 10"
+    ]
 
 
 def test_unknown_key_is_rejected() -> None:
     assert _errors(_holder(), {"kernel": {"kind": "cubic_spline", "hfactor": 1.3}}) == [
-        "kernel.hfactor: Extra inputs are not permitted"]
+        "kernel.hfactor: Extra inputs are not permitted"
+    ]
     assert _errors(_holder(), {"kernel": {"kind": "cubic_spline"}, "kernal": {}}) == [
-        "kernal: Extra inputs are not permitted"]
+        "kernal: Extra inputs are not permitted"
+    ]
 
 
 def test_unknown_kind_names_the_kinds_there_are() -> None:
@@ -123,7 +131,8 @@ def test_registered_kernel_validates_and_appears_in_the_schema(acme) -> None:
     k = holder.model_validate({"kernel": {"kind": "acme_gauss", "width": 2.0}}).kernel
     assert isinstance(k, AcmeGauss) and k.width == 2.0
     assert _errors(holder, {"kernel": {"kind": "acme_gauss", "width": -2}}) == [
-        "kernel.width: Input should be greater than 0"]
+        "kernel.width: Input should be greater than 0"
+    ]
     schema = holder.model_json_schema()
     assert "acme_gauss" in schema["properties"]["kernel"]["discriminator"]["mapping"]
     props = schema["$defs"]["AcmeGauss"]["properties"]
@@ -153,16 +162,20 @@ def test_union_of_a_single_plugin_is_that_plugin(fake_plugins) -> None:
 
 # ---- time step and output sections --------------------------------------------------------
 def test_time_step_union_and_ranges() -> None:
-    holder = create_model("T", __config__=ConfigDict(extra="forbid"),
-                          time_step=(models.TimeStep, ...))
-    assert isinstance(holder.model_validate({"time_step": {"kind": "fixed"}}).time_step,
-                      FixedTimeStep)
+    holder = create_model(
+        "T", __config__=ConfigDict(extra="forbid"), time_step=(models.TimeStep, ...)
+    )
+    assert isinstance(
+        holder.model_validate({"time_step": {"kind": "fixed"}}).time_step, FixedTimeStep
+    )
     ts = holder.model_validate({"time_step": {"kind": "adaptive", "cfl": 0.2}}).time_step
     assert isinstance(ts, AdaptiveTimeStep) and ts.cfl == 0.2
     assert _errors(holder, {"time_step": {"kind": "fixed", "dt": 0}}) == [
-        "time_step.dt: Input should be greater than 0"]
+        "time_step.dt: Input should be greater than 0"
+    ]
     assert _errors(holder, {"time_step": {"kind": "adaptive", "cfl": 2}}) == [
-        "time_step.cfl: Input should be less than or equal to 1"]
+        "time_step.cfl: Input should be less than or equal to 1"
+    ]
 
 
 def test_output_config_defaults_and_strictness() -> None:
@@ -181,8 +194,11 @@ def test_set_value_parses_toml_values() -> None:
     pipeline.set_value(data, "output.vtk", "false")
     pipeline.set_value(data, "output.folder", "runs/a b")  # not TOML: taken as a string
     pipeline.set_value(data, "scene.n", "20")
-    assert data == {"kernel": {"kind": "cubic_spline", "h_factor": 1.5},
-                    "output": {"vtk": False, "folder": "runs/a b"}, "scene": {"n": 20}}
+    assert data == {
+        "kernel": {"kind": "cubic_spline", "h_factor": 1.5},
+        "output": {"vtk": False, "folder": "runs/a b"},
+        "scene": {"n": 20},
+    }
 
 
 def test_set_value_changing_kind_drops_the_old_plugins_parameters() -> None:

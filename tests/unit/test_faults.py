@@ -16,8 +16,17 @@ import pytest
 
 from sphframe.cli import main
 
-SMALL = ["--set", "scene.n=8", "--set", "scene.t_end=0.002", "--set", "scene.steady_tol=0",
-         "--set", "time_step.dt=1e-4", "--quiet"]
+SMALL = [
+    "--set",
+    "scene.n=8",
+    "--set",
+    "scene.t_end=0.002",
+    "--set",
+    "scene.steady_tol=0",
+    "--set",
+    "time_step.dt=1e-4",
+    "--quiet",
+]
 
 
 def _main(argv):
@@ -30,10 +39,31 @@ def _main(argv):
 # ---- signals ----------------------------------------------------------------------------------
 def _start(out: Path, *extra: str) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "sphframe.cli", "run", "diffusion", "--set", "scene.n=10",
-         "--set", "scene.t_end=100", "--set", "scene.steady_tol=0", "--set",
-         "output.vtk=false", "--set", "output.plots=false", "--out", str(out), "--quiet",
-         *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        [
+            sys.executable,
+            "-m",
+            "sphframe.cli",
+            "run",
+            "diffusion",
+            "--set",
+            "scene.n=10",
+            "--set",
+            "scene.t_end=100",
+            "--set",
+            "scene.steady_tol=0",
+            "--set",
+            "output.vtk=false",
+            "--set",
+            "output.plots=false",
+            "--out",
+            str(out),
+            "--quiet",
+            *extra,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def _wait_for(cond, proc, limit=120.0):
@@ -47,8 +77,11 @@ def _wait_for(cond, proc, limit=120.0):
         time.sleep(0.05)
 
 
-@pytest.mark.parametrize("sig,code", [(signal.SIGTERM, 143), (signal.SIGHUP, 129),
-                                      (signal.SIGINT, 130)], ids=["TERM", "HUP", "INT"])
+@pytest.mark.parametrize(
+    "sig,code",
+    [(signal.SIGTERM, 143), (signal.SIGHUP, 129), (signal.SIGINT, 130)],
+    ids=["TERM", "HUP", "INT"],
+)
 def test_a_signal_mid_run_exits_128_plus_n_and_leaves_no_folder(tmp_path, sig, code):
     out = tmp_path / "run"
     proc = _start(out)
@@ -65,6 +98,7 @@ def test_a_signal_mid_run_exits_128_plus_n_and_leaves_no_folder(tmp_path, sig, c
 
 def test_ctrl_c_with_checkpoints_writes_a_final_checkpoint_and_keeps_the_folder(tmp_path):
     from sphframe.io import checkpoint
+
     out = tmp_path / "run"
     proc = _start(out, "--set", 'output.checkpoint_every="100000 steps"')
     tmp = tmp_path / f".run.tmp-{proc.pid}"
@@ -116,8 +150,9 @@ def test_out_in_an_unwritable_place_is_refused(tmp_path, monkeypatch):
     ro = tmp_path / "ro"
     ro.mkdir()
     real = os.access
-    monkeypatch.setattr(os, "access", lambda p, mode, **kw: False if Path(p) == ro
-                        else real(p, mode, **kw))
+    monkeypatch.setattr(
+        os, "access", lambda p, mode, **kw: False if Path(p) == ro else real(p, mode, **kw)
+    )
     rc, _, err = _main(["run", "diffusion", *SMALL, "--out", str(ro / "x" / "y")])
     assert rc == 2 and f"{ro} is not writable" in err
     assert list(ro.iterdir()) == []
@@ -136,6 +171,7 @@ def test_out_where_creating_fails_at_run_time_exits_4(tmp_path):
 @pytest.mark.parametrize("where", ["first", "last"])
 def test_a_full_disk_exits_4_with_one_line_and_no_folder(tmp_path, monkeypatch, where):
     from sphframe.io import output
+
     real = output.write_npz
     calls = []
 
@@ -146,8 +182,9 @@ def test_a_full_disk_exits_4_with_one_line_and_no_folder(tmp_path, monkeypatch, 
         return real(path, *a, **kw)
 
     monkeypatch.setattr(output, "write_npz", full)
-    rc, _, err = _main(["run", "diffusion", *SMALL, "--set", "output.snapshots=3",
-                        "--out", str(tmp_path / "run")])
+    rc, _, err = _main(
+        ["run", "diffusion", *SMALL, "--set", "output.snapshots=3", "--out", str(tmp_path / "run")]
+    )
     assert rc == 4, err
     assert "No space left on device" in err and len(err.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
@@ -171,8 +208,12 @@ def test_a_symlink_loop_is_refused(tmp_path):
 def test_a_fifo_is_refused_without_blocking(tmp_path):
     f = tmp_path / "cfg.toml"
     os.mkfifo(f)
-    proc = subprocess.run([sys.executable, "-m", "sphframe.cli", "run", str(f)],
-                          capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [sys.executable, "-m", "sphframe.cli", "run", str(f)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == 2 and "FIFO" in proc.stderr
 
 

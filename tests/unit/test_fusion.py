@@ -17,8 +17,12 @@ def _all_pairs(x, radius):
     d = np.sqrt(((x[:, None, :] - x[None, :, :]) ** 2).sum(-1))
     rows = [np.flatnonzero(d[i] <= radius) for i in range(n)]
     offsets = np.concatenate([[0], np.cumsum([len(r) for r in rows])]).astype(np.int64)
-    return NeighbourList(offsets=offsets, indices=np.concatenate(rows).astype(np.int64),
-                         radius=radius, period=np.zeros(x.shape[1]))
+    return NeighbourList(
+        offsets=offsets,
+        indices=np.concatenate(rows).astype(np.int64),
+        radius=radius,
+        period=np.zeros(x.shape[1]),
+    )
 
 
 @pytest.mark.parametrize("dim", [1, 2, 3])
@@ -32,8 +36,9 @@ def test_a_term_defined_in_a_function_runs_uncached(dim):
     h = 0.3
     ck = CubicSpline().compiled(h, dim)
     nl = _all_pairs(x, ck.radius)
-    out = run_terms(ck, nl, {"x": x}, [PairTerm(count_pair, into=("n",), include_self=True)],
-                    out={"n": 1})["n"]
+    out = run_terms(
+        ck, nl, {"x": x}, [PairTerm(count_pair, into=("n",), include_self=True)], out={"n": 1}
+    )["n"]
     d = np.sqrt(((x[:, None, :] - x[None, :, :]) ** 2).sum(-1))
     assert np.array_equal(out, (d < ck.radius).sum(1).astype(float))
 
@@ -47,9 +52,9 @@ def test_a_pair_function_that_asks_for_an_unknown_name_is_refused():
     x[:, 0] = [0.0, 0.1, 0.2]
     ck = CubicSpline().compiled(0.1, 2)
     with pytest.raises(PairTermError, match="asks for 'nonsense'"):
-        run_terms(ck, _all_pairs(x, ck.radius), {"x": x}, [PairTerm(bad_pair, into=("n",))],
-                  out={"n": 1})
-
+        run_terms(
+            ck, _all_pairs(x, ck.radius), {"x": x}, [PairTerm(bad_pair, into=("n",))], out={"n": 1}
+        )
 
 
 @pytest.mark.parametrize("include_self", [False, True])
@@ -65,10 +70,16 @@ def test_a_per_pair_term_stores_each_pair_at_its_slot(include_self):
     x = rng.uniform(0, 1, (30, 2))
     ck = CubicSpline().compiled(0.2, 2)
     nl = _all_pairs(x, ck.radius)
-    out = run_terms(ck, nl, {"x": x},
-                    [PairTerm(distance_pair, into=("d",), per_pair=True,
-                              include_self=include_self),
-                     PairTerm(distance_pair, into=("s",))], out={"d": PAIRS, "s": 1})
+    out = run_terms(
+        ck,
+        nl,
+        {"x": x},
+        [
+            PairTerm(distance_pair, into=("d",), per_pair=True, include_self=include_self),
+            PairTerm(distance_pair, into=("s",)),
+        ],
+        out={"d": PAIRS, "s": 1},
+    )
     rows = np.repeat(np.arange(30), np.diff(nl.offsets))
     r = np.sqrt(((x[rows] - x[nl.indices]) ** 2).sum(-1))
     inside = r < ck.radius
@@ -91,8 +102,7 @@ def test_a_per_pair_term_is_refused_what_it_cannot_do():
     nl = _all_pairs(x, ck.radius)
     # an output of one entry per particle, not per pair: refused before the loop writes past it
     with pytest.raises(PairTermError, match="one entry per listed pair"):
-        run_terms(ck, nl, {"x": x}, [PairTerm(one_pair, into=("d",), per_pair=True)],
-                  out={"d": 1})
+        run_terms(ck, nl, {"x": x}, [PairTerm(one_pair, into=("d",), per_pair=True)], out={"d": 1})
 
 
 def test_pair_loops_go_parallel_by_rows_and_pairs():

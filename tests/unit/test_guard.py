@@ -10,10 +10,10 @@ import pytest
 
 from sphframe import Simulation
 from sphframe.cli import main
+from sphframe.errors import SimulationUnstable
+from sphframe.interfaces.observer import Observer
 from sphframe.io.output import OutputWriter
 from sphframe.solver.guard import StabilityGuard
-from sphframe.interfaces.observer import Observer
-from sphframe.errors import SimulationUnstable
 
 
 def _main(argv):
@@ -24,12 +24,37 @@ def _main(argv):
 
 
 HOSTILE = {
-    "dam_break_dt": ["dam_break", "--set", "scene.n=10", "--set", "time_step.kind=fixed",
-                     "--set", "time_step.dt=0.005", "--set", "scene.t_end=0.045"],
-    "diffusion_dt_1e100": ["diffusion", "--set", "scene.n=10", "--set", "time_step.dt=1e100",
-                           "--set", "scene.t_end=9e100"],
-    "diffusion_dt_0.006": ["diffusion", "--set", "scene.n=10", "--set", "time_step.dt=0.006",
-                           "--set", "scene.t_end=0.5", "--set", "scene.steady_tol=0"],
+    "dam_break_dt": [
+        "dam_break",
+        "--set",
+        "scene.n=10",
+        "--set",
+        "time_step.kind=fixed",
+        "--set",
+        "time_step.dt=0.005",
+        "--set",
+        "scene.t_end=0.045",
+    ],
+    "diffusion_dt_1e100": [
+        "diffusion",
+        "--set",
+        "scene.n=10",
+        "--set",
+        "time_step.dt=1e100",
+        "--set",
+        "scene.t_end=9e100",
+    ],
+    "diffusion_dt_0.006": [
+        "diffusion",
+        "--set",
+        "scene.n=10",
+        "--set",
+        "time_step.dt=0.006",
+        "--set",
+        "scene.t_end=0.5",
+        "--set",
+        "scene.steady_tol=0",
+    ],
 }
 
 
@@ -51,8 +76,12 @@ def test_hostile_commands_are_refused_or_stopped_and_write_nothing(tmp_path, nam
 
 
 def test_the_dam_break_blow_up_is_caught_at_its_first_step_out_of_bounds():
-    sim = Simulation.from_config({"scene": {"kind": "dam_break", "n": 10, "t_end": 0.045},
-                                  "time_step": {"kind": "fixed", "dt": 0.005}})
+    sim = Simulation.from_config(
+        {
+            "scene": {"kind": "dam_break", "n": 10, "t_end": 0.045},
+            "time_step": {"kind": "fixed", "dt": 0.005},
+        }
+    )
     with pytest.raises(SimulationUnstable) as info:
         sim.run(check=False)
     e = info.value
@@ -63,9 +92,12 @@ def test_the_dam_break_blow_up_is_caught_at_its_first_step_out_of_bounds():
 
 
 def test_diffusion_maximum_principle_is_enforced():
-    sim = Simulation.from_config({"scene": {"kind": "diffusion", "n": 10, "t_end": 0.5,
-                                            "steady_tol": 0},
-                                  "time_step": {"kind": "fixed", "dt": 0.006}})
+    sim = Simulation.from_config(
+        {
+            "scene": {"kind": "diffusion", "n": 10, "t_end": 0.5, "steady_tol": 0},
+            "time_step": {"kind": "fixed", "dt": 0.006},
+        }
+    )
     with pytest.raises(SimulationUnstable, match="maximum principle") as info:
         sim.run(check=False)
     T = sim.state.particles["T"]
@@ -89,14 +121,21 @@ def _dam(**kw):
     return Simulation.from_config({"scene": {"kind": "dam_break", "n": 6, "T_end": 0.3, **kw}})
 
 
-@pytest.mark.parametrize("fn,match,particle", [
-    (lambda st: st.particles["v"].__setitem__((3, 0), np.nan), "non-finite", 3),
-    (lambda st: st.particles["v"].__setitem__((3, 0), 2 * st.constants["c0"]),
-     "exceeded the artificial sound speed", 3),
-    (lambda st: st.particles["x"].__setitem__((0, 1), -2 * st.dx), "left the domain", 0),
-    (lambda st: st.particles["rho"].__setitem__(5, 0.3 * st.constants["rho0"]), "density", 5),
-    (lambda st: st.particles["rho"].__setitem__(5, 1.6 * st.constants["rho0"]), "density", 5),
-], ids=["nan", "speed", "through-wall", "density-low", "density-high"])
+@pytest.mark.parametrize(
+    "fn,match,particle",
+    [
+        (lambda st: st.particles["v"].__setitem__((3, 0), np.nan), "non-finite", 3),
+        (
+            lambda st: st.particles["v"].__setitem__((3, 0), 2 * st.constants["c0"]),
+            "exceeded the artificial sound speed",
+            3,
+        ),
+        (lambda st: st.particles["x"].__setitem__((0, 1), -2 * st.dx), "left the domain", 0),
+        (lambda st: st.particles["rho"].__setitem__(5, 0.3 * st.constants["rho0"]), "density", 5),
+        (lambda st: st.particles["rho"].__setitem__(5, 1.6 * st.constants["rho0"]), "density", 5),
+    ],
+    ids=["nan", "speed", "through-wall", "density-low", "density-high"],
+)
 def test_each_criterion_names_the_particle_and_its_position(fn, match, particle):
     sim = _dam()
     sim.setup()
@@ -114,8 +153,7 @@ def test_a_state_that_breaks_within_a_step_is_reported_as_unstable():
     is reported as an instability, not a traceback."""
     sim = _dam()
     with pytest.raises(SimulationUnstable, match="non-finite"):
-        sim.run([Poke(5, lambda st: st.particles["v"].__setitem__((3, 0), np.nan))],
-                check=False)
+        sim.run([Poke(5, lambda st: st.particles["v"].__setitem__((3, 0), np.nan))], check=False)
 
 
 def test_a_free_surface_splash_above_the_open_top_is_not_a_wall_crossing():
@@ -161,8 +199,9 @@ def test_the_guard_looks_at_every_step_and_the_final_state():
 def test_run_twice_and_step_after_the_end_raise():
     from sphframe.errors import SimulationFinished
 
-    sim = Simulation.from_config({"scene": {"kind": "diffusion", "n": 8, "t_end": 1e-3,
-                                            "steady_tol": 0}})
+    sim = Simulation.from_config(
+        {"scene": {"kind": "diffusion", "n": 8, "t_end": 1e-3, "steady_tol": 0}}
+    )
     r = sim.run()
     assert r.t == pytest.approx(1e-3)
     with pytest.raises(SimulationFinished, match="already reached t_end"):
@@ -175,8 +214,9 @@ def test_run_twice_and_step_after_the_end_raise():
 
 
 def test_a_run_stopped_by_max_steps_continues():
-    sim = Simulation.from_config({"scene": {"kind": "diffusion", "n": 8, "t_end": 1e-3,
-                                            "steady_tol": 0}})
+    sim = Simulation.from_config(
+        {"scene": {"kind": "diffusion", "n": 8, "t_end": 1e-3, "steady_tol": 0}}
+    )
     assert sim.run(max_steps=30).steps == 30
     assert sim.run().t == pytest.approx(1e-3)
 

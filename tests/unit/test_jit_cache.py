@@ -118,7 +118,8 @@ def test_a_sized_loop_and_its_serial_twin_keep_apart_in_the_cache(tmp_path, monk
     (tmp_path / f"{name}.py").write_text(
         "import numba\nfrom sphframe.compile.jit import sized_loop\n\n\n@sized_loop()\n"
         "def thread_ids(a):\n    for i in numba.prange(a.shape[0]):\n"
-        "        a[i] = numba.get_thread_id()\n")
+        "        a[i] = numba.get_thread_id()\n"
+    )
     monkeypatch.syspath_prepend(str(tmp_path))
     loop = importlib.import_module(name).thread_ids
     a = np.zeros(100_000)

@@ -53,7 +53,8 @@ class _Imports(ast.NodeVisitor):
     def visit_If(self, node: ast.If) -> None:
         test = node.test
         if (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
-                isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"):
+            isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+        ):
             for child in node.orelse:
                 self.visit(child)
             return
@@ -66,8 +67,9 @@ class _Imports(ast.NodeVisitor):
         self.nodes.append(node)
 
 
-def _targets(module: str, is_package: bool, node: ast.Import | ast.ImportFrom,
-             modules: dict) -> list[str]:
+def _targets(
+    module: str, is_package: bool, node: ast.Import | ast.ImportFrom, modules: dict
+) -> list[str]:
     if isinstance(node, ast.Import):
         return [alias.name for alias in node.names]
     base = node.module or ""
@@ -154,8 +156,10 @@ def test_cycle_finder_finds_a_planted_cycle() -> None:
 
 
 def test_graph_sees_imports_inside_functions_but_not_type_checking(tmp_path: Path) -> None:
-    source = ("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    import sphframe.cli\n"
-              "def f():\n    from sphframe.io import output\n")
+    source = (
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    import sphframe.cli\n"
+        "def f():\n    from sphframe.io import output\n"
+    )
     visitor = _Imports()
     visitor.visit(ast.parse(source))
     names = [t for n in visitor.nodes for t in _targets("m", False, n, {"sphframe.io.output"})]
@@ -169,16 +173,25 @@ def test_no_import_cycle() -> None:
 
 def test_no_layer_imports_a_higher_one() -> None:
     graph = import_graph()
-    upward = [f"{a} ({LAYERS[layer_of(a)][0]}) imports {b} ({LAYERS[layer_of(b)][0]})"
-              for a, targets in sorted(graph.items()) for b in sorted(targets)
-              if layer_of(b) > layer_of(a)]
+    upward = [
+        f"{a} ({LAYERS[layer_of(a)][0]}) imports {b} ({LAYERS[layer_of(b)][0]})"
+        for a, targets in sorted(graph.items())
+        for b in sorted(targets)
+        if layer_of(b) > layer_of(a)
+    ]
     assert not upward, "imports that reach up a layer:\n" + "\n".join(upward)
 
 
 def test_no_module_getattr_shims() -> None:
     """A moved name moves for every caller: only the public surface loads names lazily."""
     lazy = {"sphframe", "sphframe.api"}
-    shims = [m for m, (path, _) in _modules().items() if m not in lazy
-             and any(isinstance(n, ast.FunctionDef) and n.name == "__getattr__"
-                     for n in ast.parse(path.read_text()).body)]
+    shims = [
+        m
+        for m, (path, _) in _modules().items()
+        if m not in lazy
+        and any(
+            isinstance(n, ast.FunctionDef) and n.name == "__getattr__"
+            for n in ast.parse(path.read_text()).body
+        )
+    ]
     assert not shims, f"module-level __getattr__ in {shims}"

@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sphframe import Simulation
-from sphframe.solver.ordering import SpatialSorter, sweep_axes, sweep_keys
 from sphframe.data.particles import ParticleSet
+from sphframe.solver.ordering import SpatialSorter, sweep_axes, sweep_keys
 
 
 @settings(max_examples=30, deadline=None)
@@ -57,8 +57,11 @@ def test_non_finite_positions_are_left_to_the_guard():
 
 
 def test_permute_moves_every_field_and_the_ids_within_the_rows():
-    p = ParticleSet(dim=2, fields={"x": np.arange(12.0).reshape(6, 2), "rho": np.arange(6.0)},
-                    groups={"fluid": slice(0, 4), "wall": slice(4, 6)})
+    p = ParticleSet(
+        dim=2,
+        fields={"x": np.arange(12.0).reshape(6, 2), "rho": np.arange(6.0)},
+        groups={"fluid": slice(0, 4), "wall": slice(4, 6)},
+    )
     x_arr = p["x"]
     assert not p.reordered and list(p.ids) == list(range(6))
     p.permute(slice(0, 4), np.array([2, 0, 3, 1]))
@@ -69,8 +72,9 @@ def test_permute_moves_every_field_and_the_ids_within_the_rows():
 
 
 def _dam(reorder: int, steps: int):
-    sim = Simulation.from_config({"scene": {"kind": "dam_break", "n": 12},
-                                  "neighbour_search": {"reorder": reorder}})
+    sim = Simulation.from_config(
+        {"scene": {"kind": "dam_break", "n": 12}, "neighbour_search": {"reorder": reorder}}
+    )
     sim.setup()
     for _ in range(steps):
         sim.step()
@@ -88,15 +92,19 @@ def test_a_re_sorted_run_is_the_same_run_particle_by_particle():
     assert not np.array_equal(q.ids, np.arange(q.n))
     for name in ("x", "v", "rho"):
         scale = np.abs(p[name]).max()
-        np.testing.assert_allclose(q[name][back], p[name], rtol=0, atol=1e-9 * scale,
-                                   err_msg=name)
+        np.testing.assert_allclose(q[name][back], p[name], rtol=0, atol=1e-9 * scale, err_msg=name)
     assert sorted_.result().errors["front_rms"] == pytest.approx(
-        plain.result().errors["front_rms"], rel=1e-9)
+        plain.result().errors["front_rms"], rel=1e-9
+    )
 
 
 def test_the_hydrostatic_drift_follows_the_particles_through_a_sort():
-    sim = Simulation.from_config({"scene": {"kind": "hydrostatic", "n": 10, "t_end": 0.05},
-                                  "neighbour_search": {"reorder": 1}})
+    sim = Simulation.from_config(
+        {
+            "scene": {"kind": "hydrostatic", "n": 10, "t_end": 0.05},
+            "neighbour_search": {"reorder": 1},
+        }
+    )
     st_ = sim.setup()
     rec = sim.recorder
     rng = np.random.default_rng(3)

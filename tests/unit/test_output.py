@@ -15,11 +15,10 @@ import pytest
 
 from sphframe.cli import main
 from sphframe.config.pipeline import load_config
-from sphframe.errors import ConfigError
-from sphframe.io.output import OutputWriter, snapshot_times
-from sphframe.io.folder import expand_folder, resolve_folder
+from sphframe.errors import ConfigError, SimulationUnstable
 from sphframe.interfaces.observer import Observer
-from sphframe.errors import SimulationUnstable
+from sphframe.io.folder import expand_folder, resolve_folder
+from sphframe.io.output import OutputWriter, snapshot_times
 
 
 def _cfg(**scene):
@@ -52,8 +51,9 @@ class Bomb(Observer):
 
 
 # ---- atomic folder ------------------------------------------------------------------------
-@pytest.mark.parametrize("exc", [SimulationUnstable("boom"), KeyboardInterrupt()],
-                         ids=["unstable", "ctrl-c"])
+@pytest.mark.parametrize(
+    "exc", [SimulationUnstable("boom"), KeyboardInterrupt()], ids=["unstable", "ctrl-c"]
+)
 def test_a_failed_run_leaves_no_folder(tmp_path, exc):
     target = tmp_path / "deep" / "er" / "run"
     writer = OutputWriter(target, config=_cfg(), plots=False)
@@ -91,8 +91,21 @@ def test_cli_unstable_run_exits_3_and_leaves_no_folder(tmp_path):
     # forward Euler at dt = 0.01 on an 8 x 8 lattice is far past its stability limit (the
     # pre-run check refuses it: --no-checks lets it start so that the guard must stop it)
     out = tmp_path / "a" / "b"
-    rc, stdout, err = _main(["run", "diffusion", "--set", "scene.n=8", "--set", "scene.t_end=1",
-                             "--set", "time_step.dt=0.01", "--out", str(out), "--no-checks"])
+    rc, stdout, err = _main(
+        [
+            "run",
+            "diffusion",
+            "--set",
+            "scene.n=8",
+            "--set",
+            "scene.t_end=1",
+            "--set",
+            "time_step.dt=0.01",
+            "--out",
+            str(out),
+            "--no-checks",
+        ]
+    )
     assert rc == 3
     assert "became unstable" in err and "field 'T'" in err and "no output written" in err
     assert "Traceback" not in err
@@ -163,7 +176,8 @@ def test_a_figure_that_fails_to_draw_costs_only_itself(tmp_path, monkeypatch):
 def test_folder_template_expands_scene_and_time():
     when = datetime(2025, 3, 4, 5, 6, 7)
     assert expand_folder("runs/{scene}-{time}", "dam_break", when) == Path(
-        "runs/dam_break-20250304-050607")
+        "runs/dam_break-20250304-050607"
+    )
     with pytest.raises(ConfigError, match="output.folder"):
         expand_folder("runs/{when}", "x")
 
@@ -186,8 +200,9 @@ def test_resolve_folder_uniquifies_templates_and_refuses_explicit_folders(tmp_pa
     assert resolve_folder(template, "diffusion", now=when) == tmp_path / (first.name + "-2")
 
 
-@pytest.mark.parametrize("n, expected", [(0, []), (1, [2.0]), (2, [0.0, 2.0]),
-                                         (5, [0.0, 0.5, 1.0, 1.5, 2.0])])
+@pytest.mark.parametrize(
+    "n, expected", [(0, []), (1, [2.0]), (2, [0.0, 2.0]), (5, [0.0, 0.5, 1.0, 1.5, 2.0])]
+)
 def test_snapshot_times_include_both_ends(n, expected):
     assert snapshot_times(n, 2.0) == pytest.approx(expected)
 
@@ -201,9 +216,17 @@ def test_plot_helpers_write_pngs(tmp_path):
     assert p.read_bytes()[:4] == b"\x89PNG"
     xs = np.linspace(0, 1, 11)
     q = line_compare(xs, xs**2, None, tmp_path / "l.png")
-    r = line_compare(xs, xs**2, np.linspace(0, 1, 50) ** 2, tmp_path / "l2.png",
-                     xlabel="x", ylabel="y", title="t", labels=("a", "b"),
-                     xs_ref=np.linspace(0, 1, 50))
+    r = line_compare(
+        xs,
+        xs**2,
+        np.linspace(0, 1, 50) ** 2,
+        tmp_path / "l2.png",
+        xlabel="x",
+        ylabel="y",
+        title="t",
+        labels=("a", "b"),
+        xs_ref=np.linspace(0, 1, 50),
+    )
     assert q.exists() and r.exists()
     s = scatter_field(np.linspace(0, 1, 9)[:, None], np.arange(9.0), tmp_path / "1d.png")
     assert s.exists()
@@ -214,7 +237,9 @@ def test_plot_helpers_write_pngs(tmp_path):
 
 
 def test_importing_output_and_plotting_does_not_import_matplotlib_or_meshio():
-    code = ("import sys, sphframe.io.plotting, sphframe.io.output, sphframe.session.runner; "
-            "print(sorted(m for m in ('matplotlib', 'meshio') if m in sys.modules))")
+    code = (
+        "import sys, sphframe.io.plotting, sphframe.io.output, sphframe.session.runner; "
+        "print(sorted(m for m in ('matplotlib', 'meshio') if m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

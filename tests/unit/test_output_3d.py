@@ -9,8 +9,8 @@ import json
 import numpy as np
 import pytest
 
-from sphframe.io.output import OutputWriter, write_npz, write_vtu
 from sphframe.data.particles import ParticleSet
+from sphframe.io.output import OutputWriter, write_npz, write_vtu
 from sphframe.io.plotting import FieldPanel, Figure, _render, scatter_field
 
 
@@ -60,10 +60,18 @@ def test_a_3d_run_writes_a_complete_folder(kind, tmp_path):
     from sphframe.config.pipeline import load_config
     from sphframe.solver.simulation import Simulation
 
-    scene = ({"kind": "hydrostatic", "n": 6, "width": 0.5, "depth": 0.5, "t_end": 2e-3}
-             if kind == "hydrostatic" else
-             {"kind": "dam_break", "n": 5, "depth": 0.6, "tank_length": 2.0,
-              "tank_height": 2.0, "t_end": 1e-3})
+    scene = (
+        {"kind": "hydrostatic", "n": 6, "width": 0.5, "depth": 0.5, "t_end": 2e-3}
+        if kind == "hydrostatic"
+        else {
+            "kind": "dam_break",
+            "n": 5,
+            "depth": 0.6,
+            "tank_length": 2.0,
+            "tank_height": 2.0,
+            "t_end": 1e-3,
+        }
+    )
     cfg = load_config({"scene": {**scene, "dim": 3}})
     target = tmp_path / "run"
     writer = OutputWriter(target, config=cfg, snapshots=2, vtk=True, plots=True)

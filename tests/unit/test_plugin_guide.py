@@ -45,9 +45,12 @@ def test_guide_kernel_passes_conformance(guide_package):
 def test_guide_kernel_runs_a_simulation_and_rejects_1d(guide_package):
     from sphframe import Simulation
 
-    sim = Simulation.from_config({"scene": {"kind": "diffusion", "n": 8, "t_end": 1e-3,
-                                            "steady_tol": 0},
-                                  "kernel": {"kind": "wendland_c4", "h_factor": 1.25}})
+    sim = Simulation.from_config(
+        {
+            "scene": {"kind": "diffusion", "n": 8, "t_end": 1e-3, "steady_tol": 0},
+            "kernel": {"kind": "wendland_c4", "h_factor": 1.25},
+        }
+    )
     r = sim.run()
     assert r.steps == 100 and all(v == v for v in r.errors.values())
     assert registry.get("kernels", "wendland_c4") is guide_package
@@ -102,7 +105,7 @@ def _section(title: str) -> str:
     text = DOC.read_text()
     start = text.index(f"## {title}")
     end = text.find("\n## ", start + 3)
-    return text[start:end if end > 0 else None]
+    return text[start : end if end > 0 else None]
 
 
 def test_guide_equation_shows_the_example_packages_code():

@@ -13,14 +13,19 @@ import numba
 import pytest
 
 from sphframe import cli, interfaces, registry
-from sphframe.interfaces import Kernel
 from sphframe.errors import PluginError
+from sphframe.interfaces import Kernel
 from sphframe.testing import kernels as kc
 from sphframe_plugins.kernels.cubic_spline import CubicSpline
 from sphframe_plugins.kernels.shapes import cubic_dwdq, cubic_w
 
-FIRST_PARTY_KERNELS = {"cubic_spline", "lucy_quartic", "liu_quartic", "quintic_spline",
-                       "wendland_c2"}
+FIRST_PARTY_KERNELS = {
+    "cubic_spline",
+    "lucy_quartic",
+    "liu_quartic",
+    "quintic_spline",
+    "wendland_c2",
+}
 
 
 class AcmeCubic(CubicSpline):
@@ -79,8 +84,10 @@ def test_broken_plugin_is_listed_with_its_error_and_others_still_load(fake_plugi
     assert found["missing_module"].error.startswith("ModuleNotFoundError")
     assert found["missing_attr"].error.startswith("AttributeError")
     assert "not name a subclass of sphframe.interfaces.Kernel" in found["not_a_kernel"].error
-    assert "kind tag 'something_else' differs from entry-point name 'misnamed'" in \
-        found["misnamed"].error
+    assert (
+        "kind tag 'something_else' differs from entry-point name 'misnamed'"
+        in found["misnamed"].error
+    )
     assert found["acme_cubic"].status == "ok"
     assert found["acme_cubic"].distribution == "acme-sph"
     assert registry.available("kernels") == sorted(FIRST_PARTY_KERNELS | {"acme_cubic"})
@@ -117,8 +124,9 @@ def test_a_name_claimed_by_two_distributions_is_a_clash(fake_plugins) -> None:
 
 
 @pytest.mark.parametrize("first", [True, False], ids=["built-in-first", "third-party-first"])
-def test_a_built_in_name_claimed_by_a_third_party_keeps_the_built_in(fake_plugins, first,
-                                                                      capsys) -> None:
+def test_a_built_in_name_claimed_by_a_third_party_keeps_the_built_in(
+    fake_plugins, first, capsys
+) -> None:
     class Copycat(CubicSpline):
         """A copycat kernel."""
 
@@ -145,8 +153,7 @@ def test_the_same_distribution_seen_twice_is_not_a_clash(fake_plugins) -> None:
     assert registry.discover("kernels")["acme_cubic"].status == "ok"
 
 
-def test_in_process_registration_clashing_with_an_entry_point_is_reported(
-        fake_plugins) -> None:
+def test_in_process_registration_clashing_with_an_entry_point_is_reported(fake_plugins) -> None:
     fake_plugins.add("kernels", "acme_cubic", AcmeCubic)
     registry.register("kernels", AcmeCubic)
     info = registry.info("kernels", "acme_cubic")
@@ -186,8 +193,9 @@ def test_get_by_name_and_by_class() -> None:
 
 
 def test_get_rejects_unknown_names_wrong_classes_and_groups() -> None:
-    with pytest.raises(PluginError, match="no kernels plugin named 'nope'; available: .*"
-                                          "cubic_spline"):
+    with pytest.raises(
+        PluginError, match="no kernels plugin named 'nope'; available: .*cubic_spline"
+    ):
         registry.get("kernels", "nope")
     with pytest.raises(PluginError, match="subclass of sphframe.interfaces.NeighbourSearch"):
         registry.get("neighbour_search", CubicSpline)
@@ -208,8 +216,10 @@ def test_register_and_unregister_in_process(isolated_registry) -> None:
 # ---- first-party entry points -------------------------------------------------------------
 def _own_entry_points() -> list[metadata.EntryPoint]:
     eps = metadata.distribution(registry.OWN_DISTRIBUTION).entry_points
-    return sorted((ep for ep in eps if ep.group in registry.GROUPS.values()),
-                  key=lambda ep: (ep.group, ep.name))
+    return sorted(
+        (ep for ep in eps if ep.group in registry.GROUPS.values()),
+        key=lambda ep: (ep.group, ep.name),
+    )
 
 
 @pytest.mark.parametrize("ep", _own_entry_points(), ids=lambda ep: f"{ep.group}:{ep.name}")
@@ -243,8 +253,7 @@ TypeAdapter(config.plugin_union("kernels")).json_schema()
 heavy = sorted(m for m in ("numba", "matplotlib", "llvmlite", "textual") if m in sys.modules)
 print(json.dumps({"heavy": heavy, "broken": [p.name for p in plugins if p.status != "ok"]}))
 """
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     report = json.loads(proc.stdout.strip().splitlines()[-1])
     assert report["heavy"] == [], f"discovery imported {report['heavy']}"
@@ -276,12 +285,16 @@ def test_kernel_non_zero_beyond_support_is_caught_by_the_checks(wrong_kernels) -
     assert results["normalisation 3D"].passed
 
 
-@pytest.mark.parametrize("name, dim, fragment", [
-    ("bad_norm", "2", "normalisation 2D"),
-    ("leaky", "1", "compact support 1D"),
-])
-def test_check_kernel_command_fails_on_a_wrong_kernel(wrong_kernels, capsys, name, dim,
-                                                      fragment) -> None:
+@pytest.mark.parametrize(
+    "name, dim, fragment",
+    [
+        ("bad_norm", "2", "normalisation 2D"),
+        ("leaky", "1", "compact support 1D"),
+    ],
+)
+def test_check_kernel_command_fails_on_a_wrong_kernel(
+    wrong_kernels, capsys, name, dim, fragment
+) -> None:
     assert cli.main(["check", "kernel", name, "--dim", dim]) == 1
     out = capsys.readouterr().out
     assert "FAIL" in out and fragment in out
@@ -306,9 +319,14 @@ def test_check_kernel_command_on_unknown_or_broken_kernel(fake_plugins, capsys) 
 
 
 def test_every_interface_is_an_abc_of_plugin_specs() -> None:
-    for group, name in (("kernels", "Kernel"), ("neighbour_search", "NeighbourSearch"),
-                        ("equations", "Equation"), ("boundaries", "Boundary"),
-                        ("integrators", "Integrator"), ("scenes", "Scene")):
+    for group, name in (
+        ("kernels", "Kernel"),
+        ("neighbour_search", "NeighbourSearch"),
+        ("equations", "Equation"),
+        ("boundaries", "Boundary"),
+        ("integrators", "Integrator"),
+        ("scenes", "Scene"),
+    ):
         base = getattr(interfaces, name)
         assert base.group == group
         if name in ("Equation", "Boundary"):

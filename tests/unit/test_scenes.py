@@ -16,8 +16,8 @@ from sphframe import Simulation
 from sphframe.config.pipeline import load_config
 from sphframe.errors import ConfigError
 from sphframe.interfaces import BuildContext, Recorder, Scene
-from sphframe.io.plotting import Curve, FieldPanel, Figure, LinePanel, draw
 from sphframe.interfaces.recorder import TimeSamples
+from sphframe.io.plotting import Curve, FieldPanel, Figure, LinePanel, draw
 from sphframe_plugins.boundaries.adami_wall import AdamiWall
 from sphframe_plugins.equations.continuity import Continuity
 from sphframe_plugins.equations.eos import LinearEOS, Tait
@@ -27,8 +27,11 @@ from sphframe_plugins.scenes.dam_break import DamBreak
 from sphframe_plugins.scenes.hydrostatic import Hydrostatic
 
 SCENES_DIR = Path(__file__).resolve().parents[2] / "plugins" / "scenes"
-LINEAR_EQUATIONS = [{"kind": "continuity", "form": 3}, {"kind": "linear_eos"},
-                    {"kind": "momentum", "viscosity": True, "gravity": True}]
+LINEAR_EQUATIONS = [
+    {"kind": "continuity", "form": 3},
+    {"kind": "linear_eos"},
+    {"kind": "momentum", "viscosity": True, "gravity": True},
+]
 
 
 class StiffEOS(LinearEOS):
@@ -56,15 +59,26 @@ def test_the_same_scene_object_builds_with_each_composed_equation_of_state():
     scene = tait_cfg.scene
     linear_cfg = load_config({"scene": scene.parameters(), "equations": LINEAR_EQUATIONS})
     # built directly, from the same scene object (validated last with linear_eos)
-    ctx_t = Simulation(scene, **{k: getattr(tait_cfg, k) for k in (
-        "kernel", "neighbour_search", "equations", "boundaries", "integrator",
-        "time_step")}).build_context()
+    ctx_t = Simulation(
+        scene,
+        **{
+            k: getattr(tait_cfg, k)
+            for k in (
+                "kernel",
+                "neighbour_search",
+                "equations",
+                "boundaries",
+                "integrator",
+                "time_step",
+            )
+        },
+    ).build_context()
     ctx_l = Simulation.from_config(linear_cfg).build_context()
     assert isinstance(ctx_t.eos, Tait) and isinstance(ctx_l.eos, LinearEOS)
     assert ctx_t.dx == scene.spacing() and ctx_t.h == tait_cfg.kernel.h_factor * ctx_t.dx
     p = _tank.hydrostatic_rows(scene.n, ctx_t.dx, scene.rho0, scene.g, lambda q: q)[2]
-    rho_t = _fluid_rho(scene.build(ctx_t))[:scene.n]  # the first column, bottom to top
-    rho_l = _fluid_rho(scene.build(ctx_l))[:scene.n]
+    rho_t = _fluid_rho(scene.build(ctx_t))[: scene.n]  # the first column, bottom to top
+    rho_l = _fluid_rho(scene.build(ctx_l))[: scene.n]
     assert np.allclose(rho_l, scene.rho0 + p / scene.c0**2, rtol=1e-14)
     assert np.allclose(rho_t, Tait().density(p, scene.rho0, scene.c0), rtol=1e-14)
     assert np.abs(rho_t - rho_l).max() > 1e-3 * (rho_l.max() - scene.rho0)
@@ -74,8 +88,9 @@ def test_the_same_scene_object_builds_with_each_composed_equation_of_state():
 def test_any_equation_of_state_plugin_is_accepted_and_used(scene_cls):
     # no kind strings: a third-party EquationOfState is composed and its inverse builds the rows
     scene = scene_cls(n=8)
-    scene.validate_composition(SimpleNamespace(
-        equations=[Continuity(), StiffEOS(), Momentum()], boundaries=[AdamiWall()]))
+    scene.validate_composition(
+        SimpleNamespace(equations=[Continuity(), StiffEOS(), Momentum()], boundaries=[AdamiWall()])
+    )
     kernel = load_config({"scene": {"kind": scene.kind, "n": 8}}).kernel
     rho = _fluid_rho(scene.build(BuildContext.for_scene(scene, kernel, StiffEOS())))
     rho_lin = _fluid_rho(scene.build(BuildContext.for_scene(scene, kernel, LinearEOS())))
@@ -86,15 +101,20 @@ def test_any_equation_of_state_plugin_is_accepted_and_used(scene_cls):
 @pytest.mark.parametrize("kind", ["dam_break", "hydrostatic"])
 def test_a_scene_that_needs_an_equation_of_state_says_so(kind):
     with pytest.raises(ConfigError, match="needs an equation of state"):
-        load_config({"scene": {"kind": kind, "n": 8},
-                     "equations": [{"kind": "continuity"}, {"kind": "momentum"}]})
+        load_config(
+            {
+                "scene": {"kind": kind, "n": 8},
+                "equations": [{"kind": "continuity"}, {"kind": "momentum"}],
+            }
+        )
     cfg = load_config({"scene": {"kind": kind, "n": 8}})
     with pytest.raises(ValueError, match="needs an equation of state"):
         cfg.scene.build(BuildContext.for_scene(cfg.scene, cfg.kernel, None))
 
 
-@pytest.mark.parametrize("eos", [Tait(gamma=7.0), Tait(gamma=3.0), LinearEOS()],
-                         ids=["tait7", "tait3", "linear"])
+@pytest.mark.parametrize(
+    "eos", [Tait(gamma=7.0), Tait(gamma=3.0), LinearEOS()], ids=["tait7", "tait3", "linear"]
+)
 def test_weakly_compressible_column_matches_the_closed_forms(eos):
     # dp/dd = rho(p) g integrated with the EOS's inverse against the closed forms:
     # Tait p = B[(1 + (gamma-1)/gamma rho0 g d / B)^(gamma/(gamma-1)) - 1],
@@ -116,8 +136,17 @@ def test_weakly_compressible_column_matches_the_closed_forms(eos):
 
 # ---- records ------------------------------------------------------------------------------------
 def test_each_run_gets_a_fresh_record():
-    cfg = load_config({"scene": {"kind": "diffusion", "n": 8, "t_end": 1e-4, "steady_tol": 0,
-                                 "report_times": [5e-5]}})
+    cfg = load_config(
+        {
+            "scene": {
+                "kind": "diffusion",
+                "n": 8,
+                "t_end": 1e-4,
+                "steady_tol": 0,
+                "report_times": [5e-5],
+            }
+        }
+    )
     assert cfg.scene.recorder() is not cfg.scene.recorder()
     sims = [Simulation.from_config(cfg) for _ in range(2)]
     for sim in sims:
@@ -150,10 +179,19 @@ def test_scenes_keep_no_run_state_draw_nothing_and_name_no_equation_of_state():
         assert "PrivateAttr" not in src, path.name
         assert "matplotlib" not in src, path.name
         tree = ast.parse(src)
-        skip = {id(n) for f in ast.walk(tree) if isinstance(f, ast.FunctionDef)
-                and f.name in ("defaults", "tank_defaults") for n in ast.walk(f)}
-        kinds = [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)
-                 and n.value in ("tait", "linear_eos") and id(n) not in skip]
+        skip = {
+            id(n)
+            for f in ast.walk(tree)
+            if isinstance(f, ast.FunctionDef) and f.name in ("defaults", "tank_defaults")
+            for n in ast.walk(f)
+        }
+        kinds = [
+            n.value
+            for n in ast.walk(tree)
+            if isinstance(n, ast.Constant)
+            and n.value in ("tait", "linear_eos")
+            and id(n) not in skip
+        ]
         assert not kinds, (path.name, kinds)
 
 

@@ -16,8 +16,7 @@ from sphframe.errors import ConfigError
 from sphframe.io.plotting import FieldPanel, draw
 
 HYDRO = {"kind": "hydrostatic", "n": 8, "width": 0.5, "depth": 0.75, "dim": 3}
-DAM = {"kind": "dam_break", "n": 6, "depth": 0.5, "tank_length": 2.0, "tank_height": 2.0,
-       "dim": 3}
+DAM = {"kind": "dam_break", "n": 6, "depth": 0.5, "tank_length": 2.0, "tank_height": 2.0, "dim": 3}
 
 
 def _built(scene, **config):

@@ -56,8 +56,14 @@ def outcomes(monkeypatch):
 
 def cli(overrides, *extra):
     """``sphframe run diffusion --set ... --no-output --quiet``: (exit status, stderr)."""
-    argv = ["run", "diffusion", *[a for o in overrides for a in ("--set", o)], "--no-output",
-            "--quiet", *extra]
+    argv = [
+        "run",
+        "diffusion",
+        *[a for o in overrides for a in ("--set", o)],
+        "--no-output",
+        "--quiet",
+        *extra,
+    ]
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         rc = main(argv)
@@ -74,8 +80,9 @@ def tui(overrides, job_hook=None):
 
 def study(overrides):
     """A study's worker on one configuration (one warm-up, one timed run): its row."""
-    return execution.execute({"config": to_dict(resolve_config("diffusion", overrides)),
-                              "warmup_steps": 3, "repeat": 1})
+    return execution.execute(
+        {"config": to_dict(resolve_config("diffusion", overrides)), "warmup_steps": 3, "repeat": 1}
+    )
 
 
 def three(seen, run_cli, run_tui, run_study):
@@ -105,8 +112,9 @@ def before_step(monkeypatch, at, action):
 
 # ---- the three front ends, one outcome ---------------------------------------------------------
 def test_a_normal_run_is_done_everywhere(outcomes):
-    ((rc, err), rec, row), (a, b, c) = three(outcomes, lambda: cli(SMALL), lambda: tui(SMALL),
-                                             lambda: study(SMALL))
+    ((rc, err), rec, row), (a, b, c) = three(
+        outcomes, lambda: cli(SMALL), lambda: tui(SMALL), lambda: study(SMALL)
+    )
     assert (rc, rec.status, row["outcome"]) == (0, "done", "ok"), (err, rec.message, row)
     assert [o.status for o in (a, b, c)] == [Status.DONE] * 3
     assert a.result.steps == b.result.steps == c.result.steps == row["steps"] == 100
@@ -117,8 +125,9 @@ def test_a_normal_run_is_done_everywhere(outcomes):
 
 
 def test_a_dt_above_the_limit_is_refused_everywhere(outcomes):
-    ((rc, err), rec, row), (a, b, c) = three(outcomes, lambda: cli(OVER), lambda: tui(OVER),
-                                             lambda: study(OVER))
+    ((rc, err), rec, row), (a, b, c) = three(
+        outcomes, lambda: cli(OVER), lambda: tui(OVER), lambda: study(OVER)
+    )
     assert (rc, rec.status, row["outcome"]) == (2, "refused", "refused")
     assert [o.status for o in (a, b, c)] == [Status.REFUSED] * 3
     assert a.problems == b.problems == c.problems
@@ -132,8 +141,9 @@ def test_a_blow_up_is_stopped_by_the_guard_everywhere(outcomes, monkeypatch):
     # the checks are off: --no-checks for the CLI; for the TUI and the study, which have no
     # such switch, the checks find nothing
     monkeypatch.setattr(Simulation, "check", lambda self: (self.setup(), [])[1])
-    ((rc, err), rec, row), (a, b, c) = three(outcomes, lambda: cli(OVER, "--no-checks"),
-                                             lambda: tui(OVER), lambda: study(OVER))
+    ((rc, err), rec, row), (a, b, c) = three(
+        outcomes, lambda: cli(OVER, "--no-checks"), lambda: tui(OVER), lambda: study(OVER)
+    )
     assert (rc, rec.status, row["outcome"]) == (3, "unstable", "unstable")
     assert [o.status for o in (a, b, c)] == [Status.UNSTABLE] * 3
     d = [o.diagnosis for o in (a, b, c)]
@@ -212,10 +222,11 @@ def test_a_failure_is_an_outcome_with_its_traceback(monkeypatch):
     assert "Traceback" in out.traceback() and "disk on fire" in out.traceback()
 
 
-def test_a_cancel_with_checkpoints_keeps_a_final_checkpoint_that_resumes(tmp_path,
-                                                                         monkeypatch):
-    cfg = resolve_config("diffusion", [*SMALL, 'output.checkpoint_every="1000 steps"',
-                                       "output.vtk=false", "output.plots=false"])
+def test_a_cancel_with_checkpoints_keeps_a_final_checkpoint_that_resumes(tmp_path, monkeypatch):
+    cfg = resolve_config(
+        "diffusion",
+        [*SMALL, 'output.checkpoint_every="1000 steps"', "output.vtk=false", "output.plots=false"],
+    )
     full = RunSession(cfg, folder=tmp_path / "full").execute()
     assert full.status is Status.DONE and full.folder == tmp_path / "full"
 

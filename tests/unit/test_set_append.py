@@ -3,17 +3,24 @@ scene's default list, e.g. a third-party passive scalar in the dam break)."""
 
 import pytest
 
-from sphframe.errors import ConfigError
 from sphframe.config.pipeline import apply_overrides, resolve_config
+from sphframe.errors import ConfigError
 
 
 def test_index_after_the_last_appends_an_equation():
-    cfg = resolve_config("dam_break", ["equations.5.alpha=0.1",
-                                       "equations.5.kind=artificial_viscosity",
-                                       "scene.n=10"])
+    cfg = resolve_config(
+        "dam_break",
+        ["equations.5.alpha=0.1", "equations.5.kind=artificial_viscosity", "scene.n=10"],
+    )
     kinds = [e.kind for e in cfg.equations]
-    assert kinds == ["continuity", "delta_sph", "tait", "momentum", "artificial_viscosity",
-                     "artificial_viscosity"]
+    assert kinds == [
+        "continuity",
+        "delta_sph",
+        "tait",
+        "momentum",
+        "artificial_viscosity",
+        "artificial_viscosity",
+    ]
     assert cfg.equations[5].alpha == 0.1 and cfg.equations[4].alpha == 0.05
 
 

@@ -47,8 +47,18 @@ def test_study_writes_csv_json_and_figures(pooled):
     assert [r["outcome"] for r in table] == ["ok", "ok"]
     rows = list(csv.DictReader((out / "study.csv").open()))
     assert [r["scene.n"] for r in rows] == ["10", "20"]
-    for col in ("error", "wall_s", "startup_s", "steps", "particles", "particle_steps_per_s",
-                "mean_neighbours", "dt_limits", "errors.L2@end", "errors.Linf_vs_steady"):
+    for col in (
+        "error",
+        "wall_s",
+        "startup_s",
+        "steps",
+        "particles",
+        "particle_steps_per_s",
+        "mean_neighbours",
+        "dt_limits",
+        "errors.L2@end",
+        "errors.Linf_vs_steady",
+    ):
         assert col in rows[0], col
     assert rows[0]["error_name"] == "L2@end" and rows[0]["steps"] == "100"
     assert rows[0]["dt_limits"] == "fixed 100%"
@@ -65,7 +75,7 @@ def test_study_writes_csv_json_and_figures(pooled):
 
 def test_study_records_the_scenes_own_errors(pooled):
     _, table = pooled
-    for rec, n in zip(table, (10, 20)):
+    for rec, n in zip(table, (10, 20), strict=True):
         direct = _direct_errors(n)
         for name, value in direct.items():  # deterministic: identical numbers
             assert rec["errors"][name] == value, name
@@ -86,11 +96,20 @@ def test_rerun_is_a_cache_hit_and_force_reruns(pooled, monkeypatch):
     assert [r["wall_s"] for r in again] == [r["wall_s"] for r in first]
     monkeypatch.undo()
     # one new value: only it runs
-    more = run_study("diffusion", {"scene.n": [10, 20, 12]}, overrides=TINY, out=out, jobs=0,
-                     progress=False)
+    more = run_study(
+        "diffusion", {"scene.n": [10, 20, 12]}, overrides=TINY, out=out, jobs=0, progress=False
+    )
     assert [r["cached"] for r in more] == [True, True, False]
-    forced = run_study("diffusion", SWEEP, overrides=TINY, out=out, jobs=0, progress=False,
-                       force=True, figures=False)
+    forced = run_study(
+        "diffusion",
+        SWEEP,
+        overrides=TINY,
+        out=out,
+        jobs=0,
+        progress=False,
+        force=True,
+        figures=False,
+    )
     assert not any(r["cached"] for r in forced)
     assert [r["errors"] for r in forced] == [r["errors"] for r in first]
 
@@ -98,8 +117,16 @@ def test_rerun_is_a_cache_hit_and_force_reruns(pooled, monkeypatch):
 def test_dask_local_cluster_gives_the_same_errors(pooled, tmp_path):
     pytest.importorskip("distributed")
     _, table = pooled
-    viadask = run_study("diffusion", SWEEP, overrides=TINY, out=tmp_path, jobs=2,
-                        scheduler="local", progress=False, figures=False)
+    viadask = run_study(
+        "diffusion",
+        SWEEP,
+        overrides=TINY,
+        out=tmp_path,
+        jobs=2,
+        scheduler="local",
+        progress=False,
+        figures=False,
+    )
     assert [r["errors"] for r in viadask] == [r["errors"] for r in table]
     assert json.loads((tmp_path / "study.json").read_text())["protocol"]["workers"] == "dask"
 
@@ -121,9 +148,14 @@ def test_rows_and_to_pandas(pooled):
 # ---- failed runs are rows -------------------------------------------------------------------
 def test_a_run_the_checks_refuse_is_a_row(tmp_path):
     # explicit Euler at dt = 5e-3 is ~40x over its limit at n = 20: refused before it runs
-    t = run_study("diffusion", {"time_step.dt": [1e-4, 5e-3]},
-                  overrides=["scene.t_end=0.2", "scene.n=20", "scene.steady_tol=0"],
-                  out=tmp_path / "a", jobs=0, progress=False)
+    t = run_study(
+        "diffusion",
+        {"time_step.dt": [1e-4, 5e-3]},
+        overrides=["scene.t_end=0.2", "scene.n=20", "scene.steady_tol=0"],
+        out=tmp_path / "a",
+        jobs=0,
+        progress=False,
+    )
     assert [r["outcome"] for r in t] == ["ok", "refused"]
     assert "explicit stability limit" in t[1]["reason"]
 
@@ -134,17 +166,27 @@ def test_unstable_and_refused_runs_are_rows(tmp_path, monkeypatch):
     from sphframe.solver.simulation import Simulation
 
     monkeypatch.setattr(Simulation, "check", lambda self: (self.setup(), [])[1])
-    t = run_study("diffusion", {"time_step.dt": [1e-4, 5e-3]},
-                  overrides=["scene.t_end=0.2", "scene.n=20", "scene.steady_tol=0"],
-                  out=tmp_path / "a", jobs=0, progress=False)
+    t = run_study(
+        "diffusion",
+        {"time_step.dt": [1e-4, 5e-3]},
+        overrides=["scene.t_end=0.2", "scene.n=20", "scene.steady_tol=0"],
+        out=tmp_path / "a",
+        jobs=0,
+        progress=False,
+    )
     assert [r["outcome"] for r in t] == ["ok", "unstable"]
     assert "maximum principle" in t[1]["reason"]  # the guard: T left its physical range
     assert math.isnan(t[1]["error"]) and t[1]["steps"] > 0
     assert any("unstable" in ln and "dt=0.005" in ln for ln in left_out(t))
     assert (tmp_path / "a" / "work_precision.png").exists()
     # a periodic channel shorter than 2.5 kernel radii cannot be built: refused, with why
-    p = run_study("poiseuille", {"scene.columns": [4, 12]},
-                  overrides=["scene.t_end=1e-3", "scene.n=8"], jobs=0, progress=False)
+    p = run_study(
+        "poiseuille",
+        {"scene.columns": [4, 12]},
+        overrides=["scene.t_end=1e-3", "scene.n=8"],
+        jobs=0,
+        progress=False,
+    )
     assert [r["outcome"] for r in p] == ["refused", "ok"]
     assert "scene.columns" in p[0]["reason"]
 
@@ -156,8 +198,7 @@ def test_an_unexpected_failure_is_a_row(monkeypatch, tmp_path):
         raise RuntimeError("disk on fire")
 
     monkeypatch.setattr(Simulation, "run", boom)
-    t = run_study("diffusion", SWEEP, overrides=TINY, jobs=0, progress=False,
-                  out=tmp_path)
+    t = run_study("diffusion", SWEEP, overrides=TINY, jobs=0, progress=False, out=tmp_path)
     assert [r["outcome"] for r in t] == ["error", "error"]
     assert "RuntimeError: disk on fire" in t[0]["reason"]
     assert not list((tmp_path / "cache").glob("*.json"))  # a failure like that is not cached
@@ -179,30 +220,42 @@ def test_interrupt_keeps_finished_runs_in_the_cache(monkeypatch, tmp_path):
     assert (info.value.done, info.value.total) == (1, 2)
     assert not (tmp_path / "study.csv").exists()  # no half-written study
     monkeypatch.undo()
-    t = run_study("diffusion", SWEEP, overrides=TINY, out=tmp_path, jobs=0, progress=False,
-                  figures=False)
+    t = run_study(
+        "diffusion", SWEEP, overrides=TINY, out=tmp_path, jobs=0, progress=False, figures=False
+    )
     # the finest run is submitted first (so that long runs do not finish alone at the end)
     assert [r["cached"] for r in t] == [False, True]
 
 
 # ---- bad input: exit 2 before any run, naming the sweep ---------------------------------------
-@pytest.mark.parametrize("args, words", [
-    (["--sweep", "kernel.hfactor=1.2,1.3"], ["--sweep kernel.hfactor=1.2,1.3", "Extra inputs"]),
-    (["--sweep", "scene.n=10,2"], ["--sweep scene.n=10,2", "value 2", "greater than or equal"]),
-    (["--sweep", "kernel.kind=cubic_spline,cubic"], ["value cubic", "cubic_spline"]),
-    (["--sweep", "scene.n="], ["--sweep scene.n=", "empty sweep"]),
-    (["--sweep", "scene.n=10,,20"], ["empty value"]),
-    (["--sweep", "scene.n=10,10"], ["given twice"]),
-    (["--sweep", "scene.n"], ["expected PATH=V1,V2"]),
-    ([], ["needs at least one sweep"]),
-    (["--sweep", "scene.n=" + ",".join(map(str, range(10, 50))),
-      "--sweep", "kernel.h_factor=" + ",".join(f"1.{k:02d}" for k in range(30))],
-     ["1,200 runs", "--max-runs"]),
-    (["--sweep", "scene.n=10,20", "--sweep", "kernel.h_factor=1.2", "--zip"],
-     ["--zip", "as many values"]),
-    (["--sweep", "scene.n=10", "--repeat", "0"], ["--repeat 0"]),
-    (["--sweep", "scene.n=10", "--set", "scene.D=-1"], ["scene.D"]),
-])
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--sweep", "kernel.hfactor=1.2,1.3"], ["--sweep kernel.hfactor=1.2,1.3", "Extra inputs"]),
+        (["--sweep", "scene.n=10,2"], ["--sweep scene.n=10,2", "value 2", "greater than or equal"]),
+        (["--sweep", "kernel.kind=cubic_spline,cubic"], ["value cubic", "cubic_spline"]),
+        (["--sweep", "scene.n="], ["--sweep scene.n=", "empty sweep"]),
+        (["--sweep", "scene.n=10,,20"], ["empty value"]),
+        (["--sweep", "scene.n=10,10"], ["given twice"]),
+        (["--sweep", "scene.n"], ["expected PATH=V1,V2"]),
+        ([], ["needs at least one sweep"]),
+        (
+            [
+                "--sweep",
+                "scene.n=" + ",".join(map(str, range(10, 50))),
+                "--sweep",
+                "kernel.h_factor=" + ",".join(f"1.{k:02d}" for k in range(30)),
+            ],
+            ["1,200 runs", "--max-runs"],
+        ),
+        (
+            ["--sweep", "scene.n=10,20", "--sweep", "kernel.h_factor=1.2", "--zip"],
+            ["--zip", "as many values"],
+        ),
+        (["--sweep", "scene.n=10", "--repeat", "0"], ["--repeat 0"]),
+        (["--sweep", "scene.n=10", "--set", "scene.D=-1"], ["scene.D"]),
+    ],
+)
 def test_bad_input_is_refused_before_any_run(args, words, tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(execution, "execute", lambda t: pytest.fail("a run was started"))
     out = tmp_path / "out"
@@ -218,8 +271,18 @@ def test_unreachable_scheduler_is_refused(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(execution, "CONNECT_TIMEOUT", 1.0)
     monkeypatch.setattr(execution, "execute", lambda t: pytest.fail("a run was started"))
     out = tmp_path / "out"
-    code = main(["study", "diffusion", "--sweep", "scene.n=10,20", "--scheduler",
-                 "tcp://127.0.0.1:9", "--out", str(out)])
+    code = main(
+        [
+            "study",
+            "diffusion",
+            "--sweep",
+            "scene.n=10,20",
+            "--scheduler",
+            "tcp://127.0.0.1:9",
+            "--out",
+            str(out),
+        ]
+    )
     err = capsys.readouterr().err
     assert code == 2 and "--scheduler tcp://127.0.0.1:9" in err and "cannot reach" in err
     assert not out.exists()
@@ -237,25 +300,39 @@ def test_max_runs_lets_a_large_grid_through():
 # ---- the grid -------------------------------------------------------------------------------
 def test_split_values_keeps_tables_and_arrays_whole():
     assert split_values('a,[1, 2],{kind = "x", y = 1},"p,q"') == [
-        "a", "[1, 2]", '{kind = "x", y = 1}', '"p,q"']
+        "a",
+        "[1, 2]",
+        '{kind = "x", y = 1}',
+        '"p,q"',
+    ]
     assert split_values("") == []
 
 
 def test_product_and_zip():
     a, b = Sweep.make("scene.n", [10, 20]), Sweep.make("kernel.kind", ["x", "y"])
     assert combinations([a, b], False) == [
-        {"scene.n": "10", "kernel.kind": "x"}, {"scene.n": "10", "kernel.kind": "y"},
-        {"scene.n": "20", "kernel.kind": "x"}, {"scene.n": "20", "kernel.kind": "y"}]
-    assert combinations([a, b], True) == [{"scene.n": "10", "kernel.kind": "x"},
-                                          {"scene.n": "20", "kernel.kind": "y"}]
+        {"scene.n": "10", "kernel.kind": "x"},
+        {"scene.n": "10", "kernel.kind": "y"},
+        {"scene.n": "20", "kernel.kind": "x"},
+        {"scene.n": "20", "kernel.kind": "y"},
+    ]
+    assert combinations([a, b], True) == [
+        {"scene.n": "10", "kernel.kind": "x"},
+        {"scene.n": "20", "kernel.kind": "y"},
+    ]
     assert Sweep.make("kernel", [{"kind": "lucy_quartic", "h_factor": 2.6}]).values == (
-        '{kind = "lucy_quartic", h_factor = 2.6}',)
+        '{kind = "lucy_quartic", h_factor = 2.6}',
+    )
 
 
 def test_a_value_failing_only_with_some_others_leaves_those_runs_out():
     a, b = Sweep.make("p.a", [1, 2]), Sweep.make("p.b", [3, 4])
-    pts = [Point(0, {"p.a": "1", "p.b": "3"}), Point(1, {"p.a": "1", "p.b": "4"}, refused="x"),
-           Point(2, {"p.a": "2", "p.b": "3"}), Point(3, {"p.a": "2", "p.b": "4"})]
+    pts = [
+        Point(0, {"p.a": "1", "p.b": "3"}),
+        Point(1, {"p.a": "1", "p.b": "4"}, refused="x"),
+        Point(2, {"p.a": "2", "p.b": "3"}),
+        Point(3, {"p.a": "2", "p.b": "4"}),
+    ]
     _refuse_bad_values([a, b], pts)  # no value fails everywhere: a refused row, no error
     pts[3].refused = "p.b: no"
     with pytest.raises(ConfigError, match=r"--sweep p.b=3,4: value 4: p.b: no"):
@@ -274,8 +351,17 @@ def test_help_lists_the_options(capsys):
         main(["study", "--help"])
     assert e.value.code == 0
     text = capsys.readouterr().out
-    for opt in ("--sweep", "--zip", "--repeat", "--jobs", "--scheduler", "--out", "--force",
-                "--max-runs", "--error"):
+    for opt in (
+        "--sweep",
+        "--zip",
+        "--repeat",
+        "--jobs",
+        "--scheduler",
+        "--out",
+        "--force",
+        "--max-runs",
+        "--error",
+    ):
         assert opt in text
 
 
@@ -288,10 +374,16 @@ def test_the_primary_error_is_the_scenes_own_declaration():
     from sphframe.study.errors import primary_error
     from sphframe_plugins.scenes.diffusion import Diffusion
 
-    assert {k: primary_error(k) for k in ("diffusion", "dam_break", "hydrostatic",
-                                          "poiseuille", "taylor_green")} == {
-        "diffusion": "L2@end", "dam_break": "front_rms", "hydrostatic": "p_profile_max_wc",
-        "poiseuille": "Linf", "taylor_green": "L1"}
+    assert {
+        k: primary_error(k)
+        for k in ("diffusion", "dam_break", "hydrostatic", "poiseuille", "taylor_green")
+    } == {
+        "diffusion": "L2@end",
+        "dam_break": "front_rms",
+        "hydrostatic": "p_profile_max_wc",
+        "poiseuille": "Linf",
+        "taylor_green": "L1",
+    }
 
     class HotSquare(Diffusion):
         kind: Literal["hot_square"] = "hot_square"

@@ -23,8 +23,12 @@ def _wrap(d, period):
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), dim=st.integers(1, 3), n=st.integers(1, 200),
-       drift=st.floats(-5.0, 5.0))
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    dim=st.integers(1, 3),
+    n=st.integers(1, 200),
+    drift=st.floats(-5.0, 5.0),
+)
 def test_the_shifted_bound_holds_every_pair_and_ignores_a_common_drift(seed, dim, n, drift):
     rng = np.random.default_rng(seed)
     x0 = rng.uniform(0.0, 1.0, (n, dim))
@@ -33,7 +37,7 @@ def test_the_shifted_bound_holds_every_pair_and_ignores_a_common_drift(seed, dim
     b = max_relative_displacement2(x0 + d, x0, period)
     # the exact value: the largest distance from the centre of the displacements' box
     c = 0.5 * (d.min(axis=0) + d.max(axis=0))
-    exact = min(((d - c) ** 2).sum(axis=1).max(), (d ** 2).sum(axis=1).max())
+    exact = min(((d - c) ** 2).sum(axis=1).max(), (d**2).sum(axis=1).max())
     assert b == pytest.approx(exact, rel=1e-12, abs=1e-300)
     # a bound on every pair: |dx_i - dx_j| <= 2 sqrt(b)
     rel = np.sqrt(((d[:, None, :] - d[None, :, :]) ** 2).sum(axis=2)).max()
@@ -57,18 +61,19 @@ def _missing_pairs(st_) -> int:
     x = st_.particles["x"]
     n = x.shape[0]
     d = _wrap((x[:, None, :] - x[None, :, :]).reshape(-1, x.shape[1]), st_.period)
-    r2 = (d ** 2).sum(axis=1).reshape(n, n)
-    want = r2 < st_.radius ** 2
+    r2 = (d**2).sum(axis=1).reshape(n, n)
+    want = r2 < st_.radius**2
     np.fill_diagonal(want, False)
     have = np.zeros((n, n), dtype=bool)
     nl = st_.nl
     for i in range(n):
-        have[i, nl.indices[nl.offsets[i]:nl.offsets[i + 1]]] = True
+        have[i, nl.indices[nl.offsets[i] : nl.offsets[i + 1]]] = True
     return int((want & ~have).sum())
 
 
-@pytest.mark.parametrize("scene", [{"kind": "dam_break", "n": 8, "T_end": 50.0},
-                                   {"kind": "taylor_green", "n": 12}])
+@pytest.mark.parametrize(
+    "scene", [{"kind": "dam_break", "n": 8, "T_end": 50.0}, {"kind": "taylor_green", "n": 12}]
+)
 def test_every_pair_within_the_support_is_listed_at_every_step(scene):
     sim = Simulation.from_config({"scene": scene, "neighbour_search": {"skin": 0.3}})
     st_ = sim.setup()

@@ -75,17 +75,33 @@ class KindRow(Vertical):
     KindRow .info { color: $text-muted; padding-left: 2; }
     """
 
-    def __init__(self, path: str, section: str, kind: str, extra: list[Widget] | None = None,
-                 label: str = "kind"):
+    def __init__(
+        self,
+        path: str,
+        section: str,
+        kind: str,
+        extra: list[Widget] | None = None,
+        label: str = "kind",
+    ):
         super().__init__(id=widget_id("kindrow", path))
         self.path, self.section, self.kind, self.extra, self.label = (
-            path, section, kind, extra or [], label)
+            path,
+            section,
+            kind,
+            extra or [],
+            label,
+        )
 
     def compose(self) -> ComposeResult:
         with Horizontal():
             yield Label(self.label, classes="name")
-            yield OpButton(f"{self.kind} ▾", "kind", self.path, id=widget_id("kind", self.path),
-                           tooltip="pick another plugin (enter)")
+            yield OpButton(
+                f"{self.kind} ▾",
+                "kind",
+                self.path,
+                id=widget_id("kind", self.path),
+                tooltip="pick another plugin (enter)",
+            )
             yield from self.extra
         yield Static(_info_line(self.section, self.kind), classes="info", markup=False)
 
@@ -112,8 +128,13 @@ class ConfigPane(Vertical):
             yield form
         with Horizontal(id="cfg-status"):
             yield Static("", id="validity", markup=False)
-            yield Button("Run ▶", id="run-button", variant="success", compact=True,
-                         tooltip="run this config (ctrl+r)")
+            yield Button(
+                "Run ▶",
+                id="run-button",
+                variant="success",
+                compact=True,
+                tooltip="run this config (ctrl+r)",
+            )
 
     async def on_mount(self) -> None:
         await self.reload()
@@ -149,29 +170,43 @@ class ConfigPane(Vertical):
         if section in LIST_SECTIONS:
             items = eff.get(section) or []
             group = SECTION_GROUPS[section]
-            out.append(Static(f"{len(items)} {section} ({len(registry.available(group))} "
-                              "installed: + add at the end); "
-                              + ("evaluated by stage, then in this order" if section ==
-                                 "equations" else "applied in this order"), classes="hint",
-                              markup=False))
+            out.append(
+                Static(
+                    f"{len(items)} {section} ({len(registry.available(group))} "
+                    "installed: + add at the end); "
+                    + (
+                        "evaluated by stage, then in this order"
+                        if section == "equations"
+                        else "applied in this order"
+                    ),
+                    classes="hint",
+                    markup=False,
+                )
+            )
             for i, item in enumerate(items):
                 kind = str(item.get("kind", ""))
                 path = f"{section}.{i}"
-                extra = [OpButton("↑", "up", section, i, tooltip="move up"),
-                         OpButton("↓", "down", section, i, tooltip="move down"),
-                         OpButton("✕", "remove", section, i, tooltip="remove", variant="error")]
+                extra = [
+                    OpButton("↑", "up", section, i, tooltip="move up"),
+                    OpButton("↓", "down", section, i, tooltip="move down"),
+                    OpButton("✕", "remove", section, i, tooltip="remove", variant="error"),
+                ]
                 out.append(KindRow(path, section, kind, extra, label=f"[{i}]"))
                 model = model_for(section, kind)
                 if model is not None:
                     out.extend(model_rows(model, item, path))
-            out.append(OpButton(f"+ add to {section}", "add", section, id=f"add-{section}",
-                                variant="primary"))
+            out.append(
+                OpButton(
+                    f"+ add to {section}", "add", section, id=f"add-{section}", variant="primary"
+                )
+            )
             return out
         values = eff.get(section) or {}
         kind = str(values.get("kind", ""))
         if section != "output":
-            out.append(KindRow(section, section, kind, label="scene" if section == "scene"
-                               else "kind"))
+            out.append(
+                KindRow(section, section, kind, label="scene" if section == "scene" else "kind")
+            )
         model = model_for(section, kind)
         if model is not None:
             out.extend(model_rows(model, values, section))
@@ -252,8 +287,7 @@ class ConfigPane(Vertical):
         """Open the plugin picker for ``path`` (a section or ``equations.2``)."""
         section = path.split(".")[0]
         current = None if add else self.draft.value(f"{path}.kind")
-        title = (f"add to {section}" if add else
-                 "scene" if section == "scene" else f"{path}: plugin")
+        title = f"add to {section}" if add else "scene" if section == "scene" else f"{path}: plugin"
 
         async def done(kind: str | None) -> None:
             if kind is None:

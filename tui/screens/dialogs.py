@@ -46,18 +46,26 @@ class SaveDialog(ModalScreen[Path | None]):
 
     def compose(self) -> ComposeResult:
         with Vertical():
-            yield Label("[b]Save config as TOML[/] (the file `sphframe run FILE` takes; "
-                        "written atomically)")
+            yield Label(
+                "[b]Save config as TOML[/] (the file `sphframe run FILE` takes; written atomically)"
+            )
             yield Input(self.path, id="save-path", placeholder="path/to/config.toml")
             with TabbedContent(initial="tab-diff"):
                 with TabPane("Diff vs scene defaults", id="tab-diff"):
                     with VerticalScroll():
-                        yield Static(Syntax(self.diff_text or "(same as the scene's defaults)",
-                                            "diff", theme="ansi_dark"), id="save-diff")
+                        yield Static(
+                            Syntax(
+                                self.diff_text or "(same as the scene's defaults)",
+                                "diff",
+                                theme="ansi_dark",
+                            ),
+                            id="save-diff",
+                        )
                 with TabPane("TOML preview", id="tab-toml"):
                     with VerticalScroll():
-                        yield Static(Syntax(self.toml_text, "toml", theme="ansi_dark"),
-                                     id="save-toml")
+                        yield Static(
+                            Syntax(self.toml_text, "toml", theme="ansi_dark"), id="save-toml"
+                        )
             with Horizontal(classes="buttons"):
                 yield Button("Save", id="save-ok", variant="primary", compact=True)
                 yield Button("Cancel", id="save-cancel", compact=True)
@@ -79,8 +87,11 @@ class SaveDialog(ModalScreen[Path | None]):
 
 class _TomlTree(DirectoryTree):
     def filter_paths(self, paths: Iterable[Path]) -> Iterable[Path]:
-        return [p for p in paths if not p.name.startswith(".")
-                and (p.is_dir() or p.suffix.lower() == ".toml")]
+        return [
+            p
+            for p in paths
+            if not p.name.startswith(".") and (p.is_dir() or p.suffix.lower() == ".toml")
+        ]
 
 
 class OpenDialog(ModalScreen[str | None]):
@@ -124,8 +135,11 @@ class OpenDialog(ModalScreen[str | None]):
 class QuitDialog(ModalScreen[str]):
     """Unsaved changes: save, discard, or stay. Returns ``save``, ``quit`` or ``stay``."""
 
-    BINDINGS = [Binding("escape", "stay", "Stay"), Binding("s", "save", "Save"),
-                Binding("d", "discard", "Discard")]
+    BINDINGS = [
+        Binding("escape", "stay", "Stay"),
+        Binding("s", "save", "Save"),
+        Binding("d", "discard", "Discard"),
+    ]
     DEFAULT_CSS = """
     QuitDialog { align: center middle; }
     QuitDialog > Vertical { width: 60; height: auto; border: thick $warning;
@@ -169,8 +183,9 @@ def _num(v: Any) -> str:
 
 def compare_table(a: RunRecord, b: RunRecord) -> Table:
     """Errors and costs of two runs side by side (ratio b/a where both are numbers)."""
-    t = Table(title=f"run #{a.number} vs run #{b.number}", title_justify="left",
-              header_style="bold")
+    t = Table(
+        title=f"run #{a.number} vs run #{b.number}", title_justify="left", header_style="bold"
+    )
     t.add_column("quantity")
     t.add_column(f"#{a.number}", justify="right")
     t.add_column(f"#{b.number}", justify="right")
@@ -178,8 +193,13 @@ def compare_table(a: RunRecord, b: RunRecord) -> Table:
 
     def row(name: str, va: Any, vb: Any) -> None:
         ratio = ""
-        if isinstance(va, (int, float)) and isinstance(vb, (int, float)) and va and \
-                math.isfinite(va) and math.isfinite(vb):
+        if (
+            isinstance(va, (int, float))
+            and isinstance(vb, (int, float))
+            and va
+            and math.isfinite(va)
+            and math.isfinite(vb)
+        ):
             ratio = f"{vb / va:.3g}"
         t.add_row(name, _num(va), _num(vb), ratio)
 
@@ -188,9 +208,13 @@ def compare_table(a: RunRecord, b: RunRecord) -> Table:
     eb = b.result.errors if b.result is not None else {}
     for name in list(dict.fromkeys([*ea, *eb])):
         row(f"error {name}", ea.get(name), eb.get(name))
-    for label, attr in (("wall time [s]", "wall_time"), ("startup [s]", "startup_time"),
-                        ("steps", "steps"), ("particles", "n_particles"),
-                        ("particle-steps/s", "particle_steps_per_second")):
+    for label, attr in (
+        ("wall time [s]", "wall_time"),
+        ("startup [s]", "startup_time"),
+        ("steps", "steps"),
+        ("particles", "n_particles"),
+        ("particle-steps/s", "particle_steps_per_second"),
+    ):
         row(label, getattr(a.result, attr, None), getattr(b.result, attr, None))
     return t
 
@@ -207,15 +231,18 @@ class CompareScreen(ModalScreen[None]):
 
     def compose(self) -> ComposeResult:
         a, b = self.a, self.b
-        self.diff_text = diff = diff_toml(a.config_toml, b.config_toml, f"run #{a.number}",
-                                          f"run #{b.number}")
+        self.diff_text = diff = diff_toml(
+            a.config_toml, b.config_toml, f"run #{a.number}", f"run #{b.number}"
+        )
         self.table = compare_table(a, b)
         with Vertical():
             yield Label(f"[b]Compare[/] {a.label}  |  {b.label}   (escape: close)")
             with VerticalScroll():
                 yield Static(self.table, id="compare-table")
-                yield Static(Syntax(diff or "(identical configs)", "diff", theme="ansi_dark"),
-                             id="compare-diff")
+                yield Static(
+                    Syntax(diff or "(identical configs)", "diff", theme="ansi_dark"),
+                    id="compare-diff",
+                )
 
 
 class ImageScreen(ModalScreen[None]):

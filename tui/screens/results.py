@@ -25,9 +25,14 @@ from textual_plot import PlotWidget
 from ..widgets.plot import draw
 from ..workers import RunRecord
 
-STATUS_STYLE = {"done": "green", "cancelled": "yellow", "unstable": "red", "refused": "red",
-                "failed": "red",
-                "running": "cyan"}
+STATUS_STYLE = {
+    "done": "green",
+    "cancelled": "yellow",
+    "unstable": "red",
+    "refused": "red",
+    "failed": "red",
+    "running": "cyan",
+}
 
 
 def main_error(rec: RunRecord) -> str:
@@ -44,13 +49,19 @@ def end_table(rec: RunRecord) -> Any:
 
     if rec.result is None:
         style = STATUS_STYLE.get(rec.status, "bold")
-        return Text.from_markup(f"[{style}]run #{rec.number}: {rec.status}[/]\n"
-                                f"{escape(rec.message)}")
+        return Text.from_markup(
+            f"[{style}]run #{rec.number}: {rec.status}[/]\n{escape(rec.message)}"
+        )
     stopped = rec.result.t < rec.t_end * (1 - 1e-9) if math.isfinite(rec.t_end) else False
     full = result_table(rec.result, rec.t_end, stopped)
     # the CLI's rows, without its notes column, so that a plot fits beside it at 80 columns
-    table = Table(title=f"run #{rec.number}: {rec.scene}", title_justify="left",
-                  box=box.SIMPLE_HEAD, header_style="bold", pad_edge=False)
+    table = Table(
+        title=f"run #{rec.number}: {rec.scene}",
+        title_justify="left",
+        box=box.SIMPLE_HEAD,
+        header_style="bold",
+        pad_edge=False,
+    )
     table.add_column("error vs reference / cost", no_wrap=True)
     table.add_column("value", justify="right", no_wrap=True)
     names, values = full.columns[0]._cells, full.columns[1]._cells
@@ -99,18 +110,23 @@ class ResultsPane(Vertical):
         t = self.query_one(RunsTable)
         r = rec.result
         style = STATUS_STYLE.get(rec.status, "bold")
-        t.add_row("*" if marked else " ", str(rec.number), rec.label,
-                  Text(rec.status, style=style), main_error(rec),
-                  f"{r.wall_time:.3g} s" if r is not None else "",
-                  f"{r.steps:,}" if r is not None else "", key=str(rec.number))
+        t.add_row(
+            "*" if marked else " ",
+            str(rec.number),
+            rec.label,
+            Text(rec.status, style=style),
+            main_error(rec),
+            f"{r.wall_time:.3g} s" if r is not None else "",
+            f"{r.steps:,}" if r is not None else "",
+            key=str(rec.number),
+        )
         t.move_cursor(row=t.row_count - 1)
 
     def set_mark(self, number: int | None) -> None:
         t = self.query_one(RunsTable)
         col = list(t.columns)[0]
         for key in list(t.rows):
-            t.update_cell(key, col, "*" if number is not None and key.value == str(number)
-                          else " ")
+            t.update_cell(key, col, "*" if number is not None and key.value == str(number) else " ")
 
     def show(self, rec: RunRecord | None) -> None:
         if rec is None:

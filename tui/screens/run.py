@@ -40,8 +40,11 @@ def progress_text(p: Progress, title: str, tracked: str = "", width: int = 16) -
         t.append(f"  {p.phase}", style="dim")
     dt = f"{p.dt:.3g} s" if math.isfinite(p.dt) else "?"
     pss = f"{p.particle_steps_per_s:.3g}" if math.isfinite(p.particle_steps_per_s) else "?"
-    t.append(f"\nstep {p.step:,}  dt {dt}" + (f" ({p.limit})" if p.limit else "")
-             + f"  {pss} particle-steps/s  {p.n:,} particles")
+    t.append(
+        f"\nstep {p.step:,}  dt {dt}"
+        + (f" ({p.limit})" if p.limit else "")
+        + f"  {pss} particle-steps/s  {p.n:,} particles"
+    )
     if tracked:
         t.append(f"\n{tracked}", style="cyan")
     return t
@@ -56,8 +59,14 @@ class RunPane(Vertical):
         yield RichLog(id="log", markup=True, wrap=True, max_lines=5000)
         with Horizontal(id="run-bar"):
             yield Static("", id="run-state")
-            yield Button("Cancel ■", id="cancel-button", variant="error", compact=True,
-                         disabled=True, tooltip="stop the run, write nothing (ctrl+k)")
+            yield Button(
+                "Cancel ■",
+                id="cancel-button",
+                variant="error",
+                compact=True,
+                disabled=True,
+                tooltip="stop the run, write nothing (ctrl+k)",
+            )
 
     def show(self, p: Progress, title: str, tracked: str = "") -> None:
         self.query_one("#progress", Static).update(progress_text(p, title, tracked))

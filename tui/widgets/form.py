@@ -103,8 +103,15 @@ def field_spec(name: str, fi: Any) -> FieldSpec:
     else:
         kind = "text"
     default = fi.get_default(call_default_factory=True) if not fi.is_required() else ...
-    return FieldSpec(fi.alias or name, kind, optional, choices, default,
-                     fi.description or "", _bounds(list(fi.metadata)))
+    return FieldSpec(
+        fi.alias or name,
+        kind,
+        optional,
+        choices,
+        default,
+        fi.description or "",
+        _bounds(list(fi.metadata)),
+    )
 
 
 def editable_fields(model: type) -> list[FieldSpec]:
@@ -162,15 +169,26 @@ class FieldRow(Vertical):
                 yield Switch(value=bool(value), id=wid)
             elif spec.kind == "choice":
                 options = [(_show(c), c) for c in spec.choices]
-                yield Select(options, value=value if value in spec.choices else Select.BLANK,
-                             allow_blank=value not in spec.choices, id=wid, compact=True)
+                yield Select(
+                    options,
+                    value=value if value in spec.choices else Select.BLANK,
+                    allow_blank=value not in spec.choices,
+                    id=wid,
+                    compact=True,
+                )
             else:
                 text = _text_of(spec, value)
                 self._shown = text
                 kind = {"int": "integer", "float": "number"}.get(spec.kind, "text")
-                yield Input(text, type=kind, valid_empty=spec.optional, id=wid,
-                            placeholder="derived" if spec.optional else "",
-                            select_on_focus=False, compact=True)
+                yield Input(
+                    text,
+                    type=kind,
+                    valid_empty=spec.optional,
+                    id=wid,
+                    placeholder="derived" if spec.optional else "",
+                    select_on_focus=False,
+                    compact=True,
+                )
         yield Static(spec.help, classes="help", markup=False)
         yield Static("", classes="error", markup=False)
 

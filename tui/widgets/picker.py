@@ -55,8 +55,15 @@ def time_step_entries() -> list[Entry]:
     import sphframe
     from sphframe.config.models import AdaptiveTimeStep, FixedTimeStep
 
-    return [Entry(cls.model_fields["kind"].default, (cls.__doc__ or "").strip().splitlines()[0],
-                  "sphframe", sphframe.__version__) for cls in (FixedTimeStep, AdaptiveTimeStep)]
+    return [
+        Entry(
+            cls.model_fields["kind"].default,
+            (cls.__doc__ or "").strip().splitlines()[0],
+            "sphframe",
+            sphframe.__version__,
+        )
+        for cls in (FixedTimeStep, AdaptiveTimeStep)
+    ]
 
 
 def entry_text(e: Entry, current: bool = False) -> Text:
@@ -91,11 +98,18 @@ class PluginPicker(ModalScreen[str | None]):
 
     def compose(self) -> ComposeResult:
         with Vertical():
-            yield Label(f"[b]{self.title_text}[/]  (enter: pick, escape: close; greyed: "
-                        "cannot be used)")
-            yield OptionList(*[Option(entry_text(e, e.name == self.current), id=e.name,
-                                      disabled=bool(e.problem)) for e in self.entries],
-                             id="picker-options")
+            yield Label(
+                f"[b]{self.title_text}[/]  (enter: pick, escape: close; greyed: cannot be used)"
+            )
+            yield OptionList(
+                *[
+                    Option(
+                        entry_text(e, e.name == self.current), id=e.name, disabled=bool(e.problem)
+                    )
+                    for e in self.entries
+                ],
+                id="picker-options",
+            )
 
     def on_mount(self) -> None:
         ol = self.query_one(OptionList)

@@ -47,7 +47,7 @@ image), or a uniform rectangular patch. For the blob in free space the solution 
 
 from __future__ import annotations
 
-from typing import Annotated, Any, ClassVar, Literal, Union
+from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -55,8 +55,9 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 from sphframe.api import CompositionError, Equation, FieldSpec, PairTerm
 
 #: the dye mass fraction, evolved by its rate ``dc``
-SCALAR = FieldSpec("c", unit="-", rate="dc",
-                   description="passive scalar: dye mass fraction (kg dye / kg fluid)")
+SCALAR = FieldSpec(
+    "c", unit="-", rate="dc", description="passive scalar: dye mass fraction (kg dye / kg fluid)"
+)
 
 
 class _Strict(BaseModel):
@@ -73,7 +74,8 @@ def _check_length(name: str, value: list[float] | None, dim: int) -> np.ndarray 
     if len(value) != dim:
         raise CompositionError(
             f"equation 'passive_scalar': initial.{name} = {value} has {len(value)} "
-            f"component(s), but the scene is {dim}D (give {dim})")
+            f"component(s), but the scene is {dim}D (give {dim})"
+        )
     return np.asarray(value, dtype=float)
 
 
@@ -82,11 +84,17 @@ class GaussianBlob(_Strict):
 
     kind: Literal["gaussian"] = "gaussian"
     centre: list[float] | None = Field(
-        None, min_length=1, max_length=3, description="centre x0 [m] (default: the centre of "
-        "the fluid's bounding box)")
+        None,
+        min_length=1,
+        max_length=3,
+        description="centre x0 [m] (default: the centre of the fluid's bounding box)",
+    )
     width: float | None = Field(
-        None, gt=0, description="standard deviation sigma0 per axis [m] (default: a tenth of "
-        "the smallest side of the fluid's bounding box)")
+        None,
+        gt=0,
+        description="standard deviation sigma0 per axis [m] (default: a tenth of "
+        "the smallest side of the fluid's bounding box)",
+    )
     amplitude: float = Field(1.0, ge=0, le=1, description="peak mass fraction A [-]")
 
     def values(self, x: np.ndarray, period: np.ndarray) -> np.ndarray:
@@ -97,8 +105,10 @@ class GaussianBlob(_Strict):
             centre = 0.5 * (lo + hi)
         width = self.width if self.width is not None else 0.1 * float((hi - lo).min())
         if width <= 0.0:
-            raise CompositionError("equation 'passive_scalar': initial.width is not given and "
-                                   "the fluid has no extent to derive it from")
+            raise CompositionError(
+                "equation 'passive_scalar': initial.width is not given and "
+                "the fluid has no extent to derive it from"
+            )
         d = x - centre
         per = np.asarray(period, dtype=float)[:dim]
         wrap = per > 0  # periodic axes: distance to the nearest image of the centre
@@ -118,7 +128,7 @@ class Patch(_Strict):
     def _ordered(self):
         if len(self.lo) != len(self.hi):
             raise ValueError(f"lo = {self.lo} and hi = {self.hi} must have as many components")
-        if any(a >= b for a, b in zip(self.lo, self.hi)):
+        if any(a >= b for a, b in zip(self.lo, self.hi, strict=True)):
             raise ValueError(f"lo = {self.lo} must be below hi = {self.hi} in every component")
         return self
 
@@ -129,7 +139,7 @@ class Patch(_Strict):
         return np.where(inside, self.value, 0.0)
 
 
-Initial = Annotated[Union[GaussianBlob, Patch], Field(discriminator="kind")]
+Initial = Annotated[GaussianBlob | Patch, Field(discriminator="kind")]
 
 
 class PassiveScalar(Equation):
@@ -146,12 +156,18 @@ class PassiveScalar(Equation):
     fields: ClassVar[tuple[FieldSpec, ...]] = (SCALAR,)
     dt_criteria: ClassVar[dict[str, float]] = {"scalar_diffusion": 0.03}
 
-    D: float = Field(1e-6, ge=0, le=1e3, description="diffusivity D of the dye [m^2/s] "
-                     "(0: carried without diffusing)")
-    initial: Initial = Field(default_factory=GaussianBlob,
-                             description="initial dye on the fluid: a Gaussian blob "
-                                         "(kind = 'gaussian', the default) or a patch "
-                                         "(kind = 'patch')")
+    D: float = Field(
+        1e-6,
+        ge=0,
+        le=1e3,
+        description="diffusivity D of the dye [m^2/s] (0: carried without diffusing)",
+    )
+    initial: Initial = Field(
+        default_factory=GaussianBlob,
+        description="initial dye on the fluid: a Gaussian blob "
+        "(kind = 'gaussian', the default) or a patch "
+        "(kind = 'patch')",
+    )
 
     @field_validator("initial", mode="before")
     @classmethod
@@ -174,14 +190,22 @@ class PassiveScalar(Equation):
             return []  # carried only: the rate stays zero
         from ._pairs import inverse_density, scalar_pair
 
-        return [PairTerm(scalar_pair, into=("dc",), constants={"D": float(self.D)},
-                         prepare=inverse_density, prepared=("inv_rho",))]
+        return [
+            PairTerm(
+                scalar_pair,
+                into=("dc",),
+                constants={"D": float(self.D)},
+                prepare=inverse_density,
+                prepared=("inv_rho",),
+            )
+        ]
 
     def dt_limits(self, state: Any) -> dict[str, float]:
         if self.D == 0.0:
             return {}
-        return {"scalar_diffusion": state.dt_coefficient("scalar_diffusion")
-                * state.radius**2 / self.D}
+        return {
+            "scalar_diffusion": state.dt_coefficient("scalar_diffusion") * state.radius**2 / self.D
+        }
 
 
 def dye_mass(state: Any) -> float:

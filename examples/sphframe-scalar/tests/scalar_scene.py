@@ -43,8 +43,7 @@ class RestingBox(Scene):
     scalar is composed (no velocity field), so the particles never move."""
 
     kind: Literal["resting_box"] = "resting_box"
-    sections = ("kernel", "neighbour_search", "equations", "boundaries", "integrator",
-                "time_step")
+    sections = ("kernel", "neighbour_search", "equations", "boundaries", "integrator", "time_step")
     t_end: float = Field(1.0, gt=0, description="simulated time [s]")
     n: int = Field(50, ge=8, le=1000, description="particles per side [-]")
     length: float = Field(1.0, gt=0, description="side L of the box [m]")
@@ -52,12 +51,14 @@ class RestingBox(Scene):
     probe: list[float] = Field([0.5, 0.5], description="centre of the recorded moments [m]")
 
     def defaults(self) -> dict[str, Any]:
-        return {"kernel": {"kind": "cubic_spline", "h_factor": 1.3},
-                "neighbour_search": {"kind": "cell_list"},
-                "equations": [{"kind": "passive_scalar", "D": 1e-3}],
-                "boundaries": [{"kind": "periodic", "axes": [0, 1]}],
-                "integrator": {"kind": "euler"},
-                "time_step": {"kind": "adaptive"}}
+        return {
+            "kernel": {"kind": "cubic_spline", "h_factor": 1.3},
+            "neighbour_search": {"kind": "cell_list"},
+            "equations": [{"kind": "passive_scalar", "D": 1e-3}],
+            "boundaries": [{"kind": "periodic", "axes": [0, 1]}],
+            "integrator": {"kind": "euler"},
+            "time_step": {"kind": "adaptive"},
+        }
 
     def spacing(self) -> float:
         return self.length / self.n
@@ -70,8 +71,16 @@ class RestingBox(Scene):
         X, Y = np.meshgrid(s, s, indexing="ij")
         x = np.column_stack([X.ravel(), Y.ravel()])
         k = len(x)
-        return ParticleSet.from_groups(2, {"fluid": {
-            "x": x, "m": np.full(k, self.rho0 * ctx.dx**2), "rho": np.full(k, self.rho0)}})
+        return ParticleSet.from_groups(
+            2,
+            {
+                "fluid": {
+                    "x": x,
+                    "m": np.full(k, self.rho0 * ctx.dx**2),
+                    "rho": np.full(k, self.rho0),
+                }
+            },
+        )
 
     def recorder(self) -> BlobRecord:
         return BlobRecord(self.probe)

@@ -7,14 +7,24 @@ import numpy as np
 import pytest
 
 if os.environ.get("SPHFRAME_EXAMPLES_REQUIRED") != "1":  # .ci/run requires the package
-    pytest.importorskip("sphframe_scalar",
-                        reason="install it: pip install -e examples/sphframe-scalar")
-
-from sphframe.api import (CompositionError, ConfigError, PairTerm, Recorder,  # noqa: E402
-                          Simulation, Stage, load_config, registry, run_terms)
-from sphframe_scalar.equation import PassiveScalar, dye_mass  # noqa: E402
+    pytest.importorskip(
+        "sphframe_scalar", reason="install it: pip install -e examples/sphframe-scalar"
+    )
 
 from scalar_scene import blob_moments  # noqa: E402
+
+from sphframe.api import (  # noqa: E402
+    CompositionError,
+    ConfigError,
+    PairTerm,
+    Recorder,
+    Simulation,
+    Stage,
+    load_config,
+    registry,
+    run_terms,
+)
+from sphframe_scalar.equation import PassiveScalar, dye_mass  # noqa: E402
 
 D = 1e-3  # m^2/s
 SIGMA0 = 0.05  # m: 2.5 particle spacings at n = 50
@@ -27,10 +37,23 @@ def test_gaussian_blob_spreads_as_the_analytic_solution(resting_box):
     n = 50
     centre = [0.5 + 0.5 / n] * 2
     t_end = 3.0 * SIGMA0**2 / (2.0 * D)
-    sim = Simulation.from_config({
-        "scene": {"kind": "resting_box", "n": n, "t_end": t_end, "probe": centre},
-        "equations": [{"kind": "passive_scalar", "D": D, "initial": {
-            "kind": "gaussian", "centre": centre, "width": SIGMA0, "amplitude": 0.8}}]})
+    sim = Simulation.from_config(
+        {
+            "scene": {"kind": "resting_box", "n": n, "t_end": t_end, "probe": centre},
+            "equations": [
+                {
+                    "kind": "passive_scalar",
+                    "D": D,
+                    "initial": {
+                        "kind": "gaussian",
+                        "centre": centre,
+                        "width": SIGMA0,
+                        "amplitude": 0.8,
+                    },
+                }
+            ],
+        }
+    )
     result = sim.run()
     rec = sim.recorder
     t = np.asarray(rec.t)
@@ -60,14 +83,18 @@ def test_gaussian_blob_spreads_as_the_analytic_solution(resting_box):
     assert result.dt_max == pytest.approx(0.03 * radius**2 / D)
     # the dye mass is conserved
     assert blob_moments(sim.state, centre)[2] == pytest.approx(
-        0.8 * 2 * math.pi * SIGMA0**2 * 1000.0, rel=1e-9)
+        0.8 * 2 * math.pi * SIGMA0**2 * 1000.0, rel=1e-9
+    )
 
 
 def test_the_criterion_is_set_by_the_adaptive_policy(resting_box):
-    sim = Simulation.from_config({
-        "scene": {"kind": "resting_box", "n": 16, "t_end": 0.5},
-        "equations": [{"kind": "passive_scalar", "D": D}],
-        "time_step": {"kind": "adaptive", "criteria": {"scalar_diffusion": 0.01}}})
+    sim = Simulation.from_config(
+        {
+            "scene": {"kind": "resting_box", "n": 16, "t_end": 0.5},
+            "equations": [{"kind": "passive_scalar", "D": D}],
+            "time_step": {"kind": "adaptive", "criteria": {"scalar_diffusion": 0.01}},
+        }
+    )
     result = sim.run(max_steps=3)
     assert result.dt_max == pytest.approx(0.01 * sim.state.radius**2 / D)
 
@@ -85,8 +112,13 @@ def test_pair_term_matches_a_brute_force_over_all_pairs():
     kernel = registry.get("kernels", "cubic_spline")()
     ck = kernel.compiled(h, 2)
     nl = registry.get("neighbour_search", "all_pairs")().build(x, ck.radius)
-    term = PairTerm(scalar_pair, into=("dc",), constants={"D": D}, prepare=inverse_density,
-                    prepared=("inv_rho",))
+    term = PairTerm(
+        scalar_pair,
+        into=("dc",),
+        constants={"D": D},
+        prepare=inverse_density,
+        prepared=("inv_rho",),
+    )
     dc = run_terms(ck, nl, {"x": x, "m": m, "rho": rho, "c": c}, [term], out={"dc": 1})["dc"]
 
     xij = x[:, None, :] - x[None, :, :]
@@ -156,29 +188,65 @@ def test_dam_break_conserves_the_dye_mass_in_one_fused_pass():
 
 def test_bad_initial_conditions_are_refused_naming_the_field(resting_box):
     with pytest.raises(ConfigError, match=r"equations\[0\].*initial.*lo .* must be below hi"):
-        load_config({"scene": "resting_box", "equations": [
-            {"kind": "passive_scalar", "initial": {"kind": "patch", "lo": [0.5, 0], "hi": [0.2, 1]}}]})
-    with pytest.raises(ConfigError, match=r"equations\[0\]\.initial: kind 'blob' .* 'gaussian', 'patch'"):
-        load_config({"scene": "resting_box", "equations": [
-            {"kind": "passive_scalar", "initial": {"kind": "blob"}}]})
+        load_config(
+            {
+                "scene": "resting_box",
+                "equations": [
+                    {
+                        "kind": "passive_scalar",
+                        "initial": {"kind": "patch", "lo": [0.5, 0], "hi": [0.2, 1]},
+                    }
+                ],
+            }
+        )
+    with pytest.raises(
+        ConfigError, match=r"equations\[0\]\.initial: kind 'blob' .* 'gaussian', 'patch'"
+    ):
+        load_config(
+            {
+                "scene": "resting_box",
+                "equations": [{"kind": "passive_scalar", "initial": {"kind": "blob"}}],
+            }
+        )
     # a table without a kind is a Gaussian blob
-    cfg = load_config({"scene": "resting_box", "equations": [
-        {"kind": "passive_scalar", "initial": {"width": 0.02}}]})
+    cfg = load_config(
+        {
+            "scene": "resting_box",
+            "equations": [{"kind": "passive_scalar", "initial": {"width": 0.02}}],
+        }
+    )
     assert cfg.equations[0].initial.kind == "gaussian" and cfg.equations[0].initial.width == 0.02
     with pytest.raises(ConfigError, match=r"equations\[0\]\.D"):
         load_config({"scene": "resting_box", "equations": [{"kind": "passive_scalar", "D": -1}]})
-    sim = Simulation.from_config({"scene": "resting_box", "equations": [
-        {"kind": "passive_scalar", "initial": {"kind": "gaussian", "centre": [0.5, 0.5, 0.5]}}]})
+    sim = Simulation.from_config(
+        {
+            "scene": "resting_box",
+            "equations": [
+                {
+                    "kind": "passive_scalar",
+                    "initial": {"kind": "gaussian", "centre": [0.5, 0.5, 0.5]},
+                }
+            ],
+        }
+    )
     with pytest.raises(CompositionError, match=r"initial\.centre .* 3 component.* 2D"):
         sim.setup()
 
 
 def test_patch_is_carried_unchanged_without_diffusion(resting_box):
-    sim = Simulation.from_config({"scene": {"kind": "resting_box", "n": 20, "t_end": 0.1},
-                                  "equations": [{"kind": "passive_scalar", "D": 0.0, "initial": {
-                                      "kind": "patch", "lo": [0.2, 0.2], "hi": [0.5, 0.4],
-                                      "value": 0.5}}],
-                                  "time_step": {"kind": "fixed", "dt": 0.05}})
+    sim = Simulation.from_config(
+        {
+            "scene": {"kind": "resting_box", "n": 20, "t_end": 0.1},
+            "equations": [
+                {
+                    "kind": "passive_scalar",
+                    "D": 0.0,
+                    "initial": {"kind": "patch", "lo": [0.2, 0.2], "hi": [0.5, 0.4], "value": 0.5},
+                }
+            ],
+            "time_step": {"kind": "fixed", "dt": 0.05},
+        }
+    )
     sim.run()
     p = sim.state.particles
     inside = np.all((p["x"] >= [0.2, 0.2]) & (p["x"] <= [0.5, 0.4]), axis=1)
@@ -197,13 +265,24 @@ def _sphframe(*argv, cwd):
 
 
 def test_cli_adds_the_scalar_and_refuses_a_bad_one_with_exit_2(tmp_path):
-    base = ["run", "dam_break", "--set", "scene.n=6", "--set", "scene.T_end=0.05",
-            "--set", "equations.5.kind=passive_scalar", "--no-output", "--quiet"]
+    base = [
+        "run",
+        "dam_break",
+        "--set",
+        "scene.n=6",
+        "--set",
+        "scene.T_end=0.05",
+        "--set",
+        "equations.5.kind=passive_scalar",
+        "--no-output",
+        "--quiet",
+    ]
     ok = _sphframe(*base, "--set", "equations.5.D=1e-5", cwd=tmp_path)
     assert ok.returncode == 0, ok.stderr
     assert "front_rms" in ok.stdout
-    bad = _sphframe(*base, "--set", "equations.5.initial={kind='gaussian', centre=[0, 0, 0]}",
-                    cwd=tmp_path)
+    bad = _sphframe(
+        *base, "--set", "equations.5.initial={kind='gaussian', centre=[0, 0, 0]}", cwd=tmp_path
+    )
     assert bad.returncode == 2
     assert "initial.centre = [0.0, 0.0, 0.0] has 3 component(s), but the scene is 2D" in bad.stderr
     assert "Traceback" not in bad.stderr and list(tmp_path.iterdir()) == []

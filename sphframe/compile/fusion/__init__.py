@@ -23,5 +23,13 @@ from sphframe.compile.fusion.loop import FusedLoop, LoopState
 from sphframe.compile.fusion.plan import plan_groups, term_reads
 from sphframe.compile.fusion.term import CONTEXT_NAMES, PairTerm, PairTermError, owner_name
 
-__all__ = ["CONTEXT_NAMES", "FusedLoop", "LoopState", "PairTerm", "PairTermError", "owner_name",
-           "plan_groups", "term_reads"]
+__all__ = [
+    "CONTEXT_NAMES",
+    "FusedLoop",
+    "LoopState",
+    "PairTerm",
+    "PairTermError",
+    "owner_name",
+    "plan_groups",
+    "term_reads",
+]

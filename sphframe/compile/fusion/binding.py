@@ -75,8 +75,9 @@ def has_field(name: str, comp: Any, particles: Any) -> bool:
     return name in particles.fields or (alt is not None and alt in particles.fields)
 
 
-def field_array(fields: Mapping[str, np.ndarray], name: str,
-                bound: Sequence[BoundTerm]) -> np.ndarray:
+def field_array(
+    fields: Mapping[str, np.ndarray], name: str, bound: Sequence[BoundTerm]
+) -> np.ndarray:
     """The array of field ``name``, or of the field that an optional read of one of the terms'
     components takes in its place."""
     arr = fields.get(name)
@@ -127,18 +128,21 @@ class _Binder:
                     raise PairTermError(
                         f"{self.who}: pair term {self.fname}() writes field {name!r}, which the "
                         "component does not declare in `writes` (it writes: "
-                        f"{', '.join(sorted(writes)) or 'nothing'})")
+                        f"{', '.join(sorted(writes)) or 'nothing'})"
+                    )
                 vector[name] = fields[name].ndim == 2
             elif term.finish is None:
                 raise PairTermError(
                     f"{self.who}: pair term {self.fname}() sums into {name!r}, which is not an "
-                    "allocated field; give a `finish` function for local sums")
+                    "allocated field; give a `finish` function for local sums"
+                )
             else:
                 vector[name] = name in term.vectors
         return vector
 
-    def resolve(self, fn: Callable, sums: Iterable[str], what: str,
-                arrays: bool) -> list[tuple[str, Arg]]:
+    def resolve(
+        self, fn: Callable, sums: Iterable[str], what: str, arrays: bool
+    ) -> list[tuple[str, Arg]]:
         """The kinds of the parameters of a pair (``arrays=False``) or finish function."""
         return [(p, self._kind(p, sums, what, arrays)) for p in parameters(fn)]
 
@@ -150,8 +154,10 @@ class _Binder:
         if p in CONTEXT_NAMES:
             if p == "vij":
                 if "v" not in self.particles.fields:
-                    raise PairTermError(f"{self.who}: {what} asks for 'vij' but the particles "
-                                        "have no velocity field 'v'")
+                    raise PairTermError(
+                        f"{self.who}: {what} asks for 'vij' but the particles "
+                        "have no velocity field 'v'"
+                    )
                 self.reads.add("v")
             if p in ("vol_i", "vol_j"):
                 self.reads.update(("m", "rho"))
@@ -165,13 +171,17 @@ class _Binder:
             self.reads.add(p)
             return Arg.FIELD
         known = sorted(component_fields(self.comp) & set(self.particles.fields))
-        hint = ("" if arrays else "; a pair function gets field values as "
-                "<field>_i / <field>_j, never whole arrays")
+        hint = (
+            ""
+            if arrays
+            else "; a pair function gets field values as <field>_i / <field>_j, never whole arrays"
+        )
         raise PairTermError(
             f"{self.who}: {what} asks for {p!r}, which is neither a pair quantity "
             f"({', '.join(CONTEXT_NAMES)}), a field the component declares and the "
             f"particles have ({', '.join(known) or 'none'}), nor one of its constants "
-            f"({', '.join(sorted(self.constants)) or 'none'}){hint}")
+            f"({', '.join(sorted(self.constants)) or 'none'}){hint}"
+        )
 
     def prepare_args(self) -> list[tuple[str, Arg]]:
         """The parameters of the term's prepare function: constants and field values."""
@@ -179,8 +189,10 @@ class _Binder:
         if prepare is None:
             return []
         if not is_jit_function(prepare) or not self.term.prepared:
-            raise PairTermError(f"{self.who}: `prepare` of {self.fname}() must be a numba @njit "
-                                "function and `prepared` must name what it returns")
+            raise PairTermError(
+                f"{self.who}: `prepare` of {self.fname}() must be a numba @njit "
+                "function and `prepared` must name what it returns"
+            )
         out = []
         for p in parameters(prepare):
             if p in self.constants:
@@ -189,9 +201,11 @@ class _Binder:
                 self.reads.add(p)
                 out.append((p, Arg.VALUE))
             else:
-                raise PairTermError(f"{self.who}: the prepare function of {self.fname}() asks "
-                                    f"for {p!r}, which is neither a field the component "
-                                    "declares nor one of its constants")
+                raise PairTermError(
+                    f"{self.who}: the prepare function of {self.fname}() asks "
+                    f"for {p!r}, which is neither a field the component "
+                    "declares nor one of its constants"
+                )
         return out
 
     def finish_args(self) -> list[tuple[str, Arg]]:
@@ -200,10 +214,10 @@ class _Binder:
         if finish is None:
             return []
         if not is_jit_function(finish):
-            raise PairTermError(f"{self.who}: finish function of {self.fname}() must be a numba "
-                                "@njit function")
+            raise PairTermError(
+                f"{self.who}: finish function of {self.fname}() must be a numba @njit function"
+            )
         args = self.resolve(finish, self.term.into, "its finish function", arrays=True)
         if not any(a == "i" for a, _ in args):
-            raise PairTermError(f"{self.who}: the finish function of {self.fname}() must take "
-                                "`i`")
+            raise PairTermError(f"{self.who}: the finish function of {self.fname}() must take `i`")
         return args

@@ -49,20 +49,28 @@ class FusedLoop:
         self.rows = self.terms[0].rows
         p = state.particles
         consts = [t.constants_for(state) for t in self.terms]
-        self.bound = [bind(t, k, p, c)
-                      for k, (t, c) in enumerate(zip(self.terms, consts, strict=True))]
+        self.bound = [
+            bind(t, k, p, c) for k, (t, c) in enumerate(zip(self.terms, consts, strict=True))
+        ]
         self.dim = state.dim
         # the periodic axes are fixed by the scene: an open axis gets a plain difference in the
         # generated loop instead of a minimum-image branch per pair
         self.periodic = periodic_axes(state)
         self._period = state.period  # the array it was read from (compared by identity)
         ck = state.ck
-        self.layout = codegen.layout(self.bound, consts, p.fields, self.dim, self.periodic,
-                                     {"w": ck.w, "dwdq": ck.dwdq, "fq": ck.f})
+        self.layout = codegen.layout(
+            self.bound,
+            consts,
+            p.fields,
+            self.dim,
+            self.periodic,
+            {"w": ck.w, "dwdq": ck.dwdq, "fq": ck.f},
+        )
         generated = codegen.generate(self.layout)
         self.source, self.cacheable = generated.source, generated.cacheable
-        self._loop = jit.generated_module(f"fused_{self.dim}d", self.source,
-                                          generated.functions).fused
+        self._loop = jit.generated_module(
+            f"fused_{self.dim}d", self.source, generated.functions
+        ).fused
         self._compiled = False
         self.names = ", ".join(owner_name(t.owner) for t in self.terms)
         self._per_pair = tuple(n for b in self.bound if b.term.per_pair for n in b.term.into)
@@ -72,9 +80,19 @@ class FusedLoop:
         """The loop's arguments, in the order of :meth:`codegen.Layout.signature`."""
         p, ck, nl, lay = state.particles, state.ck, state.nl, self.layout
         rows = state.free if self.rows is None else p.group(self.rows)
-        args: list[Any] = [ck.h, ck.norm, ck.radius * ck.radius, 1e-4 * ck.h * ck.h,
-                           state.period, nl.offsets, nl.indices, rows.start, rows.stop,
-                           state.free.start, state.free.stop]
+        args: list[Any] = [
+            ck.h,
+            ck.norm,
+            ck.radius * ck.radius,
+            1e-4 * ck.h * ck.h,
+            state.period,
+            nl.offsets,
+            nl.indices,
+            rows.start,
+            rows.stop,
+            state.free.start,
+            state.free.stop,
+        ]
         for name in lay.writable:
             args.append(field_array(p.fields, name, self.bound))
         for name in lay.readonly:
@@ -93,20 +111,25 @@ class FusedLoop:
 
     def __call__(self, state: LoopState) -> None:
         if state.period is not self._period and periodic_axes(state) != self.periodic:
-            raise PairTermError(f"the periodic axes changed from {self.periodic} to "
-                                f"{periodic_axes(state)} after the loop for {self.names} was "
-                                "generated; compose a new Simulation for the new domain")
+            raise PairTermError(
+                f"the periodic axes changed from {self.periodic} to "
+                f"{periodic_axes(state)} after the loop for {self.names} was "
+                "generated; compose a new Simulation for the new domain"
+            )
         p, nl = state.particles, state.nl
         for name in self._per_pair:  # the loop writes slot kk unchecked: the array must fit
             if p.fields[name].shape != nl.indices.shape:
-                raise PairTermError(f"per-pair output {name!r} has shape "
-                                    f"{p.fields[name].shape}, the neighbour list "
-                                    f"{nl.indices.shape} (one entry per listed pair)")
+                raise PairTermError(
+                    f"per-pair output {name!r} has shape "
+                    f"{p.fields[name].shape}, the neighbour list "
+                    f"{nl.indices.shape} (one entry per listed pair)"
+                )
         args = self.arguments(state)
         rows = state.free if self.rows is None else state.particles.group(self.rows)
         offsets = state.nl.offsets
-        fn = self._loop.pick(rows.stop - rows.start,
-                             int(offsets[rows.stop]) - int(offsets[rows.start]))
+        fn = self._loop.pick(
+            rows.stop - rows.start, int(offsets[rows.stop]) - int(offsets[rows.start])
+        )
         if self._compiled:
             fn(*args)
             return
@@ -123,21 +146,38 @@ class FusedLoop:
             return exc
         text = str(exc)
         sig = [ln.strip()[3:].strip() for ln in text.splitlines() if ln.strip().startswith(">>>")]
-        first = (f"no implementation of {sig[0]}" if sig else
-                 next((ln.strip() for ln in text.splitlines() if ln.strip()
-                       and not ln.startswith("-")), text[:200]))
+        first = (
+            f"no implementation of {sig[0]}"
+            if sig
+            else next(
+                (ln.strip() for ln in text.splitlines() if ln.strip() and not ln.startswith("-")),
+                text[:200],
+            )
+        )
         if "readonly" in text or "read-only" in text:
-            names = ", ".join(sorted({a for b in self.bound for a, k in
-                                      [*b.pair_args, *b.finish_args] if k is Arg.FIELD}
-                                     - set(self.layout.writable)))
-            first = (f"it writes a field its component does not declare in `writes` "
-                     f"(read-only here: {names}); pair functions never write, finish "
-                     "functions write only declared fields")
+            names = ", ".join(
+                sorted(
+                    {
+                        a
+                        for b in self.bound
+                        for a, k in [*b.pair_args, *b.finish_args]
+                        if k is Arg.FIELD
+                    }
+                    - set(self.layout.writable)
+                )
+            )
+            first = (
+                f"it writes a field its component does not declare in `writes` "
+                f"(read-only here: {names}); pair functions never write, finish "
+                "functions write only declared fields"
+            )
         own = self._plugin_lines(text)
         if own:
             b, fname, file, line = own[-1]
-            return PairTermError(f"{owner_name(b.term.owner)}: {fname}() does not compile "
-                                 f"({os.path.basename(file)}, line {line}): {first}")
+            return PairTermError(
+                f"{owner_name(b.term.owner)}: {fname}() does not compile "
+                f"({os.path.basename(file)}, line {line}): {first}"
+            )
         return PairTermError(f"pair loop of {self.names} does not compile: {first}")
 
     def _plugin_lines(self, text: str) -> list[tuple[Any, str, str, str]]:
@@ -156,8 +196,11 @@ class FusedLoop:
                 if not file:
                     continue
                 # numba names files as given to the interpreter: relative or absolute
-                lines = [ln for f, ln in re.findall(r'File "([^"]+)", line (\d+)', text)
-                         if os.path.abspath(f) == os.path.abspath(file)]
+                lines = [
+                    ln
+                    for f, ln in re.findall(r'File "([^"]+)", line (\d+)', text)
+                    if os.path.abspath(f) == os.path.abspath(file)
+                ]
                 if lines:
                     own.append((b, py.__name__, file, lines[-1]))
         return own

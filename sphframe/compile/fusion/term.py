@@ -63,12 +63,34 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["CONTEXT_NAMES", "PairTerm", "PairTermError", "component_fields", "is_jit_function",
-           "owner_name", "parameters"]
+__all__ = [
+    "CONTEXT_NAMES",
+    "PairTerm",
+    "PairTermError",
+    "component_fields",
+    "is_jit_function",
+    "owner_name",
+    "parameters",
+]
 
 #: pair quantities a pair function may ask for by name
-CONTEXT_NAMES = ("i", "j", "xij", "r2", "r", "W", "F", "gradW", "vij", "vol_i", "vol_j", "h",
-                 "eta2", "dim", "j_free")
+CONTEXT_NAMES = (
+    "i",
+    "j",
+    "xij",
+    "r2",
+    "r",
+    "W",
+    "F",
+    "gradW",
+    "vij",
+    "vol_i",
+    "vol_j",
+    "h",
+    "eta2",
+    "dim",
+    "j_free",
+)
 
 
 class PairTermError(ValueError):
@@ -99,8 +121,7 @@ class PairTerm:
     rows: str | None = None
     #: a function of the solver state (whatever state the loop is called with: the
     #: simulation's, or the operators' stand-in) returning the mapping
-    constants: Mapping[str, Any] | Callable[[Any], Mapping[str, Any]] = field(
-        default_factory=dict)
+    constants: Mapping[str, Any] | Callable[[Any], Mapping[str, Any]] = field(default_factory=dict)
     #: optional njit function of one particle's field values (by field name) and constants,
     #: returning per-particle quantities named ``prepared``, computed once per particle per
     #: evaluation and offered to ``pair`` as ``<name>_i`` / ``<name>_j`` (e.g. p/rho^2)
@@ -122,8 +143,9 @@ class PairTerm:
         if not self.into:
             raise ValueError("a pair term needs at least one name in `into`")
         if self.per_pair and (self.finish is not None or self.assign or self.vectors):
-            raise ValueError("a per-pair term stores scalars, one per pair: no `finish`, "
-                             "`assign` or `vectors`")
+            raise ValueError(
+                "a per-pair term stores scalars, one per pair: no `finish`, `assign` or `vectors`"
+            )
 
     def constants_for(self, state: Any) -> Mapping[str, Any]:
         c = self.constants
@@ -139,8 +161,9 @@ def owner_name(comp: Any) -> str:
 
 def component_fields(comp: Any) -> set[str]:
     """The fields a component may see: those it reads, writes or declares."""
-    return ({*comp.reads, *comp.writes, *(s.name for s in getattr(comp, "fields", ()))}
-            | set(getattr(comp, "optional_reads", {})))
+    return {*comp.reads, *comp.writes, *(s.name for s in getattr(comp, "fields", ()))} | set(
+        getattr(comp, "optional_reads", {})
+    )
 
 
 def parameters(fn: Callable) -> list[str]:
