@@ -150,24 +150,10 @@ class Simulation:
     def from_config(cls, config: Any, observers: Iterable[Observer] = ()) -> Simulation:
         """From a config dict, a TOML-loaded model or a validated scene config model."""
         cfg = load_config(config)
-        kw = {
-            name: getattr(cfg, name)
-            for name in (
-                "kernel",
-                "neighbour_search",
-                "equations",
-                "boundaries",
-                "integrator",
-                "time_step",
-            )
-            if name in type(cfg).model_fields
-        }
-        return cls(
-            cfg.scene,  # type: ignore[attr-defined]  # the scene's model is made at run time
-            observers=observers,
-            config=cfg,
-            **kw,
-        )
+        scene = cfg.scene  # type: ignore[attr-defined]  # the scene's model is made at run time
+        # the config has a section for each component the scene uses, and no other
+        kw = {name: getattr(cfg, name) for name in scene.sections}
+        return cls(scene, observers=observers, config=cfg, **kw)
 
     @property
     def components(self) -> list[Any]:
