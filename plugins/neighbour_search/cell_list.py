@@ -21,7 +21,7 @@ from pydantic import PrivateAttr
 
 import numpy as np
 
-from sphframe.compile.jit import runs_serial
+from sphframe.compile.jit import PAIRS_PER_ROW, runs_serial
 from sphframe.interfaces import NeighbourSearch
 from sphframe.neighbours import NeighbourList
 
@@ -91,8 +91,9 @@ class CellList(NeighbourSearch):
 
         nthreads = numba.get_num_threads()
         # all stages threaded, or all serial: waking the thread pool for each of them costs more
-        # than the work of a small set, and much more on a busy machine
-        serial = nthreads == 1 or runs_serial(n)
+        # than the work of a small set, and much more on a busy machine. A particle's search
+        # (the candidates in its neighbouring cells) costs about a pair-loop row.
+        serial = nthreads == 1 or runs_serial(n, n * PAIRS_PER_ROW)
         k = _cells.serial if serial else _cells.parallel
         xmin, xmax = k.bounds(x, nthreads)
         origin, size, ncell, periodic = grid(n, xmin, xmax, radius, per, lo)

@@ -43,28 +43,36 @@ from typing import Any, Callable, Mapping
 KERNEL_PARAMS = ("w", "dwdq", "d2wdq2")
 _PACKAGE = "_sphframe_jit"
 
-#: The one size threshold of the parallel loops: below it a ``parallel=True`` loop runs its
-#: serial twin (:func:`runs_serial`). A parallel region costs a wake-up of every thread; on 2
-#: cores that is ~10 us when they are idle but several milliseconds when another process holds a
-#: core (every region waits for the slowest thread), which dwarfs the work of a few thousand
-#: particles. Override with ``SPHFRAME_SERIAL_BELOW``.
+#: The one size threshold of the parallel loops, in rows of a pair loop: below that much work
+#: a ``parallel=True`` loop runs its serial twin (:func:`runs_serial`). A parallel region costs
+#: a wake-up of every thread; on 2 cores that is ~10 us when they are idle but several
+#: milliseconds when another process holds a core (every region waits for the slowest
+#: thread), which dwarfs the work of a few thousand particles. Override with
+#: ``SPHFRAME_SERIAL_BELOW``.
 SERIAL_BELOW = int(os.environ.get("SPHFRAME_SERIAL_BELOW", "4096"))
 
 #: A pair loop's work is its listed pairs as much as its rows: the Adami wall loop of a 12k dam
-#: break has 2,400 rows but 45,000 pairs (0.2 ms serial), so it goes parallel. A row of a
-#: per-particle loop costs about as much as this many listed pairs.
+#: break has 2,400 rows but 45,000 pairs (0.2 ms serial), so it goes parallel. A row of a pair
+#: loop (or of the neighbour search) costs about as much as this many listed pairs; a row of a
+#: per-particle pass (an integrator's update, one of the guard's counts) about one.
 PAIRS_PER_ROW = 8
 
 
 def runs_serial(rows: int, pairs: int | None = None) -> bool:
-    """Whether a parallel loop over ``rows`` rows runs its serial twin: with fewer than
-    :data:`SERIAL_BELOW` rows; for a pair loop (``pairs``: its listed pairs), with fewer than
-    half :data:`SERIAL_BELOW` rows or fewer than :data:`SERIAL_BELOW` rows' worth of pairs. The
-    row floor keeps the small scenes (the README's dam break, 2,120 particles) serial: on a
-    machine where another process holds a core, their parallel pair loops made that run 11x
-    slower (32 s against 2.8 s)."""
+    """Whether a parallel loop over ``rows`` rows runs its serial twin: with less work than
+    :data:`SERIAL_BELOW` rows of a pair loop, ``SERIAL_BELOW * PAIRS_PER_ROW`` listed pairs.
+    A pair loop (``pairs``: its listed pairs) is also serial below half :data:`SERIAL_BELOW`
+    rows; a per-particle pass (``pairs=None``) counts a pair a row.
+
+    The row floor keeps the small scenes (the README's dam break, 2,120 particles) serial: on
+    a machine where another process holds a core, their parallel pair loops made that run 11x
+    slower (32 s against 2.8 s). The passes' bar, measured on the 10,104-particle dam break (2
+    cores): threaded from 4,096 rows, its dozen passes a step saved nothing on an idle machine
+    (2.00 against 2.01 ms a step) and made the step 7x slower with one other busy process (182
+    against 24 ms, median); at 100k particles, threaded, they save 4 % idle (20.8 against
+    21.7 ms)."""
     if pairs is None:
-        return rows < SERIAL_BELOW
+        return rows < SERIAL_BELOW * PAIRS_PER_ROW
     return rows < SERIAL_BELOW // 2 or pairs < SERIAL_BELOW * PAIRS_PER_ROW
 
 
@@ -276,9 +284,9 @@ class KernelLoop:
 
 class SizedLoop:
     """A ``parallel=True`` njit loop and its serial twin, the same function compiled without
-    threads (``prange`` runs as ``range``): calling it runs the twin below :data:`SERIAL_BELOW`
-    particles (the length of the first array argument); :meth:`pick` chooses by rows and
-    pairs. The twin is a copy of the function named ``<name>__serial``: numba's on-disk cache
+    threads (``prange`` runs as ``range``): calling it chooses as :func:`runs_serial` does for
+    a per-particle pass over the rows of its first array argument; :meth:`pick` chooses by rows
+    and pairs. The twin is a copy of the function named ``<name>__serial``: numba's on-disk cache
     keys a function by its module, name and line, not by its options, so two compilations of
     one function would share one cache entry and the second would load the first's code."""
 
@@ -311,7 +319,7 @@ def _renamed(py_func: Callable, suffix: str) -> Callable:
 
 def sized_loop(cache: bool = True, **options: Any) -> Callable[[Callable], SizedLoop]:
     """Decorator: an njit loop (``options`` are numba.njit's, ``parallel`` defaults to True)
-    with its serial twin, parallel from :data:`SERIAL_BELOW` particles (:class:`SizedLoop`).
+    with its serial twin, parallel from the size :func:`runs_serial` gives (:class:`SizedLoop`).
     The fused pair loops and the cell list's stages get their twins from it too; ``cache=False``
     for a function that numba cannot cache (one executed from a string)."""
     options.setdefault("parallel", True)

@@ -54,14 +54,15 @@ def test_a_pair_function_that_asks_for_an_unknown_name_is_refused():
 def test_pair_loops_go_parallel_by_rows_and_pairs():
     """Serial below half SERIAL_BELOW rows (small scenes stay serial on a loaded machine) or
     below SERIAL_BELOW rows' worth of pairs; the 12k dam break's wall loop (2,406 rows, 45,089
-    pairs) goes parallel. A per-particle loop is serial below SERIAL_BELOW rows."""
+    pairs) goes parallel. A per-particle pass counts a pair a row: the 10k dam break's stay
+    serial, the 100k's go parallel."""
     from sphframe.compile import jit
 
     assert jit.runs_serial(1250, 1250 * 30)  # the README's dam break
     assert not jit.runs_serial(2406, 2406 * 19)
     assert jit.runs_serial(5000, 5000 * 2)  # many rows, few pairs
     assert not jit.runs_serial(9800, 9800 * 29)
-    assert jit.runs_serial(jit.SERIAL_BELOW - 1) and not jit.runs_serial(jit.SERIAL_BELOW)
+    assert jit.runs_serial(10_104) and not jit.runs_serial(100_000)
 
 
 def test_importing_the_fusion_package_does_not_import_numba():
