@@ -205,8 +205,10 @@ def _union_adapter() -> TypeAdapter:
         sc = v.get("scene") if isinstance(v, dict) else getattr(v, "scene", None)
         return sc.get("kind") if isinstance(sc, dict) else getattr(sc, "kind", None)
 
-    # a union of the scenes' config models, built at run time
-    return TypeAdapter(Annotated[Union[members], Discriminator(scene_kind)])  # noqa: UP007
+    # a union of the scenes' config models, built at run time: a value, not a type the checker
+    # can read (pydantic >= 2.14 types TypeAdapter's argument as a type form)
+    union: Any = Annotated[Union[members], Discriminator(scene_kind)]  # noqa: UP007
+    return TypeAdapter(union)
 
 
 def json_schema(scene: str | None = None) -> dict[str, Any]:
