@@ -60,9 +60,7 @@ def resolve_folder(
     unique = "{time}" in template and not explicit
     out = template if explicit else None
     where = "--out" if out is not None else "output.folder"
-    if folder.exists() and not folder.is_dir():
-        raise ConfigError([f"{where}: {folder} exists and is not a folder"])
-    _check_writable(folder, where)
+    check_writable(folder, where)
     if nonempty_dir(folder):
         if not unique:
             where = "--out" if out is not None else "output.folder"
@@ -76,9 +74,12 @@ def resolve_folder(
     return folder
 
 
-def _check_writable(folder: Path, where: str) -> None:
+def check_writable(folder: Path, where: str) -> None:
     """Refuse, before the run, a folder that cannot be created: under a regular file, or
-    in a place this user may not write (a read-only file system included)."""
+    in a place this user may not write (a read-only file system included); ``where`` names
+    the setting in the message."""
+    if folder.exists() and not folder.is_dir():
+        raise ConfigError([f"{where}: {folder} exists and is not a folder"])
     anc = folder.absolute().parent
     while not anc.exists() and anc != anc.parent:
         if anc.is_symlink():

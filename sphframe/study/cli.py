@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import shlex
+from pathlib import Path
 from typing import Any
 
 EPILOG = """\
@@ -136,6 +137,7 @@ def study_command(args: Any) -> int:
     from rich.markup import escape
 
     from sphframe.errors import ConfigError
+    from sphframe.io.folder import check_writable
     from sphframe.study.run import StudyInterrupted, run_study
 
     console = Console(highlight=False)
@@ -151,6 +153,7 @@ def study_command(args: Any) -> int:
         from sphframe.config.pipeline import resolve_config
 
         out = f"studies/{resolve_config(args.target, args.overrides).scene.kind}"
+    check_writable(Path(out), "--out")  # before any run, not when the first result is written
     try:
         table = run_study(
             args.target,

@@ -47,6 +47,8 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 
+from sphframe.errors import ConfigError
+
 FACTORS = (0.5, 0.9, 1.1, 2.0)
 
 
@@ -497,7 +499,15 @@ def run_suite(console: Any = None, select: str | None = None) -> bool:
     for col in ("case", "expected", "outcome", "result", "time"):
         table.add_column(col, overflow="fold")
     ok = True
-    chosen = [c for c in cases() if select is None or select in c.name]
+    every = cases()
+    chosen = [c for c in every if select is None or select in c.name]
+    if not chosen:  # a gate that runs nothing must not pass
+        raise ConfigError(
+            [
+                f"--only {select!r}: no stability case's name contains it; the cases are "
+                + ", ".join(c.name for c in every)
+            ]
+        )
     with console.status("running the stability suite ...") as status:
         for c in chosen:
             status.update(f"running {c.name} ...")

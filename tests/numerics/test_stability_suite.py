@@ -64,3 +64,13 @@ def test_check_stability_prints_the_table():
     for col in ("case", "expected", "outcome", "result"):
         assert col in text
     assert "ballistic" in text and "pass" in text and "1 cases, all as expected" in text
+
+
+def test_check_stability_refuses_a_selection_that_matches_no_case(capsys):
+    # a CI gate built on `--only` must not pass by running nothing
+    from sphframe.cli import main
+
+    assert main(["check", "stability", "--only", "no_such_case"]) == 2
+    err = capsys.readouterr().err
+    assert "no_such_case" in err and "ballistic" in err  # names the known cases
+    assert "Traceback" not in err

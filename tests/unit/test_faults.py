@@ -146,6 +146,17 @@ def test_out_under_a_regular_file_is_refused_before_the_run(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
 
 
+@pytest.mark.parametrize("out", ["afile/s", "afile"])
+def test_study_out_at_or_under_a_regular_file_is_refused_before_any_run(tmp_path, out):
+    (tmp_path / "afile").write_text("")
+    rc, _, err = _main(
+        ["study", "diffusion", "--sweep", "scene.n=10", "--quiet", "--out", str(tmp_path / out)]
+    )
+    assert rc == 2 and "--out" in err and "Traceback" not in err
+    assert "is a file, not a folder" in err or "is not a folder" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
 def test_out_in_an_unwritable_place_is_refused(tmp_path, monkeypatch):
     ro = tmp_path / "ro"
     ro.mkdir()
