@@ -37,7 +37,13 @@ from typing import Any
 from sphframe.config.models import parse_every
 from sphframe.errors import ConfigError
 from sphframe.interfaces.observer import Observer
-from sphframe.io.folder import CHECKPOINT_FILE, CHECKPOINT_FOLDER, has_checkpoint
+from sphframe.io.folder import (
+    CHECKPOINT_FILE,
+    CHECKPOINT_FOLDER,
+    TMP_PATTERN,
+    has_checkpoint,
+    pid_alive,
+)
 
 FORMAT_VERSION = 1
 FOLDER = CHECKPOINT_FOLDER
@@ -132,7 +138,7 @@ class Checkpointer(Observer):
             "sphframe": __version__,
             "config": _resolved(self.config),
             "plugins": plugin_info(self.config),
-            "folder": str(self.writer.folder),
+            "folder": str(Path(self.writer.folder).absolute()),
             "command": self.command,
             "checkpoint_every": [self.every_t, self.every_steps],
             "sim": sim.state_dict(),
@@ -172,8 +178,13 @@ class Resume:
 
     @property
     def output_folder(self) -> Path:
-        """The folder the run was writing (and a resumed run writes)."""
-        return Path(self.data["folder"])
+        """The folder the run was writing (and a resumed run writes): the sibling that the
+        temporary folder ``.NAME.tmp-PID`` is named for, wherever the resume is started from
+        (a relative ``--out`` was recorded relative to the first run's working folder)."""
+        m = TMP_PATTERN.match(self.folder.name)
+        if m:
+            return self.folder.absolute().parent / m["name"]
+        return Path(self.data["folder"]).absolute()
 
     @property
     def command(self) -> str:
@@ -192,8 +203,6 @@ class Resume:
 def locate(run_dir: str | Path) -> Path:
     """The temporary folder holding the checkpoint of ``run_dir``: the folder itself if it
     has one, else the ``.NAME.tmp-PID`` sibling of a dead run that has one (the newest)."""
-    from sphframe.io.folder import TMP_PATTERN, pid_alive
-
     p = Path(run_dir)
     if has_checkpoint(p):
         m = TMP_PATTERN.match(p.name)

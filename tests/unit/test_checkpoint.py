@@ -47,15 +47,17 @@ def _main(argv):
     return rc, out.getvalue(), err.getvalue()
 
 
-def _killed_run(folder: Path) -> Path:
-    """Start the dam break in a process, SIGKILL it after its first checkpoints; return the
-    temporary folder it leaves."""
+def _killed_run(folder: Path, cwd: Path | None = None) -> Path:
+    """Start the dam break in a process (in ``cwd``, where ``folder`` may be relative), SIGKILL
+    it after its first checkpoints; return the temporary folder it leaves."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "sphframe.cli", "run", *DAM, "--out", str(folder)],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
+        cwd=cwd,
     )
-    tmp = folder.with_name(f".{folder.name}.tmp-{proc.pid}")
+    where = folder if cwd is None else cwd / folder
+    tmp = where.with_name(f".{where.name}.tmp-{proc.pid}")
     t0 = time.monotonic()
     while not has_checkpoint(tmp):
         assert proc.poll() is None, proc.communicate()
@@ -65,7 +67,7 @@ def _killed_run(folder: Path) -> Path:
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert proc.returncode == -signal.SIGKILL
-    assert not folder.exists() and tmp.is_dir()
+    assert not where.exists() and tmp.is_dir()
     return tmp
 
 
@@ -205,3 +207,16 @@ def _fake_killed(tmp_path: Path) -> Path:
     tmp.rename(dead)
     assert has_checkpoint(dead)
     return dead
+
+
+def test_a_resume_from_another_working_folder_writes_where_the_run_was_going(tmp_path, monkeypatch):
+    # issue 18, item 1: the run was started in a/ with a relative --out; resumed from a/'s
+    # parent, its result (and its temporary folder) must stay in a/run, not land in ./run
+    (tmp_path / "a").mkdir()
+    _killed_run(Path("run"), cwd=tmp_path / "a")
+    monkeypatch.chdir(tmp_path)
+    rc, _, err = _main(["run", "--resume", "a/run", "--quiet"])
+    assert rc == 0, err
+    assert (tmp_path / "a" / "run" / "manifest.json").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a"]
+    assert sorted(p.name for p in (tmp_path / "a").iterdir()) == ["run"]
