@@ -103,11 +103,12 @@ class OutputConfig(_Strict):
     plots: bool = Field(True, description="write PNG figures of the final state and the reference")
     checkpoint_every: float | str | None = Field(
         None,
-        description="write a checkpoint every this many simulated seconds (0.05) or "
+        description="write a checkpoint every this many simulated seconds (0.05, > 0) or "
         "steps ('200 steps'); unset: none (see sphframe run --resume)",
     )
 
-    @field_validator("checkpoint_every")
+    # before pydantic's coercion, which would make true the time 1.0 s
+    @field_validator("checkpoint_every", mode="before")
     @classmethod
     def _every(cls, v):
         parse_every(v)
@@ -115,8 +116,11 @@ class OutputConfig(_Strict):
 
 
 def parse_every(value: Any) -> tuple[float | None, int | None]:
-    """``checkpoint_every`` as (seconds, steps); (None, None) when off."""
-    if value is None or value == 0:
+    """``checkpoint_every`` as (seconds, steps); (None, None) when unset. One rule for every
+    spelling: leaving it unset is the only way to turn checkpoints off, and a value given must
+    be a positive time (``0.05``, ``"0.05 s"``) or a positive number of steps (``"200 steps"``):
+    ``0``, ``"0 s"``, ``"0 steps"`` and booleans are refused."""
+    if value is None:
         return None, None
     if isinstance(value, bool):
         raise ValueError("checkpoint_every must be a time in seconds or 'N steps'")

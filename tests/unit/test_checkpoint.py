@@ -130,7 +130,9 @@ def test_resume_without_a_checkpoint_is_refused(tmp_path):
     assert rc == 2 and "no checkpoint for" in err and "checkpoint_every" in err
 
 
-@pytest.mark.parametrize("value", ["-1", '"3 parsecs"', "inf", '"0 steps"'])
+@pytest.mark.parametrize(
+    "value", ["-1", '"3 parsecs"', "inf", '"0 steps"', "0", "0.0", '"0 s"', "true", "false"]
+)
 def test_a_bad_checkpoint_interval_is_refused(value):
     rc, _, err = _main(
         ["run", "diffusion", "--set", f"output.checkpoint_every={value}", "--no-output"]
