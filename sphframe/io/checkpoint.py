@@ -41,6 +41,7 @@ from sphframe.io.folder import (
     CHECKPOINT_FILE,
     CHECKPOINT_FOLDER,
     TMP_PATTERN,
+    check_name_lengths,
     has_checkpoint,
     pid_alive,
 )
@@ -204,6 +205,7 @@ def locate(run_dir: str | Path) -> Path:
     """The temporary folder holding the checkpoint of ``run_dir``: the folder itself if it
     has one, else the ``.NAME.tmp-PID`` sibling of a dead run that has one (the newest)."""
     p = Path(run_dir)
+    check_name_lengths(p, "--resume", temporary=False)
     if has_checkpoint(p):
         m = TMP_PATTERN.match(p.name)
         if m and pid_alive(int(m["pid"])):

@@ -74,10 +74,58 @@ def resolve_folder(
     return folder
 
 
+#: what the temporary name ``.NAME.tmp-PID`` adds to a run folder's name: the dot, ``.tmp-``
+#: and a process id of up to 7 digits (Linux's largest pid_max is 4,194,304)
+TMP_NAME_EXTRA = 1 + len(".tmp-") + 7
+
+
+def name_max(folder: Path) -> int:
+    """The longest file name, in bytes, the file system holding ``folder`` takes (255 where it
+    cannot be asked)."""
+    for anc in folder.absolute().parents:  # the nearest that exists (asking a name too long
+        try:  # for the file system raises)
+            return int(os.pathconf(anc, "PC_NAME_MAX"))
+        except (OSError, ValueError):
+            continue
+    return 255
+
+
+def check_name_lengths(folder: Path, where: str, temporary: bool = True) -> None:
+    """Refuse a folder whose name (or a parent's) is longer than the file system takes;
+    ``temporary``: the run is assembled in the hidden ``.NAME.tmp-PID`` beside it, which must
+    fit too."""
+    limit = name_max(folder)
+    for part in folder.parts[:-1]:
+        if len(os.fsencode(part)) > limit:
+            raise ConfigError(
+                [
+                    f"{where}: the folder name {part[:40]}... is "
+                    f"{len(os.fsencode(part))} bytes; this file system takes at "
+                    f"most {limit}"
+                ]
+            )
+    size = len(os.fsencode(folder.name))
+    room = limit - (TMP_NAME_EXTRA if temporary else 0)
+    if size > room:
+        why = (
+            f"a file system name holds {limit} bytes, and the run is assembled in the hidden "
+            ".NAME.tmp-PID beside it"
+            if temporary
+            else "the file system's limit"
+        )
+        raise ConfigError(
+            [
+                f"{where}: the folder name {folder.name[:40]}... is {size} bytes; "
+                f"at most {room} fit ({why})"
+            ]
+        )
+
+
 def check_writable(folder: Path, where: str) -> None:
     """Refuse, before the run, a folder that cannot be created: under a regular file, or
     in a place this user may not write (a read-only file system included); ``where`` names
     the setting in the message."""
+    check_name_lengths(folder, where)
     if folder.exists() and not folder.is_dir():
         raise ConfigError([f"{where}: {folder} exists and is not a folder"])
     anc = folder.absolute().parent

@@ -157,6 +157,17 @@ def test_study_out_at_or_under_a_regular_file_is_refused_before_any_run(tmp_path
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
 
 
+@pytest.mark.parametrize("length", [250, 300])
+def test_an_output_name_too_long_for_its_temporary_sibling_is_refused(tmp_path, length):
+    # issue 18, item 8: .NAME.tmp-PID must fit in the file system's 255 bytes too
+    out = tmp_path / ("x" * length)
+    rc, _, err = _main(["run", "diffusion", *SMALL, "--out", str(out)])
+    assert rc == 2 and "--out" in err and "bytes" in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+    rc, _, err = _main(["run", "--resume", str(out)])
+    assert rc == 2 and "Traceback" not in err
+
+
 def test_out_in_an_unwritable_place_is_refused(tmp_path, monkeypatch):
     ro = tmp_path / "ro"
     ro.mkdir()
