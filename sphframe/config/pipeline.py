@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import math
 import tomllib
 from collections.abc import Sequence
 from pathlib import Path
@@ -68,6 +69,10 @@ def _merge(defaults: dict[str, Any], user: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+#: pydantic's error types of a numeric bound (ge, gt, le, lt)
+_BOUNDS = {"greater_than", "greater_than_equal", "less_than", "less_than_equal"}
+
+
 def _format_errors(exc: ValidationError, data: Any) -> list[str]:
     lines = []
     for err in exc.errors():
@@ -91,6 +96,10 @@ def _format_errors(exc: ValidationError, data: Any) -> list[str]:
             msg = msg[len("Value error, ") :]
         if err["type"] == "union_tag_invalid" or err["type"] == "union_tag_not_found":
             msg = msg.replace("Input tag", "kind")
+        value = err.get("input")
+        if isinstance(value, float) and not math.isfinite(value) and err["type"] in _BOUNDS:
+            # NaN fails every comparison: pydantic names whichever bound it tried first
+            msg = f"{value!r} is not a finite number ({msg[0].lower()}{msg[1:]})"
         lines.append(f"{where}: {msg}")
     return lines
 

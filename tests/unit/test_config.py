@@ -261,3 +261,12 @@ def test_dumped_config_leaves_derived_scene_values_out():
     data["scene"]["T_end"] = 1.0
     scene = load_config(data).scene
     assert math.isclose(scene.t_end, math.sqrt(scene.a / (2 * scene.g)))
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
+def test_a_non_finite_number_is_named_as_such_not_by_the_bound_it_failed(value):
+    # issue 18, item 9: NaN fails every comparison, so pydantic names the first bound it tried
+    with pytest.raises(ConfigError) as info:
+        pipeline.resolve_config("dam_break", [f"kernel.h_factor={value}"])
+    (line,) = info.value.problems
+    assert line.startswith("kernel.h_factor: ") and "is not a finite number" in line
