@@ -69,6 +69,19 @@ def _merge(defaults: dict[str, Any], user: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+#: plugins known to come with a distribution of their own: the hint for one not installed
+KNOWN_DISTRIBUTIONS = {
+    "passive_scalar": "sphframe-scalar, the example package (pip install examples/sphframe-scalar)"
+}
+
+
+def _not_installed(kind: str, expected: str) -> str:
+    """The message for a ``kind`` that no installed plugin of its section has."""
+    hint = KNOWN_DISTRIBUTIONS.get(kind)
+    tail = f"; it comes with {hint}" if hint else ""
+    return f"kind {kind!r} is not installed{tail}; the kinds there are: {expected}"
+
+
 #: pydantic's error types of a numeric bound (ge, gt, le, lt)
 _BOUNDS = {"greater_than", "greater_than_equal", "less_than", "less_than_equal"}
 
@@ -94,7 +107,9 @@ def _format_errors(exc: ValidationError, data: Any) -> list[str]:
         msg = err["msg"]
         if msg.startswith("Value error, "):
             msg = msg[len("Value error, ") :]
-        if err["type"] == "union_tag_invalid" or err["type"] == "union_tag_not_found":
+        if err["type"] == "union_tag_invalid":
+            msg = _not_installed(str(err["ctx"]["tag"]), str(err["ctx"]["expected_tags"]))
+        elif err["type"] == "union_tag_not_found":
             msg = msg.replace("Input tag", "kind")
         value = err.get("input")
         if isinstance(value, float) and not math.isfinite(value) and err["type"] in _BOUNDS:

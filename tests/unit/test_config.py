@@ -90,9 +90,15 @@ def test_unknown_key_is_rejected() -> None:
 
 def test_unknown_kind_names_the_kinds_there_are() -> None:
     [line] = _errors(_holder(), {"kernel": {"kind": "gaussian"}})
-    assert line.startswith("kernel: kind 'gaussian' found using 'kind' does not match")
+    assert line.startswith("kernel: kind 'gaussian' is not installed; the kinds there are: ")
     for kind in ("cubic_spline", "quintic_spline", "wendland_c2"):
         assert kind in line
+
+
+def test_a_plugin_of_a_known_package_that_is_not_installed_names_the_package() -> None:
+    [line] = _errors(_holder(), {"kernel": {"kind": "passive_scalar"}})
+    assert "kind 'passive_scalar' is not installed" in line
+    assert "sphframe-scalar" in line and "examples/sphframe-scalar" in line
 
 
 def test_missing_kind_is_reported() -> None:
