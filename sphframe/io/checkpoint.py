@@ -177,6 +177,14 @@ class Resume:
         folder = locate(run_dir)
         return cls(Path(folder), load(folder))
 
+    def claim(self) -> Resume:
+        """This resume with the dead run's ``.NAME.tmp-PID`` renamed to this process's id, once
+        it is accepted and before anything is built (a rename is atomic): a second resume of
+        the same run then finds a live run's folder, or none, and is refused with exit 2
+        instead of failing when it tries to adopt the folder. ``ConfigError`` when another
+        process took it first."""
+        return Resume(_claim(self.folder), self.data)
+
     @property
     def output_folder(self) -> Path:
         """The folder the run was writing (and a resumed run writes): the sibling that the
@@ -199,6 +207,24 @@ class Resume:
     def verify(self, cfg: Any) -> None:
         """Refuse (``ConfigError``) continuing it with a config or plugins other than its own."""
         verify(self.data, cfg)
+
+
+def _claim(folder: Path) -> Path:
+    """``folder`` (a dead run's ``.NAME.tmp-PID``) renamed to this process's temporary name."""
+    folder = folder.absolute()
+    m = TMP_PATTERN.match(folder.name)
+    if m is None or int(m["pid"]) == os.getpid():
+        return folder
+    mine = folder.with_name(f".{m['name']}.tmp-{os.getpid()}")
+    try:
+        os.rename(folder, mine)
+    except FileNotFoundError:
+        raise ConfigError(
+            [f"--resume: another process took up {folder} first (look for .{m['name']}.tmp-*)"]
+        ) from None
+    except OSError as exc:
+        raise ConfigError([f"--resume: cannot take up {folder}: {exc.strerror}"]) from None
+    return mine
 
 
 def locate(run_dir: str | Path) -> Path:
@@ -224,7 +250,10 @@ def locate(run_dir: str | Path) -> Path:
     if found:
         return max(found, key=lambda q: (q / FOLDER / FILE).stat().st_mtime)
     if alive:
-        raise ConfigError([f"--resume: the run writing {p} is still going ({alive[0]})"])
+        pid = TMP_PATTERN.match(alive[0].name)["pid"]  # type: ignore[index]  # matched above
+        raise ConfigError(
+            [f"--resume: the run writing {p} is still going (process {pid}, {alive[0]})"]
+        )
     if (p / "manifest.json").is_file():
         raise ConfigError([f"--resume: {p} is a finished run; there is nothing to resume"])
     raise ConfigError(

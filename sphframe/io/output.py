@@ -177,7 +177,7 @@ class OutputWriter(Observer):
         self._make_parents()
         self.tmp = self.folder.with_name(f".{self.folder.name}.tmp-{os.getpid()}")
         if self.resume_from is not None:  # adopt a killed run's folder (see checkpoint.py)
-            if Path(self.resume_from) != self.tmp:
+            if Path(self.resume_from).absolute() != self.tmp.absolute():
                 if self.tmp.exists():
                     shutil.rmtree(self.tmp)
                 os.replace(self.resume_from, self.tmp)

@@ -170,7 +170,7 @@ def _resolve(args: Any) -> tuple[Any, Any]:
             )
         cfg = load_config(ck.config())
     ck.verify(cfg)
-    return cfg, ck
+    return cfg, ck.claim()  # accepted: take the folder up before anything is built
 
 
 def _sweep(folder: Path | None, resume: Any, err: Any) -> None:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import os
 import pickle
 import signal
 import subprocess
@@ -222,3 +223,14 @@ def test_a_resume_from_another_working_folder_writes_where_the_run_was_going(tmp
     assert (tmp_path / "a" / "run" / "manifest.json").is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a"]
     assert sorted(p.name for p in (tmp_path / "a").iterdir()) == ["run"]
+
+
+def test_a_second_resume_of_the_same_run_is_refused_up_front(tmp_path):
+    # issue 18, item 2: the first resume takes the dead run's folder up at once; the second
+    # finds a live run's folder and is refused (exit 2, naming the process) before any work
+    tmp = _killed_run(tmp_path / "run")
+    first = checkpoint.Resume.find(tmp_path / "run").claim()
+    assert first.folder.name == f".run.tmp-{os.getpid()}" and not tmp.exists()
+    rc, _, err = _main(["run", "--resume", str(tmp_path / "run"), "--quiet"])
+    assert rc == 2 and f"process {os.getpid()}" in err and "Traceback" not in err
+    assert first.folder.is_dir()  # the first one's folder is untouched
