@@ -119,3 +119,22 @@ def test_fused_rates_equal_the_separate_loops():
         FusedLoop([term], st)(st)
     assert np.allclose(dv, p["dv"], rtol=1e-12, atol=1e-12 * np.abs(dv).max())
     assert np.allclose(drho, p["drho"], rtol=1e-12, atol=1e-12 * np.abs(drho).max())
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_the_initial_column_is_measured_exactly(dim):
+    # issue 18: the probes report the front and the height half a spacing past the outermost
+    # particle; without that offset the front error stays inside its bound, so the initial
+    # column is checked: front exactly a (Z(0) = 1), height 2a less the hydrostatic squeeze
+    extra = {"depth": 0.02} if dim == 3 else {}
+    sim = Simulation.from_config({"scene": {"kind": "dam_break", "dim": dim, "n": 8, **extra}})
+    state = sim.setup()
+    record, a = sim.recorder, sim.scene.a
+    record.start(state)
+    record.record(state)
+    assert record.front[0] == pytest.approx(a, rel=1e-12)
+    # the rows are stacked at the hydrostatic density (rho0 at the top, rho0 (1 + g 2a / c0^2)
+    # at the bottom): the column is shorter than 2a by about half the bottom's compression
+    squeeze = sim.scene.g * 2 * a / sim.scene.c0**2
+    deficit = 1 - record.height[0] / (2 * a)
+    assert 0.25 * squeeze < deficit < squeeze
