@@ -402,3 +402,35 @@ def test_the_primary_error_is_the_scenes_own_declaration():
     finally:
         registry.unregister("scenes", "hot_square")
         registry.unregister("scenes", "undeclared_square")
+
+
+def test_a_run_is_timed_by_the_fastest_of_its_repeats_never_the_warm_up(monkeypatch):
+    # issue 18: with repeat=1 everywhere, the first repeat (or the compiling warm-up) and the
+    # minimum are one number; three stubbed repeats of 3, 1 and 2 s after a 9 s warm-up tell
+    # them apart
+    import types
+
+    from sphframe.session.session import Status
+    from sphframe.study import execution
+
+    walls = iter([9.0, 3.0, 1.0, 2.0])
+
+    class FakeSession:
+        def __init__(self, config):
+            self.simulation = types.SimpleNamespace(current_state=None)
+
+        def execute(self, max_steps=None):
+            result = types.SimpleNamespace(
+                wall_time=next(walls), startup_time=0.5, errors={"L2": 0.1}, t=1.0, steps=11,
+                dt_limits={"fixed": 10}, n_particles=100, n_free=80, rate_evaluations=10,
+                neighbour_builds=1, dt_min=0.1, dt_max=0.1,
+            )  # fmt: skip
+            return types.SimpleNamespace(status=Status.DONE, result=result)
+
+    monkeypatch.setattr(execution, "RunSession", FakeSession)
+    monkeypatch.setattr(execution, "mean_neighbours", lambda state: 20.0)
+    rec = execution.execute({"config": {}, "repeat": 3})
+    assert rec["outcome"] == "ok"
+    assert rec["wall_all_s"] == [3.0, 1.0, 2.0]  # the warm-up is not a repeat
+    assert rec["wall_s"] == 1.0
+    assert rec["particle_steps_per_s"] == pytest.approx(100 * 10 / 1.0)
