@@ -13,9 +13,19 @@ from typing import Any
 class ConfigError(ValueError):
     """A config that does not validate; ``problems`` holds one ``path: message`` line each."""
 
+    #: the line that heads the problems where they are printed
+    heading = "invalid configuration"
+
     def __init__(self, problems: list[str]):
         self.problems = problems
-        super().__init__("invalid configuration:\n  " + "\n  ".join(problems))
+        super().__init__(f"{self.heading}:\n  " + "\n  ".join(problems))
+
+
+class ResumeRefused(ConfigError):
+    """A ``--resume`` that cannot go on (no checkpoint, a live run, a changed config): a
+    refusal like a config error (exit 2), headed as what it is."""
+
+    heading = "cannot resume"
 
 
 class PluginError(LookupError):

@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from sphframe.config.models import parse_every
-from sphframe.errors import ConfigError
+from sphframe.errors import ResumeRefused
 from sphframe.interfaces.observer import Observer
 from sphframe.io.folder import (
     CHECKPOINT_FILE,
@@ -172,8 +172,8 @@ class Resume:
 
     @classmethod
     def find(cls, run_dir: str | Path) -> Resume:
-        """The checkpoint of ``run_dir`` (see :func:`locate`), read; ``ConfigError`` when there
-        is none or it cannot be read."""
+        """The checkpoint of ``run_dir`` (see :func:`locate`), read; ``ResumeRefused`` (a
+        ``ConfigError``) when there is none or it cannot be read."""
         folder = locate(run_dir)
         return cls(Path(folder), load(folder))
 
@@ -181,7 +181,7 @@ class Resume:
         """This resume with the dead run's ``.NAME.tmp-PID`` renamed to this process's id, once
         it is accepted and before anything is built (a rename is atomic): a second resume of
         the same run then finds a live run's folder, or none, and is refused with exit 2
-        instead of failing when it tries to adopt the folder. ``ConfigError`` when another
+        instead of failing when it tries to adopt the folder. ``ResumeRefused`` when another
         process took it first."""
         return Resume(_claim(self.folder), self.data)
 
@@ -219,11 +219,11 @@ def _claim(folder: Path) -> Path:
     try:
         os.rename(folder, mine)
     except FileNotFoundError:
-        raise ConfigError(
+        raise ResumeRefused(
             [f"--resume: another process took up {folder} first (look for .{m['name']}.tmp-*)"]
         ) from None
     except OSError as exc:
-        raise ConfigError([f"--resume: cannot take up {folder}: {exc.strerror}"]) from None
+        raise ResumeRefused([f"--resume: cannot take up {folder}: {exc.strerror}"]) from None
     return mine
 
 
@@ -235,7 +235,7 @@ def locate(run_dir: str | Path) -> Path:
     if has_checkpoint(p):
         m = TMP_PATTERN.match(p.name)
         if m and pid_alive(int(m["pid"])):
-            raise ConfigError(
+            raise ResumeRefused(
                 [f"--resume: {p} belongs to a run that is still going (process {m['pid']})"]
             )
         return p
@@ -251,12 +251,12 @@ def locate(run_dir: str | Path) -> Path:
         return max(found, key=lambda q: (q / FOLDER / FILE).stat().st_mtime)
     if alive:
         pid = TMP_PATTERN.match(alive[0].name)["pid"]  # type: ignore[index]  # matched above
-        raise ConfigError(
+        raise ResumeRefused(
             [f"--resume: the run writing {p} is still going (process {pid}, {alive[0]})"]
         )
     if (p / "manifest.json").is_file():
-        raise ConfigError([f"--resume: {p} is a finished run; there is nothing to resume"])
-    raise ConfigError(
+        raise ResumeRefused([f"--resume: {p} is a finished run; there is nothing to resume"])
+    raise ResumeRefused(
         [
             f"--resume: no checkpoint for {p} (looked in {p}/{FOLDER} and in "
             f"{parent}/.{p.name}.tmp-*/{FOLDER}); a run writes checkpoints only "
@@ -271,9 +271,11 @@ def load(folder: str | Path) -> dict[str, Any]:
         with open(path, "rb") as fh:
             data = pickle.load(fh)
     except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError) as exc:
-        raise ConfigError([f"--resume: cannot read {path} ({type(exc).__name__}: {exc})"]) from None
+        raise ResumeRefused(
+            [f"--resume: cannot read {path} ({type(exc).__name__}: {exc})"]
+        ) from None
     if not isinstance(data, dict) or data.get("format") != FORMAT_VERSION:
-        raise ConfigError([f"--resume: {path} is not a checkpoint of format {FORMAT_VERSION}"])
+        raise ResumeRefused([f"--resume: {path} is not a checkpoint of format {FORMAT_VERSION}"])
     return data
 
 
@@ -307,7 +309,7 @@ def verify(data: dict[str, Any], cfg: Any) -> None:
     for d in _diff(data["plugins"], now):
         problems.append(f"--resume: plugin changed: {d}")
     if problems:
-        raise ConfigError(
+        raise ResumeRefused(
             problems
             + [
                 "--resume: a checkpoint continues only the run that "

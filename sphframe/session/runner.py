@@ -29,7 +29,7 @@ from signal import Signals
 from typing import Any
 
 from sphframe.config.pipeline import load_config, resolve_config, save_toml, to_toml
-from sphframe.errors import ConfigError
+from sphframe.errors import ConfigError, ResumeRefused
 from sphframe.session.report import result_table
 from sphframe.session.session import Outcome, RunSession, Status
 
@@ -109,7 +109,7 @@ def run_command(args: Any) -> int:
     folder = None
     if resume is not None:
         if args.no_output:
-            raise ConfigError(["--resume: --no-output cannot continue a run's folder"])
+            raise ResumeRefused(["--resume: --no-output cannot continue a run's folder"])
     elif not args.no_output:
         from sphframe.io.folder import resolve_folder
 
@@ -155,14 +155,14 @@ def _resolve(args: Any) -> tuple[Any, Any]:
 
     ck = Resume.find(resume)
     if args.out is not None:
-        raise ConfigError(
+        raise ResumeRefused(
             ["--resume: a resumed run writes the folder it was writing; --out cannot change it"]
         )
     if args.target is not None:
         cfg = resolve_config(args.target, args.overrides or [])
     else:
         if args.overrides:
-            raise ConfigError(
+            raise ResumeRefused(
                 [
                     "--resume: --set needs the TARGET it applies to; a resumed "
                     "run takes its config from the checkpoint"

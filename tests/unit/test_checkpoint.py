@@ -234,3 +234,10 @@ def test_a_second_resume_of_the_same_run_is_refused_up_front(tmp_path):
     rc, _, err = _main(["run", "--resume", str(tmp_path / "run"), "--quiet"])
     assert rc == 2 and f"process {os.getpid()}" in err and "Traceback" not in err
     assert first.folder.is_dir()  # the first one's folder is untouched
+
+
+def test_a_refused_resume_is_headed_as_such_not_as_an_invalid_configuration(tmp_path):
+    # issue 18, item 9: "invalid configuration:" over "no checkpoint for ..." misled
+    rc, _, err = _main(["run", "--resume", str(tmp_path / "nothing")])
+    assert rc == 2 and err.startswith("sphframe: cannot resume:\n")
+    assert "invalid configuration" not in err
