@@ -12,6 +12,8 @@ from typing import Any, ClassVar
 
 from pydantic import BaseModel, ConfigDict
 
+from sphframe.text import first_sentence
+
 
 class PluginSpec(BaseModel):
     """Parameters of one plugin. ``extra="forbid"`` so that a misspelt key is an error."""
@@ -35,9 +37,9 @@ class PluginSpec(BaseModel):
 
     @classmethod
     def summary(cls) -> str:
-        """First line of the class docstring, for plugin tables and the TUI."""
-        doc = (cls.__doc__ or "").strip()
-        return doc.splitlines()[0].strip() if doc else ""
+        """The class docstring's first sentence as plain text (maths in Unicode, no markup),
+        for plugin tables, the TUI's pickers and the docs (:func:`sphframe.text.first_sentence`)."""
+        return first_sentence(cls.__doc__)
 
     def parameters(self) -> dict[str, Any]:
         """The parameters as a plain dict (what goes into TOML)."""

@@ -18,7 +18,7 @@ PACKAGES = {"sphframe": "sphframe", "sphframe_plugins": "plugins", "sphframe_tui
 
 #: bottom to top; a module may import its own layer's modules and those of lower layers only
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    ("base", ("sphframe.errors", "sphframe.version", "sphframe.reference")),
+    ("base", ("sphframe.errors", "sphframe.version", "sphframe.text", "sphframe.reference")),
     ("data", ("sphframe.data",)),
     ("compile", ("sphframe.compile",)),
     ("ops", ("sphframe.ops",)),

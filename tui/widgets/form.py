@@ -26,6 +26,8 @@ from textual.containers import Horizontal, Vertical
 from textual.message import Message
 from textual.widgets import Input, Label, Select, Static, Switch
 
+from sphframe.text import plain_text
+
 from ..draft import toml_value
 
 
@@ -109,7 +111,7 @@ def field_spec(name: str, fi: Any) -> FieldSpec:
         optional,
         choices,
         default,
-        fi.description or "",
+        plain_text(fi.description or ""),
         _bounds(list(fi.metadata)),
     )
 

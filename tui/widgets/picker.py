@@ -21,14 +21,6 @@ from textual.widgets.option_list import Option
 from sphframe import registry
 
 
-def plain(text: str) -> str:
-    """A docstring line without reStructuredText roles: ``:math:`2a``` -> ``2a``."""
-    import re
-
-    text = re.sub(r":[a-z]+:`([^`]*)`", r"\1", text)
-    return text.replace("``", "").replace("\\", "")
-
-
 @dataclass
 class Entry:
     name: str
@@ -47,7 +39,7 @@ def group_entries(group: str) -> list[Entry]:
             problem = f"broken: {pi.error}"
         elif pi.status == "clash":
             problem = f"also claimed by {', '.join(pi.clash_with)}"
-        out.append(Entry(name, plain(pi.summary), pi.distribution, pi.version, problem))
+        out.append(Entry(name, pi.summary, pi.distribution, pi.version, problem))
     return sorted(out, key=lambda e: (bool(e.problem), e.name))
 
 
