@@ -34,6 +34,7 @@ STATUS = {
     Status.UNSTABLE: "unstable",
     Status.CANCELLED: "cancelled",
     Status.OUTPUT_FAILED: "failed",
+    Status.OUT_OF_MEMORY: "failed",
     Status.FAILED: "failed",
 }
 

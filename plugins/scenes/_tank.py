@@ -107,6 +107,15 @@ def tank_walls_3d(
     return x, row[ri[keep]]
 
 
+def tank_wall_count(nx: int, layers: int, ny: int, nz: int = 0, depth_walls: bool = True) -> int:
+    """How many wall particles :func:`tank_walls` (``nz`` = 0) or :func:`tank_walls_3d` makes
+    with ``ny`` side-wall rows, without making them."""
+    if not nz:
+        return (nx + 2 * layers) * layers + 2 * layers * ny
+    across = nz + 2 * layers if depth_walls else nz
+    return (nx + 2 * layers) * (layers + ny) * across - nx * ny * nz
+
+
 def hydrostatic_rows(ny: int, dx: float, rho0: float, g: float, inverse_eos) -> tuple:
     r"""Heights, densities and pressures of ``ny`` rows of particles of mass
     :math:`\rho_0\Delta x^2` at hydrostatic rest in a weakly compressible fluid.

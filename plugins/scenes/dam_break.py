@@ -178,6 +178,7 @@ class DamBreak(TankScene):
     #: relative RMS of the surge front Z(T) against Martin & Moyce (1952) at the measured
     #: times T <= min(3, T_end)
     primary_error: ClassVar[str | None] = "front_rms"
+    resolution: ClassVar[str | None] = "n"
 
     dim: Literal[2, 3] = Field(
         2, description="spatial dimension: 2 (x-y, y up) or 3 (z is the tank's depth) [-]"
@@ -312,6 +313,19 @@ class DamBreak(TankScene):
         else:
             xw = tank_walls(dx, nx, ny, wall_layers(ctx))
         return tank_particles(column_fluid(dx, self.n, y, rho, p, nz), xw, self.rho0, dx)
+
+    def particle_count(self, ctx) -> int:
+        """The column's n by 2n (by nz) fluid particles and the tank's walls
+        (:func:`._tank.tank_wall_count`)."""
+        from ._lattice import wall_layers
+        from ._tank import tank_wall_count
+
+        nx, ny = self.tank()
+        nz = self.layers_z() if self.dim == 3 else 0
+        walls = tank_wall_count(
+            nx, wall_layers(ctx), ny, nz, depth_walls=self.depth_boundary == "walls"
+        )
+        return self.n * 2 * self.n * max(nz, 1) + walls
 
     # ---- measurements -------------------------------------------------------------------------
     def recorder(self) -> DamBreakRecord:

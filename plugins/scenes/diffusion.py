@@ -54,6 +54,7 @@ class Diffusion(Scene):
     #: RMS of T - T_exact(t_end) over the interior (hot corners excluded), in units of T_b,
     #: against the transient Fourier series (``@end``: the study's alias of the final time)
     primary_error: ClassVar[str | None] = "L2@end"
+    resolution: ClassVar[str | None] = "n"
 
     dim: Literal[2] = Field(2, description="spatial dimension (this problem is 2D)")
     t_end: float = Field(2.0, gt=0, description="upper bound on the simulated time [s]")
@@ -120,6 +121,11 @@ class Diffusion(Scene):
             g["m"] = np.full(k, dx * dx)  # rho = 1, so m / rho = dx^2
             g["rho"] = np.ones(k)
         return ParticleSet.from_groups(2, parts)
+
+    def particle_count(self, ctx) -> int:
+        """The (n + 1 + 2 layers)² lattice points of :meth:`build`, boundary included."""
+        layers = int(np.ceil(ctx.radius / ctx.dx))
+        return (self.n + 2 * layers + 1) ** 2
 
     # ---- reference ------------------------------------------------------------------------
     def _mask(self, x: np.ndarray) -> np.ndarray:

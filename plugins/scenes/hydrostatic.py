@@ -125,6 +125,7 @@ class Hydrostatic(TankScene):
     #: compressible column, in units of rho0 g H0 (``p_profile_rms`` compares with the
     #: incompressible rho0 g (H0 - y), whose g H0 / 2 c0^2 model error does not converge away)
     primary_error: ClassVar[str | None] = "p_profile_max_wc"
+    resolution: ClassVar[str | None] = "n"
 
     dim: Literal[2, 3] = Field(
         2, description="spatial dimension: 2 (x-y, y up) or 3 (z is the tank's depth) [-]"
@@ -207,6 +208,20 @@ class Hydrostatic(TankScene):
         n_bottom = (nx + 2 * layers) * layers
         rho_w[n_bottom:] = np.tile(side_rho, 2 * layers)
         return tank_particles(column_fluid(dx, nx, y, rho, p), xw, self.rho0, dx, rho_w)
+
+    def particle_count(self, ctx) -> int:
+        """The n rows of the column on its nx (by nz) plan and the tank's walls, whose side
+        walls stand beside the rows and then continue up to ``wall_height``."""
+        from ._lattice import wall_layers
+        from ._tank import tank_wall_count
+
+        nx = max(1, int(round(self.width / ctx.dx)))
+        side = self.n + max(0, math.ceil(self.wall_height * self.n) - self.n)
+        nz = self.layers_z() if self.dim == 3 else 0
+        walls = tank_wall_count(
+            nx, wall_layers(ctx), side, nz, depth_walls=self.depth_boundary == "walls"
+        )
+        return nx * self.n * max(nz, 1) + walls
 
     def _build_3d(self, dx, nx, y, rho, p, side_y, side_rho, layers) -> ParticleSet:
         r"""The 3D tank: the compressed rows of :meth:`rows` on an nx by nz plan, walls from

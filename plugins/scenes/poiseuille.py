@@ -77,6 +77,7 @@ class Poiseuille(Scene):
     kind: Literal["poiseuille"] = "poiseuille"
     #: largest |u_i - u(y_i, t_end)| over the fluid, in units of u_max, against the series
     primary_error: ClassVar[str | None] = "Linf"
+    resolution: ClassVar[str | None] = "n"
 
     dim: Literal[2] = Field(2, description="spatial dimension (this problem is 2D)")
     t_end: float = Field(1.0, gt=0, description="simulated end time [s]")
@@ -188,6 +189,10 @@ class Poiseuille(Scene):
                 "p": np.zeros(k),
             }
         return ParticleSet.from_groups(2, parts)
+
+    def particle_count(self, ctx) -> int:
+        """``columns`` by n fluid particles and ``columns`` by 2 layers of plate particles."""
+        return self.columns * (self.n + 2 * wall_layers(ctx))
 
     # ---- reference ------------------------------------------------------------------------
     def reference(self, y: np.ndarray, t: float) -> np.ndarray:

@@ -93,6 +93,7 @@ class TaylorGreen(Scene):
     #: mean |v_i - u(x_i, t)| over the particles, relative to U e^(bt) (the decay error, a
     #: maximum, is not monotone in resolution)
     primary_error: ClassVar[str | None] = "L1"
+    resolution: ClassVar[str | None] = "n"
 
     dim: Literal[2] = Field(2, description="spatial dimension (this problem is 2D)")
     t_end: float = Field(0.5, gt=0, description="simulated end time [s]")
@@ -193,6 +194,10 @@ class TaylorGreen(Scene):
             "p": (rho - self.rho0) * self.c0**2,
         }
         return ParticleSet.from_groups(2, {"fluid": fields})
+
+    def particle_count(self, ctx) -> int:
+        """The n by n fluid lattice (the square is periodic: no walls)."""
+        return self.n * self.n
 
     # ---- reference ------------------------------------------------------------------------
     def _errors_at(self, state) -> dict[str, float]:

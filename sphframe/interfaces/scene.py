@@ -78,6 +78,10 @@ class Scene(PluginSpec, abc.ABC):
     #: :meth:`errors` reports.
     primary_error: ClassVar[str | None] = None
 
+    #: the int field that sets the resolution (the particle spacing), e.g. ``"n"``: the
+    #: memory check names it and the largest value that fits. None: the scene has none.
+    resolution: ClassVar[str | None] = None
+
     dim: int = Field(2, ge=1, le=3, description="spatial dimension [-]")
     t_end: float = Field(1.0, gt=0, description="simulated end time [s]")
 
@@ -92,6 +96,14 @@ class Scene(PluginSpec, abc.ABC):
     @abc.abstractmethod
     def build(self, ctx: BuildContext) -> ParticleSet:
         """The initial particles for the composition described by ``ctx``."""
+
+    def particle_count(self, ctx: BuildContext) -> int | None:
+        """How many particles :meth:`build` would make for ``ctx``, counted without making
+        them (a formula of the lattice sizes): the memory check refuses a run that would not
+        fit before anything is allocated. None (the default): unknown, and the check counts
+        the built particles instead, before the fields and the neighbour list are
+        allocated."""
+        return None
 
     @abc.abstractmethod
     def errors(self, state: SolverState, record: Recorder) -> dict[str, float]:

@@ -219,6 +219,15 @@ def _report(outcome: Outcome, output: bool, console: Any, err: Any) -> int:
         sig = Signals(outcome.signal).name if outcome.signal is not None else "SIGINT"
         err.print(f"sphframe: interrupted{where} ({sig}); {_esc(tail)}", soft_wrap=True)
         return 128 + outcome.signal if outcome.signal is not None else EXIT_INTERRUPTED
+    if status is Status.OUT_OF_MEMORY:
+        where = f" at step {outcome.step}" if outcome.step is not None else " while setting up"
+        err.print(
+            f"sphframe: out of memory{where}; "
+            f"{'no output written' if output else 'nothing written'}; "
+            "use a coarser resolution or free memory",
+            soft_wrap=True,
+        )
+        return EXIT_OUTPUT
     if status is Status.OUTPUT_FAILED:
         exc = outcome.error
         assert isinstance(exc, OSError), "the output fails with an OSError"

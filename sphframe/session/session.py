@@ -76,6 +76,10 @@ class Status(StrEnum):
     ``output_failed``
         An ``OSError`` stopped it: its files could not be written (a full disk, a folder that
         cannot be created); ``error`` is that error. No output folder is left.
+    ``out_of_memory``
+        A ``MemoryError`` stopped it, in the set-up or a step, although the memory check
+        (:func:`~sphframe.solver.checks.check_memory`) let it start; ``error`` is that error.
+        No output folder is left.
     ``failed``
         Any other exception (a bug in sphframe or a plugin); ``error`` is that exception.
     """
@@ -85,6 +89,7 @@ class Status(StrEnum):
     UNSTABLE = "unstable"
     CANCELLED = "cancelled"
     OUTPUT_FAILED = "output_failed"
+    OUT_OF_MEMORY = "out_of_memory"
     FAILED = "failed"
 
 
@@ -236,6 +241,8 @@ class RunSession:
                 sim.load_state_dict(self.resume.data["sim"])
         except ConfigError as exc:
             self._refusal = exc
+        except MemoryError as exc:
+            self._failure = exc
         except ValueError as exc:
             if self.simulation is None or self.simulation.state is None:
                 # a composition that cannot be built (CompositionError, a scene's own check)
@@ -276,6 +283,8 @@ class RunSession:
         self.prepare()
         if self._refusal is not None:
             return self._outcome(Status.REFUSED, error=self._refusal)
+        if isinstance(self._failure, MemoryError):
+            return self._outcome(Status.OUT_OF_MEMORY, error=self._failure)
         if self._failure is not None:
             return self._outcome(Status.FAILED, error=self._failure)
         if self.cancelled:
@@ -302,6 +311,9 @@ class RunSession:
             except OSError as exc:
                 _discard(writer)
                 return self._outcome(Status.OUTPUT_FAILED, error=exc)
+            except MemoryError as exc:
+                _discard(writer)
+                return self._outcome(Status.OUT_OF_MEMORY, error=exc)
             except Exception as exc:  # noqa: BLE001 - a bug or a plugin's fault: the outcome
                 # the writer's close() has removed its folder, unless checkpoints are on:
                 # then it stays with its last checkpoint, as a killed run's does

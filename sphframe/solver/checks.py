@@ -47,6 +47,11 @@ The checks
     above :math:`\beta` / a Rayleigh quotient (a lower bound of :math:`\rho` for a symmetric
     operator) is refused, one in between gets a warning. Above :math:`1/\max_i |A_{ii}|` the
     scheme stays stable but no longer keeps the maximum principle (a warning).
+``memory``
+    The run's estimated memory (:mod:`sphframe.solver.memory`: bytes a particle from the
+    dimension and the neighbours on the lattice, times the scene's particle count, counted
+    before anything is built) must fit in the free memory: an error naming the largest value
+    of the scene's resolution field that fits, a warning above half of it.
 ``sound_speed``
     Weakly compressible SPH needs :math:`c_0 \ge 10 U` (Monaghan 1994, J. Comput. Phys. 110,
     399): a warning below. The expected speed U is the largest of the initial speeds and,
@@ -471,10 +476,72 @@ def check_sound_speed(sim: Any) -> list[Finding]:
     ]
 
 
+def check_memory(sim: Any, particles: int | None = None) -> list[Finding]:
+    """The run's estimated memory (:mod:`sphframe.solver.memory`) against the free memory:
+    an error when it does not fit, naming the largest value of the scene's resolution field
+    that does; a warning above half. ``particles``: the built count, where the scene cannot
+    count its particles before building them (``Scene.particle_count`` is None)."""
+    from sphframe.solver import memory
+
+    scene = sim.scene
+    ctx = sim.build_context()
+    n = scene.particle_count(ctx) if particles is None else particles
+    free = memory.available()
+    if n is None or free is None:
+        return []
+    per = memory.bytes_per_particle(scene.dim, lattice_neighbours(sim.kernel, scene.dim)[0])
+    need = n * per
+    if need <= memory.WARN_FRACTION * free.bytes:
+        return []
+    name = scene.resolution
+    where = f"scene.{name}" if name else "scene"
+    value = f"{name} = {getattr(scene, name)}" if name else "the scene"
+    message = (
+        f"{value} makes {n:,} particles, which need an estimated "
+        f"{memory.gib(need)} ({per:.0f} bytes a particle)"
+    )
+    if need <= free.bytes:
+        return [
+            Finding(
+                "warning",
+                where,
+                f"{message}: more than half of the {memory.gib(free.bytes)} free {free.limit}",
+                check="memory",
+            )
+        ]
+    suggestion = "free memory or raise the limit"
+    if name and particles is None:
+
+        def count(r: int) -> int | None:
+            other = scene.model_copy(update={name: r})
+            return other.particle_count(type(ctx).for_scene(other, ctx.kernel, ctx.eos))
+
+        lo, hi = memory.resolution_bounds(scene, name)
+        best = memory.largest_fitting(count, lo, hi, per, memory.FIT_FRACTION * free.bytes)
+        if best is not None:
+            suggestion = (
+                f"the largest scene.{name} that fits (with a "
+                f"{1 - memory.FIT_FRACTION:.0%} margin) is {best}; or {suggestion}"
+            )
+    return [
+        Finding(
+            "error",
+            where,
+            f"{message}, more than the {memory.gib(free.bytes)} free {free.limit}",
+            suggestion,
+            check="memory",
+        )
+    ]
+
+
 def simulation_findings(sim: Any) -> list[Finding]:
-    """The checks that need the set-up simulation (calls ``sim.setup()``)."""
+    """The checks that need the set-up simulation (calls ``sim.setup()``, unless the run
+    would not fit in memory: that is found before anything is built)."""
+    found = check_memory(sim)
+    if errors(found):
+        return found
     sim.setup()
-    return [*check_dt(sim), *check_sound_speed(sim)]
+    return [*found, *check_dt(sim), *check_sound_speed(sim)]
 
 
 def run_checks(cfg: Any, sim: Any | None = None) -> list[Finding]:

@@ -247,7 +247,12 @@ class Simulation:
         scene, kernel = self.scene, self.kernel
         kernel.check_dimension(scene.dim)
         dx = scene.spacing()
-        particles = scene.build(self.build_context())
+        ctx = self.build_context()
+        particles = scene.build(ctx)
+        if scene.particle_count(ctx) is None:  # not counted before building: count them now
+            from sphframe.solver.checks import check_memory, raise_on_errors
+
+            raise_on_errors(check_memory(self, particles.n))
         integrated = self._allocate_fields(particles)
         moves = any(f == "x" for f, _ in integrated)
         self._check_groups(particles)

@@ -85,6 +85,7 @@ ROW_OUTCOME = {
     Status.REFUSED: "refused",
     Status.UNSTABLE: "unstable",
     Status.OUTPUT_FAILED: "error",
+    Status.OUT_OF_MEMORY: "error",
     Status.FAILED: "error",
 }
 
