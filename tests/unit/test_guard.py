@@ -189,6 +189,24 @@ def test_a_poked_snapshot_state_is_never_written(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_a_state_corrupted_after_the_last_step_is_caught_in_the_final_state():
+    """An observer after the guard corrupts the state in the last step's ``on_step``, after
+    the guard's own look at that step; no output writer is there to make it look again. Only
+    the guard's final-state check can catch it (issue 18: a mutation that dropped that check
+    passed every behavioural test)."""
+    sim = _dam()
+
+    class LastStep(Observer):
+        def on_step(self, sim):
+            if sim.done():
+                sim.state.particles["rho"][2] = np.nan
+
+    with pytest.raises(SimulationUnstable, match="non-finite") as info:
+        sim.run([LastStep()], check=False)
+    assert "in the final state" in str(info.value)
+    assert sim.state.t == pytest.approx(sim.t_end)  # it ran to the end: not a step's check
+
+
 def test_the_guard_looks_at_every_step_and_the_final_state():
     sim = _dam()
     result = sim.run()
