@@ -22,9 +22,17 @@ class AdamiWall(Boundary):
               \sum_f \rho_f \mathbf x_{wf} W_{wf}}{\sum_f W_{wf}},\qquad
         \rho_w = \rho(p_w),
 
-    and, for no-slip, a velocity :math:`\mathbf v_w = 2\mathbf v_\mathrm{wall} -
-    \tilde{\mathbf v}_w` (with :math:`\tilde{\mathbf v}_w` the Shepard-interpolated fluid
-    velocity) that enters only the viscous terms. The walls rest: :math:`\mathbf a_w = 0`.
+    and a velocity :math:`\mathbf v_w` that enters only the viscous terms (Morris's laminar
+    term and the artificial viscosity), mirrored from the Shepard-interpolated fluid velocity
+    :math:`\tilde{\mathbf v}_w` across the wall: for no-slip
+    :math:`\mathbf v_w = 2\mathbf v_\mathrm{wall} - \tilde{\mathbf v}_w` (Adami et al.,
+    eq. 22), for free-slip the tangential component kept and the normal one reversed,
+    :math:`\mathbf v_w = \tilde{\mathbf v}_w - 2(\tilde{\mathbf v}_w\cdot\mathbf n)
+    \mathbf n`, with :math:`\mathbf n` the unit sum :math:`\sum_f\nabla_w W_{wf}` (from the
+    wall into the fluid). So the Morris term sees no tangential velocity difference where the
+    fluid slides uniformly along a free-slip wall (no drag; at a free-slip wall the shear
+    stress vanishes), and the artificial viscosity still sees the normal approach (the wall is
+    impermeable either way). The walls rest: :math:`\mathbf a_w = 0`.
 
     Each wall particle keeps the volume :math:`V_w` it was built with (the lattice cell it
     stands for, as in Adami et al., whose equations are written with particle volumes): its
@@ -95,8 +103,8 @@ class AdamiWall(Boundary):
         return [
             PairTerm(
                 terms.adami_wall_pair,
-                into=("sw", "sp", "sg", "sv"),
-                vectors=("sv",),
+                into=("sw", "sp", "sg", "sv", "sn"),
+                vectors=("sv", "sn"),
                 finish=terms.adami_wall_finish,
                 rows=self.group_name,
                 constants=consts,

@@ -101,14 +101,26 @@ class Poiseuille(Scene):
         le=0.1,
         description="target relative density variation delta that sets c0 (Morris et al. 1997) [-]",
     )
+    upper_wall: Literal["no_slip", "free_slip"] = Field(
+        "no_slip",
+        description="the plate at y = L: no-slip, or free-slip (its particles are the group "
+        "'upper', with an adami_wall of no_slip = false): the flow is then the lower half of "
+        "a no-slip channel of width 2L",
+    )
     report_times: list[float] = Field(
         [0.0225, 0.045, 0.1125, 0.225, 0.5],
         description="times at which errors are also recorded [s]",
     )
 
     @property
+    def width(self) -> float:
+        """The no-slip channel whose lower part the flow is: L, or 2L with a free-slip upper
+        plate (the plane of symmetry of the wider channel, where du/dy = 0)."""
+        return self.L if self.upper_wall == "no_slip" else 2.0 * self.L
+
+    @property
     def u_max(self) -> float:
-        return self.F * self.L**2 / (8.0 * self.nu)
+        return self.F * self.width**2 / (8.0 * self.nu)
 
     @property
     def c0(self) -> float:
@@ -128,6 +140,11 @@ class Poiseuille(Scene):
             "boundaries": [
                 {"kind": "periodic", "axes": [0]},
                 {"kind": "adami_wall", "no_slip": True},
+                *(
+                    [{"kind": "adami_wall", "no_slip": False, "group": "upper"}]
+                    if self.upper_wall == "free_slip"
+                    else []
+                ),
             ],
             "integrator": {"kind": "kdk"},
             # 0.125 h^2 / nu with R = 3h (Morris et al. 1997); see the class docstring
@@ -177,7 +194,10 @@ class Poiseuille(Scene):
         )
         vol = lattice_volume(ctx)
         parts = {}
-        for name, ys in (("fluid", yf), ("wall", yw)):
+        plates = [("wall", yw)]
+        if self.upper_wall == "free_slip":
+            plates = [("wall", yw[:layers]), ("upper", yw[layers:])]
+        for name, ys in (("fluid", yf), *plates):
             X, Y = np.meshgrid(xs, ys, indexing="ij")
             x = np.column_stack([X.ravel(), Y.ravel()])
             k = len(x)
@@ -198,7 +218,7 @@ class Poiseuille(Scene):
     def reference(self, y: np.ndarray, t: float) -> np.ndarray:
         from sphframe.reference import poiseuille as ref
 
-        return ref.velocity(y, t, self.F, self.L, self.nu)
+        return ref.velocity(y, t, self.F, self.width, self.nu)
 
     def _errors_at(self, state, t: float) -> dict[str, float]:
         f = state.free

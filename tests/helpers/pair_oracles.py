@@ -290,7 +290,10 @@ def adami_wall(P: Pairs, p, rho, v, wall_volume, g, no_slip, clamp, inverse):
     :math:`p_w = (\sum_f p_fW_{wf} + \mathbf g\cdot\sum_f\rho_f\mathbf x_{wf}W_{wf})/
     \sum_fW_{wf}` (0 without fluid neighbours, at least 0 with ``clamp``),
     :math:`\rho_w = \rho(p_w)`, :math:`m_w = \rho_wV_w`, :math:`\mathbf v_w =
-    -\sum_f\mathbf v_fW_{wf}/\sum_fW_{wf}` for no-slip (a resting wall), else 0.
+    -\tilde{\mathbf v}_w` for no-slip (a resting wall), :math:`\tilde{\mathbf v}_w -
+    2(\tilde{\mathbf v}_w\cdot\mathbf n)\mathbf n` for free-slip, with
+    :math:`\tilde{\mathbf v}_w = \sum_f\mathbf v_fW_{wf}/\sum_fW_{wf}` and
+    :math:`\mathbf n` the unit :math:`\sum_f\nabla_wW_{wf}`.
 
     Returns a dict of (value, scale) for p, rho, m and vw, over the wall rows only."""
     rows = slice(P.nfree, P.n)
@@ -328,8 +331,15 @@ def adami_wall(P: Pairs, p, rho, v, wall_volume, g, no_slip, clamp, inverse):
         vw = np.where(ok[:, None], -sv / safe[:, None], 0.0)
         vw_abs = np.where(ok[:, None], sv_abs / safe[:, None], 0.0)
     else:
-        vw = np.zeros_like(sv)
-        vw_abs = np.zeros_like(sv)
+        # mirrored across the wall: tangential kept, normal reversed; n along sum_f grad W_wf
+        F = np.where(mask, P.F[rows], 0.0)
+        sn = (F[..., None] * P.xij[rows]).sum(axis=1)
+        n2 = (sn * sn).sum(axis=1)
+        n = np.where(n2[:, None] > 0, sn / np.sqrt(np.where(n2 > 0, n2, 1.0))[:, None], 0.0)
+        vt = np.where(ok[:, None], sv / safe[:, None], 0.0)
+        vw = vt - 2.0 * (vt * n).sum(axis=1)[:, None] * n
+        # each component mixes all three of the interpolated velocity's (the projection)
+        vw_abs = np.where(ok[:, None], 3.0 * sv_abs.sum(axis=1)[:, None] / safe[:, None], 0.0)
     return {
         "p": (pw, pw_abs),
         "rho": (rw, rw_abs),

@@ -22,16 +22,25 @@ def coarse():
     return run()
 
 
-def test_bottom_pressure_within_one_percent(coarse):
-    # The target of the lecture (PySPH: 0.69 %). Measured at n = 20: -0.12 % (-0.01 % at the
-    # default n = 40). The bottom pressure is fixed by the column's weight, so an error here
-    # means the walls do not carry it. Measured with wrong physics at n = 20: the wall's
-    # gravity term with the wrong sign -3.1 %; gravity upwards: the column flies apart. (A
-    # kernel whose lattice gradient is off also fails: cubic spline at h = 1.3 dx -1.3 %,
-    # Wendland C2 at h = 1.3 dx +3.2 %.)
+def test_bottom_pressure_meets_the_lecture_target(coarse):
+    # The target of the lecture: within 1 % (PySPH: 0.69 %).
     _, r = coarse
     assert abs(r.errors["p_bottom"]) < 0.01, r.errors
-    assert abs(r.errors["p_bottom_shepard"]) < 0.01, r.errors
+
+
+def test_bottom_pressure_within_its_measured_error(coarse):
+    # Measured at n = 20: -0.15 % (-0.12 % before the free-slip walls mirrored the fluid's
+    # velocity; -0.01 % at the default n = 40). The run is deterministic for a given tree
+    # and thread count; what moves it is a change to the
+    # discretisation (kernel, walls, time step, integrator), so the bound is the measured value
+    # times 1.5: a regression that moves the error by half fails. The bottom pressure is fixed
+    # by the column's weight, so an error here means the walls do not carry it. Measured with
+    # wrong physics at n = 20: the wall's gravity term with the wrong sign -3.1 %; gravity
+    # upwards: the column flies apart. (A kernel whose lattice gradient is off also fails:
+    # cubic spline at h = 1.3 dx -1.3 %, Wendland C2 at h = 1.3 dx +3.2 %.)
+    _, r = coarse
+    assert abs(r.errors["p_bottom"]) < 1.5 * 0.0015, r.errors
+    assert abs(r.errors["p_bottom_shepard"]) < 1.5 * 0.0015, r.errors
 
 
 def test_pressure_profile_matches_hydrostatics(coarse):

@@ -94,14 +94,24 @@ def test_3d_front_follows_martin_moyce(dam):
     # Relative RMS of the depth-averaged front Z = z/a against mm_a2.25in at its three points
     # with T <= 2, no time shift. Measured: 3.8 % (largest point 4.9 %); the 2D run at the
     # same a/dx and times 4.5 %, 3D periodic in z (the plane flow) 5.3 %, 3D with no-slip
-    # walls 4.8 %. 10 % is the bound: the 2D test's 15 % is over T <= 3, where the SPH front
-    # has run further ahead of the experiment; wrong physics misses by far (2D, a/dx = 15: no
-    # gravity 44 %, twice the gravity 48 %).
+    # walls 4.8 %; wrong physics misses by far (2D, a/dx = 15: no gravity 44 %, twice the
+    # gravity 48 %). Measured now 3.7 % (largest point 4.9 %; 3.8 % before the free-slip walls
+    # mirrored the fluid's velocity). The run is deterministic for a given tree (and
+    # thread count); what moves it is a change to the
+    # discretisation (kernel, walls, time step, integrator), so the bound is the measured value
+    # times 1.5: a regression that moves the error by half fails.
     sim, r = dam
     assert sim.state.dim == 3
     assert r.errors["front_points"] == 3
-    assert r.errors["front_rms"] <= 0.10, r.errors
-    assert r.errors["front_max"] <= 0.15, r.errors
+    assert r.errors["front_rms"] <= 1.5 * 0.0375, r.errors
+    assert r.errors["front_max"] <= 1.5 * 0.049, r.errors
+
+
+def test_3d_front_meets_the_target(dam):
+    # The target set for the 3D front: 10 % RMS, 15 % at any point (the 2D test's 15 % is over
+    # T <= 3, where the SPH front has run further ahead of the experiment).
+    _, r = dam
+    assert r.errors["front_rms"] <= 0.10 and r.errors["front_max"] <= 0.15, r.errors
 
 
 def test_3d_front_stays_below_ritter_and_in_the_tank(dam):

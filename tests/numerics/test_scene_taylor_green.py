@@ -45,12 +45,19 @@ def small_run():
     return run()
 
 
+def test_decay_meets_the_acceptance_target(small_run):
+    # The acceptance target: 3 % on max|v| (at t = 0.5 with 50 x 50; it holds here too).
+    assert small_run[1].errors["decay_error"] < 0.03
+
+
 def test_decay_matches_exact_solution(small_run):
-    # The acceptance target is 3 % on max|v| at t = 0.5 with 50 x 50; at 30 x 30 and t = 0.25
-    # the same bound holds with a 10x margin on the measured 0.25 %. The mode amplitude is
-    # held to 2 % (measured 0.45 %): a viscosity off by a factor 2 moves it by 9.6-18 %.
+    # Measured at 30 x 30, t = 0.25: decay 0.42 %. The run is deterministic for a given tree
+    # and thread count; what moves it is a change to the
+    # discretisation (kernel, time step, integrator), so the bound is the measured value times
+    # 1.5: a regression that moves the error by half fails. The mode amplitude is held to 2 %
+    # (measured 0.45 %): a viscosity off by a factor 2 moves it by 9.6-18 %.
     e = small_run[1].errors
-    assert e["decay_error"] < 0.03, e
+    assert e["decay_error"] < 1.5 * 0.0042, e
     assert e["amplitude_error"] < 0.02, e
     assert e["amplitude_error@t=0.1"] < 0.02, e
 
