@@ -42,7 +42,16 @@ class ParticleShifting(Equation):
     .. math:: \frac{d\mathbf v_i}{dt} \mathrel{+}= (\delta\mathbf v_i\cdot\nabla)\mathbf v\,\big|_i
               = \sum_j V_j\,(\mathbf v_j - \mathbf v_i)\,(\delta\mathbf v_i\cdot\nabla_i W_{ij}),
 
-    (the first-order Taylor correction of Lind et al. 2012, applied continuously). The
+    (the first-order Taylor correction of Lind et al. 2012, applied continuously). It is the
+    advection of the velocity field along the shift, not a pair force, so it does not conserve
+    momentum pair by pair: with :math:`A_i = G_i^T\delta\mathbf v_i`, :math:`G_i = \sum_j
+    V_j\nabla_i W_{ij}\otimes(\mathbf v_j - \mathbf v_i)` the SPH velocity gradient, the
+    momentum it adds per unit time is bounded by
+    :math:`|\sum_i m_i A_i| \le f U \sum_i m_i\|G_i\|`, f = ``max_fraction`` (the cap on
+    :math:`|\delta\mathbf v|`); on a lattice with a coincident pair it is 20 % of
+    :math:`\sum_i m_i|A_i|` and 4 % of the bound (``tests/numerics/test_shifting_momentum.py``).
+    Where the flow conserves momentum by symmetry the run still does (Taylor–Green, 20 x 20 to
+    t = 0.25: the total momentum moves by 1e-13 of M U). The
     density's own advection along the shift, :math:`\delta\mathbf v\cdot\nabla\rho`, is
     left out: in weakly compressible flow :math:`\nabla\rho = \nabla p/c_0^2` is of order
     Ma², and adding it changed no Taylor–Green figure in the fourth digit (with summation
