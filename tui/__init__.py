@@ -6,6 +6,8 @@ without it. :func:`main` is what ``sphframe tui [SCENE | CONFIG.toml]`` calls.
 
 from __future__ import annotations
 
+import sys
+
 
 def main(target: str | None = None, write_output: bool = True) -> int:
     """Open the app on a scene's defaults or a TOML config; returns the exit status.
@@ -17,6 +19,15 @@ def main(target: str | None = None, write_output: bool = True) -> int:
     from .draft import Draft
 
     draft = Draft.open(target) if target else Draft.for_scene("dam_break")
+    if not (sys.stdin.isatty() and sys.stdout.isatty()):
+        from sphframe.errors import ConfigError
+
+        raise ConfigError(
+            [
+                "tui: the terminal UI needs a terminal, and standard input or output is a "
+                "pipe or a file; run it in a terminal (or use sphframe run)"
+            ]
+        )
     from .app import SphApp
 
     SphApp(draft, write_output=write_output).run()

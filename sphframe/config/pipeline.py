@@ -196,8 +196,12 @@ def save_toml(cfg: BaseModel, path: str | Path) -> Path:
     path = Path(path)
     text = to_toml(cfg)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
+    try:
+        tmp.write_text(text)
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)  # a full disk leaves no half-written temporary file
+        raise
     return path
 
 

@@ -94,7 +94,15 @@ def dump_config(cfg: Any, dest: str) -> int:
             raise ConfigError([f"--dump-config: {path} is a folder"])
         if not path.parent.exists():
             raise ConfigError([f"--dump-config: folder {path.parent} does not exist"])
-        save_toml(cfg, path)
+        try:
+            save_toml(cfg, path)
+        except OSError as exc:
+            print(
+                f"sphframe: cannot write the config: {exc.strerror or exc}: {path}; "
+                "nothing written",
+                file=sys.stderr,
+            )
+            return EXIT_OUTPUT
         print(f"wrote {path}", file=sys.stderr)
     return EXIT_OK
 

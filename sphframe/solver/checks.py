@@ -365,6 +365,31 @@ def explicit_limit(sim: Any) -> ExplicitLimit | None:
     return ExplicitLimit(dt=limits[name], criterion=name, limits=limits)
 
 
+#: most steps a fixed dt may ask for: 10^8 steps of the smallest scene take about a day
+MAX_FIXED_STEPS = 1e8
+
+
+def check_steps(sim: Any) -> list[Finding]:
+    """A fixed dt that would take more than :data:`MAX_FIXED_STEPS` steps to ``t_end`` (a
+    dt of 1e-300 s would never end: the run is refused, not left to spin)."""
+    ts = sim.time_step.config
+    if ts.kind != "fixed":
+        return []
+    steps = float(sim.t_end) / float(ts.dt)
+    if steps <= MAX_FIXED_STEPS:
+        return []
+    return [
+        Finding(
+            "error",
+            "time_step.dt",
+            f"dt = {float(ts.dt):.3g} s takes {steps:.3g} steps to t_end = {float(sim.t_end):.6g}"
+            f" s, more than {MAX_FIXED_STEPS:.0e}",
+            "raise dt or use time_step.kind = 'adaptive'",
+            check="dt",
+        )
+    ]
+
+
 def check_dt(sim: Any) -> list[Finding]:
     ts = sim.time_step.config
     if ts.kind != "fixed" or sim.integrator.implicit:
@@ -537,7 +562,7 @@ def check_memory(sim: Any, particles: int | None = None) -> list[Finding]:
 def simulation_findings(sim: Any) -> list[Finding]:
     """The checks that need the set-up simulation (calls ``sim.setup()``, unless the run
     would not fit in memory: that is found before anything is built)."""
-    found = check_memory(sim)
+    found = [*check_memory(sim), *check_steps(sim)]
     if errors(found):
         return found
     sim.setup()

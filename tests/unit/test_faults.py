@@ -268,3 +268,44 @@ def test_a_broken_or_binary_config_is_refused(tmp_path):
 def test_a_deep_override_value_is_refused():
     rc, _, err = _main(["run", "diffusion", "--set", "scene.x=" + "[" * 600 + "]" * 600])
     assert rc == 2 and "nested too deeply" in err
+
+
+# ---- found by the hostile-command catalogue (issue 18) ----------------------------------------
+def test_a_fixed_dt_that_would_never_end_is_refused(tmp_path):
+    rc, _, err = _main(
+        ["run", "dam_break", "--set", "scene.n=8", "--set", "time_step.kind=fixed"]
+        + ["--set", "time_step.dt=1e-300", "--out", str(tmp_path / "r"), "--quiet"]
+    )
+    assert rc == 2
+    assert "time_step.dt: dt = 1e-300 s takes 1.89e+299 steps" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_dump_config_to_an_unwritable_place_is_one_line_exit_4(tmp_path, monkeypatch):
+    import sphframe.config.pipeline as pipeline
+
+    def full(self, text, *a, **k):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(pipeline.Path, "write_text", full)
+    dest = tmp_path / "cfg.toml"
+    rc, _, err = _main(["run", "dam_break", "--dump-config", str(dest)])
+    assert rc == 4
+    assert (
+        err.strip()
+        == f"sphframe: cannot write the config: No space left on device: {dest}; nothing written"
+    )
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_tui_without_a_terminal_is_refused():
+    """`sphframe tui < /dev/null` spun at 35 % of a core, drawing to nothing."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "sphframe.cli", "tui", "dam_break"],
+        stdin=subprocess.DEVNULL,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 2
+    assert "the terminal UI needs a terminal" in proc.stderr
