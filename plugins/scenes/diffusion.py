@@ -51,6 +51,8 @@ class Diffusion(Scene):
     """
 
     kind: Literal["diffusion"] = "diffusion"
+    #: a temperature field on fixed particles: no fluid, so no gauges
+    has_fluid: ClassVar[bool] = False
     #: RMS of T - T_exact(t_end) over the interior (hot corners excluded), in units of T_b,
     #: against the transient Fourier series (``@end``: the study's alias of the final time)
     primary_error: ClassVar[str | None] = "L2@end"

@@ -1,9 +1,10 @@
 """The composed simulation config, built from the registry.
 
 A config has one section per component a scene uses (``kernel``, ``neighbour_search``,
-``equations``, ``boundaries``, ``integrator``, ``time_step``) plus ``scene`` and ``output``. Each
-plugin section is a discriminated union (tag ``kind``) over the registered plugins of its group,
-so a third-party plugin's parameters validate and appear in the JSON schema with no edit here.
+``equations``, ``boundaries``, ``integrator``, ``time_step``) plus ``scene`` and ``output``
+(and, for a scene with a fluid, ``gauges``: :mod:`sphframe.config.gauges`). Each plugin
+section is a discriminated union (tag ``kind``) over the registered plugins of its group, so a
+third-party plugin's parameters validate and appear in the JSON schema with no edit here.
 Sections a scene does not use do not exist in its config ("leave out what a scene does not need").
 
 Reading, overriding, filling in defaults and validating a config (what the CLI, the TUI and
@@ -30,6 +31,7 @@ from pydantic import (
 )
 
 from sphframe import registry
+from sphframe.config.gauges import Gauge
 from sphframe.errors import ConfigError
 
 #: config section -> plugin group (from the interfaces, through the registry)
@@ -181,6 +183,15 @@ def config_model(scene: str) -> type[BaseModel]:
         else:
             raise ConfigError([f"scene {scene!r} declares unknown section {section!r}"])
     fields["output"] = (OutputConfig, Field(default_factory=OutputConfig))
+    if scene_cls.has_fluid:
+        fields["gauges"] = (
+            list[Gauge],
+            Field(
+                default_factory=list,
+                description="gauges sampled over the run (probe, height, front, force; "
+                "see docs/gauges.md)",
+            ),
+        )
 
     def _check(self):
         kernel = getattr(self, "kernel", None)

@@ -32,6 +32,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from sphframe import registry
+from sphframe.config.gauges import check_gauges
 from sphframe.config.models import OutputConfig, config_model
 from sphframe.errors import ConfigError
 
@@ -157,9 +158,13 @@ def load_config(data: dict[str, Any] | BaseModel) -> BaseModel:
     defaults = defaults_for(kind, scene_params)
     merged = _merge(defaults, data)
     try:
-        return config_model(kind).model_validate(merged)
+        cfg = config_model(kind).model_validate(merged)
     except ValidationError as exc:
         raise ConfigError(_format_errors(exc, merged)) from None
+    problems = check_gauges(getattr(cfg, "gauges", []), cfg.scene)  # type: ignore[attr-defined]  # run-time model
+    if problems:
+        raise ConfigError(problems)
+    return cfg
 
 
 def load_toml(path: str | Path) -> BaseModel:
@@ -172,6 +177,8 @@ def load_toml(path: str | Path) -> BaseModel:
 def to_dict(cfg: BaseModel) -> dict[str, Any]:
     """A config as plain data (TOML-ready: no None values)."""
     data = cfg.model_dump(mode="json", by_alias=True)
+    if data.get("gauges") == []:  # no gauges: the config reads as it did before there were any
+        del data["gauges"]
     if "scene" in data:  # a scene may leave derived values out (dam_break's t_end from T_end)
         data["scene"] = cfg.scene.parameters()  # type: ignore[attr-defined]  # run-time model
     return _drop_none(data)

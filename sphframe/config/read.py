@@ -149,5 +149,11 @@ def loads(text: str, where: str) -> dict[str, Any]:
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """Read and parse a TOML config file safely (see the module docstring)."""
-    return loads(read_text(path), str(path))
+    """Read and parse a TOML config file safely (see the module docstring); a gauge's relative
+    ``reference.file`` is taken relative to the file's folder
+    (:func:`sphframe.config.gauges.resolve_reference_files`)."""
+    from sphframe.config.gauges import resolve_reference_files
+
+    data = loads(read_text(path), str(path))
+    resolve_reference_files(data, Path(path).parent)
+    return data

@@ -46,8 +46,8 @@ class Scene(PluginSpec, abc.ABC):
           against the scene's reference (analytic solution or experiment).
     May provide
         :meth:`constants` (named physical constants equations may read, e.g. ``rho0``, ``c0``,
-        ``g``); :meth:`recorder` (a fresh :class:`~sphframe.interfaces.recorder.Recorder` that
-        records
+        ``g``); :meth:`parts` (the named fixed parts a force gauge may name); :meth:`recorder`
+        (a fresh :class:`~sphframe.interfaces.recorder.Recorder` that records
         what ``errors`` or ``figures`` need while the run advances: probes, a front position,
         errors at given times); :meth:`finished` (an end condition besides ``t_end``);
         :meth:`figures` (figure data comparing with the reference: no matplotlib in a scene);
@@ -78,6 +78,10 @@ class Scene(PluginSpec, abc.ABC):
     #: :meth:`errors` reports.
     primary_error: ClassVar[str | None] = None
 
+    #: whether the free particles are a fluid (pressure, density, velocity): the scene's
+    #: config then takes a ``[[gauges]]`` list (:mod:`sphframe.config.gauges`)
+    has_fluid: ClassVar[bool] = True
+
     dim: int = Field(2, ge=1, le=3, description="spatial dimension [-]")
     t_end: float = Field(1.0, gt=0, description="simulated end time [s]")
 
@@ -106,6 +110,15 @@ class Scene(PluginSpec, abc.ABC):
     def box(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The domain box (lo, hi); needed when a boundary makes an axis periodic."""
         return None
+
+    def parts(self, particles: ParticleSet) -> dict[str, slice]:
+        """The named fixed parts of the particle set (a wall, an obstacle), as the rows of
+        each: what a force gauge names in ``part``. Each is a slice of fixed particles, which
+        the solver never re-sorts (only the free particles are reordered). The default: the
+        particle set's groups other than the free one (e.g. ``wall``); a scene may add finer
+        parts (a tank's bottom and side walls) as slices within them."""
+        free = self.free_group()
+        return {g: s for g, s in particles.groups.items() if g != free}
 
     def free_group(self) -> str:
         """The particle group the integrator moves/updates (the rest stay fixed)."""

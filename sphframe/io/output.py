@@ -13,7 +13,9 @@ Folder layout (see docs/user_guide.md)::
     vtk/snapshot_0000.vtu ...         the same as VTK unstructured grids (vertex cells)
     snapshots.pvd        ParaView collection: the .vtu files with their times
     plots/*.png          the scene's figures (drawn from its figure data) and a final-state
-                         scatter
+                         scatter; plots/gauge_NAME.png per gauge (its series, and its
+                         reference series when it has one)
+    gauges/NAME.csv      each gauge's series (``[[gauges]]``): columns t and the reading
 
 Snapshots: ``output.snapshots = N`` files at evenly spaced simulated times including the
 initial and the final state (``t_end * k / (N - 1)``, k = 0..N-1; N = 1: the final state only).
@@ -119,6 +121,50 @@ def write_pvd(path: Path, entries: list[tuple[float, str]]) -> Path:
     return path
 
 
+def write_gauge_csv(path: Path, gauge: Any, t: np.ndarray, v: np.ndarray, dim: int) -> Path:
+    """One gauge's series: ``#`` lines saying what it is, then the header ``t,<reading>``
+    and one row per sample (``nan`` where a probe had no fluid in reach); floats in full
+    precision (``repr``), so the file reads back to the bit."""
+    lines = [
+        f"# gauge {gauge.name}: {gauge.kind}, {gauge.label()} [{gauge.unit(dim)}], "
+        f"every {gauge.every:g} s",
+        f"# t [s], {gauge.label()} [{gauge.unit(dim)}]",
+        f"t,{gauge.label()}",
+    ]
+    lines += [f"{float(a)!r},{float(b)!r}" for a, b in zip(t, v, strict=True)]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def gauge_figure(gauge: Any, t: np.ndarray, v: np.ndarray, ref: Any, dim: int) -> Any:
+    """The figure data of one gauge (``gauge_NAME``): its readings against time, the
+    reference series (markers) over them when there is one."""
+    from sphframe.io.plotting import Curve, Figure, LinePanel
+
+    curves = []
+    if ref is not None:
+        curves.append(
+            Curve(
+                ref[0], ref[1], label="reference", style="o", color="k", hollow=True, reference=True
+            )
+        )
+    curves.append(Curve(t, v, label="SPH", style="-"))
+    return Figure(
+        f"gauge_{gauge.name}",
+        [
+            LinePanel(
+                curves,
+                title=f"gauge {gauge.name} ({gauge.kind})",
+                xlabel="t [s]",
+                ylabel=f"{gauge.label()} [{gauge.unit(dim)}]",
+                grid=True,
+                legend=ref is not None,
+            )
+        ],
+        size=(5.5, 3.8),
+    )
+
+
 class OutputWriter(Observer):
     """Writes a run's folder (see the module docstring), atomically.
 
@@ -155,6 +201,7 @@ class OutputWriter(Observer):
         self.warnings: list[str] = []
         self.snapshots: list[dict[str, Any]] = []
         self.figures: list[str] = []
+        self.gauge_files: list[str] = []
         self.output_time = 0.0  # seconds spent writing files
         self.loop_time = 0.0  # of which inside the timed stepping loop (in RunResult.wall_time)
         self._created_parents: list[Path] = []
@@ -215,6 +262,7 @@ class OutputWriter(Observer):
     _STATE = (
         "snapshots",
         "figures",
+        "gauge_files",
         "output_time",
         "loop_time",
         "_times",
@@ -339,6 +387,31 @@ class OutputWriter(Observer):
         except Exception as exc:  # noqa: BLE001
             self.warnings.append(f"final-state figure failed: {type(exc).__name__}: {exc}")
 
+    def _gauges(self, sim: Simulation) -> None:
+        """Each gauge's series as ``gauges/NAME.csv`` and (with plots) its figure,
+        ``plots/gauge_NAME.png``, with the reference series when it has one."""
+        record = sim.gauges
+        if record is None:
+            return
+        folder = self._open_tmp / "gauges"
+        folder.mkdir(exist_ok=True)
+        dim = sim.current_state.dim
+        for g in record.gauges:
+            t, v = record.arrays(g.name)
+            path = folder / f"{g.name}.csv"
+            write_gauge_csv(path, g, t, v, dim)
+            self.gauge_files.append(self._relative(path))
+            if not self.plots:
+                continue
+            try:
+                fig = gauge_figure(g, t, v, record.references.get(g.name), dim)
+                from sphframe.io.plotting import draw
+
+                (self._open_tmp / "plots").mkdir(exist_ok=True)
+                self.figures.append(self._relative(draw(fig, self._open_tmp / "plots")))
+            except Exception as exc:  # noqa: BLE001 - a figure must not cost the run's data
+                self.warnings.append(f"gauge {g.name!r} figure failed: {type(exc).__name__}: {exc}")
+
     def _relative(self, p: str | Path) -> str:
         try:
             return Path(p).resolve().relative_to(self._open_tmp.resolve()).as_posix()
@@ -365,6 +438,7 @@ class OutputWriter(Observer):
                 "snapshots": self.snapshots,
                 "pvd": "snapshots.pvd" if self.vtk and self.snapshots else None,
                 "plots": self.figures,
+                "gauges": self.gauge_files,
                 "warnings": self.warnings,
             }
         )
@@ -380,6 +454,7 @@ class OutputWriter(Observer):
             )
         if self.plots:
             self._figures(sim)
+        self._gauges(sim)
         cfg = self.config if self.config is not None else sim.config
         if cfg is not None:
             from sphframe.config.pipeline import to_toml

@@ -44,6 +44,7 @@ from sphframe.interfaces.context import BuildContext
 from sphframe.interfaces.observer import Observer
 from sphframe.interfaces.recorder import Recorder
 from sphframe.solver.checks import ExplicitLimit
+from sphframe.solver.gauges import GaugeRecord
 from sphframe.solver.guard import StabilityGuard
 from sphframe.solver.ordering import SpatialSorter
 from sphframe.solver.state import SolverState
@@ -133,6 +134,9 @@ class Simulation:
         self.state: SolverState | None = None
         #: this run's record of the scene (made by ``scene.recorder()`` in ``setup``)
         self.recorder: Recorder | None = None
+        #: this run's gauges (``[[gauges]]`` of the config) and their series, made in ``setup``;
+        #: None without gauges
+        self.gauges: GaugeRecord | None = None
         self.dt_limit = ""
         #: the explicit stability limit of a fixed time step on the set-up state
         #: (:class:`~sphframe.solver.checks.ExplicitLimit`), as :meth:`find_explicit_limit` last
@@ -289,11 +293,15 @@ class Simulation:
                 comp.setup(st)
             self._plan = self._make_plan(st)
             self.compute_rates()  # compiles every loop now: a pair term that fails is refused
+            gauges = list(getattr(self.config, "gauges", None) or [])
+            self.gauges = GaugeRecord(gauges, scene, st, self.equations) if gauges else None
         except Exception:
             self.state = None  # not set up: a later setup() starts again
             raise
         self.recorder = scene.recorder()  # a fresh record for this run
         self.recorder.on_start(self)
+        if self.gauges is not None:
+            self.gauges.sample(st)
         return st
 
     @property
@@ -429,6 +437,8 @@ class Simulation:
         self._limit_counts[self.dt_limit] += 1
         assert self.recorder is not None, "setup() makes the run's record"
         self.recorder.on_step(self)
+        if self.gauges is not None:
+            self.gauges.sample(st)
         t3 = clock()
         for ob in self.observers:
             ob.on_step(self)
@@ -523,6 +533,8 @@ class Simulation:
                     break
                 self.step()
             t2 = time.perf_counter()
+            if self.gauges is not None:
+                self.gauges.sample(st, final=True)
             result = self.result(wall_time=t2 - t1, startup_time=t1 - t0)
             assert self.recorder is not None, "setup() makes the run's record"
             for ob in [self.recorder, *self.observers]:
@@ -539,9 +551,12 @@ class Simulation:
         st, record = self.state, self.recorder
         assert st is not None and record is not None, "setup() sets the state and the record"
         dts = np.asarray(self._dt_history)
+        errors = dict(self.scene.errors(st, record))
+        if self.gauges is not None:  # against the gauges' reference series
+            errors.update(self.gauges.errors())
         return RunResult(
             scene=self.scene.kind,
-            errors=self.scene.errors(st, record),
+            errors=errors,
             wall_time=wall_time,
             startup_time=startup_time,
             steps=st.step,
@@ -567,7 +582,8 @@ class Simulation:
         criterion, the counters, the dt
         history, the reference positions of the neighbour list (``x_at_build``), whether the
         rates in the arrays are current (first-same-as-last integrators), and the picklable
-        private state of the scene (what it records) and of the integrator (its history)."""
+        private state of the scene (what it records) and of the integrator (its history), and the
+        gauges' series."""
         st = self.setup()
         return {
             "fields": {k: np.array(v, copy=True) for k, v in st.particles.fields.items()},
@@ -589,6 +605,7 @@ class Simulation:
                 "integrator": _private_state(self.integrator),
             },
             "recorder": _picklable(vars(self.recorder)),
+            "gauges": None if self.gauges is None else self.gauges.state_dict(),
         }
 
     def load_state_dict(self, data: dict[str, Any]) -> None:
@@ -632,6 +649,8 @@ class Simulation:
             if priv is not None:
                 priv.update(saved)
         vars(self.recorder).update(data.get("recorder", {}))  # what the run had recorded
+        if self.gauges is not None and data.get("gauges") is not None:
+            self.gauges.load_state_dict(data["gauges"])
 
 
 def _private_state(obj: Any) -> dict[str, Any]:
