@@ -45,6 +45,27 @@ class TankScene(Scene):
         require_3d_for_periodic_depth(self)
         return self
 
+    def parts(self, particles: ParticleSet) -> dict[str, slice]:
+        """The groups (``wall``) and, in 2D, the tank's faces within the wall group as a force
+        gauge may name them: ``bottom`` (the rows below y = 0, corners included), ``left``
+        (x < 0 above the bottom) and ``right`` (the rest), in the order :func:`tank_walls`
+        builds them."""
+        out = super().parts(particles)
+        w = particles.group("wall")
+        if particles.dim != 2 or w.stop <= w.start:
+            return out
+        x = particles["x"][w]
+        below = x[:, 1] < 0
+        nb = int(below.sum())
+        nl = nb + int(((~below) & (x[:, 0] < 0)).sum())
+        if below[:nb].all() and (x[nb:nl, 0] < 0).all() and (x[nl:, 0] > 0).all():
+            out.update(
+                bottom=slice(w.start, w.start + nb),
+                left=slice(w.start + nb, w.start + nl),
+                right=slice(w.start + nl, w.stop),
+            )
+        return out
+
     def constants(self) -> dict[str, Any]:
         """``rho0``, ``c0``, ``nu`` and the gravity vector :math:`(0, -g)` or
         :math:`(0, -g, 0)`."""

@@ -266,6 +266,9 @@ class HeightGauge(_Gauge):
     )
     top: float | None = Field(None, description="upper end of the line [m]; default: the top")
 
+    def label(self) -> str:
+        return "height"
+
     @model_validator(mode="after")
     def _ends(self):
         if self.bottom is not None and self.top is not None and self.top <= self.bottom:
@@ -280,6 +283,9 @@ class FrontGauge(_Gauge):
 
     kind: Literal["front"] = "front"
     axis: int = Field(0, ge=0, le=2, description="the axis (0 x, 1 y, 2 z) [-]")
+
+    def label(self) -> str:
+        return "front"
 
 
 class ForceGauge(_Gauge):
