@@ -66,7 +66,8 @@ class Reference(_Strict):
     In SI units the series is :math:`t = t_\mathrm{file}\,u_t\,s_t` and :math:`f =
     f_\mathrm{file}\,u_f\,s_f + f_0`, with :math:`u` the unit's factor (``time_unit``,
     ``value_unit``; ``'-'``: dimensionless, factor 1), :math:`s` the scales and :math:`f_0`
-    ``value_offset``: a dimensionless series (the dam break's :math:`Z = z/a` against
+    ``value_offset``; ``t_min`` and ``t_max`` (in seconds, after the conversion) keep only the
+    rows within them. A dimensionless series (the dam break's :math:`Z = z/a` against
     :math:`T = t\sqrt{2g/a}`) is given with ``'-'`` and the scales that make it SI.
     """
 
@@ -80,6 +81,12 @@ class Reference(_Strict):
     time_scale: float = Field(1.0, gt=0, description="times are multiplied by this [-]")
     value_scale: float = Field(1.0, description="values are multiplied by this (not 0) [-]")
     value_offset: float = Field(0.0, description="then this is added (SI units) [SI]")
+    t_min: float | None = Field(
+        None, description="compare only from this time on [s] (after the unit and scale)"
+    )
+    t_max: float | None = Field(
+        None, description="compare only up to this time [s] (after the unit and scale)"
+    )
 
     @field_validator("value_scale")
     @classmethod
@@ -105,7 +112,18 @@ class Reference(_Strict):
         t, f = read_series(Path(self.file), self.time, self.value)
         ut = 1.0 if self.time_unit == DIMENSIONLESS else UNITS["time"][self.time_unit]
         uf = 1.0 if self.value_unit == DIMENSIONLESS else units[self.value_unit]
-        return t * ut * self.time_scale, f * uf * self.value_scale + self.value_offset
+        t, f = t * ut * self.time_scale, f * uf * self.value_scale + self.value_offset
+        keep = np.ones(len(t), dtype=bool)
+        if self.t_min is not None:
+            keep &= t >= self.t_min * (1 - 1e-12)
+        if self.t_max is not None:
+            keep &= t <= self.t_max * (1 + 1e-12)
+        if not keep.any():
+            raise ValueError(
+                f"reference: no time of {self.file!r} lies within t_min = {self.t_min} to "
+                f"t_max = {self.t_max} s"
+            )
+        return t[keep], f[keep]
 
 
 def read_series(path: Path, time: str, value: str) -> tuple[np.ndarray, np.ndarray]:

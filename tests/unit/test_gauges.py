@@ -88,6 +88,19 @@ def test_a_reference_series_is_read_in_its_units(tmp_path):
     t, v = ref.series("length")
     np.testing.assert_allclose(t, [0.0, 1000.0, 2000.0])
     np.testing.assert_allclose(v, [6.0, 7.25, 8.5])
+    # a window, in seconds after the conversion
+    window = ref.model_copy(update={"t_min": 500.0, "t_max": 1000.0})
+    np.testing.assert_allclose(window.series("length")[0], [1000.0])
+
+
+def test_the_gauges_page_shows_every_field():
+    """docs/gauges.md has a row for every field of every gauge and of the reference."""
+    from sphframe.config import gauges as G
+
+    page = (Path(__file__).parents[2] / "docs" / "gauges.md").read_text()
+    for cls in (G.ProbeGauge, G.HeightGauge, G.FrontGauge, G.ForceGauge, G.Reference):
+        for name in cls.model_fields:
+            assert f"| `{name}`" in page or f"`{name}`, " in page, (cls.__name__, name)
 
 
 def test_a_run_reports_its_error_against_a_measured_series(tmp_path):
