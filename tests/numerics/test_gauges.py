@@ -142,3 +142,26 @@ def test_a_probe_in_the_built_column_reads_its_pressure(initial, x, d):
     expected = sc.reference_wc(np.array([y]), st.eos)[0]
     got = sim.gauges.measure(probe, st)
     assert abs(got - expected) < 2e-3 * sc.rho0 * sc.g * st.dx, (x, y, got, expected)
+
+
+def test_gauges_in_3d():
+    """The 3D tank (n = 8, W = 0.5, D = 0.25 m, 20 ms from its equilibrium start): the force on
+    the walls is the fluid's weight within 1 % (the 2D test's bound; the start is at rest), a
+    probe at (W/2, H0/2, D/2) reads rho0 g d within 1 %, and the front along z is the depth
+    D = 0.25 m within 0.05 dx."""
+    cfg = {
+        "scene": {"kind": "hydrostatic", "dim": 3, "n": 8, "t_end": 0.02, "width": 0.5},
+        "gauges": [
+            {"kind": "probe", "name": "p", "point": [0.25, 0.5, 0.125], "every": 0.01},
+            {"kind": "force", "name": "f", "part": "wall", "component": "y", "every": 0.01},
+            {"kind": "front", "name": "fz", "axis": 2, "every": 0.01},
+        ],
+    }
+    sim = Simulation.from_config(cfg)
+    sim.run(check=False)
+    st, sc = sim.state, sim.scene
+    weight = float(st.particles["m"][st.free].sum()) * sc.g
+    assert sim.gauges.arrays("f")[1][-1] == pytest.approx(-weight, rel=0.01)
+    d = _surface(sim) - 0.5
+    assert sim.gauges.arrays("p")[1][-1] == pytest.approx(sc.rho0 * sc.g * d, rel=0.01)
+    assert abs(sim.gauges.arrays("fz")[1][-1] - 0.25) < 0.05 * st.dx
