@@ -38,7 +38,7 @@ from typing import Annotated, Any, ClassVar, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-#: a gauge's name: it names a file (``gauges/NAME.csv``) and the run's errors (``NAME_rms``)
+#: a gauge's name: it names a file (``gauges/NAME.csv``) and the run's errors (``NAME.rms``)
 NAME_PATTERN = r"^[A-Za-z][A-Za-z0-9_]*$"
 
 #: units a reference series may be given in, by quantity: the factor to SI
@@ -186,7 +186,7 @@ class _Gauge(_Strict):
         ...,
         pattern=NAME_PATTERN,
         description="unique name: the CSV gauges/NAME.csv, the figure plots/gauge_NAME.png "
-        "and the errors NAME_rms, NAME_rel_rms, NAME_max (a letter, then letters, digits, _)",
+        "and the errors NAME.rms, NAME.rel_rms, NAME.max (a letter, then letters, digits, _)",
     )
     every: float = Field(
         ..., gt=0, description="sampling interval [s of simulated time] (and t = 0, and the end)"

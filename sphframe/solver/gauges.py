@@ -27,8 +27,8 @@ How each kind is measured (no Python call per particle pair):
 
 Errors against a reference series (:func:`series_errors`): the simulation's samples are
 interpolated linearly onto the measured times that lie within the sampled span (the
-overlapping times); ``NAME_rms`` is the RMS of the difference, ``NAME_rel_rms`` that over the
-RMS of the measured values there, and ``NAME_max`` the largest absolute difference.
+overlapping times); ``NAME.rms`` is the RMS of the difference, ``NAME.rel_rms`` that over the
+RMS of the measured values there, and ``NAME.max`` the largest absolute difference.
 """
 
 from __future__ import annotations
@@ -330,7 +330,7 @@ class GaugeRecord:
 
     # ---- results ----------------------------------------------------------------------------
     def errors(self) -> dict[str, float]:
-        """``NAME_rms``, ``NAME_rel_rms`` and ``NAME_max`` of each gauge with a reference."""
+        """``NAME.rms``, ``NAME.rel_rms`` and ``NAME.max`` of each gauge with a reference."""
         out: dict[str, float] = {}
         for g in self.gauges:
             ref = self.references.get(g.name)
@@ -338,7 +338,7 @@ class GaugeRecord:
                 continue
             ts, vs = self.series[g.name]
             rms, rel, mx, _ = series_errors(ts, vs, *ref)
-            out[f"{g.name}_rms"], out[f"{g.name}_rel_rms"], out[f"{g.name}_max"] = rms, rel, mx
+            out[f"{g.name}.rms"], out[f"{g.name}.rel_rms"], out[f"{g.name}.max"] = rms, rel, mx
         return out
 
     def arrays(self, name: str) -> tuple[np.ndarray, np.ndarray]:

@@ -3,8 +3,9 @@
 The key is the SHA-256 of the run's resolved config (the ``output`` section left out: where a
 run would write does not change its numbers), the distribution and version of every composed
 plugin, the versions of sphframe, numba, numpy and scipy, and the timing protocol (repeats,
-warm-up steps). Rerunning a study runs only what changed. A plugin edited in place without a
-version bump keeps its key: rerun with ``--force`` after editing code.
+warm-up steps), and the contents of the gauges' reference files (a measured series that is
+edited changes the errors). Rerunning a study runs only what changed. A plugin edited in place
+without a version bump keeps its key: rerun with ``--force`` after editing code.
 
 Files are written to a temporary name and renamed, so a run interrupted while saving leaves no
 half-written entry; an unreadable entry counts as a miss.
@@ -40,6 +41,19 @@ def versions() -> dict[str, str]:
     }
 
 
+def _reference_digests(data: dict[str, Any]) -> dict[str, str]:
+    """SHA-256 of each gauge's reference file (by path), so that editing one reruns."""
+    out = {}
+    for g in data.get("gauges", []):
+        file = (g.get("reference") or {}).get("file")
+        if file:
+            try:
+                out[file] = hashlib.sha256(Path(file).read_bytes()).hexdigest()
+            except OSError:
+                out[file] = "unreadable"
+    return out
+
+
 def run_key(cfg: Any, protocol: dict[str, Any]) -> str:
     """The cache key of one run: a hex SHA-256."""
     from sphframe.config.pipeline import to_dict
@@ -55,6 +69,9 @@ def run_key(cfg: Any, protocol: dict[str, Any]) -> str:
         "versions": versions(),
         "protocol": protocol,
     }
+    refs = _reference_digests(data)
+    if refs:  # a gauge's measured series: its errors change with the file's contents
+        payload["references"] = refs
     text = json.dumps(payload, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 

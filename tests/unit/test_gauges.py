@@ -105,8 +105,8 @@ def test_the_gauges_page_shows_every_field():
 
 def test_a_run_reports_its_error_against_a_measured_series(tmp_path):
     """End to end: a run's front series, shifted by 3 mm and written in mm as a 'measured'
-    series at the run's own sample times (where interpolation is exact), gives front_rms =
-    front_max = 3 mm to round-off in the result table's errors and manifest.json, and a study
+    series at the run's own sample times (where interpolation is exact), gives front.rms =
+    front.max = 3 mm to round-off in the result table's errors and manifest.json, and a study
     picks it by name."""
     front = _gauge(kind="front", name="front", every=0.005)
     rc, err, out = _run(tmp_path, front, name="plain")
@@ -131,14 +131,14 @@ def test_a_run_reports_its_error_against_a_measured_series(tmp_path):
     rc, err, out = _run(tmp_path, with_ref, name="measured")
     assert rc == 0, err
     errors = json.loads((out / "manifest.json").read_text())["result"]["errors"]
-    assert errors["front_rms"] == pytest.approx(0.003, rel=1e-9)
-    assert errors["front_max"] == pytest.approx(0.003, rel=1e-9)
-    assert errors["front_rel_rms"] == pytest.approx(
+    assert errors["front.rms"] == pytest.approx(0.003, rel=1e-9)
+    assert errors["front.max"] == pytest.approx(0.003, rel=1e-9)
+    assert errors["front.rel_rms"] == pytest.approx(
         0.003 / np.sqrt(np.mean((x + 0.003) ** 2)), rel=1e-9
     )
     from sphframe.study.errors import pick
 
-    assert pick(errors, "front_rms") == ("front_rms", errors["front_rms"])
+    assert pick(errors, "front.rms") == ("front.rms", errors["front.rms"])
     assert (out / "plots" / "gauge_front.png").is_file()
 
 
@@ -304,3 +304,28 @@ def test_a_scene_without_a_fluid_has_no_gauges():
     with pytest.raises(ConfigError, match="gauges"):
         load_config({"scene": "diffusion", "gauges": [{"kind": "front", "name": "f", "every": 1}]})
     assert "gauges" in type(load_config({"scene": "dam_break"})).model_fields
+
+
+def test_a_study_reruns_a_run_whose_reference_file_changed(tmp_path):
+    """The study cache's key holds the reference file's contents: the same config with an
+    edited measured series is another run (its errors change), an unchanged one the same."""
+    from sphframe.study.cache import run_key
+
+    f = tmp_path / "ref.csv"
+    f.write_text("t,p\n0,1\n1,2\n")
+    data = {
+        "scene": {"kind": "hydrostatic", "n": 8},
+        "gauges": [
+            {
+                "kind": "probe",
+                "name": "p",
+                "point": [0.5, 0.5],
+                "every": 0.01,
+                "reference": {"file": str(f), "value": "p", "value_unit": "Pa"},
+            }
+        ],
+    }
+    key = run_key(load_config(data), {})
+    assert run_key(load_config(data), {}) == key
+    f.write_text("t,p\n0,1\n1,3\n")
+    assert run_key(load_config(data), {}) != key
