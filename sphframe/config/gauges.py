@@ -9,14 +9,16 @@ as ``gauges/NAME.csv`` and ``plots/gauge_NAME.png`` (:mod:`sphframe.solver.gauge
     pressure, density or velocity at a point, kernel-interpolated and Shepard-normalised over
     the fluid particles in reach, :math:`\langle f\rangle(\mathbf x) = \sum_j f_j V_j W(\mathbf
     x - \mathbf x_j) / \sum_j V_j W(\mathbf x - \mathbf x_j)`, as DualSPHysics's MeasureTool
-    computes its point values (Crespo et al. 2015, Comput. Phys. Commun. 187, 204; the
-    DualSPHysics user guide, MeasureTool, whose ``-kclimit`` is the least kernel sum
-    :math:`\sum_j V_j W` that gets the correction, 0.05 by default: here ``min_kernel_sum``);
-    below it the reading is NaN (no fluid there).
+    computes its point values (Crespo et al. 2015, Comput. Phys. Commun. 187, 204, and the
+    DualSPHysics user guide): it applies this kernel correction where the kernel sum
+    exceeds a limit (``-kclimit``; 0.5, the default its developers give and the value of
+    their CaseDambreak example) and writes a dummy value elsewhere. Here the limit is
+    ``min_kernel_sum`` (0.5 too) and a reading below it is NaN (too little fluid there).
 ``height``
     the water depth along a vertical line, in the manner of DualSPHysics's water-level gauge
-    (the highest point along the line where a kernel sum over the fluid still exceeds a
-    limit): see :class:`HeightGauge`.
+    (the highest point along the line where the kernel-summed fluid mass still exceeds a
+    limit, half the reference mass of a particle in 3D and 0.4 of it in 2D, which its
+    developers found closer to experiments there): see :class:`HeightGauge`.
 ``front``
     the fluid's front: its largest coordinate along ``axis`` plus half a spacing (the far edge
     of the outermost particle's cell, as the dam-break scene measures its front).
@@ -238,7 +240,7 @@ class ProbeGauge(_Gauge):
         "component, speed: its magnitude [m/s]",
     )
     min_kernel_sum: float = Field(
-        0.05,
+        0.5,
         gt=0,
         le=1,
         description="least kernel sum sum_j V_j W_j for a reading (else NaN: no fluid); "
