@@ -123,17 +123,20 @@ def initial():
 
 @settings(max_examples=25, deadline=None)
 @given(
-    x=hs.floats(0.15, 0.85),  # a support (3 dx = 0.15) from the side walls
-    d=hs.floats(0.15, 0.85),  # and from the surface and the bottom
+    x=hs.floats(0.025, 0.975),  # across the fluid's columns, next to the side walls too
+    d=hs.floats(0.15, 0.85),  # a support (3 dx = 0.15) from the surface and the bottom
 )
 def test_a_probe_in_the_built_column_reads_its_pressure(initial, x, d):
-    """Anywhere in the bulk of the column as built (rows at exact hydrostatic pressures
-    rho0 g (H0 - y0), y0 the uncompressed lattice height), a probe reads the pressure of the
-    weakly compressible column at rest, the scene's exact profile (reference_wc), to 2e-3 of
-    rho0 g dx: the Shepard average of a field linear in the row index over a lattice that is
-    symmetric about the point up to the rows' compression (1 % over the column) and the
-    lattice quadrature error (measured: at most 2.4e-4 rho0 g dx over a 15 x 15 grid of such
-    points); an interpolation that is off by a tenth of a row (0.1 rho0 g dx) fails."""
+    """Anywhere in the column as built (rows at exact hydrostatic pressures rho0 g (H0 - y0),
+    y0 the uncompressed lattice height) at least a support below the surface and above the
+    bottom, a probe reads the pressure of the weakly compressible column at rest, the scene's
+    exact profile (reference_wc), to 2e-3 of rho0 g dx: the Shepard average of a field linear
+    in the row index over a lattice that is symmetric about the point vertically up to the
+    rows' compression (1 % over the column) and the lattice quadrature error (measured: at
+    most 2.4e-4 rho0 g dx over a 39 x 15 grid of such points). Next to a side wall the
+    support is cut (the fluid's kernel sum falls to 0.78), which Shepard's normalisation
+    undoes for a field that does not vary across the tank; without it the reading there
+    would be 22 % low. An interpolation off by a tenth of a row (0.1 rho0 g dx) fails."""
     sim = initial
     st, sc = sim.state, sim.scene
     H = _surface(sim)
@@ -165,3 +168,24 @@ def test_gauges_in_3d():
     d = _surface(sim) - 0.5
     assert sim.gauges.arrays("p")[1][-1] == pytest.approx(sc.rho0 * sc.g * d, rel=0.01)
     assert abs(sim.gauges.arrays("fz")[1][-1] - 0.25) < 0.05 * st.dx
+
+
+def test_a_probe_on_a_periodic_seam_sees_across_it():
+    """Taylor-Green vortex as built (periodic square, n = 20): u(x + L/2, y) = -u(x, y) and
+    the lattice is the same after a shift of L/2, so a probe on the seam x = 0 (half its
+    support across it) reads exactly minus the probe at x = L/2, to round-off; a probe that
+    saw only one side of the seam would read a one-sided average instead."""
+    pts = [[0.0, 0.3], [0.5, 0.3], [0.02, 0.13], [0.52, 0.13], [0.98, 0.77], [0.48, 0.77]]
+    cfg = {
+        "scene": {"kind": "taylor_green", "n": 20},
+        "gauges": [
+            {"kind": "probe", "name": f"u{k}", "point": p, "quantity": "vx", "every": 1.0}
+            for k, p in enumerate(pts)
+        ],
+    }
+    sim = Simulation.from_config(cfg)
+    st = sim.setup()
+    u = [sim.gauges.measure(g, st) for g in sim.gauges.gauges]
+    for a, b in zip(u[::2], u[1::2], strict=True):
+        assert abs(a) > 0.5
+        assert a == pytest.approx(-b, abs=1e-12)
