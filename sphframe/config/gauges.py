@@ -374,6 +374,8 @@ def check_gauges(gauges: list[Any], scene: Any) -> list[str]:
             )
         seen.setdefault(g.name, k)
         if isinstance(g, ProbeGauge):
+            if g.quantity == "vz" and dim < 3:
+                problems.append(f"{where}: quantity 'vz' does not exist in {dim}D")
             if len(g.point) != dim:
                 problems.append(
                     f"{where}: point {g.point} has {len(g.point)} coordinates; the scene is {dim}D"

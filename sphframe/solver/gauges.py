@@ -11,9 +11,11 @@ How each kind is measured (no Python call per particle pair):
 
 * ``probe`` and ``height``: kernel sums at points, :math:`\sum_j V_j W(\mathbf x_a - \mathbf
   x_j)` and :math:`\sum_j f_j V_j W(\mathbf x_a - \mathbf x_j)` over the fluid, the neighbours
-  of the points found with a k-d tree (:class:`scipy.spatial.cKDTree`, built once per sample
-  on the fluid positions; periodic axes by querying the points' images) and the kernel
-  evaluated over the arrays of pairs (:func:`sphframe.compile.kernel_eval.eval_w`);
+  of the points found with k-d trees (:class:`scipy.spatial.cKDTree`, one built once per
+  sample on the fluid positions; the pairs within the support as arrays, from
+  ``sparse_distance_matrix`` against a tree of the points; periodic axes by the points'
+  images) and the kernel evaluated over the arrays of pairs
+  (:func:`sphframe.compile.kernel_eval.eval_w`);
 * ``front``: a maximum over the fluid's coordinates;
 * ``force``: minus the momentum rate the part's particles impose on the fluid, evaluated by
   the composed equations' own pair terms (every equation that writes ``dv``: the momentum
@@ -186,8 +188,6 @@ class GaugeRecord:
                         f"{where}: quantity {g.quantity!r} needs the field {field!r}, "
                         f"which this composition does not have"
                     )
-                elif g.quantity == "vz" and self.dim < 3:
-                    problems.append(f"{where}: quantity 'vz' does not exist in {self.dim}D")
             elif isinstance(g, HeightGauge):
                 up = self._up
                 if self._up_sign < 0:
@@ -303,16 +303,11 @@ class GaugeRecord:
                 s[axes] = np.asarray(combo) * state.period[axes]
                 shifts.append(s)
         rows_l, cols_l, d_l = [], [], []
-        for s in shifts:
-            q = pts + s
-            lists = self._tree.query_ball_point(q, R)
-            counts = np.fromiter((len(li) for li in lists), dtype=np.int64, count=len(lists))
-            cols = np.fromiter(itertools.chain.from_iterable(lists), dtype=np.int64)
-            rows = np.repeat(np.arange(len(pts)), counts)
-            d = q[rows] - x[cols]
-            rows_l.append(rows)
-            cols_l.append(cols)
-            d_l.append(np.sqrt((d * d).sum(axis=1)))
+        for s in shifts:  # every (point, particle) pair within R, found in C by the trees
+            pairs = cKDTree(pts + s).sparse_distance_matrix(self._tree, R, output_type="ndarray")
+            rows_l.append(pairs["i"])
+            cols_l.append(pairs["j"])
+            d_l.append(pairs["v"])
         rows, cols, r = np.concatenate(rows_l), np.concatenate(cols_l), np.concatenate(d_l)
         vol = p["m"][free][cols] / p["rho"][free][cols]
         w = ck.norm * eval_w(ck.w, r / h) * vol if r.size else np.zeros(0)

@@ -224,6 +224,10 @@ BAD = {
         _gauge(kind="probe", name="p3", point="[0.5, 0.5, 0.1]", every=0.01),
         ["p3", "3 coordinates", "2D"],
     ),
+    "velocity component the dimension lacks": (
+        _gauge(kind="probe", name="w_mid", point="[0.5, 0.5]", quantity="vz", every=0.01),
+        ["w_mid", "'vz' does not exist in 2D"],
+    ),
     "missing CSV": (
         _gauge(
             kind="probe",
