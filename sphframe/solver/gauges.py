@@ -142,8 +142,18 @@ class GaugeRecord:
         self._up, self._up_sign = vertical_axis(state.constants.get("g"), state.dim)
         self._lines: dict[str, tuple[float, float]] = {}
         self._check(scene, state)
-        if any(isinstance(g, ForceGauge) for g in self.gauges):
+        forces = [k for k, g in enumerate(self.gauges) if isinstance(g, ForceGauge)]
+        if forces:
             self._force = _ForcePass(state, equations)
+            if not self._force.loops or "dv" not in state.particles:
+                k = forces[0]
+                raise ConfigError(
+                    [
+                        f"gauges[{k}]: gauge {self.gauges[k].name!r}: a force gauge needs an "
+                        f"equation with pair forces (one that writes 'dv', such as momentum); "
+                        f"this composition has none"
+                    ]
+                )
         self._tree: Any = None
         self._tree_step = -1
 
