@@ -189,3 +189,30 @@ def test_a_probe_on_a_periodic_seam_sees_across_it():
     for a, b in zip(u[::2], u[1::2], strict=True):
         assert abs(a) > 0.5
         assert a == pytest.approx(-b, abs=1e-12)
+
+
+@pytest.mark.parametrize("n", [8, 12])
+def test_the_dam_breaks_initial_column_is_measured_by_the_gauges(n):
+    """The dam break as built (cubic spline, h = 1.3 dx): a height gauge at x = a/2 reads the
+    column's height H (its hydrostatically compressed rows' top, 2a less the squeeze) and
+    the front gauge the column's width a (to round-off). Tolerance 0.02 dx for the height, as
+    in the settled tank: measured 6e-4 dx at n = 8 and 5e-4 dx at n = 12 with this kernel."""
+    from sphframe_plugins.scenes._tank import hydrostatic_rows
+
+    a = 0.05715
+    cfg = {
+        "scene": {"kind": "dam_break", "n": n},
+        "gauges": [
+            {"kind": "height", "name": "h", "position": [a / 2], "every": 1.0},
+            {"kind": "front", "name": "front", "every": 1.0},
+        ],
+    }
+    sim = Simulation.from_config(cfg)
+    st = sim.setup()
+    sc = sim.scene
+    H = hydrostatic_rows(2 * n, st.dx, sc.rho0, sc.g, lambda q: st.eos.density(q, sc.rho0, sc.c0))[
+        3
+    ]
+    assert H < 2 * a - 0.02 * st.dx  # squeezed by more than the tolerance: 2a would fail
+    assert abs(sim.gauges.series["h"][1][0] - H) < 0.02 * st.dx
+    assert sim.gauges.series["front"][1][0] == pytest.approx(a, abs=1e-12)
