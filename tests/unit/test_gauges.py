@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as hs
 
 from sphframe.cli import main
 from sphframe.config.gauges import Reference
@@ -65,6 +67,27 @@ def test_series_errors_are_exact_on_a_synthetic_series():
     # a probe that found no fluid (NaN) at a sample leaves that sample out
     rms2, *_ = series_errors([0, 1, 2, 3], [0.0, math.nan, 4.0, 6.0], [2.0, 3.0], [4.5, 6.0])
     assert rms2 == pytest.approx(math.sqrt(0.25 / 2), rel=1e-14)
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    steps=hs.lists(hs.floats(1e-3, 1.0), min_size=2, max_size=30),
+    values=hs.lists(hs.floats(-1e3, 1e3), min_size=31, max_size=31),
+    where=hs.lists(hs.floats(0.0, 1.0), min_size=1, max_size=20),
+    offset=hs.floats(-10.0, 10.0).filter(lambda c: abs(c) > 1e-6),
+)
+def test_series_errors_of_a_shifted_copy_are_the_shift(steps, values, where, offset):
+    """A reference equal to the simulation (linearly interpolated, at any times within its
+    span) plus a constant c has rms = max = |c| and rel_rms = |c| / RMS(reference)."""
+    t = np.concatenate([[0.0], np.cumsum(steps)])
+    v = np.asarray(values[: len(t)])
+    tr = np.unique(np.asarray(where) * t[-1])
+    vr = np.interp(tr, t, v) + offset
+    rms, rel, mx, n = series_errors(t, v, tr, vr)
+    assert n == len(tr)
+    tol = 1e-9 * (abs(offset) + np.abs(v).max())
+    assert abs(rms - abs(offset)) < tol and abs(mx - abs(offset)) < tol
+    assert rel == pytest.approx(abs(offset) / np.sqrt(np.mean(vr * vr)), rel=1e-6)
 
 
 def test_a_reference_series_is_read_in_its_units(tmp_path):
