@@ -30,7 +30,8 @@ How each kind is measured (no Python call per particle pair):
 Errors against a reference series (:func:`series_errors`): the simulation's samples are
 interpolated linearly onto the measured times that lie within the sampled span (the
 overlapping times); ``NAME.rms`` is the RMS of the difference, ``NAME.rel_rms`` that over the
-RMS of the measured values there, and ``NAME.max`` the largest absolute difference.
+RMS of the measured values there, ``NAME.max`` the largest absolute difference and
+``NAME.points`` the number of measured times compared.
 """
 
 from __future__ import annotations
@@ -335,15 +336,18 @@ class GaugeRecord:
 
     # ---- results ----------------------------------------------------------------------------
     def errors(self) -> dict[str, float]:
-        """``NAME.rms``, ``NAME.rel_rms`` and ``NAME.max`` of each gauge with a reference."""
+        """``NAME.rms``, ``NAME.rel_rms`` and ``NAME.max`` of each gauge with a reference, and
+        ``NAME.points``, how many measured times they were taken at (0: none in the run's
+        span, and the errors are NaN)."""
         out: dict[str, float] = {}
         for g in self.gauges:
             ref = self.references.get(g.name)
             if ref is None:
                 continue
             ts, vs = self.series[g.name]
-            rms, rel, mx, _ = series_errors(ts, vs, *ref)
+            rms, rel, mx, points = series_errors(ts, vs, *ref)
             out[f"{g.name}.rms"], out[f"{g.name}.rel_rms"], out[f"{g.name}.max"] = rms, rel, mx
+            out[f"{g.name}.points"] = float(points)
         return out
 
     def arrays(self, name: str) -> tuple[np.ndarray, np.ndarray]:

@@ -156,6 +156,7 @@ def test_a_run_reports_its_error_against_a_measured_series(tmp_path):
     errors = json.loads((out / "manifest.json").read_text())["result"]["errors"]
     assert errors["front.rms"] == pytest.approx(0.003, rel=1e-9)
     assert errors["front.max"] == pytest.approx(0.003, rel=1e-9)
+    assert errors["front.points"] == 5
     assert errors["front.rel_rms"] == pytest.approx(
         0.003 / np.sqrt(np.mean((x + 0.003) ** 2)), rel=1e-9
     )
