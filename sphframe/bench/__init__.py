@@ -8,6 +8,7 @@ BENCHES = {
     "neighbours": "sphframe.bench.neighbours",
     "density": "sphframe.bench.density",
     "dam_break": "sphframe.bench.dam_break",
+    "gauges": "sphframe.bench.gauges",
 }
 
 
