@@ -96,22 +96,25 @@ def leaks(scene, lay: Layout) -> dict[int, list[str]]:
     r"""Per fluid region, the sides of the domain through which its fluid can flow out: a
     path of lattice points no solid covers (face neighbours) from the region to a point
     beyond a side of the domain that is neither along a periodic axis nor the side gravity
-    points away from (an open top holds its fluid in)."""
+    points away from (an open top holds its fluid in; the space above the domain is an
+    exit, not a path)."""
     from scipy import ndimage
 
     lat = lay.lattice
-    labels, _ = ndimage.label((~lay.solid).reshape(lat.shape))
-    labels = labels.ravel()
     g = np.asarray(scene.gravity_vector(), dtype=float)
     up = None
     if np.any(g != 0):
         ax = int(np.argmax(np.abs(g)))
         up = (ax, 1 if g[ax] < 0 else -1)
     idx = [lat.index(k) for k in range(len(lat.shape))]
-    beyond_up = np.zeros(len(labels), dtype=bool)
+    beyond_up = np.zeros(len(lay.points), dtype=bool)
     if up is not None:
         ax, sign = up
         beyond_up = idx[ax] >= lat.cells[ax] if sign > 0 else idx[ax] < 0
+    # the space above the domain is an exit, not a path (fluid does not flow over a wall
+    # whose top is the domain's top and down its other side)
+    labels, _ = ndimage.label((~lay.solid & ~beyond_up).reshape(lat.shape))
+    labels = labels.ravel()
     out: dict[int, list[str]] = {}
     for k, m in lay.fluid.items():
         mine = np.unique(labels[m])
