@@ -96,6 +96,21 @@ def cmd_run(args: argparse.Namespace) -> int:
     return run_command(args)
 
 
+def cmd_preview(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from sphframe.config.pipeline import resolve_config
+    from sphframe.io.preview import draw_preview
+
+    cfg = resolve_config(args.target, args.overrides)
+    dest = args.out or f"{Path(args.target).stem}_preview.png"
+    path, counts = draw_preview(cfg, dest)
+    for name, n in counts.items():
+        print(f"{name}: {n:,} particles")
+    print(f"wrote {path}")
+    return 0
+
+
 def cmd_tui(args: argparse.Namespace) -> int:
     from sphframe.errors import ConfigError
 
@@ -238,6 +253,26 @@ def build_parser() -> argparse.ArgumentParser:
         "the bar is also left out when stdout is not a terminal",
     )
     r.set_defaults(func=cmd_run)
+
+    pv = sub.add_parser(
+        "preview",
+        help="draw a config's initial particles coloured by part to a PNG (no run)",
+        description="Build the particles a run of TARGET would start from and draw them "
+        "coloured by part (a case's named parts; other scenes by group). Nothing is run.",
+    )
+    pv.add_argument("target", metavar="TARGET", help="a scene name or a TOML config")
+    pv.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="override one setting (as in `sphframe run`)",
+    )
+    pv.add_argument(
+        "--out", default=None, metavar="FILE", help="the PNG to write (default: NAME_preview.png)"
+    )
+    pv.set_defaults(func=cmd_preview)
 
     t = sub.add_parser(
         "tui",

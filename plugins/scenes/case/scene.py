@@ -14,7 +14,7 @@ from sphframe.data.particles import ParticleSet
 from sphframe.interfaces import Scene
 from sphframe.interfaces.recorder import Recorder
 
-from .models import AnyPart, Vector
+from .models import AnyPart, FluidBox, Vector, WallBox
 
 
 class Domain(BaseModel):
@@ -24,6 +24,13 @@ class Domain(BaseModel):
 
     lo: Vector = Field(description="lower corner [m]")
     hi: Vector = Field(description="upper corner [m]")
+
+
+def _default_geometry() -> list[AnyPart]:
+    return [
+        WallBox(name="tank", lo=[0.0, 0.0], hi=[0.4, 0.3]),
+        FluidBox(name="water", lo=[0.0, 0.0], hi=[0.1, 0.2]),
+    ]
 
 
 class Case(Scene):
@@ -68,9 +75,12 @@ class Case(Scene):
 
     kind: Literal["case"] = "case"
     dim: Literal[2, 3] = Field(2, description="spatial dimension: 2 (x-y, y up) or 3 [-]")
-    t_end: float = Field(1.0, gt=0, le=1e4, description="simulated end time [s]")
-    dx: float = Field(gt=0, description="particle spacing dx [m]")
-    domain: Domain = Field(description="the domain box the fluid lives in [m]")
+    t_end: float = Field(0.5, gt=0, le=1e4, description="simulated end time [s]")
+    dx: float = Field(0.01, gt=0, description="particle spacing dx [m]")
+    domain: Domain = Field(
+        default_factory=lambda: Domain(lo=[0.0, 0.0], hi=[0.4, 0.3]),
+        description="the domain box the fluid lives in [m]",
+    )
     gravity: Vector | None = Field(
         None, description="gravitational acceleration (default: (0, -9.81[, 0]), y up) [m/s^2]"
     )
@@ -101,7 +111,12 @@ class Case(Scene):
         description="the scene's own reference: none, or martin_moyce (a dam break's front, "
         "as the built-in dam_break scene reports it) [-]",
     )
-    geometry: list[AnyPart] = Field(min_length=1, description="the fluid regions, walls, obstacles")
+    geometry: list[AnyPart] = Field(
+        default_factory=_default_geometry,
+        min_length=1,
+        description="the fluid regions, walls and obstacles (default: a small 2D dam break, "
+        "a 0.1 x 0.2 m column in a 0.4 x 0.3 m tank open at the top)",
+    )
 
     @model_validator(mode="after")
     def _geometry(self):

@@ -1,0 +1,75 @@
+"""``sphframe preview``: a scene's initial particles coloured by part, drawn to a PNG without
+running anything.
+
+The particles are the ones a run starts from (the scene's ``build`` with the config's kernel
+and equation of state). A scene that names its parts gives each particle's part through
+``part_labels(particles) -> (label per particle, names)`` (the ``case`` scene does); any
+other scene is coloured by particle group (fluid, wall, ...). In 3D two projections are
+drawn side by side: x-y (side view) and x-z (plan).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def initial_particles(cfg: Any):
+    """The particle set the run of ``cfg`` starts from (built, not run)."""
+    from sphframe.interfaces import EquationOfState
+    from sphframe.interfaces.context import BuildContext
+
+    eos = next((e for e in getattr(cfg, "equations", []) if isinstance(e, EquationOfState)), None)
+    return cfg.scene.build(BuildContext.for_scene(cfg.scene, cfg.kernel, eos))
+
+
+def labels(scene: Any, particles: Any) -> tuple[np.ndarray, list[str]]:
+    """Per particle, the index of its part in the returned names (by group by default)."""
+    named = getattr(scene, "part_labels", None)
+    if callable(named):
+        return named(particles)
+    out = np.zeros(particles.n, dtype=int)
+    names = []
+    for i, (g, s) in enumerate(particles.groups.items()):
+        out[s] = i
+        names.append(g)
+    return out, names
+
+
+def draw_preview(cfg: Any, path: str | Path) -> tuple[Path, dict[str, int]]:
+    """Draw the initial particles of ``cfg`` coloured by part to ``path`` (PNG); returns the
+    path and the particle count of each part."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    particles = initial_particles(cfg)
+    lab, names = labels(cfg.scene, particles)
+    x = particles["x"]
+    dim = x.shape[1]
+    views = [(0, 1)] if dim == 2 else [(0, 1), (0, 2)]
+    fig = Figure(figsize=(6.5 * len(views), 5.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    spacing = float(cfg.scene.spacing())
+    for v, (a, b) in enumerate(views):
+        ax = fig.add_subplot(1, len(views), v + 1)
+        span = max(float(np.ptp(x[:, a])) if len(x) else 1.0, spacing)
+        # a marker about one spacing wide: points^2 from the axes' width in points
+        size = max(0.5, (5.5 * 72 * spacing / span) ** 2 * 0.6)
+        for i, name in enumerate(names):
+            m = lab == i
+            if m.any():
+                ax.scatter(x[m, a], x[m, b], s=size, label=f"{name} ({int(m.sum()):,})", lw=0)
+        ax.set_aspect("equal")
+        ax.set_xlabel("xyz"[a] + " [m]")
+        ax.set_ylabel("xyz"[b] + " [m]")
+        ax.set_title(("side view (x-y)" if b == 1 else "plan (x-z)") if dim == 3 else "")
+        if v == 0:
+            ax.legend(fontsize=8, markerscale=6.0 / size**0.5, loc="best")
+    fig.suptitle(f"{cfg.scene.kind}: {particles.n:,} particles, dx = {spacing:g} m")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    counts = {name: int((lab == i).sum()) for i, name in enumerate(names)}
+    return path, counts

@@ -1,0 +1,266 @@
+"""The case scene's particles: the preview, the pre-run checks, the parts hook, the walls of
+an open tank, meshes, and the geometric properties of a fill (hypothesis)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import meshio
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from sphframe import Simulation
+from sphframe.cli import main
+from sphframe.config.pipeline import load_config
+from sphframe.config.read import read_toml
+from sphframe.io.preview import initial_particles
+
+CASES = Path(__file__).resolve().parents[2] / "examples" / "cases"
+EXAMPLES = sorted(p.stem for p in CASES.glob("*.toml"))
+
+
+def case2d(geometry, dx=0.01, hi=(0.4, 0.3), **scene):
+    return {
+        "scene": {
+            "kind": "case",
+            "dx": dx,
+            "t_end": 1e-4,
+            "domain": {"lo": [0.0, 0.0], "hi": list(hi)},
+            "geometry": geometry,
+            **scene,
+        }
+    }
+
+
+TANK = {"kind": "wall_box", "name": "tank", "lo": [0.0, 0.0], "hi": [0.4, 0.3]}
+
+
+@pytest.mark.parametrize("name", EXAMPLES)
+def test_every_example_previews(tmp_path, capsys, name):
+    out = tmp_path / f"{name}.png"
+    assert main(["preview", str(CASES / f"{name}.toml"), "--out", str(out)]) == 0
+    assert out.stat().st_size > 1000
+    text = capsys.readouterr().out
+    assert "particles" in text and f"wrote {out}" in text
+
+
+def test_preview_of_a_bad_case_writes_nothing(tmp_path, capsys):
+    import tomli_w
+
+    bad = case2d([TANK, {"kind": "fluid_box", "name": "w", "lo": [0.3, 0], "hi": [0.5, 0.1]}])
+    path = tmp_path / "bad.toml"
+    path.write_text(tomli_w.dumps(bad))
+    out = tmp_path / "bad.png"
+    assert main(["preview", str(path), "--out", str(out)]) == 2
+    assert not out.exists()
+    assert "scene.geometry[1] 'w' (fluid_box): lies outside the domain" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["dam_break", "hydrostatic"])
+def test_pre_run_checks_pass_on_the_cases(name):
+    sim = Simulation.from_config(read_toml(CASES / f"{name}.toml"))
+    findings = sim.check()
+    assert not [f for f in findings if f.severity == "error"], findings
+
+
+def test_open_tank_walls_are_the_built_in_tank_walls():
+    from sphframe_plugins.scenes._tank import tank_walls
+
+    cfg = load_config(
+        case2d([TANK, {"kind": "fluid_box", "name": "w", "lo": [0, 0], "hi": [0.1, 0.2]}])
+    )
+    lay = cfg.scene.layout(3)
+    mine = lay.points[lay.wall[0]]
+    ref = tank_walls(0.01, 40, 30, 3)
+    assert len(mine) == len(ref)
+    ka, kb = np.lexsort(mine.T[::-1]), np.lexsort(ref.T[::-1])
+    np.testing.assert_allclose(mine[ka], ref[kb], atol=1e-15)
+
+
+def test_parts_hook_gives_each_solid_part_its_rows():
+    cfg = load_config(
+        case2d(
+            [
+                TANK,
+                {"kind": "obstacle_box", "name": "block", "lo": [0.25, 0.0], "hi": [0.3, 0.05]},
+                {"kind": "fluid_box", "name": "water", "lo": [0, 0], "hi": [0.1, 0.2]},
+            ]
+        )
+    )
+    p = initial_particles(cfg)
+    parts = cfg.scene.parts(p)
+    assert list(parts) == ["tank", "block"]
+    w = p.group("wall")
+    assert parts["tank"].start == w.start and parts["block"].stop == w.stop
+    assert parts["tank"].stop == parts["block"].start
+    blk = p["x"][parts["block"]]
+    # the block's particles lie inside it (5 x 5 cells: it is 3 layers from the fluid)
+    assert np.all((blk[:, 0] > 0.25) & (blk[:, 0] < 0.3) & (blk[:, 1] > 0) & (blk[:, 1] < 0.05))
+    assert len(blk) == 25
+    tank = p["x"][parts["tank"]]
+    assert np.all((tank[:, 0] < 0) | (tank[:, 0] > 0.4) | (tank[:, 1] < 0))
+
+
+def cube_mesh(path: Path, lo, hi) -> None:
+    """A closed, outward-oriented cube of 12 triangles."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    c = np.array([[(i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)], float)
+    pts = lo + c * (hi - lo)
+    quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]]
+    tri = [[q[0], q[1], q[2]] for q in quads] + [[q[0], q[2], q[3]] for q in quads]
+    meshio.write_points_cells(str(path), pts, [("triangle", np.array(tri))])
+
+
+def test_mesh_obstacle_is_filled_like_the_same_box(tmp_path):
+    # an OBJ cube read with meshio must take the lattice points an obstacle_box of the same
+    # corners takes (the winding number is 1 inside, 0 outside: no point is ambiguous here)
+    mesh = tmp_path / "cube.obj"
+    cube_mesh(mesh, [0.1, 0.0, 0.1], [0.2, 0.1, 0.2])
+    base = {
+        "kind": "case",
+        "dim": 3,
+        "dx": 0.02,
+        "t_end": 1e-4,
+        "domain": {"lo": [0, 0, 0], "hi": [0.3, 0.2, 0.3]},
+    }
+    geo = [
+        {"kind": "wall_box", "name": "tank", "lo": [0, 0, 0], "hi": [0.3, 0.2, 0.3]},
+        {"kind": "fluid_box", "name": "water", "lo": [0, 0, 0], "hi": [0.3, 0.15, 0.3]},
+    ]
+    a = load_config(
+        {"scene": {**base, "geometry": [*geo, {"kind": "obstacle_mesh", "file": str(mesh)}]}}
+    )
+    b = load_config(
+        {
+            "scene": {
+                **base,
+                "geometry": [
+                    *geo,
+                    {"kind": "obstacle_box", "lo": [0.1, 0, 0.1], "hi": [0.2, 0.1, 0.2]},
+                ],
+            }
+        }
+    )
+    la, lb = a.scene.layout(2), b.scene.layout(2)
+    np.testing.assert_array_equal(la.wall[2], lb.wall[2])
+    np.testing.assert_array_equal(la.fluid[1], lb.fluid[1])
+    # 0.1 m = 5 cells a side, standing on the floor: with walls 2 layers thick, all but the
+    # 3 points of its central column below the top 2 rows (3 cells from the nearest fluid)
+    assert la.wall[2].sum() == 5 * 5 * 5 - 3
+
+
+# ---- hypothesis: the fill's geometry ----------------------------------------------------------
+DX = 0.01
+coord = st.floats(0.0, 0.38, allow_nan=False).map(lambda v: round(v, 4))
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(x0=coord, y0=st.floats(0.0, 0.25), w=st.floats(0.02, 0.2), h=st.floats(0.02, 0.2))
+def test_filled_box_has_area_over_dx2_particles(x0, y0, w, h):
+    # A box of area A filled on the lattice holds A / dx^2 particles, up to one boundary
+    # layer: the cells its edges cut, at most (perimeter / dx + 4) of them.
+    w, h = min(w, 0.4 - x0), min(h, 0.3 - y0)
+    if w < DX or h < DX:
+        return
+    data = case2d(
+        [
+            {
+                "kind": "fluid_box",
+                "name": "f",
+                "lo": [x0, y0],
+                "hi": [x0 + w, y0 + h],
+                "compress": False,
+            }
+        ],
+        periodic=[0, 1],
+        gravity=[0.0, 0.0],
+        c0=10.0,
+    )
+    from sphframe_plugins.scenes.case.scene import Case
+
+    sc = Case.model_validate(data["scene"])
+    n = int(sc.layout(3).fluid[0].sum())
+    bound = 2 * (w + h) / DX + 4
+    assert abs(n - w * h / DX**2) <= bound, (n, w * h / DX**2, bound)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    r=st.floats(0.03, 0.12),
+    k=st.integers(3, 9),
+    phase=st.floats(0, math.pi),
+    cx=st.floats(0.15, 0.25),
+    cy=st.floats(0.13, 0.17),
+)
+def test_filled_polygon_has_area_over_dx2_particles(r, k, phase, cx, cy):
+    import shapely
+
+    ang = phase + 2 * math.pi * np.arange(k) / k
+    pts = np.column_stack([cx + r * np.cos(ang), cy + r * np.sin(ang)])
+    from sphframe_plugins.scenes.case.scene import Case
+
+    sc = Case.model_validate(
+        case2d(
+            [{"kind": "fluid_polygon", "name": "f", "points": pts.tolist()}],
+            periodic=[0, 1],
+            gravity=[0.0, 0.0],
+            c0=10.0,
+        )["scene"]
+    )
+    poly = shapely.Polygon(pts)
+    n = int(sc.layout(3).fluid[0].sum())
+    bound = poly.length / DX + 4
+    assert abs(n - poly.area / DX**2) <= bound, (n, poly.area / DX**2, bound)
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    bx=st.floats(0.15, 0.3),
+    bw=st.floats(0.02, 0.08),
+    bh=st.floats(0.02, 0.1),
+    cr=st.floats(0.015, 0.05),
+    slope=st.floats(0.05, 0.6),
+    layers=st.integers(1, 4),
+)
+def test_no_fluid_inside_a_solid_and_walls_a_support_thick(bx, bw, bh, cr, slope, layers):
+    # A tank with a sloped polygon wall (removing the fluid it overlaps), a box and a disc
+    # obstacle, all under one fluid box: no fluid particle lies inside any wall or obstacle,
+    # and every fluid particle has wall particles all the way out to `layers` cells
+    # wherever a solid is within that distance (its kernel support is full of wall).
+    from scipy.spatial import cKDTree
+
+    from sphframe_plugins.scenes.case.scene import Case
+
+    geo = [
+        TANK,
+        {
+            "kind": "wall_polygon",
+            "name": "beach",
+            "points": [[0.25, 0.0], [0.4, 0.0], [0.4, 0.15 * slope / 0.6 + 0.01]],
+        },
+        {"kind": "obstacle_box", "name": "b", "lo": [bx - 0.1, 0.0], "hi": [bx - 0.1 + bw, bh]},
+        {"kind": "obstacle_circle", "name": "c", "centre": [0.15, 0.2], "radius": cr},
+        {"kind": "fluid_box", "name": "w", "lo": [0.0, 0.0], "hi": [0.4, 0.25], "compress": False},
+    ]
+    sc = Case.model_validate(case2d(geo, remove_overlap=True)["scene"])
+    lay = sc.layout(layers)
+    x = lay.points
+    fluid = x[lay.fluid[4]]
+    solids = np.zeros(len(x), dtype=bool)
+    for k in range(4):
+        solid_k = sc.geometry[k].covers(x, layers * DX)
+        assert not (solid_k & lay.fluid[4]).any(), sc.geometry[k].name
+        solids |= solid_k
+    walls = np.concatenate([x[m] for m in lay.wall.values()])
+    tree = cKDTree(walls)
+    # every solid lattice point within `layers` cells (Chebyshev) of a fluid particle is a
+    # wall particle: the wall is at least `layers` spacings (the support) thick
+    near_fluid = cKDTree(fluid).query(
+        x, k=1, p=np.inf, distance_upper_bound=layers * DX * (1 + 1e-9)
+    )[0]
+    need = solids & np.isfinite(near_fluid)
+    d, _ = tree.query(x[need], k=1)
+    assert np.all(d < 1e-12)
