@@ -4,8 +4,9 @@ running anything.
 The particles are the ones a run starts from (the scene's ``build`` with the config's kernel
 and equation of state). A scene that names its parts gives each particle's part through
 ``part_labels(particles) -> (label per particle, names)`` (the ``case`` scene does); any
-other scene is coloured by particle group (fluid, wall, ...). In 3D two projections are
-drawn side by side: x-y (side view) and x-z (plan).
+other scene is coloured by particle group (fluid, wall, ...). In 3D two slices one
+particle layer thick are drawn side by side: x-y through the middle of the depth (side
+view) and x-z through the middle height of the first group, the fluid (plan).
 """
 
 from __future__ import annotations
@@ -48,23 +49,40 @@ def draw_preview(cfg: Any, path: str | Path) -> tuple[Path, dict[str, int]]:
     lab, names = labels(cfg.scene, particles)
     x = particles["x"]
     dim = x.shape[1]
+    spacing = float(cfg.scene.spacing())
     views = [(0, 1)] if dim == 2 else [(0, 1), (0, 2)]
+    cuts = [np.ones(len(x), dtype=bool)]
+    titles = [""]
+    if dim == 3:
+        # a side view through the middle of the depth, a plan through the middle of the fluid
+        # (a projection would show only the tank's side walls)
+        fluid = particles.group(next(iter(particles.groups)))
+        mid_z = 0.5 * (float(x[:, 2].min()) + float(x[:, 2].max()))
+        mid_y = float(np.median(x[fluid, 1])) if fluid.stop > fluid.start else mid_z
+        cuts, titles = [], []
+        for axis, at in ((2, mid_z), (1, mid_y)):
+            layer = x[np.argmin(np.abs(x[:, axis] - at)), axis]
+            cuts.append(np.abs(x[:, axis] - layer) <= 0.5 * spacing * (1 + 1e-9))
+            titles.append(
+                f"{'side view' if axis == 2 else 'plan'}: slice {'xyz'[axis]} = {layer:.4g} m"
+            )
     fig = Figure(figsize=(6.5 * len(views), 5.0), layout="constrained")
     FigureCanvasAgg(fig)
-    spacing = float(cfg.scene.spacing())
     for v, (a, b) in enumerate(views):
         ax = fig.add_subplot(1, len(views), v + 1)
         span = max(float(np.ptp(x[:, a])) if len(x) else 1.0, spacing)
         # a marker about one spacing wide: points^2 from the axes' width in points
         size = max(0.5, (5.5 * 72 * spacing / span) ** 2 * 0.6)
         for i, name in enumerate(names):
-            m = lab == i
+            m = (lab == i) & cuts[v]
             if m.any():
-                ax.scatter(x[m, a], x[m, b], s=size, label=f"{name} ({int(m.sum()):,})", lw=0)
+                ax.scatter(
+                    x[m, a], x[m, b], s=size, label=f"{name} ({int((lab == i).sum()):,})", lw=0
+                )
         ax.set_aspect("equal")
         ax.set_xlabel("xyz"[a] + " [m]")
         ax.set_ylabel("xyz"[b] + " [m]")
-        ax.set_title(("side view (x-y)" if b == 1 else "plan (x-z)") if dim == 3 else "")
+        ax.set_title(titles[v])
         if v == 0:
             ax.legend(fontsize=8, markerscale=6.0 / size**0.5, loc="best")
     fig.suptitle(f"{cfg.scene.kind}: {particles.n:,} particles, dx = {spacing:g} m")

@@ -41,7 +41,8 @@ TANK = {"kind": "wall_box", "name": "tank", "lo": [0.0, 0.0], "hi": [0.4, 0.3]}
 @pytest.mark.parametrize("name", EXAMPLES)
 def test_every_example_previews(tmp_path, capsys, name):
     out = tmp_path / f"{name}.png"
-    assert main(["preview", str(CASES / f"{name}.toml"), "--out", str(out)]) == 0
+    coarse = ["--set", "scene.dx=0.02"] if name == "dam_break_3d_building" else []  # 38k, not 184k
+    assert main(["preview", str(CASES / f"{name}.toml"), "--out", str(out), *coarse]) == 0
     assert out.stat().st_size > 1000
     text = capsys.readouterr().out
     assert "particles" in text and f"wrote {out}" in text

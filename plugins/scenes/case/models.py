@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import functools
 import os
-from typing import Annotated, Any, ClassVar, Literal, Union
+from typing import Annotated, ClassVar, Literal, Union
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -367,16 +367,3 @@ AnyPart = Annotated[
     ],
     Field(discriminator="kind"),
 ]
-
-
-def field_table(model: type[BaseModel]) -> list[tuple[str, str, Any, str]]:
-    """``(field, type, default, description)`` of a part model (for the docs' tables)."""
-    rows = []
-    for name, f in model.model_fields.items():
-        if name == "kind":
-            continue
-        ann = getattr(f.annotation, "__name__", None) or str(f.annotation)
-        ann = ann.replace("typing.", "").replace("list[float]", "vector")
-        default = "required" if f.is_required() else repr(f.default)
-        rows.append((name, ann, default, f.description or ""))
-    return rows
