@@ -265,3 +265,31 @@ def test_no_fluid_inside_a_solid_and_walls_a_support_thick(bx, bw, bh, cr, slope
     need = solids & np.isfinite(near_fluid)
     d, _ = tree.query(x[need], k=1)
     assert np.all(d < 1e-12)
+
+
+def test_study_runs_on_a_case_file(tmp_path):
+    # `sphframe study CASE.toml --sweep scene.dx=...` works on a user's case unchanged: the
+    # dam-break case's primary error is its front against Martin & Moyce
+    import csv
+
+    out = tmp_path / "study"
+    rc = main(
+        [
+            "study",
+            str(CASES / "dam_break.toml"),
+            "--sweep",
+            "scene.dx=0.01143,0.005715",
+            "--set",
+            "scene.t_end=0.12",
+            "--out",
+            str(out),
+            "--jobs",
+            "1",
+        ]
+    )
+    assert rc == 0
+    rows = list(csv.DictReader((out / "study.csv").open()))
+    assert len(rows) == 2
+    assert all(r["outcome"] == "ok" and r["error_name"] == "front_rms" for r in rows), rows
+    assert all(float(r["errors.front_rms"]) > 0 for r in rows), rows
+    assert (out / "work_precision.png").exists()

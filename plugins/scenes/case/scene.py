@@ -361,10 +361,12 @@ class Case(Scene):
         lo, hi = self.box()
         scale = self.rho0 * max(self.g(), 1e-300) * float(hi[1] - lo[1])
         x = p["x"][f]
+        aspect = float(hi[1] - lo[1]) / max(float(hi[0] - lo[0]), 1e-300)
         return [
             Figure(
                 "case_particles",
-                [
+                size=(11.0, min(8.0, max(3.0, 9.0 * aspect + 1.5))),
+                panels=[
                     FieldPanel(
                         x,
                         p["p"][f] / scale,
