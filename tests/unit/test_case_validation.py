@@ -179,3 +179,8 @@ def test_valid_cases_load(tmp_path, open_sides):
     path = tmp_path / "case.toml"
     path.write_text(tomli_w.dumps(data))
     assert main(["run", str(path), "--dump-config", str(tmp_path / "d.toml")]) == 0
+
+
+def test_no_sound_speed_without_gravity_or_velocity(tmp_path, capsys):
+    err = refused(tmp_path, capsys, tank_case(gravity=[0.0, 0.0]))
+    assert "scene.c0: without gravity" in err

@@ -14,7 +14,7 @@ from sphframe.data.particles import ParticleSet
 from sphframe.interfaces import Scene
 from sphframe.interfaces.recorder import Recorder
 
-from .models import AnyPart, FluidBox, Vector, WallBox
+from .models import AnyPart, Vector
 
 
 class Domain(BaseModel):
@@ -26,10 +26,12 @@ class Domain(BaseModel):
     hi: Vector = Field(description="upper corner [m]")
 
 
-def _default_geometry() -> list[AnyPart]:
+def _default_geometry() -> list[Any]:
+    """The default parts as plain data (validated into models: ``validate_default``), so
+    that a form showing the default can write it as TOML."""
     return [
-        WallBox(name="tank", lo=[0.0, 0.0], hi=[0.4, 0.3]),
-        FluidBox(name="water", lo=[0.0, 0.0], hi=[0.1, 0.2]),
+        {"kind": "wall_box", "name": "tank", "lo": [0.0, 0.0], "hi": [0.4, 0.3]},
+        {"kind": "fluid_box", "name": "water", "lo": [0.0, 0.0], "hi": [0.1, 0.2]},
     ]
 
 
@@ -78,7 +80,8 @@ class Case(Scene):
     t_end: float = Field(0.5, gt=0, le=1e4, description="simulated end time [s]")
     dx: float = Field(0.01, gt=0, description="particle spacing dx [m]")
     domain: Domain = Field(
-        default_factory=lambda: Domain(lo=[0.0, 0.0], hi=[0.4, 0.3]),
+        default_factory=lambda: {"lo": [0.0, 0.0], "hi": [0.4, 0.3]},
+        validate_default=True,
         description="the domain box the fluid lives in [m]",
     )
     gravity: Vector | None = Field(
@@ -113,6 +116,7 @@ class Case(Scene):
     )
     geometry: list[AnyPart] = Field(
         default_factory=_default_geometry,
+        validate_default=True,
         min_length=1,
         description="the fluid regions, walls and obstacles (default: a small 2D dam break, "
         "a 0.1 x 0.2 m column in a 0.4 x 0.3 m tank open at the top)",
@@ -268,7 +272,11 @@ class Case(Scene):
         the kernel the particles were built for: found by comparing positions)."""
         w = particles.group("wall")
         xw = particles["x"][w]
-        for layers in range(1, 17):
+        # a wall beside the domain reaches (layers - 1/2) dx beyond it: try that count first
+        lo = np.asarray(self.domain.lo, dtype=float)
+        beyond = float((lo - xw.min(axis=0)).max()) / self.dx if len(xw) else 0.0
+        first = int(round(beyond + 0.5)) if beyond > 0 else 3
+        for layers in [first, *(k for k in range(1, 17) if k != first)]:
             lay = self.layout(layers)
             if sum(int(m.sum()) for m in lay.wall.values()) != len(xw):
                 continue

@@ -44,8 +44,6 @@ def _vectors(scene) -> list[str]:
         v = getattr(part, "velocity", None)
         if v is not None and len(v) != dim:
             out.append(f"{part.label(k)}: velocity = {v} has {len(v)} components, not {dim}")
-        if hasattr(part, "points") and dim == 3:
-            out.append(f"{part.label(k)}: points are 2D; the case is 3D")
     return out
 
 
@@ -65,6 +63,11 @@ def _shapes(scene) -> list[str]:
                 f"is not a whole number of spacings dx = {dx:g} m ({cells:.4f}): a periodic "
                 "lattice must close on itself"
             )
+    if scene.c0 is None and scene.velocity is None and scene.free_fall_speed() == 0:
+        out.append(
+            "scene.c0: without gravity (or fluid height) there is no free-fall speed to set "
+            "the sound speed from: give scene.c0 or scene.velocity"
+        )
     if not any(p.role == "fluid" for p in scene.geometry):
         out.append("scene.geometry: a case needs at least one fluid region (fluid_box, ...)")
     for k, part in enumerate(scene.geometry):
