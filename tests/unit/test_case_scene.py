@@ -227,10 +227,11 @@ def test_filled_polygon_has_area_over_dx2_particles(r, k, phase, cx, cy):
     layers=st.integers(1, 4),
 )
 def test_no_fluid_inside_a_solid_and_walls_a_support_thick(bx, bw, bh, cr, slope, layers):
-    # A tank with a sloped polygon wall (removing the fluid it overlaps), a box and a disc
-    # obstacle, all under one fluid box: no fluid particle lies inside any wall or obstacle,
-    # and every fluid particle has wall particles all the way out to `layers` cells
-    # wherever a solid is within that distance (its kernel support is full of wall).
+    # A tank with a sloped polygon wall and a polyline ramp (removing the fluid they
+    # overlap), a box and a disc obstacle, all under one fluid box: no fluid particle lies
+    # inside any wall or obstacle, and every fluid particle has wall particles all the way
+    # out to `layers` cells wherever a solid is within that distance (its kernel support is
+    # full of wall).
     from scipy.spatial import cKDTree
 
     from sphframe_plugins.scenes.case.scene import Case
@@ -244,16 +245,23 @@ def test_no_fluid_inside_a_solid_and_walls_a_support_thick(bx, bw, bh, cr, slope
         },
         {"kind": "obstacle_box", "name": "b", "lo": [bx - 0.1, 0.0], "hi": [bx - 0.1 + bw, bh]},
         {"kind": "obstacle_circle", "name": "c", "centre": [0.15, 0.2], "radius": cr},
+        {
+            "kind": "wall_polyline",
+            "name": "ramp",
+            "points": [[0.02, 0.0], [0.12, 0.04 + 0.1 * slope]],
+            "side": "right",
+        },
         {"kind": "fluid_box", "name": "w", "lo": [0.0, 0.0], "hi": [0.4, 0.25], "compress": False},
     ]
+    nf = len(geo) - 1
     sc = Case.model_validate(case2d(geo, remove_overlap=True)["scene"])
     lay = sc.layout(layers)
     x = lay.points
-    fluid = x[lay.fluid[4]]
+    fluid = x[lay.fluid[nf]]
     solids = np.zeros(len(x), dtype=bool)
-    for k in range(4):
+    for k in range(nf):
         solid_k = sc.geometry[k].covers(x, layers * DX)
-        assert not (solid_k & lay.fluid[4]).any(), sc.geometry[k].name
+        assert not (solid_k & lay.fluid[nf]).any(), sc.geometry[k].name
         solids |= solid_k
     walls = np.concatenate([x[m] for m in lay.wall.values()])
     tree = cKDTree(walls)
@@ -293,3 +301,64 @@ def test_study_runs_on_a_case_file(tmp_path):
     assert all(r["outcome"] == "ok" and r["error_name"] == "front_rms" for r in rows), rows
     assert all(float(r["errors.front_rms"]) > 0 for r in rows), rows
     assert (out / "work_precision.png").exists()
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    r=st.floats(0.04, 0.09),
+    length=st.floats(0.03, 0.15),
+    shape=st.sampled_from(["sphere", "cylinder"]),
+)
+def test_filled_sphere_and_cylinder_have_volume_over_dx3_particles(r, length, shape):
+    # 3D: V / dx^3 particles, within one boundary layer (the surface area over dx^2)
+    from sphframe_plugins.scenes.case.scene import Case
+
+    dx = 0.02
+    c = [0.1, 0.1, 0.1]
+    if shape == "sphere":
+        part = {"kind": "fluid_sphere", "name": "f", "centre": c, "radius": r}
+        vol, area = 4 / 3 * math.pi * r**3, 4 * math.pi * r**2
+    else:
+        part = {"kind": "fluid_cylinder", "name": "f", "centre": [0.1, 0.02, 0.1], "radius": r}
+        part.update(axis=1, length=length)
+        vol, area = math.pi * r * r * length, 2 * math.pi * r * (r + length)
+    sc = Case.model_validate(
+        {
+            "kind": "case",
+            "dim": 3,
+            "dx": dx,
+            "domain": {"lo": [0, 0, 0], "hi": [0.2, 0.2, 0.2]},
+            "periodic": [0, 1, 2],
+            "gravity": [0.0, 0.0, 0.0],
+            "c0": 10.0,
+            "geometry": [part],
+        }
+    )
+    n = int(sc.layout(2).fluid[0].sum())
+    assert abs(n - vol / dx**3) <= area / dx**2 + 8, (n, vol / dx**3, area / dx**2)
+
+
+def test_mesh_container_walls_lie_outside_it(tmp_path):
+    # a closed cube mesh with solid = 'outside' is a closed tank: walls outside every face,
+    # the fluid inside, nothing left open
+    mesh = tmp_path / "box.obj"
+    cube_mesh(mesh, [0.0, 0.0, 0.0], [0.2, 0.2, 0.2])
+    cfg = load_config(
+        {
+            "scene": {
+                "kind": "case",
+                "dim": 3,
+                "dx": 0.02,
+                "domain": {"lo": [0, 0, 0], "hi": [0.2, 0.2, 0.2]},
+                "geometry": [
+                    {"kind": "wall_mesh", "name": "box", "file": str(mesh), "solid": "outside"},
+                    {"kind": "fluid_box", "name": "w", "lo": [0, 0, 0], "hi": [0.2, 0.1, 0.2]},
+                ],
+            }
+        }
+    )
+    p = initial_particles(cfg)
+    xw = p["x"][cfg.scene.parts(p)["box"]]
+    outside = np.any((xw < 0) | (xw > 0.2), axis=1)
+    assert outside.all() and len(xw) == 16**3 - 10**3  # 3 layers around a 10-cell cube
+    assert p.count("fluid") == 10 * 5 * 10
