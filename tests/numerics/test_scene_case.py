@@ -70,7 +70,7 @@ def tank():
     # for 0.5 s (5 acoustic periods 4 H0 / c0)
     data = copy.deepcopy(case("hydrostatic"))
     s = data["scene"]
-    s.update(t_end=0.5, velocity=math.sqrt(9.81 * 0.5))
+    s.update(t_end=0.5, flow_speed=math.sqrt(9.81 * 0.5))
     s["domain"]["hi"] = [0.5, 0.6]
     s["geometry"][0]["hi"] = [0.5, 0.6]
     s["geometry"][1]["hi"] = [0.5, 0.5]

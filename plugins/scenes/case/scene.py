@@ -60,7 +60,7 @@ class Case(Scene):
 
     **Physics.** :math:`\rho_0`, gravity (default :math:`(0, -9.81)`, y up), :math:`\nu`, and
     the sound speed :math:`c_0` (given, or ``c0_factor`` times the velocity scale: the stated
-    ``velocity``, else the free-fall speed :math:`\sqrt{2|\mathbf g|H}` from the tallest fluid
+    ``flow_speed``, else the free-fall speed :math:`\sqrt{2|\mathbf g|H}` from the tallest fluid
     region's height H). The composition defaults to the built-in dam break's (weakly
     compressible SPH, Tait, density diffusion, free-slip Adami walls, kick-drift-kick); the
     ``periodic`` axes add a periodic boundary.
@@ -97,7 +97,7 @@ class Case(Scene):
         description="artificial sound speed (default: c0_factor * the velocity scale) [m/s]",
     )
     c0_factor: float = Field(10.0, gt=0, le=1000, description="c0 over the velocity scale [-]")
-    velocity: float | None = Field(
+    flow_speed: float | None = Field(
         None,
         gt=0,
         description="the velocity scale U (default: the free-fall speed sqrt(2 g H) of the "
@@ -157,9 +157,9 @@ class Case(Scene):
     def sound_speed(self) -> float:
         if self.c0 is not None:
             return float(self.c0)
-        u = self.velocity if self.velocity is not None else self.free_fall_speed()
+        u = self.flow_speed if self.flow_speed is not None else self.free_fall_speed()
         if u <= 0:
-            raise ValueError("scene.c0: no gravity and no velocity scale: give c0 or velocity")
+            raise ValueError("scene.c0: no gravity and no velocity scale: give c0 or flow_speed")
         return self.c0_factor * u
 
     def constants(self) -> dict[str, Any]:
@@ -171,7 +171,7 @@ class Case(Scene):
         }
 
     def velocity_scale(self) -> float | None:
-        return self.velocity
+        return self.flow_speed
 
     def spacing(self) -> float:
         return self.dx

@@ -63,10 +63,10 @@ def _shapes(scene) -> list[str]:
                 f"is not a whole number of spacings dx = {dx:g} m ({cells:.4f}): a periodic "
                 "lattice must close on itself"
             )
-    if scene.c0 is None and scene.velocity is None and scene.free_fall_speed() == 0:
+    if scene.c0 is None and scene.flow_speed is None and scene.free_fall_speed() == 0:
         out.append(
             "scene.c0: without gravity (or fluid height) there is no free-fall speed to set "
-            "the sound speed from: give scene.c0 or scene.velocity"
+            "the sound speed from: give scene.c0 or scene.flow_speed"
         )
     if not any(p.role == "fluid" for p in scene.geometry):
         out.append("scene.geometry: a case needs at least one fluid region (fluid_box, ...)")
