@@ -174,6 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Smoothed Particle Hydrodynamics in which every ingredient is a plugin.",
         epilog="Examples:\n  sphframe run dam_break\n  sphframe run diffusion --set scene.n=20\n"
         "  sphframe tui dam_break\n"
+        "  sphframe preview examples/cases/beach.toml\n"
         "  sphframe plugins\n  sphframe check kernel cubic_spline\n"
         "  sphframe check stability\n"
         "  sphframe bench neighbours",
