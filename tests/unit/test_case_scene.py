@@ -362,3 +362,36 @@ def test_mesh_container_walls_lie_outside_it(tmp_path):
     outside = np.any((xw < 0) | (xw > 0.2), axis=1)
     assert outside.all() and len(xw) == 16**3 - 10**3  # 3 layers around a 10-cell cube
     assert p.count("fluid") == 10 * 5 * 10
+
+
+def test_initial_state_hydrostatic_from_each_surface_and_velocity():
+    # two regions: a polygon (uncompressed lattice: p = rho0 g (s - y), s its particles' top
+    # plus dx/2) and a moving box; densities from the composed equation of state's inverse
+    cfg = load_config(
+        case2d(
+            [
+                TANK,
+                {"kind": "fluid_polygon", "name": "tri", "points": [[0, 0], [0.1, 0], [0, 0.1]]},
+                {
+                    "kind": "fluid_box",
+                    "name": "jet",
+                    "lo": [0.2, 0.0],
+                    "hi": [0.3, 0.05],
+                    "velocity": [0.5, 0.0],
+                    "compress": False,
+                },
+            ]
+        )
+    )
+    p = initial_particles(cfg)
+    lab, names = cfg.scene.part_labels(p)
+    assert names[:2] == ["tri", "jet"]
+    eos = next(e for e in cfg.equations if e.kind == "tait")
+    c0 = cfg.scene.constants()["c0"]
+    for i, top in ((0, 0.095 + 0.005), (1, 0.045 + 0.005)):
+        m = lab == i
+        y = p["x"][m, 1]
+        np.testing.assert_allclose(p["p"][m], 1000 * 9.81 * (top - y), rtol=1e-12)
+        np.testing.assert_allclose(p["rho"][m], eos.density(p["p"][m], 1000.0, c0), rtol=1e-12)
+    np.testing.assert_array_equal(p["v"][lab == 1], np.tile([0.5, 0.0], ((lab == 1).sum(), 1)))
+    assert not p["v"][lab == 0].any()
