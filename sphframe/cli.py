@@ -104,7 +104,14 @@ def cmd_preview(args: argparse.Namespace) -> int:
 
     cfg = resolve_config(args.target, args.overrides)
     dest = args.out or f"{Path(args.target).stem}_preview.png"
-    path, counts = draw_preview(cfg, dest)
+    try:
+        path, counts = draw_preview(cfg, dest)
+    except OSError as exc:
+        print(
+            f"sphframe: cannot write the preview: {exc.strerror or exc}: {dest}; nothing written",
+            file=sys.stderr,
+        )
+        return 4  # as an output that cannot be written in sphframe run
     for name, n in counts.items():
         print(f"{name}: {n:,} particles")
     print(f"wrote {path}")

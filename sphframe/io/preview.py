@@ -11,6 +11,7 @@ view) and x-z through the middle height of the first group, the fluid (plan).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -88,6 +89,13 @@ def draw_preview(cfg: Any, path: str | Path) -> tuple[Path, dict[str, int]]:
     fig.suptitle(f"{cfg.scene.kind}: {particles.n:,} particles, dx = {spacing:g} m")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    # drawn to a temporary sibling and renamed into place: a full disk leaves no half a PNG
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        fig.savefig(tmp, dpi=110, format="png")
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     counts = {name: int((lab == i).sum()) for i, name in enumerate(names)}
     return path, counts

@@ -309,3 +309,14 @@ def test_the_tui_without_a_terminal_is_refused():
     )
     assert proc.returncode == 2
     assert "the terminal UI needs a terminal" in proc.stderr
+
+
+def test_a_preview_that_cannot_be_written_is_one_line_exit_4(tmp_path):
+    dest = tmp_path / "file" / "p.png"
+    (tmp_path / "file").write_text("a file, not a folder")
+    case = Path(__file__).parents[2] / "examples" / "cases" / "dam_break.toml"
+    rc, _, err = _main(["preview", str(case), "--out", str(dest)])
+    assert rc == 4
+    assert err.startswith("sphframe: cannot write the preview: ") and str(dest) in err
+    assert "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
