@@ -25,41 +25,134 @@ def _console():
     return Console()
 
 
-def cmd_plugins(args: argparse.Namespace) -> int:
-    from rich.table import Table
-
-    groups = [args.group] if args.group else list(registry.GROUPS)
-    table = Table(title="sphframe plugins", show_lines=False)
-    for col in ("group", "name", "status", "distribution", "version", "summary"):
-        table.add_column(col, overflow="fold")
-    bad = 0
+def _plugin_rows(groups: Sequence[str]) -> list[dict[str, str]]:
+    """One row per plugin of ``groups`` (and one per shadowed claimant of a built-in's name),
+    with the plain-text summary of :func:`sphframe.text.first_sentence` or the reason the
+    plugin is unusable."""
+    rows: list[dict[str, str]] = []
     for g in groups:
         for name, pi in sorted(registry.discover(g).items()):
-            status = pi.status
-            if status != "ok":
-                bad += 1
-            style = {"ok": "green", "broken": "red", "clash": "yellow"}[status]
             detail = pi.summary
             if pi.error:
                 detail = pi.error
             if pi.clash_with:
                 detail = f"also claimed by {', '.join(pi.clash_with)}"
-            table.add_row(g, name, f"[{style}]{status}[/]", pi.distribution, pi.version, detail)
+            rows.append(
+                {
+                    "group": g,
+                    "name": name,
+                    "status": pi.status,
+                    "distribution": pi.distribution,
+                    "version": pi.version,
+                    "summary": detail,
+                }
+            )
             for other in pi.shadowed:
-                bad += 1
-                table.add_row(
-                    g,
-                    name,
-                    "[yellow]clash[/]",
-                    other.split(" ")[0],
-                    "",
-                    f"ignored: {name!r} is a built-in of {pi.distribution}, which "
-                    f"keeps the name; {other} must be renamed",
+                rows.append(
+                    {
+                        "group": g,
+                        "name": name,
+                        "status": "clash",
+                        "distribution": other.split(" ")[0],
+                        "version": "",
+                        "summary": f"ignored: {name!r} is a built-in of {pi.distribution}, "
+                        f"which keeps the name; {other} must be renamed",
+                    }
                 )
-    _console().print(table)
+    return rows
+
+
+_PLUGIN_COLUMNS = ("group", "name", "status", "distribution", "version", "summary")
+
+
+def _plain_columns(rows: list[dict[str, str]]) -> str:
+    """Rows as plain text columns aligned by spaces, the last (the summary) left unbounded:
+    no cell is ever wrapped or cut, so ``cut``, ``grep`` and ``awk`` see whole names."""
+    cols = _PLUGIN_COLUMNS
+    widths = {c: max([len(c)] + [len(r[c]) for r in rows]) for c in cols[:-1]}
+    lines = []
+    for r in [dict(zip(cols, cols, strict=True)), *rows]:
+        cells = [r[c].ljust(widths[c]) for c in cols[:-1]] + [r[cols[-1]]]
+        lines.append("  ".join(cells).rstrip())
+    return "\n".join(lines) + "\n"
+
+
+def cmd_plugins(args: argparse.Namespace) -> int:
+    groups = [args.group] if args.group else list(registry.GROUPS)
+    rows = _plugin_rows(groups)
+    bad = sum(r["status"] != "ok" for r in rows)
+    fmt = args.format
+    if fmt == "auto":
+        fmt = "table" if sys.stdout.isatty() else "plain"
+    if fmt == "json":
+        print(json.dumps(rows, indent=2))
+    elif fmt == "plain":
+        sys.stdout.write(_plain_columns(rows))
+    else:
+        from rich import box
+        from rich.markup import escape
+        from rich.table import Table
+
+        # one table per group, without side borders, so that the summary keeps some width at
+        # 80 columns; a name is never wrapped (its column is as wide as its longest cell), the
+        # summary takes what is left and wraps at spaces
+        cols = [c for c in _PLUGIN_COLUMNS if c != "group"]
+        style = {"ok": "green", "broken": "red", "clash": "yellow"}
+        tables = []
+        for g in groups:
+            mine = [r for r in rows if r["group"] == g]
+            table = Table(title=g, title_justify="left", box=box.SIMPLE_HEAD, pad_edge=False)
+            for col in cols:
+                if col == "summary":
+                    table.add_column(col, overflow="fold", ratio=1)
+                else:
+                    wide = max([len(col)] + [len(r[col]) for r in mine])
+                    table.add_column(col, no_wrap=True, min_width=wide)
+            for r in mine:
+                cells = [escape(r[c]) for c in cols]
+                cells[1] = f"[{style[r['status']]}]{cells[1]}[/]"
+                table.add_row(*cells)
+            tables.append(table)
+        console = _console()
+        for table in tables:
+            console.print(table)
+        if bad:
+            console.print(f"[yellow]{bad} plugin(s) unusable; see status[/]")
+        return 0
     if bad:
-        _console().print(f"[yellow]{bad} plugin(s) unusable; see status[/]")
+        print(f"sphframe: {bad} plugin(s) unusable; see status", file=sys.stderr)
     return 0
+
+
+class _Version(argparse.Action):
+    """``--version``: sphframe's version, then each distribution that declares plugins."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, help: str | None = None):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, help=help)
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: object,
+        option_string: str | None = None,
+    ) -> None:
+        sys.stdout.write(version_text())
+        parser.exit()
+
+
+def version_text() -> str:
+    """``sphframe X.Y.Z``, then one line per plugin distribution with its version and groups."""
+    from sphframe.version import __version__
+
+    lines = [f"sphframe {__version__}"]
+    dists = registry.distributions()
+    if dists:
+        lines.append("plugin distributions:")
+        width = max(len(d) for d in dists)
+        for dist, (ver, groups) in dists.items():
+            lines.append(f"  {dist.ljust(width)}  {ver or '?':<8}  {', '.join(groups)}")
+    return "\n".join(lines) + "\n"
 
 
 def cmd_schema(args: argparse.Namespace) -> int:
@@ -164,6 +257,11 @@ def build_parser() -> argparse.ArgumentParser:
         "  sphframe bench neighbours",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    p.add_argument(
+        "--version",
+        action=_Version,
+        help="show sphframe's version and each plugin distribution's, and exit",
+    )
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     r = sub.add_parser(
@@ -237,6 +335,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="no progress bar and no start line (the end table is still printed); "
         "the bar is also left out when stdout is not a terminal",
     )
+    r.add_argument(
+        "--json",
+        action="store_true",
+        help="print the result record as JSON to stdout (status, exit_status, errors, "
+        "wall_time_s, steps, output ...); the start line, progress and end table go to stderr",
+    )
     r.set_defaults(func=cmd_run)
 
     t = sub.add_parser(
@@ -258,8 +362,22 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--no-output", action="store_true", help="runs write no output folder")
     t.set_defaults(func=cmd_tui)
 
-    pl = sub.add_parser("plugins", help="list installed plugins (broken ones marked)")
+    pl = sub.add_parser(
+        "plugins",
+        help="list installed plugins (broken ones marked)",
+        description="Every installed plugin with its distribution, version and a one-line "
+        "summary; broken and clashing ones with the reason.",
+        epilog="Formats: table (a terminal's default), plain (aligned columns, whole names, "
+        "one plugin a line; the default when stdout is not a terminal), json (a list of "
+        "objects with the keys group, name, status, distribution, version, summary).",
+    )
     pl.add_argument("--group", choices=list(registry.GROUPS), help="only this group")
+    pl.add_argument(
+        "--format",
+        choices=["auto", "table", "plain", "json"],
+        default="auto",
+        help="output format (default auto: table on a terminal, plain otherwise)",
+    )
     pl.set_defaults(func=cmd_plugins)
 
     s = sub.add_parser("schema", help="print the JSON schema of the composed config")

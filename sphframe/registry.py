@@ -254,6 +254,19 @@ def refresh() -> None:
         forget()
 
 
+def distributions() -> dict[str, tuple[str, list[str]]]:
+    """Each distribution that declares plugins: its version and the groups it adds to, read
+    from the entry points without loading any plugin (what ``sphframe --version`` shows)."""
+    out: dict[str, tuple[str, list[str]]] = {}
+    for group in GROUPS:
+        for ep in _entry_points(group):
+            dist, version = _dist_of(ep)
+            groups = out.setdefault(dist, (version, []))[1]
+            if group not in groups:
+                groups.append(group)
+    return dict(sorted(out.items()))
+
+
 def all_plugins() -> list[PluginInfo]:
     """Every plugin of every group, for the ``sphframe plugins`` table."""
     return [pi for g in GROUPS for pi in discover(g).values()]

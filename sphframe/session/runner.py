@@ -22,6 +22,7 @@ statuses and messages.
 
 from __future__ import annotations
 
+import json
 import shlex
 import sys
 from pathlib import Path
@@ -122,8 +123,11 @@ def run_command(args: Any) -> int:
         checks=not getattr(args, "no_checks", False),
         signals=True,
     )
-    console = Console(highlight=False)
+    as_json = bool(getattr(args, "json", False))
     err = Console(stderr=True, highlight=False)
+    # --json: stdout carries the result record alone; the start line, the progress bar and
+    # the end table go to stderr
+    console = err if as_json else Console(highlight=False)
     for f in session.prepare():
         if f.severity == "warning":
             err.print(f"[yellow]warning:[/] {_esc(f.line())}", soft_wrap=True)
@@ -141,7 +145,36 @@ def run_command(args: Any) -> int:
                 "[yellow]warning:[/] output.checkpoint_every needs an output folder; "
                 "no checkpoints are written with --no-output"
             )
-    return _report(session.execute(observers), session.folder is not None, console, err)
+    outcome = session.execute(observers)
+    code = _report(outcome, session.folder is not None, console, err)
+    if as_json:
+        from sphframe.io.manifest import jsonable
+
+        sys.stdout.write(json.dumps(jsonable(result_record(outcome, code)), indent=2) + "\n")
+        sys.stdout.flush()
+    return code
+
+
+def result_record(outcome: Outcome, exit_status: int) -> dict[str, Any]:
+    """What ``sphframe run --json`` prints: how the run ended (``status``, ``exit_status``,
+    ``reason``), its output folder (null without one) and, for a finished run, the result's
+    :meth:`~sphframe.solver.simulation.RunResult.summary` (``errors``, ``wall_time_s``,
+    ``steps`` ...)."""
+    record: dict[str, Any] = {
+        "status": str(outcome.status),
+        "exit_status": exit_status,
+        "reason": outcome.reason,
+        "output": str(outcome.folder) if outcome.folder is not None else None,
+    }
+    if outcome.checkpoint is not None:
+        record["checkpoint"] = str(outcome.checkpoint)
+    if outcome.result is not None:
+        record.update(outcome.result.summary())
+        record["figures"] = [str(f) for f in outcome.figures]
+    else:
+        record.update({"step": outcome.step, "t": outcome.t})
+    record["warnings"] = list(outcome.warnings)
+    return record
 
 
 def _resolve(args: Any) -> tuple[Any, Any]:
