@@ -5,36 +5,40 @@ A third-party kernel, equation, boundary, integrator or scene imports what it ne
 :data:`__all__` is public and kept stable, and everything else in sphframe is an
 implementation detail that may change between versions. The package is typed (``py.typed``).
 
-==========================  ==================================================================
-name                        what it is
-==========================  ==================================================================
-``Kernel`` ...              the six plugin interfaces (ABCs with a contract docstring):
-                            ``Kernel``, ``NeighbourSearch``, ``Equation``, ``Boundary``,
-                            ``Integrator``, ``Scene``, plus ``EquationOfState`` (an equation)
-``Stage``                   when a component runs within one rate evaluation
-``FieldSpec``               a declared particle field (name, components, unit, initial, rate)
-``PairTerm``                a pair contribution fused by the framework into generated loops
-``PairTermError``           raised for a pair term that cannot be composed or compiled
-``CONTEXT_NAMES``           the pair quantities a pair function may ask for by name
-``BuildContext``            what a scene builds its particles from
-``Recorder``, ``TimeSamples``  what a scene records during one run
-``Tracked``, ``ReferenceCurve``  what a scene is watched by live (``Scene.tracked``)
-``Figure`` ...              figure data drawn by the output layer (``Figure``, ``LinePanel``,
-                            ``FieldPanel``, ``Curve``)
-``ParticleSet``             structure-of-arrays particles with named groups
-``NeighbourList``           a CSR neighbour list (offsets, indices)
-``SolverState``             everything a component sees during a run
-``Simulation``, ``RunResult``, ``CompositionError``   composing and running
-``registry``                discover, available, get, register plugins
-``load_config``, ``ConfigError``   config validation
-``terms``                   :mod:`sphframe.ops.terms`, the generic pair functions
-                            (``brookshaw_weight``, ``laplacian_brookshaw_pair``, ``dot3`` ...),
-                            callable from a plugin's own ``@numba.njit`` pair function
-``run_terms``               evaluate pair terms on plain arrays (scripts, tests)
-``check_kernel``, ``assert_kernel_conforms``, ``check_search``   conformance checks
-``eos_checks``              :mod:`sphframe.testing.eos`, the equation-of-state checks
-                            (``eos_checks.ALL_CHECKS``)
-==========================  ==================================================================
+================================  ================================================================
+name                              what it is
+================================  ================================================================
+``Kernel`` ...                    the six plugin interfaces (ABCs with a contract docstring):
+                                  ``Kernel``, ``NeighbourSearch``, ``Equation``, ``Boundary``,
+                                  ``Integrator``, ``Scene``, plus ``EquationOfState`` (an
+                                  equation)
+``Stage``                         when a component runs within one rate evaluation
+``FieldSpec``                     a declared particle field (name, components, unit, initial,
+                                  rate)
+``PairTerm``                      a pair contribution fused by the framework into generated loops
+``PairTermError``                 raised for a pair term that cannot be composed or compiled
+``CONTEXT_NAMES``                 the pair quantities a pair function may ask for by name
+``BuildContext``                  what a scene builds its particles from
+``Recorder``, ``TimeSamples``     what a scene records during one run
+``Tracked``, ``ReferenceCurve``   what a scene is watched by live (``Scene.tracked``)
+``Figure`` ...                    figure data drawn by the output layer (``Figure``,
+                                  ``LinePanel``, ``FieldPanel``, ``Curve``)
+``ParticleSet``                   structure-of-arrays particles with named groups
+``NeighbourList``                 a CSR neighbour list (offsets, indices)
+``SolverState``                   everything a component sees during a run
+``Simulation`` ...                composing and running: ``Simulation``, ``RunResult``,
+                                  ``CompositionError``
+``registry``                      discover, available, get, register plugins
+``load_config``, ``ConfigError``  config validation
+``terms``                         :mod:`sphframe.ops.terms`, the generic pair functions
+                                  (``brookshaw_weight``, ``laplacian_brookshaw_pair``, ``dot3``
+                                  ...), callable from a plugin's own ``@numba.njit`` pair function
+``run_terms``                     evaluate pair terms on plain arrays (scripts, tests)
+``check_kernel`` ...              conformance checks: ``check_kernel``,
+                                  ``assert_kernel_conforms``, ``check_search``
+``eos_checks``                    :mod:`sphframe.testing.eos`, the equation-of-state checks
+                                  (``eos_checks.ALL_CHECKS``)
+================================  ================================================================
 
 Importing this module imports neither numba nor matplotlib (a plugin's spec module imports it
 while plugins are listed): ``terms`` and ``run_terms`` are loaded on first use.

@@ -134,7 +134,7 @@ class EquationOfState(Equation):
 
     @abc.abstractmethod
     def excess_density_function(self) -> tuple[Callable[..., float], float]:
-        """``(drho, k)``: an njit scalar function ``drho(p, rho0, c0, k)`` giving
+        r"""``(drho, k)``: an njit scalar function ``drho(p, rho0, c0, k)`` giving
         :math:`\rho(p) - \rho_0`, and its constant ``k``."""
 
     def evaluate(self, state: SolverState) -> None:

@@ -97,10 +97,12 @@ class RunResult:
 
 
 class Simulation:
-    """A composed simulation. Build it from a config or from plugin objects::
+    """A composed simulation.
 
-    sim = Simulation.from_config({"scene": "diffusion"})
-    result = sim.run()
+    Build it from a config or from plugin objects::
+
+        sim = Simulation.from_config({"scene": "diffusion"})
+        result = sim.run()
     """
 
     def __init__(

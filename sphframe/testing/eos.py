@@ -8,7 +8,7 @@ Each check takes an :class:`~sphframe.interfaces.EquationOfState` instance and r
 * :func:`check_sound_speed`: :math:`dp/d\\rho = c^2(\\rho)` by central differences, and
   :math:`c(\\rho_0) = c_0`;
 * :func:`check_excess_density_function`: the compiled scalar inverse used in pair loops,
-  :math:`\rho(p) - \rho_0`, agrees with the vectorised :meth:`density`.
+  :math:`\\rho(p) - \\rho_0`, agrees with the vectorised :meth:`density`.
 
 They use the law's own methods only, never its constants: a wrong stiffness, exponent or
 inverse fails at least one of them.

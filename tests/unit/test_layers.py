@@ -30,7 +30,10 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("session", ("sphframe.session",)),
     ("plugins", ("sphframe_plugins", "sphframe.testing")),
     ("public API", ("sphframe.api", "sphframe")),
-    ("front ends", ("sphframe.cli", "sphframe.study", "sphframe.bench", "sphframe_tui")),
+    (
+        "front ends",
+        ("sphframe.cli", "sphframe.study", "sphframe.bench", "sphframe.sphinxext", "sphframe_tui"),
+    ),
 ]
 
 
