@@ -1,19 +1,26 @@
-"""The plugin guide's example kernel works as the guide says (the docs cannot rot silently)."""
+"""The plugin guide's example kernel works as the guide says (the docs cannot rot silently).
+
+The example package's files are the page's ``file`` blocks (``<!-- check: file PATH -->``,
+read by ``tests/helpers/docblocks.py``, as ``test_docs_examples.py`` reads them to import them);
+here they are put to work: the kernel through conformance and a run, the scene twice.
+"""
 
 import re
 import sys
 from pathlib import Path
 
 import pytest
+from helpers import docblocks
 
 from sphframe import registry
 
 DOC = Path(__file__).parents[2] / "docs" / "plugins.md"
 
 
-def _blocks():
-    text = DOC.read_text()
-    return re.findall(r"`(sph_wendland4/[a-z_]+\.py)`:\n\n```python\n(.*?)```", text, re.S)
+def _blocks(package: str = "sph_wendland4") -> list[tuple[str, str]]:
+    """(path, code) of the guide's files of ``package``."""
+    files = [b for b in docblocks.blocks(DOC) if b.kind == "file"]
+    return [(b.arg, b.text) for b in files if b.arg.startswith(package + "/")]
 
 
 @pytest.fixture
@@ -60,8 +67,7 @@ def test_guide_kernel_runs_a_simulation_and_rejects_1d(guide_package):
 
 def test_guide_scene_runs_twice_and_draws_its_figure(tmp_path, monkeypatch):
     # the guide's scene: built from the context, recorded by its Recorder, figures as data
-    text = DOC.read_text()
-    (code,) = re.findall(r"`sph_heatmode/scene\.py`:\n\n```python\n(.*?)```", text, re.S)
+    ((_, code),) = _blocks("sph_heatmode")
     pkg = tmp_path / "sph_heatmode"
     pkg.mkdir()
     (pkg / "__init__.py").write_text("")
