@@ -435,11 +435,13 @@ class DamBreak(TankScene):
         tau_max = max(float(h["tau"].max()) if h["tau"].size else 1.0, 0.1) * 1.05
         p, f = state.particles, state.free
         x, values, sliced = p["x"][f], p["p"][f] / (self.rho0 * self.g * 2 * self.a), False
+        walls = np.delete(p["x"], f, axis=0)  # the fixed particles (f: a slice)
         if self.dim == 3:
             from ._depth import mid_depth_slice
 
             keep = mid_depth_slice(x, self.box()[1][2], state.dx)
             x, values = x[keep][:, :2], values[keep]
+            walls = walls[mid_depth_slice(walls, self.box()[1][2], state.dx)][:, :2]
             sliced = True
         return [
             Figure(
@@ -468,11 +470,14 @@ class DamBreak(TankScene):
             ),
             Figure(
                 "dam_break_particles",
-                [
+                size=(10.0, 4.0),  # the height follows the tank's aspect
+                panels=[
                     FieldPanel(
                         x,
                         values,
-                        label="p / (rho0 g 2a)",
+                        label=r"pressure $p\,/\,\rho_0 g\,2a$ [-]",
+                        spacing=state.dx,
+                        walls=walls,
                         title=(
                             f"dam break, mid-depth slice, T = {state.t / self.time_unit:.2f}"
                             if sliced

@@ -208,7 +208,9 @@ class Diffusion(Scene):
         lo = float(min(T.min(), T_ref.min()))
         hi = float(max(T.max(), T_ref.max()))
         amp = float(np.abs(diff).max()) or 1.0
-        cells: dict[str, Any] = {"marker": "s", "panel_width": 3.6}
+        # the free particles as squares of side dx, the fixed boundary rows in grey
+        walls = np.delete(np.asarray(state.particles["x"], float), f, axis=0)
+        cells: dict[str, Any] = {"marker": "s", "spacing": float(state.dx), "walls": walls}
         field = Figure(
             "diffusion_field",
             size=(13.0, 4.2),

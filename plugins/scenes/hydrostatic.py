@@ -315,13 +315,15 @@ class Hydrostatic(TankScene):
         y = np.linspace(0.5 * dx, self.H0 - 0.5 * dx, max(self.probes, 2 * self.n))
         scale = self.rho0 * self.g * self.H0
         yr = np.linspace(0.0, self.H0, 200)
-        p = state.particles
-        x, values, where = p["x"], p["p"] / scale, "fluid and walls"
+        p, f = state.particles, state.free
+        x, values, where = p["x"][f], p["p"][f] / scale, "fluid (walls grey)"
+        walls = np.delete(p["x"], f, axis=0)  # the fixed particles (f: a slice)
         if self.dim == 3:
             from ._depth import mid_depth_slice
 
             keep = mid_depth_slice(x, self.box()[1][2], dx)
             x, values, where = x[keep][:, :2], values[keep], "mid-depth slice"
+            walls = walls[mid_depth_slice(walls, self.box()[1][2], dx)][:, :2]
         return [
             Figure(
                 "hydrostatic_profile",
@@ -343,7 +345,12 @@ class Hydrostatic(TankScene):
                 "hydrostatic_particles",
                 [
                     FieldPanel(
-                        x, values, label="p / (rho0 g H0)", title=f"{where} at t = {state.t:.3g} s"
+                        x,
+                        values,
+                        label=r"pressure $p\,/\,\rho_0 g H_0$ [-]",
+                        title=f"{where} at t = {state.t:.3g} s",
+                        spacing=dx,
+                        walls=walls,
                     )
                 ],
             ),

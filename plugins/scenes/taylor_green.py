@@ -281,7 +281,8 @@ class TaylorGreen(Scene):
                     FieldPanel(
                         x,
                         err,
-                        label="relative error",
+                        label="relative speed error [-]",
+                        spacing=state.dx,
                         title=f"|v - u_exact| / (U e^(bt)) at t = {state.t:.3g} s",
                     )
                 ],

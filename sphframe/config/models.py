@@ -101,6 +101,18 @@ class OutputConfig(_Strict):
     )
     vtk: bool = Field(True, description="also write VTK (.vtu) files that ParaView opens")
     plots: bool = Field(True, description="write PNG figures of the final state and the reference")
+    frames: int = Field(
+        0,
+        ge=0,
+        le=24,
+        description="small multiples: this many snapshots (evenly spaced, the first and the "
+        "last included) drawn to scale side by side in plots/frames_FIELD.png; 0: none",
+    )
+    animation: bool = Field(
+        False,
+        description="write plots/animation_FIELD.gif of every snapshot (and .mp4 as well when "
+        "ffmpeg is installed); more snapshots (output.snapshots) give a smoother one",
+    )
     checkpoint_every: float | str | None = Field(
         None,
         description="write a checkpoint every this many simulated seconds (0.05, > 0) or "

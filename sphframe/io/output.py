@@ -143,6 +143,8 @@ class OutputWriter(Observer):
         self.n_snapshots = snapshots if snapshots is not None else getattr(out, "snapshots", 10)
         self.vtk = vtk if vtk is not None else getattr(out, "vtk", True)
         self.plots = plots if plots is not None else getattr(out, "plots", True)
+        self.frames = int(getattr(out, "frames", 0) or 0)
+        self.animation = bool(getattr(out, "animation", False))
         if self.vtk:
             import meshio  # noqa: F401 - imported here, not inside the timed loop
 
@@ -329,15 +331,74 @@ class OutputWriter(Observer):
             name, values, label = main_field(st.particles)
             x = st.particles["x"]
             title = f"{sim.scene.kind}: {name} at t = {st.t:.4g} s (step {st.step})"
+            walls = None
             if x.ndim == 2 and x.shape[1] == 3:
                 # projected on x-y, fixed particles in front (a tank's side walls) would hide
                 # the moving ones: draw those only (the title gains "projected on x-y")
                 x, values = x[st.free], np.asarray(values)[st.free]
                 title = f"{sim.scene.kind}: {name} at t = {st.t:.4g} s"
-            p = scatter_field(x, values, folder / f"final_{name}.png", title=title, label=label)
+            elif x.ndim == 2 and x.shape[1] == 2:
+                # the fixed particles (walls, boundary rows) in grey, the moving ones coloured
+                walls = np.delete(x, st.free, axis=0)
+                x, values = x[st.free], np.asarray(values)[st.free]
+            p = scatter_field(
+                x,
+                values,
+                folder / f"final_{name}.png",
+                title=title,
+                label=label,
+                spacing=float(st.dx) if x.ndim == 2 and x.shape[1] >= 2 else None,
+                walls=walls,
+            )
             self.figures.append(self._relative(p))
         except Exception as exc:  # noqa: BLE001
             self.warnings.append(f"final-state figure failed: {type(exc).__name__}: {exc}")
+        if (self.frames or self.animation) and self.snapshots:
+            try:
+                self._time_series(sim, folder)
+            except Exception as exc:  # noqa: BLE001
+                self.warnings.append(
+                    f"small multiples / animation failed: {type(exc).__name__}: {exc}"
+                )
+
+    def _time_series(self, sim: Simulation, folder: Path) -> None:
+        """``output.frames``: small multiples of that many snapshots; ``output.animation``:
+        every snapshot as a GIF (and MP4 with ffmpeg). Drawn from the snapshot files."""
+        from sphframe.io.plotting import Frame, animate, main_field, small_multiples
+
+        st = sim.state
+        assert st is not None
+        name, _, label = main_field(st.particles)
+        free = sim.scene.free_group()
+        frames = []
+        for entry in self.snapshots:
+            with np.load(self._open_tmp / entry["npz"]) as snap:
+                names = list(snap["group_names"])
+                moving = snap["group"] == names.index(free) if free in names else None
+                x = np.asarray(snap["x"], float)
+                if name == "speed":
+                    values = np.linalg.norm(np.asarray(snap["v"], float), axis=1)
+                else:
+                    values = np.asarray(snap[name], float)
+            if moving is None:
+                frames.append(Frame(float(entry["t"]), x, values))
+            elif x.shape[1] == 3:  # projected on x-y: the walls in front would hide the fluid
+                frames.append(Frame(float(entry["t"]), x[moving], values[moving]))
+            else:
+                frames.append(Frame(float(entry["t"]), x[moving], values[moving], x[~moving]))
+        if x.shape[1] < 2:
+            self.warnings.append("small multiples and animations are drawn in 2D and 3D only")
+            return
+        title = f"{sim.scene.kind}: {name}"
+        dx = float(st.dx)
+        if self.frames:
+            pick = np.unique(np.round(np.linspace(0, len(frames) - 1, self.frames)).astype(int))
+            chosen = [frames[i] for i in pick]
+            path = small_multiples(chosen, folder / f"frames_{name}.png", label, dx, title)
+            self.figures.append(self._relative(path))
+        if self.animation:
+            for path in animate(frames, folder / f"animation_{name}", label, dx, title):
+                self.figures.append(self._relative(path))
 
     def _relative(self, p: str | Path) -> str:
         try:
