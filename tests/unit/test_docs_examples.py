@@ -117,7 +117,16 @@ def commands(text: str) -> list[list[str]]:
         except ValueError:  # not a shell line (an output line with a quote)
             continue
         segment: list[str] = []
+        redirect = False
         for tok in [*tokens, ";"]:
+            if redirect:  # the file of a redirection is not an argument
+                redirect = False
+                continue
+            if tok in (">", ">>", "<", ">&", "&>"):
+                if segment and segment[-1].isdigit():  # 2> file: the 2 is the stream's
+                    segment.pop()
+                redirect = True
+                continue
             if tok in _SEPARATORS:
                 while segment and re.fullmatch(r"[A-Z_][A-Z0-9_]*=.*", segment[0]):
                     segment.pop(0)
@@ -202,10 +211,12 @@ def test_the_command_reader_finds_chains_prompts_and_variables():
     text = "$ NUMBA_NUM_THREADS=1 sphframe run diffusion --set scene.n=20  # a comment\n"
     text += "pip install -e . && sphframe run dam_break\nrunning diffusion: 'x\n"
     text += "sphframe run dam_break --set scene.n=$n \\\n    --set kernel.kind=wendland_c2\n"
+    text += "sphframe plugins --format json 2>/dev/null > plugins.json | jq .\n"
     assert commands(text) == [
         ["sphframe", "run", "diffusion", "--set", "scene.n=20"],
         ["sphframe", "run", "dam_break"],
         ["sphframe", "run", "dam_break", "--set", "scene.n=$n", "--set", "kernel.kind=wendland_c2"],
+        ["sphframe", "plugins", "--format", "json"],
     ]
     check_command("here", commands(text)[2])
     with pytest.raises(AssertionError, match="no such setting"):
