@@ -13,6 +13,8 @@ and in a page (reStructuredText, or a MyST page inside an ``{eval-rst}`` block):
 
     .. sphframe-scenes::
 
+(``sphframe-api`` writes sphframe's own API reference, from :data:`sphframe.api.__all__`.)
+
 ``sphframe-plugins`` writes one section per plugin (optionally only those of ``:group:`` and
 of ``:distribution:``): its summary and a table of its fields with type, default, unit, bounds
 and description; ``sphframe-scenes`` writes each scene's config sections with the plugin each
@@ -246,6 +248,53 @@ def scenes_rst(level: str = "-") -> list[str]:
     return lines
 
 
+def api_rst(level: str = "-") -> list[str]:
+    """The API reference as autodoc directives, derived from :data:`sphframe.api.__all__` at
+    build time (so a moved module moves here too): the plugin interfaces where they are
+    defined, then the rest of :mod:`sphframe.api`, then each module it names."""
+    import types as _types
+
+    from sphframe import api, interfaces
+
+    in_interfaces = [n for n in api.__all__ if n in interfaces.__all__]
+    modules = [(n, getattr(api, n)) for n in api.__all__]
+    modules = [(n, m) for n, m in modules if isinstance(m, _types.ModuleType)]
+    lines = _heading("The plugin interfaces", level)
+    lines += [
+        ".. automodule:: sphframe.interfaces",
+        "   :members:",
+        "   :imported-members:",
+        "",
+        f".. autoclass:: {interfaces.PluginSpec.__module__}.PluginSpec",
+        "   :members:",
+        "",
+    ]
+    # autodoc does not list data (a tuple of names) imported into a module: named one by one
+    data = [
+        n
+        for n in api.__all__
+        if n not in in_interfaces
+        and not isinstance(getattr(api, n), (type, _types.ModuleType))
+        and not callable(getattr(api, n))
+    ]
+    lines += _heading("``sphframe.api``", level)
+    lines += [
+        ".. automodule:: sphframe.api",
+        "   :members:",
+        "   :undoc-members:",
+        "   :imported-members:",
+        f"   :exclude-members: {', '.join(in_interfaces + data)}",
+        "",
+    ]
+    for name in data:
+        lines += [f".. autodata:: sphframe.api.{name}", ""]
+    lines += _heading("The modules it names", level)
+    for name, module in modules:
+        lines += _heading(f"``{name}`` (:mod:`{module.__name__}`)", _SUBLEVEL[level])
+        lines += [f".. automodule:: {module.__name__}", "   :members:", "   :undoc-members:", ""]
+    return lines
+
+
 # ---- Sphinx ---------------------------------------------------------------------------------
 def _directives() -> tuple[type, type]:
     from docutils import nodes
@@ -289,17 +338,24 @@ def _directives() -> tuple[type, type]:
         def lines(self) -> list[str]:
             return scenes_rst(self.options.get("level", "-"))
 
-    return PluginsDirective, ScenesDirective
+    class ApiDirective(_Generated):
+        option_spec = {"level": directives.single_char_or_unicode}
+
+        def lines(self) -> list[str]:
+            return api_rst(self.options.get("level", "-"))
+
+    return PluginsDirective, ScenesDirective, ApiDirective
 
 
 def setup(app: Any) -> dict[str, Any]:
-    """Sphinx entry point: registers the ``sphframe-plugins`` and ``sphframe-scenes``
-    directives."""
+    """Sphinx entry point: registers the ``sphframe-plugins``, ``sphframe-scenes`` and
+    ``sphframe-api`` directives."""
     from sphframe.version import __version__
 
-    plugins, scenes = _directives()
+    plugins, scenes, api = _directives()
     app.add_directive("sphframe-plugins", plugins)
     app.add_directive("sphframe-scenes", scenes)
+    app.add_directive("sphframe-api", api)
     return {"version": __version__, "parallel_read_safe": True, "parallel_write_safe": True}
 
 

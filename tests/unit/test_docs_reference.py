@@ -76,16 +76,21 @@ def test_a_description_never_starts_markup_by_accident():
     assert _cell("a*b with :math:`c_0^2` and ``x_y``") == "a\\*b with :math:`c_0^2` and ``x_y``"
 
 
-def test_the_api_page_documents_everything_in_the_public_api():
-    page = (DOCS / "api.rst").read_text()
-    (excluded,) = re.findall(r":exclude-members: (.*)", page)
+def test_the_api_reference_documents_everything_in_the_public_api():
+    from sphframe.sphinxext import api_rst
+
+    assert ".. sphframe-api::" in (DOCS / "api.rst").read_text()
+    text = "\n".join(api_rst())
+    (excluded,) = re.findall(r":exclude-members: (.*)", text)
     excluded_names = {n.strip() for n in excluded.split(",")}
     # what the sphframe.api section leaves out is documented under sphframe.interfaces
-    assert excluded_names <= set(interfaces.__all__)
-    assert ".. automodule:: sphframe.interfaces\n   :members:\n   :imported-members:" in page
-    assert ".. automodule:: sphframe.api\n   :members:\n   :imported-members:" in page
+    assert excluded_names == (set(api.__all__) & set(interfaces.__all__)) | {"CONTEXT_NAMES"}
+    assert ".. autodata:: sphframe.api.CONTEXT_NAMES" in text
+    assert ".. automodule:: sphframe.interfaces\n   :members:\n   :imported-members:" in text
+    api_section = ".. automodule:: sphframe.api\n   :members:\n   :undoc-members:\n"
+    assert api_section + "   :imported-members:" in text
     # the modules in __all__ (autodoc does not document a module as a member) have their own
     modules = {n for n in api.__all__ if type(getattr(api, n)).__name__ == "module"}
     assert modules == {"registry", "terms", "eos_checks"}
     for name in modules:
-        assert f".. automodule:: {getattr(api, name).__name__}" in page, name
+        assert f".. automodule:: {getattr(api, name).__name__}\n" in text, name
