@@ -296,7 +296,7 @@ def api_rst(level: str = "-") -> list[str]:
 
 
 # ---- Sphinx ---------------------------------------------------------------------------------
-def _directives() -> tuple[type, type]:
+def _directives() -> tuple[type, type, type]:
     from docutils import nodes
     from docutils.parsers.rst import directives
     from docutils.statemachine import StringList
