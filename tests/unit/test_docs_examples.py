@@ -56,6 +56,16 @@ def test_every_block_is_checked_by_a_known_rule():
             assert not shown, f"{b.where}: output lines in a console block: mark it session"
 
 
+def test_no_example_hides_in_an_indented_block():
+    # an indented code block is not checked: an example is fenced
+    for page in docblocks.PAGES:
+        text = docblocks._FENCE.sub("", page.read_text())
+        hidden = re.findall(
+            r"^(?: {4}|\t)\s*(?:\$ )?(?:sphframe |import |from \w+ import )", text, re.M
+        )
+        assert not hidden, f"{page.relative_to(docblocks.ROOT)}: indented example {hidden}"
+
+
 # ---- TOML -----------------------------------------------------------------------------------
 @pytest.mark.parametrize("block", _by("config"), ids=_ids(_by("config")))
 def test_toml_config_validates(block):
