@@ -169,9 +169,15 @@ def _heading(text: str, char: str) -> list[str]:
 
 
 def _first_paragraph(doc: str | None) -> str:
+    """A docstring's first paragraph, and the block after it when the paragraph introduces it
+    (ends with a colon: a formula)."""
     import inspect
 
-    return inspect.cleandoc(doc or "").split("\n\n", 1)[0]
+    paragraphs = inspect.cleandoc(doc or "").split("\n\n")
+    text = paragraphs[0]
+    if text.rstrip().endswith(":") and len(paragraphs) > 1:
+        text += "\n\n" + paragraphs[1]
+    return text
 
 
 def plugins_rst(
@@ -313,7 +319,9 @@ def _directives() -> tuple[type, type, type]:
             node = nodes.section()
             node.document = self.state.document
             source = f"<{self.name} directive>"
-            content = StringList(self.lines(), source=source)
+            # one item a line: a docstring's paragraph spans several
+            lines = [ln for item in self.lines() for ln in item.split("\n")]
+            content = StringList(lines, source=source)
             nested_parse_with_titles(self.state, content, node)
             return list(node.children)
 

@@ -94,3 +94,10 @@ def test_the_api_reference_documents_everything_in_the_public_api():
     assert modules == {"registry", "terms", "eos_checks"}
     for name in modules:
         assert f".. automodule:: {getattr(api, name).__name__}\n" in text, name
+
+
+def test_a_summary_that_introduces_a_formula_brings_the_formula():
+    text = "\n".join(plugins_rst("sphframe", ["equations"]))
+    tait = text.split(".. _sphframe-equations-tait:")[1].split(".. _sphframe-")[0]
+    assert "Tait's equation of state" in tait
+    assert "\n.. math::\n" in tait and "\\frac{\\rho_0 c_0^2}{\\gamma}" in tait
