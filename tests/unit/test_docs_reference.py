@@ -100,4 +100,4 @@ def test_a_summary_that_introduces_a_formula_brings_the_formula():
     text = "\n".join(plugins_rst("sphframe", ["equations"]))
     tait = text.split(".. _sphframe-equations-tait:")[1].split(".. _sphframe-")[0]
     assert "Tait's equation of state" in tait
-    assert "\n.. math::\n" in tait and "\\frac{\\rho_0 c_0^2}{\\gamma}" in tait
+    assert "\n.. math:: " in tait and "\\frac{\\rho_0 c_0^2}{\\gamma}" in tait
