@@ -14,6 +14,8 @@ its fence is a marker that says otherwise (CONTRIBUTING.md, "Docs", lists them):
     <!-- check: synopsis -->                  a usage line: each --option it names exists
     <!-- check: session -->                   each `$ sphframe …` run, its output compared
     <!-- check: output sphframe … -->         the block is that command's output, exactly
+    <!-- check: excerpt PATH -->              TOML whose tables and list items are all in the
+                                              config file PATH, which must validate
     <!-- check: skip REASON -->               not run here; REASON says why, or which test does
 
 Options join with ``;``; ``small`` may be given several times.
@@ -38,6 +40,7 @@ _MARKER = re.compile(r"<!--\s*check:\s*(.*?)\s*-->\s*$")
 KINDS = (
     "config",
     "fragment",
+    "excerpt",
     "toml",
     "file",
     "python",

@@ -96,6 +96,38 @@ def test_toml_fragments_validate_in_their_scene():
         check_fragment(Block(page, 1, "toml", "[kernel]\nh_factor = -1\n", "fragment", "diffusion"))
 
 
+from sphframe.config.pipeline import resolve_config  # noqa: E402
+
+
+def _within(part, whole) -> bool:
+    """Every key of ``part`` is in ``whole`` with a value within it; a list's items are each
+    equal to one of ``whole``'s (an excerpt may leave items out, never change one)."""
+    if isinstance(part, dict):
+        return isinstance(whole, dict) and all(
+            k in whole and _within(v, whole[k]) for k, v in part.items()
+        )
+    if isinstance(part, list) and isinstance(whole, list):
+        return all(any(p == w for w in whole) for p in part)
+    return part == whole
+
+
+@pytest.mark.parametrize("block", _by("excerpt"), ids=_ids(_by("excerpt")))
+def test_toml_excerpt_is_in_its_config_file_which_validates(block):
+    path = docblocks.ROOT / block.arg
+    assert _within(tomllib.loads(block.text), tomllib.loads(path.read_text())), block.where
+    resolve_config(str(path), [])
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted(p for p in (docblocks.ROOT / "examples").glob("*/*.toml") if p.name != "pyproject.toml"),
+    ids=lambda p: str(p.relative_to(docblocks.ROOT)),
+)
+def test_every_example_config_validates(path):
+    """Each example config in examples/*/ loads and validates (its reference files too)."""
+    resolve_config(str(path), [])
+
+
 @pytest.mark.parametrize("block", _by("toml"), ids=_ids(_by("toml")))
 def test_toml_excerpt_parses_and_names_real_entry_point_groups(block):
     from sphframe import registry
