@@ -31,6 +31,8 @@ import pytest
 from helpers import docblocks
 from helpers.docblocks import Block
 
+from sphframe.config.pipeline import resolve_config
+
 BLOCKS = docblocks.all_blocks()
 
 
@@ -94,9 +96,6 @@ def test_toml_fragments_validate_in_their_scene():
 
     with pytest.raises(ConfigError, match="kernel.h_factor"):
         check_fragment(Block(page, 1, "toml", "[kernel]\nh_factor = -1\n", "fragment", "diffusion"))
-
-
-from sphframe.config.pipeline import resolve_config  # noqa: E402
 
 
 def _within(part, whole) -> bool:
