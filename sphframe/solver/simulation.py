@@ -70,6 +70,13 @@ class RunResult:
     dt_history: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
     output: str | None = None
     extras: dict[str, Any] = field(default_factory=dict)
+    #: CPU seconds of this process over the same steps as ``wall_time`` (every thread's:
+    #: with one numba thread, the work done, whatever else runs on the machine)
+    cpu_time: float = math.nan
+    #: pair interactions evaluated (listed pairs of each pair loop, summed over its calls)
+    pair_interactions: int = 0
+    #: particle updates (free particles advanced, summed over the steps)
+    particle_updates: int = 0
 
     @property
     def particle_steps_per_second(self) -> float:
@@ -88,6 +95,9 @@ class RunResult:
             "free_particles": self.n_free,
             "rate_evaluations": self.rate_evaluations,
             "neighbour_builds": self.neighbour_builds,
+            "pair_interactions": self.pair_interactions,
+            "particle_updates": self.particle_updates,
+            "cpu_time_s": self.cpu_time,
             "dt_min": self.dt_min,
             "dt_max": self.dt_max,
             "dt_limits": self.dt_limits,
@@ -144,6 +154,7 @@ class Simulation:
         self._x_at_build: np.ndarray | None = None
         self._sorter: SpatialSorter | None = None
         self._stepping = False  # within step(): a neighbour rebuild may re-sort the particles
+        self._fused: list[FusedLoop] = []  # the pair loops of the plan (their pair counts)
 
     # ---- construction ---------------------------------------------------------------------
     @classmethod
@@ -288,6 +299,7 @@ class Simulation:
             for comp in self.components:
                 comp.setup(st)
             self._plan = self._make_plan(st)
+            self._fused = [s for s in self._plan if isinstance(s, FusedLoop)]
             self.compute_rates()  # compiles every loop now: a pair term that fails is refused
         except Exception:
             self.state = None  # not set up: a later setup() starts again
@@ -381,6 +393,8 @@ class Simulation:
                 st.particles[r].fill(0.0)
         for step in self._plan:
             step(st)
+        for loop in self._fused:
+            st.pair_interactions += loop.last_pairs
         t2 = clock()
         timings["neighbours"] += t1 - t0
         timings["rates"] += t2 - t1
@@ -425,6 +439,7 @@ class Simulation:
             self._stepping = False
         t2 = clock()
         st.step += 1
+        st.particle_updates += st.n_free
         self._dt_history.append(dt)
         self._limit_counts[self.dt_limit] += 1
         assert self.recorder is not None, "setup() makes the run's record"
@@ -517,13 +532,14 @@ class Simulation:
             for ob in self.observers:
                 ob.on_start(self)
             self.step()
-            t1 = time.perf_counter()
+            t1, c1 = time.perf_counter(), time.process_time()
             while not self.done():
                 if max_steps is not None and st.step >= max_steps:
                     break
                 self.step()
-            t2 = time.perf_counter()
+            t2, c2 = time.perf_counter(), time.process_time()
             result = self.result(wall_time=t2 - t1, startup_time=t1 - t0)
+            result.cpu_time = c2 - c1
             assert self.recorder is not None, "setup() makes the run's record"
             for ob in [self.recorder, *self.observers]:
                 ob.on_end(self, result)
@@ -550,6 +566,8 @@ class Simulation:
             n_free=st.n_free,
             rate_evaluations=st.rate_evaluations,
             neighbour_builds=st.neighbour_builds,
+            pair_interactions=st.pair_interactions,
+            particle_updates=st.particle_updates,
             dt_min=float(dts.min()) if dts.size else math.nan,
             dt_max=float(dts.max()) if dts.size else math.nan,
             dt_limits=dict(self._limit_counts),
@@ -580,6 +598,8 @@ class Simulation:
             "rates_valid": st.rates_valid,
             "rate_evaluations": st.rate_evaluations,
             "neighbour_builds": st.neighbour_builds,
+            "pair_interactions": st.pair_interactions,
+            "particle_updates": st.particle_updates,
             "x_at_build": None if self._x_at_build is None else self._x_at_build.copy(),
             "dt_history": list(self._dt_history),
             "limit_counts": dict(self._limit_counts),
@@ -624,6 +644,8 @@ class Simulation:
             st.nl = self.neighbour_search.build(ref, radius, st.period, st.lo)
             self._x_at_build = np.array(ref, copy=True)
         st.neighbour_builds = int(data["neighbour_builds"])
+        st.pair_interactions = int(data.get("pair_interactions", 0))
+        st.particle_updates = int(data.get("particle_updates", 0))
         for obj, saved in (
             (self.scene, data["private"].get("scene", {})),
             (self.integrator, data["private"].get("integrator", {})),

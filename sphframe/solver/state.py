@@ -51,6 +51,11 @@ class SolverState:
     #: True while the rates in the particle arrays belong to the current state
     rates_valid: bool = False
     rate_evaluations: int = 0
+    #: pair interactions evaluated: the listed pairs of each generated pair loop's rows,
+    #: summed over every call of every loop (one count per loop call, not per pair)
+    pair_interactions: int = 0
+    #: particle updates: the free particles advanced, summed over the steps
+    particle_updates: int = 0
     #: wall seconds spent per part of the step (neighbours, rates, integrator, time step,
     #: each observer by class name), accumulated over the run: the bench's breakdown
     timings: dict[str, float] = field(default_factory=lambda: defaultdict(float))

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 #: bump when what a record holds changes, so old entries are not read as new ones
-FORMAT = 2
+FORMAT = 3  # 3: CPU time and work counts
 
 
 def _version(dist: str) -> str:

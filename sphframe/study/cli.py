@@ -111,6 +111,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="PATH",
         help="the swept path that is the resolution (default scene.n when swept)",
     )
+    p.add_argument(
+        "--cost",
+        default="cpu",
+        choices=("cpu", "wall", "pairs"),
+        help="the cost axis of the work-precision diagram: the worker's CPU time (default; "
+        "other load on the machine barely moves it), the wall time, or the pair "
+        "interactions evaluated (a count, the same on any machine)",
+    )
     p.add_argument("--no-figures", action="store_true", help="write no figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -124,9 +132,10 @@ def command_line(args: Any) -> str:
     for flag in ("zip", "force", "no_figures"):
         if getattr(args, flag):
             parts.append("--" + flag.replace("_", "-"))
-    for opt in ("repeat", "jobs", "scheduler", "out", "max_runs", "error", "resolution"):
+    for opt in ("repeat", "jobs", "scheduler", "out", "max_runs", "error", "resolution", "cost"):
         v = getattr(args, opt)
-        if v is not None and not (opt == "repeat" and v == 1):
+        default = {"repeat": 1, "cost": "cpu"}.get(opt)
+        if v is not None and v != default:
             parts += ["--" + opt.replace("_", "-"), str(v)]
     return shlex.join(parts)
 
@@ -138,6 +147,7 @@ def study_command(args: Any) -> int:
 
     from sphframe.errors import ConfigError
     from sphframe.io.folder import check_writable
+    from sphframe.study.records import COSTS
     from sphframe.study.run import StudyInterrupted, run_study
 
     console = Console(highlight=False)
@@ -172,6 +182,7 @@ def study_command(args: Any) -> int:
             progress=not args.quiet,
             console=console,
             command=command_line(args),
+            cost=args.cost,
         )
     except StudyInterrupted as exc:
         err.print(
@@ -187,7 +198,8 @@ def study_command(args: Any) -> int:
     cached = sum(1 for r in table if r.get("cached"))
     console.print(
         f"{len(table)} runs: {ok} ok, {failed} failed or refused, {cached} from the "
-        f"cache; error plotted: {escape(str(table.error_name))}"
+        f"cache; error plotted: {escape(str(table.error_name))}, against "
+        f"{escape(COSTS[table.cost][1])}"
     )
     names = table.error_names()
     if table.ok and table.error_name not in names:

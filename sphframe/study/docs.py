@@ -24,10 +24,13 @@ from pathlib import Path
 from typing import Any
 
 from sphframe.study.plots import convergence, families, fitted_order, number, work_precision
-from sphframe.study.records import StudyTable
+from sphframe.study.records import COSTS, StudyTable
 from sphframe.study.run import run_study
 
 TARGET = 0.01  # "reaches 1 % error"
+#: runs within this factor of the cheapest one's cost are named beside it (the spread of
+#: equal-work runs in CPU time is well below it; in wall time on a shared machine it is not)
+CLOSE = 1.2
 TITLES = {
     "diffusion": "Diffusion",
     "taylor_green": "Taylor–Green vortex",
@@ -125,8 +128,13 @@ def studies() -> list[DocStudy]:
 
 # ---- reading a study ------------------------------------------------------------------------
 def fastest_below(table: StudyTable, target: float) -> dict[str, Any] | None:
-    ok = [r for r in table.ok if _finite(r.get("error")) and r["error"] <= target]
-    return min(ok, key=lambda r: r["wall_s"]) if ok else None
+    """The cheapest run, on the table's cost axis, whose error is at most ``target``."""
+    ok = [
+        r
+        for r in table.ok
+        if _finite(r.get("error")) and r["error"] <= target and _finite(table.cost_of(r))
+    ]
+    return min(ok, key=table.cost_of) if ok else None
 
 
 def smallest(table: StudyTable) -> dict[str, Any] | None:
@@ -162,6 +170,18 @@ def _wall(v: Any) -> str:
     return f"{v:.3g} s" if v >= 0.01 else f"{v * 1e3:.3g} ms"
 
 
+def _count(v: Any) -> str:
+    return f"{v:.3g}" if _finite(v) else "–"
+
+
+def _cost(table: StudyTable, rec: dict[str, Any]) -> str:
+    """The run's cost on the table's axis, with its unit (``1.2 s CPU``, ``3.4e+07 pairs``)."""
+    v = table.cost_of(rec)
+    if table.cost == "pairs":
+        return f"{_count(v)} pair interactions"
+    return f"{_wall(v)} {COSTS[table.cost][2]}"
+
+
 def _composition(table: StudyTable, rec: dict[str, Any]) -> str:
     base = table.meta["base_config"]
     kernel = rec["settings"].get("kernel.kind", base.get("kernel", {}).get("kind"))
@@ -183,6 +203,9 @@ def run_table(table: StudyTable) -> list[str]:
         "steps",
         f"error `{table.error_name}`",
         "wall",
+        "CPU",
+        "pair interactions",
+        "particle updates",
         "particle-steps/s",
         "outcome",
     ]
@@ -202,6 +225,9 @@ def run_table(table: StudyTable) -> list[str]:
                     f"{r['steps']:,}" if _finite(r.get("steps")) else "–",
                     _pct(r.get("error")),
                     _wall(r.get("wall_s")),
+                    _wall(r.get("cpu_s")),
+                    _count(r.get("pair_interactions")),
+                    _count(r.get("particle_updates")),
                     f"{pss:.3g}" if _finite(pss) else "–",
                     why.replace("|", "/"),
                 ]
@@ -220,6 +246,7 @@ def page(
     jobs: int = 2,
 ) -> str:
     env = results[0][1].meta if results else {}
+    cost = results[0][1].cost if results else "cpu"
     m = env.get("machine", {})
     total = sum(len(t) for _, t in results)
     cached = sum(1 for _, t in results for r in t if r.get("cached"))
@@ -233,10 +260,25 @@ def page(
         "Which kernel, resolution and integrator buy accuracy fastest? Each scene below was run "
         "over a grid of settings with `sphframe study` (the Python API, "
         "`sphframe.study.run_study`). Every run reports the scene's errors against its "
-        "reference and the wall time of its stepping, compilation excluded (the minimum of "
+        "reference and three costs of its stepping, compilation excluded: the wall time and "
+        "the CPU time of its worker process (each the minimum of "
         f"{env.get('protocol', {}).get('repeat', 1)} timed runs after a warm-up, each in a "
-        "worker process with one numba thread). The plotted error is each scene's primary "
-        "error (`sphframe.study.errors`).",
+        "worker process with one numba thread), and deterministic work counts (pair "
+        "interactions evaluated: the listed pairs of every pair loop summed over its calls; "
+        "particle updates: free particles times steps). The plotted error is each scene's "
+        "primary error (`sphframe.study.errors`).",
+        "",
+        f"**Cost axis: {COSTS[cost][1]}** (`--cost {cost}`). The work-precision figures and "
+        'the "fastest to 1 %" picks use it. '
+        + (
+            "CPU time is what the run itself consumed: other jobs on a shared machine stretch "
+            "its wall time but barely its CPU time (cache and memory-bandwidth contention "
+            "remain). The pair-interaction count is machine-independent but blind to how "
+            "much a pair costs (a kernel with a larger support evaluates more pairs), and "
+            "to an implicit integrator's sparse solves."
+            if cost == "cpu"
+            else ""
+        ),
         "",
         f"**Reproduce.** The {total} runs took {work / 60:.1f} minutes of worker time in all "
         f"(warm-ups and repeats included), so about {work / 60 / jobs:.0f} minutes from "
@@ -267,7 +309,8 @@ def page(
         "",
         "## Summary",
         "",
-        "| scene | error | fastest to 1 % | fitted order of the error in n, per kernel |",
+        f"| scene | error | fastest to 1 % ({COSTS[cost][2]}) "
+        "| fitted order of the error in n, per kernel |",
         "|---|---|---|---|",
     ]
     for st, t in results:
@@ -275,7 +318,7 @@ def page(
             continue
         best = fastest_below(t, TARGET)
         if best is not None:
-            fast = f"{_composition(t, best)}: {_pct(best['error'])} in {_wall(best['wall_s'])}"
+            fast = f"{_composition(t, best)}: {_pct(best['error'])} in {_cost(t, best)}"
         else:
             s = smallest(t)
             fast = (
@@ -357,29 +400,28 @@ def _sentence(st: DocStudy, t: StudyTable) -> str:
             if r is not best
             and _finite(r.get("error"))
             and r["error"] <= TARGET
-            and r["wall_s"] <= 2 * best["wall_s"]
+            and t.cost_of(r) <= CLOSE * t.cost_of(best)
         ]
         tail = ""
-        if close:  # on a shared machine a factor below 2 is within the timing noise
+        if close:  # closer than the spread of equal-work runs: not a ranking
             tail = (
-                " Within a factor 2 of its time (closer than this machine's timing noise) "
-                "also: "
+                f" Within {100 * (CLOSE - 1):.0f} % of its cost also: "
                 + "; ".join(
-                    f"{_composition(t, r)} ({_pct(r['error'])}, {_wall(r['wall_s'])})"
-                    for r in sorted(close, key=lambda r: r["wall_s"])
+                    f"{_composition(t, r)} ({_pct(r['error'])}, {_cost(t, r)})"
+                    for r in sorted(close, key=t.cost_of)
                 )
                 + "."
             )
         return (
             f"**Fastest to 1 %:** {_composition(t, best)} reaches "
-            f"{_pct(best['error'])} in {_wall(best['wall_s'])} of stepping.{tail}"
+            f"{_pct(best['error'])} in {_cost(t, best)} of stepping.{tail}"
         )
     s = smallest(t)
     if s is None:
         return "**No run finished.**"
     return (
         f"**No combination reaches 1 %** ({t.error_name}); the smallest error, "
-        f"{_pct(s['error'])}, comes from {_composition(t, s)} in {_wall(s['wall_s'])}."
+        f"{_pct(s['error'])}, comes from {_composition(t, s)} in {_cost(t, s)}."
     )
 
 
@@ -397,8 +439,8 @@ def _equal_error(t: StudyTable) -> list[str]:
         f"At equal error (the fastest run of each integrator within {_pct(level)}, an "
         "error every integrator reaches):",
         "",
-        "| integrator | dt | steps | error | wall |",
-        "|---|---|---|---|---|",
+        "| integrator | dt | steps | error | wall | CPU |",
+        "|---|---|---|---|---|---|",
     ]
     for k in best:
         runs = [
@@ -408,10 +450,10 @@ def _equal_error(t: StudyTable) -> list[str]:
             and _finite(r.get("error"))
             and r["error"] <= level
         ]
-        r = min(runs, key=lambda r: r["wall_s"])
+        r = min(runs, key=t.cost_of)
         lines.append(
             f"| `{k}` | {r['settings']['time_step.dt']} s | {r['steps']:,} | "
-            f"{_pct(r['error'])} | {_wall(r['wall_s'])} |"
+            f"{_pct(r['error'])} | {_wall(r['wall_s'])} | {_wall(r.get('cpu_s'))} |"
         )
     return [*lines, ""]
 
@@ -432,11 +474,21 @@ def main(argv: list[str] | None = None) -> int:
         help="only this study (repeatable; the page then has only these)",
     )
     ap.add_argument("--force", action="store_true", help="rerun cached runs")
+    ap.add_argument(
+        "--cost",
+        default="cpu",
+        choices=tuple(COSTS),
+        help="the cost axis of the figures and the picks (default cpu)",
+    )
     args = ap.parse_args(argv)
     docs = Path(args.out)
     figs = docs / "figures"
     figs.mkdir(parents=True, exist_ok=True)
-    command = "python -m sphframe.study.docs" + (f" --out {args.out}" if args.out != "docs" else "")
+    command = (
+        "python -m sphframe.study.docs"
+        + (f" --out {args.out}" if args.out != "docs" else "")
+        + (f" --cost {args.cost}" if args.cost != "cpu" else "")
+    )
     t0 = time.perf_counter()
     results = []
     for st in studies():
@@ -459,6 +511,7 @@ def main(argv: list[str] | None = None) -> int:
             force=args.force,
             figures=False,
             command=command,
+            cost=args.cost,
         )
         work_precision(
             table, figs / f"study_{st.name}_work_precision.png", title=f"work-precision: {st.name}"

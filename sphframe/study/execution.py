@@ -5,8 +5,11 @@ it crosses process and network boundaries): a warm-up of ``warmup_steps`` steps 
 compiles or loads its cached loops; its start-up time is reported as ``startup_s``), then
 ``repeat`` full runs, each on a freshly built simulation; the wall time is the minimum of
 theirs (DiffEqDevTools' protocol: the minimum is the least disturbed by other load), each
-itself without its first step. Errors come from the first full run (runs are deterministic).
-A run that cannot be built, becomes unstable or fails is a record with that outcome.
+itself without its first step; the CPU time of the worker process over the same steps
+(``time.process_time``, one numba thread: the work done, whatever else runs) likewise. The
+work counts (pair interactions, particle updates, rate evaluations, neighbour builds) are
+deterministic, the same in every repeat. Errors come from the first full run (runs are
+deterministic). A run that cannot be built, becomes unstable or fails is a record with that outcome.
 
 Backends, none of them written here:
 
@@ -115,6 +118,7 @@ def execute(task: dict[str, Any]) -> dict[str, Any]:
         rec["startup_s"] = outcome.result.startup_time
         rec["warmup_s"] = time.perf_counter() - t0
         walls: list[float] = []
+        cpus: list[float] = []
         first = None
         for _ in range(max(1, int(task.get("repeat", 1)))):
             # a new session, so a new simulation from the config: nothing carries over
@@ -124,12 +128,13 @@ def execute(task: dict[str, Any]) -> dict[str, Any]:
                 break
             assert outcome.result is not None and session.simulation is not None, "it ran"
             walls.append(outcome.result.wall_time)
+            cpus.append(outcome.result.cpu_time)
             if first is None:
                 first = outcome.result
                 rec["mean_neighbours"] = mean_neighbours(session.simulation.current_state)
         else:
             assert first is not None, "the loop ran at least once"
-            rec.update(_figures(first, walls))
+            rec.update(_figures(first, walls, cpus))
             rec["errors"] = with_end_aliases(first.errors, first.t)
     if outcome.status is Status.CANCELLED:
         raise KeyboardInterrupt(outcome.reason)
@@ -147,13 +152,19 @@ def execute(task: dict[str, Any]) -> dict[str, Any]:
     return rec
 
 
-def _figures(res: Any, walls: list[float]) -> dict[str, Any]:
+def _figures(res: Any, walls: list[float], cpus: list[float]) -> dict[str, Any]:
     wall = min(walls)
     steps = max(res.steps - 1, 0)  # the first step is not in the wall time
     total = sum(res.dt_limits.values()) or 1
     return {
         "wall_s": wall,
         "wall_all_s": walls,
+        # the worker's CPU seconds over the same steps: one numba thread, so the work done
+        "cpu_s": min(cpus),
+        "cpu_all_s": cpus,
+        # deterministic counts of the whole run (its first step included)
+        "pair_interactions": res.pair_interactions,
+        "particle_updates": res.particle_updates,
         "steps": res.steps,
         "t": res.t,
         "particles": res.n_particles,

@@ -1,9 +1,11 @@
 r"""A study's figures: the work-precision diagram and the convergence plot.
 
 *Work-precision diagram* (the benchmarks of DifferentialEquations.jl draw them): the chosen
-error against the wall time, both logarithmic, one line per *family* (the runs that differ only
-in resolution, e.g. one kernel), each point labelled by its resolution. Lower left is better;
-a line's slope is how fast that family buys accuracy with time.
+error against the cost (the study's ``cost``: the worker's CPU time by default, or the wall
+time, or the pair interactions evaluated; the x label says which), both logarithmic, one line
+per *family* (the runs that differ only in resolution, e.g. one kernel), each point labelled by
+its resolution. Lower left is better; a line's slope is how fast that family buys accuracy with
+its cost.
 
 *Convergence plot*: the error against the resolution (and, where the time step is swept,
 against dt), one line per family, with the order fitted by least squares in the legend: the
@@ -24,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from sphframe.study.records import StudyTable, _short
+from sphframe.study.records import COSTS, DEFAULT_COST, StudyTable, _short, cost_of
 
 #: at most this many left-out runs are listed under a figure; the rest are counted
 LIST_LEFT_OUT = 8
@@ -50,15 +52,17 @@ def fitted_order(x: Any, e: Any, decreasing: bool = True) -> float:
     return -slope if decreasing else slope
 
 
-def plottable(rec: dict[str, Any]) -> bool:
+def plottable(rec: dict[str, Any], cost: str = DEFAULT_COST) -> bool:
+    """A finished run with a positive finite error and a positive cost on ``cost``."""
     e = rec.get("error")
+    c = cost_of(rec, cost)
     return (
         rec["outcome"] == "ok"
         and isinstance(e, (int, float))
         and math.isfinite(e)
         and e > 0
-        and isinstance(rec.get("wall_s"), (int, float))
-        and rec["wall_s"] > 0
+        and math.isfinite(c)
+        and c > 0
     )
 
 
@@ -66,7 +70,7 @@ def left_out(table: StudyTable) -> list[str]:
     """One line per run not in the figures, with the reason."""
     lines = []
     for r in table.records:
-        if plottable(r):
+        if plottable(r, table.cost):
             continue
         if r["outcome"] != "ok":
             why = f"{r['outcome']}: {r.get('reason', '')}"
@@ -76,6 +80,8 @@ def left_out(table: StudyTable) -> list[str]:
                 f"no error {table.error_name!r} reported"
                 if e is None or e != e
                 else f"error {e:g} cannot be drawn on a log axis"
+                if not (isinstance(e, (int, float)) and e > 0)
+                else f"no {COSTS[table.cost][2]} cost recorded"
             )
         lines.append(f"{table.label(r)} -- {' '.join(why.split())}")
     return lines
@@ -86,7 +92,7 @@ def families(table: StudyTable, along: str | None) -> dict[str, list[dict[str, A
     others = [p for p in table.sweeps if p != along]
     out: dict[str, list[dict[str, Any]]] = {}
     for r in table.records:
-        if plottable(r):
+        if plottable(r, table.cost):
             key = ", ".join(r["settings"][p] for p in others) if others else table.scene
             out.setdefault(key, []).append(r)
     if along is not None:
@@ -138,7 +144,7 @@ def _along(table: StudyTable) -> str | None:
 
 
 def work_precision(table: StudyTable, path: str | Path, title: str | None = None) -> Path:
-    """``path``: error against wall time, one line per family, points labelled."""
+    """``path``: error against the table's cost, one line per family, points labelled."""
     path = Path(path)
     along = _along(table)
     lines = left_out(table)
@@ -146,7 +152,7 @@ def work_precision(table: StudyTable, path: str | Path, title: str | None = None
     _footer(fig, table, lines)
     fams = families(table, along)
     for k, (name, runs) in enumerate(fams.items()):
-        t = [r["wall_s"] for r in runs]
+        t = [table.cost_of(r) for r in runs]
         e = [r["error"] for r in runs]
         ax.plot(t, e, "o-", color=f"C{k % 10}", label=name, ms=4, lw=1.2)
         for r in runs:
@@ -154,7 +160,7 @@ def work_precision(table: StudyTable, path: str | Path, title: str | None = None
             if along and lab:  # lab is "" without along
                 ax.annotate(
                     f"{_short(along)}={lab}" if len(runs) == 1 else lab,
-                    (r["wall_s"], r["error"]),
+                    (table.cost_of(r), r["error"]),
                     textcoords="offset points",
                     xytext=(4, 3),
                     fontsize=7,
@@ -162,7 +168,7 @@ def work_precision(table: StudyTable, path: str | Path, title: str | None = None
                 )
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("wall time [s] (stepping, compilation excluded)")
+    ax.set_xlabel(COSTS[table.cost][1])
     ax.set_ylabel(f"error {table.error_name}")
     ax.grid(True, which="both", alpha=0.3)
     label_paths = [p for p in table.sweeps if p != along]

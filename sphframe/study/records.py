@@ -4,11 +4,14 @@ A record holds the run's swept settings (one column per swept path, the value as
 its outcome (``ok``, ``refused``, ``unstable``, ``error``) and reason, the chosen error
 (``error``, named by ``error_name``) and every error the scene reported (``errors.NAME``), the
 wall time without compilation (``wall_s``: the minimum over the repeats; ``wall_all_s`` each of
-them), the warm-up's start-up time (``startup_s``: setup, numba compilation or cache loading,
-first step), the run's whole time in its worker (``elapsed_s``: warm-up, repeats and error
-evaluation), steps, particles, particle-steps per second, mean neighbours per particle, the
-time-step range and the share of steps each dt limit was active, and whether it came from the
-cache.
+them), the worker's CPU time over the same steps (``cpu_s``, ``cpu_all_s``), the deterministic
+work counts (``pair_interactions``: listed pairs of each pair loop summed over its calls;
+``particle_updates``: free particles advanced summed over the steps; ``rate_evaluations``;
+``neighbour_builds``), the warm-up's start-up time (``startup_s``: setup, numba compilation or
+cache loading, first step), the run's whole time in its worker (``elapsed_s``: warm-up, repeats
+and error evaluation), steps, particles, particle-steps per second, mean neighbours per
+particle, the time-step range and the share of steps each dt limit was active, and whether it
+came from the cache.
 """
 
 from __future__ import annotations
@@ -25,6 +28,9 @@ from typing import Any
 #: the measured figures, in column order (after the settings, outcome and errors)
 FIGURES = (
     "wall_s",
+    "cpu_s",
+    "pair_interactions",
+    "particle_updates",
     "startup_s",
     "steps",
     "t",
@@ -44,6 +50,31 @@ FIGURES = (
 )
 
 
+#: the cost axes of a study (``--cost``): record key, axis label, short name
+COSTS: dict[str, tuple[str, str, str]] = {
+    "cpu": ("cpu_s", "CPU time [s] of the worker (one numba thread), compilation excluded", "CPU"),
+    "wall": ("wall_s", "wall time [s] (stepping, compilation excluded)", "wall"),
+    "pairs": ("pair_interactions", "pair interactions evaluated", "pairs"),
+}
+#: the default cost: the worker's CPU time, which other load on the machine barely moves
+DEFAULT_COST = "cpu"
+
+
+def check_cost(cost: str) -> str:
+    """``cost`` if it is one of :data:`COSTS`; ``ConfigError`` naming the choices if not."""
+    if cost not in COSTS:
+        from sphframe.errors import ConfigError
+
+        raise ConfigError([f"--cost {cost}: not a cost axis; choose one of {', '.join(COSTS)}"])
+    return cost
+
+
+def cost_of(rec: dict[str, Any], cost: str = DEFAULT_COST) -> float:
+    """The run's cost on the ``cost`` axis (NaN when it has none: a failed run)."""
+    v = rec.get(COSTS[cost][0])
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else math.nan
+
+
 @dataclass
 class StudyTable:
     """The records of a study and what it was run on."""
@@ -55,6 +86,10 @@ class StudyTable:
     resolution: str | None = None  # the swept path plotted as resolution (or None)
     dt_path: str | None = None  # the swept time-step path (or None)
     meta: dict[str, Any] = field(default_factory=dict)  # base config, versions, command
+    cost: str = DEFAULT_COST  # the cost axis of the figures and the picks (COSTS)
+
+    def cost_of(self, rec: dict[str, Any]) -> float:
+        return cost_of(rec, self.cost)
 
     # ---- access ---------------------------------------------------------------------------
     def __len__(self) -> int:
@@ -149,6 +184,7 @@ class StudyTable:
                 "error_name": self.error_name,
                 "resolution": self.resolution,
                 "dt_path": self.dt_path,
+                "cost": self.cost,
                 **self.meta,
                 "runs": self.records,
             }
@@ -181,7 +217,17 @@ class StudyTable:
         for p in self.sweeps:
             t.add_column(escape(_short(p)))
         t.add_column(escape(self.error_name or "error"), justify="right")
-        for c in ("wall", "startup", "steps", "particles", "pt-steps/s", "nbrs", "dt limit"):
+        for c in (
+            "wall",
+            "CPU",
+            "pairs",
+            "startup",
+            "steps",
+            "particles",
+            "pt-steps/s",
+            "nbrs",
+            "dt limit",
+        ):
             t.add_column(c, justify="right" if c != "dt limit" else "left")
         t.add_column("outcome")
         for r in self.records:
@@ -194,6 +240,8 @@ class StudyTable:
                 *(escape(r["settings"][p]) for p in self.sweeps),
                 _e(r.get("error")),
                 _s(r.get("wall_s")),
+                _s(r.get("cpu_s")),
+                _g(r.get("pair_interactions")),
                 _s(r.get("startup_s")),
                 _i(r.get("steps")),
                 _i(r.get("particles")),

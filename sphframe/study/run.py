@@ -25,7 +25,7 @@ from sphframe.study import execution
 from sphframe.study.cache import RunCache, run_key, versions
 from sphframe.study.errors import pick, primary_error
 from sphframe.study.grid import Plan, plan
-from sphframe.study.records import StudyTable
+from sphframe.study.records import DEFAULT_COST, StudyTable, check_cost
 
 #: swept paths read as "resolution" (the x of the convergence plot, the labels of points)
 RESOLUTION_PATHS = ("scene.n", "scene.nx", "scene.resolution", "scene.dx")
@@ -60,6 +60,7 @@ def run_study(
     console: Any = None,
     command: str = "",
     warmup_steps: int = execution.WARMUP_STEPS,
+    cost: str = DEFAULT_COST,
 ) -> StudyTable:
     """Run the grid of ``sweeps`` over ``base_config`` and return the table of records.
 
@@ -73,12 +74,15 @@ def run_study(
     runs; ``max_runs``: raise the 1,000-run limit; ``error``: the error to plot (default: the
     scene's primary error, :mod:`sphframe.study.errors`); ``overrides``: ``--set`` items for
     the base; ``resolution``: the swept path plotted as resolution (default: ``scene.n`` or
-    another of ``RESOLUTION_PATHS`` when swept).
+    another of ``RESOLUTION_PATHS`` when swept); ``cost``: the x axis of the work-precision
+    diagram, ``"cpu"`` (the worker's CPU time, default), ``"wall"`` or ``"pairs"`` (pair
+    interactions evaluated), :data:`sphframe.study.records.COSTS`.
     """
     import os
 
     from sphframe.errors import ConfigError
 
+    check_cost(cost)
     if not isinstance(repeat, int) or repeat < 1:
         raise ConfigError([f"--repeat {repeat}: must be a whole number of at least 1"])
     jobs = (os.cpu_count() or 1) if jobs is None else jobs
@@ -127,6 +131,7 @@ def run_study(
         resolution=resolution or next((p for p in RESOLUTION_PATHS if p in paths), None),
         dt_path=next((p for p in DT_PATHS if p in paths), None),
         meta=_meta(pl, repeat, warmup_steps, jobs, scheduler, command),
+        cost=cost,
     )
     if out is not None:
         table.write(out)
@@ -251,6 +256,11 @@ def _meta(
             **_protocol(repeat, warmup_steps),
             "wall_time": "minimum over the repeats of the stepping time, first step "
             "(compilation) excluded",
+            "cpu_time": "minimum over the repeats of the worker process's CPU time "
+            "(time.process_time) over the same steps",
+            "work_counts": "pair_interactions (listed pairs of each pair loop, summed over "
+            "its calls), particle_updates (free particles x steps), rate_evaluations, "
+            "neighbour_builds: whole run, first step included",
             "workers": "dask" if scheduler else (jobs or "this process"),
             "scheduler": scheduler,
             "numba_threads_per_worker": 1 if jobs or scheduler else None,

@@ -414,6 +414,7 @@ def test_a_run_is_timed_by_the_fastest_of_its_repeats_never_the_warm_up(monkeypa
     from sphframe.study import execution
 
     walls = iter([9.0, 3.0, 1.0, 2.0])
+    cpus = iter([8.0, 2.5, 0.9, 0.8])  # the least CPU need not be the least wall
 
     class FakeSession:
         def __init__(self, config):
@@ -423,7 +424,8 @@ def test_a_run_is_timed_by_the_fastest_of_its_repeats_never_the_warm_up(monkeypa
             result = types.SimpleNamespace(
                 wall_time=next(walls), startup_time=0.5, errors={"L2": 0.1}, t=1.0, steps=11,
                 dt_limits={"fixed": 10}, n_particles=100, n_free=80, rate_evaluations=10,
-                neighbour_builds=1, dt_min=0.1, dt_max=0.1,
+                neighbour_builds=1, dt_min=0.1, dt_max=0.1, cpu_time=next(cpus),
+                pair_interactions=12345, particle_updates=880,
             )  # fmt: skip
             return types.SimpleNamespace(status=Status.DONE, result=result)
 
@@ -433,4 +435,7 @@ def test_a_run_is_timed_by_the_fastest_of_its_repeats_never_the_warm_up(monkeypa
     assert rec["outcome"] == "ok"
     assert rec["wall_all_s"] == [3.0, 1.0, 2.0]  # the warm-up is not a repeat
     assert rec["wall_s"] == 1.0
+    assert rec["cpu_all_s"] == [2.5, 0.9, 0.8]
+    assert rec["cpu_s"] == 0.8
+    assert (rec["pair_interactions"], rec["particle_updates"]) == (12345, 880)
     assert rec["particle_steps_per_s"] == pytest.approx(100 * 10 / 1.0)

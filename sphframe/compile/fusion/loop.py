@@ -74,6 +74,10 @@ class FusedLoop:
         self._compiled = False
         self.names = ", ".join(owner_name(t.owner) for t in self.terms)
         self._per_pair = tuple(n for b in self.bound if b.term.per_pair for n in b.term.into)
+        #: listed pairs of its rows at the last call, and summed over every call: the pair
+        #: interactions this loop evaluated (a count per call, nothing per pair)
+        self.last_pairs = 0
+        self.pairs = 0
 
     # -- calling --------------------------------------------------------------------------
     def arguments(self, state: LoopState) -> list[Any]:
@@ -127,9 +131,10 @@ class FusedLoop:
         args = self.arguments(state)
         rows = state.free if self.rows is None else state.particles.group(self.rows)
         offsets = state.nl.offsets
-        fn = self._loop.pick(
-            rows.stop - rows.start, int(offsets[rows.stop]) - int(offsets[rows.start])
-        )
+        npairs = int(offsets[rows.stop]) - int(offsets[rows.start])
+        fn = self._loop.pick(rows.stop - rows.start, npairs)
+        self.last_pairs = npairs
+        self.pairs += npairs
         if self._compiled:
             fn(*args)
             return
