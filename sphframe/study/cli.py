@@ -119,6 +119,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "other load on the machine barely moves it), the wall time, or the pair "
         "interactions evaluated (a count, the same on any machine)",
     )
+    p.add_argument(
+        "--estimate",
+        default=None,
+        metavar="QUANTITY",
+        help="estimate QUANTITY (any scalar the runs report: an error, a probe value; "
+        "see study.csv's errors.* columns) by Richardson extrapolation over three or more "
+        "swept resolutions: observed order, extrapolated value, the finest run's estimated "
+        "error and Roache's GCI, flagged outside the asymptotic range",
+    )
+    p.add_argument(
+        "--plot-estimate",
+        action="store_true",
+        help="with --estimate: plot each run's distance from its family's extrapolated value "
+        "as its error (for a case without a reference)",
+    )
     p.add_argument("--no-figures", action="store_true", help="write no figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -129,10 +144,20 @@ def command_line(args: Any) -> str:
         parts += ["--sweep", s]
     for o in args.overrides:
         parts += ["--set", o]
-    for flag in ("zip", "force", "no_figures"):
+    for flag in ("zip", "force", "no_figures", "plot_estimate"):
         if getattr(args, flag):
             parts.append("--" + flag.replace("_", "-"))
-    for opt in ("repeat", "jobs", "scheduler", "out", "max_runs", "error", "resolution", "cost"):
+    for opt in (
+        "repeat",
+        "jobs",
+        "scheduler",
+        "out",
+        "max_runs",
+        "error",
+        "resolution",
+        "cost",
+        "estimate",
+    ):
         v = getattr(args, opt)
         default = {"repeat": 1, "cost": "cpu"}.get(opt)
         if v is not None and v != default:
@@ -183,6 +208,8 @@ def study_command(args: Any) -> int:
             console=console,
             command=command_line(args),
             cost=args.cost,
+            estimate=args.estimate,
+            plot_estimate=args.plot_estimate,
         )
     except StudyInterrupted as exc:
         err.print(
@@ -194,6 +221,9 @@ def study_command(args: Any) -> int:
         )
         return 130
     console.print(table.rich_table())
+    est = table.estimate_table()
+    if est is not None:
+        console.print(est)
     ok, failed = len(table.ok), len(table.failed)
     cached = sum(1 for r in table if r.get("cached"))
     console.print(

@@ -87,6 +87,10 @@ class StudyTable:
     dt_path: str | None = None  # the swept time-step path (or None)
     meta: dict[str, Any] = field(default_factory=dict)  # base config, versions, command
     cost: str = DEFAULT_COST  # the cost axis of the figures and the picks (COSTS)
+    #: the quantity estimated by Richardson extrapolation (``--estimate``), and per family
+    #: its :class:`~sphframe.study.richardson.Richardson` or why there is none
+    estimate_name: str | None = None
+    estimates: dict[str, Any] = field(default_factory=dict)
 
     def cost_of(self, rec: dict[str, Any]) -> float:
         return cost_of(rec, self.cost)
@@ -185,6 +189,19 @@ class StudyTable:
                 "resolution": self.resolution,
                 "dt_path": self.dt_path,
                 "cost": self.cost,
+                **(
+                    {
+                        "estimate": {
+                            "quantity": self.estimate_name,
+                            "families": {
+                                k: v if isinstance(v, str) else v.as_dict()
+                                for k, v in self.estimates.items()
+                            },
+                        }
+                    }
+                    if self.estimate_name
+                    else {}
+                ),
                 **self.meta,
                 "runs": self.records,
             }
@@ -205,6 +222,40 @@ class StudyTable:
             tmp.replace(dest)
             out.append(dest)
         return out
+
+    def estimate_table(self):
+        """The Richardson estimates as a rich table (one row per family), or None."""
+        if not self.estimate_name:
+            return None
+        from rich.markup import escape
+        from rich.table import Table
+
+        q = escape(self.estimate_name)
+        t = Table(
+            title=f"Richardson estimate of {q} (finest three resolutions; GCI with Fs = 1.25)",
+            title_justify="left",
+            header_style="bold",
+        )
+        for c in ("family", "resolutions", "values", "order p", "extrapolated",
+                  "est. error (finest)", "GCI (finest)", "convergence"):  # fmt: skip
+            t.add_column(c, justify="left" if c in ("family", "convergence") else "right")
+        for fam, est in self.estimates.items():
+            if isinstance(est, str):
+                t.add_row(escape(fam), "", "", "", "", "", "", escape(est), style="yellow")
+                continue
+            orders = ", ".join(_g(o) for o in est.orders)
+            t.add_row(
+                escape(fam),
+                escape(", ".join(est.labels)),
+                escape(", ".join(f"{v:.4g}" for v in est.values)),
+                _g(est.order) + (f" ({orders})" if len(est.orders) > 1 else ""),
+                f"{est.extrapolated:.6g}" if _finite(est.extrapolated) else "-",
+                _e(est.error),
+                f"{100 * est.gci:.3g} %" if _finite(est.gci) else "-",
+                escape(est.convergence + (f": {est.note}" if est.note else "")),
+                style=None if est.asymptotic else "yellow",
+            )
+        return t
 
     def rich_table(self, title: str | None = None):
         from rich.markup import escape

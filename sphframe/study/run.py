@@ -26,6 +26,7 @@ from sphframe.study.cache import RunCache, run_key, versions
 from sphframe.study.errors import pick, primary_error
 from sphframe.study.grid import Plan, plan
 from sphframe.study.records import DEFAULT_COST, StudyTable, check_cost
+from sphframe.study.richardson import apply_to_errors, check_estimate, estimates
 
 #: swept paths read as "resolution" (the x of the convergence plot, the labels of points)
 RESOLUTION_PATHS = ("scene.n", "scene.nx", "scene.resolution", "scene.dx")
@@ -61,6 +62,8 @@ def run_study(
     command: str = "",
     warmup_steps: int = execution.WARMUP_STEPS,
     cost: str = DEFAULT_COST,
+    estimate: str | None = None,
+    plot_estimate: bool = False,
 ) -> StudyTable:
     """Run the grid of ``sweeps`` over ``base_config`` and return the table of records.
 
@@ -76,7 +79,11 @@ def run_study(
     the base; ``resolution``: the swept path plotted as resolution (default: ``scene.n`` or
     another of ``RESOLUTION_PATHS`` when swept); ``cost``: the x axis of the work-precision
     diagram, ``"cpu"`` (the worker's CPU time, default), ``"wall"`` or ``"pairs"`` (pair
-    interactions evaluated), :data:`sphframe.study.records.COSTS`.
+    interactions evaluated), :data:`sphframe.study.records.COSTS`; ``estimate``: a scalar the
+    runs report (an error, a probe value, ``errors.NAME`` or ``NAME``) to estimate by
+    Richardson extrapolation over the resolutions of each family
+    (:mod:`sphframe.study.richardson`, ``table.estimates``); ``plot_estimate``: plot each
+    run's distance from its family's extrapolated value as its error.
     """
     import os
 
@@ -96,6 +103,11 @@ def run_study(
         )
     scene = pl.base.scene.kind
     error_name = error or primary_error(scene)
+    resolution = resolution or next((p for p in RESOLUTION_PATHS if p in paths), None)
+    if plot_estimate and estimate is None:
+        raise ConfigError(["--plot-estimate: needs --estimate QUANTITY (the quantity to plot)"])
+    if estimate is not None:
+        check_estimate(estimate, resolution, paths)
 
     client = cluster = None
     if scheduler is not None:
@@ -128,11 +140,16 @@ def run_study(
         sweeps=paths,
         records=records,
         error_name=error_name,
-        resolution=resolution or next((p for p in RESOLUTION_PATHS if p in paths), None),
+        resolution=resolution,
         dt_path=next((p for p in DT_PATHS if p in paths), None),
         meta=_meta(pl, repeat, warmup_steps, jobs, scheduler, command),
         cost=cost,
     )
+    if estimate is not None:
+        table.estimate_name = estimate
+        table.estimates = estimates(table, estimate)
+        if plot_estimate:
+            apply_to_errors(table, estimate, table.estimates)
     if out is not None:
         table.write(out)
         if figures:

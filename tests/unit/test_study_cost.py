@@ -148,3 +148,67 @@ def test_the_work_precision_axis_says_which_cost(tmp_path, monkeypatch):
     assert labels["cpu"].startswith("CPU time")
     assert labels["wall"].startswith("wall time")
     assert labels["pairs"] == "pair interactions evaluated"
+
+
+# ---- the command line -----------------------------------------------------------------------
+TINY = ["--set", "scene.t_end=0.01", "--set", "time_step.dt=1e-4", "--set", "scene.steady_tol=0"]
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (
+            ["--sweep", "kernel.kind=cubic_spline,wendland_c2", "--estimate", "L2@end"],
+            ["--estimate L2@end: needs a swept resolution", "this study sweeps kernel.kind"],
+        ),
+        (["--sweep", "scene.n=10,20,40", "--plot-estimate"], ["--plot-estimate: needs"]),
+        (["--sweep", "scene.n=10,20", "--cost", "flops"], ["--cost", "invalid choice: 'flops'"]),
+    ],
+)
+def test_bad_cost_and_estimate_options_are_refused_before_any_run(
+    args, words, tmp_path, capsys, monkeypatch
+):
+    from sphframe.cli import main
+    from sphframe.study import execution
+
+    monkeypatch.setattr(execution, "execute", lambda t: pytest.fail("a run was started"))
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) if "flops" in args else _nothing():
+        assert main(["study", "diffusion", *args, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    for w in words:
+        assert w in err, (w, err)
+    assert "Traceback" not in err and not out.exists()
+
+
+class _nothing:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
+def test_study_prints_and_writes_the_estimate(tmp_path, capsys):
+    import json
+
+    from sphframe.cli import main
+
+    out = tmp_path / "out"
+    argv = ["study", "diffusion", *TINY, "--sweep", "scene.n=10,20,40", "--jobs", "0"]
+    argv += ["--estimate", "L2@end", "--plot-estimate", "--cost", "pairs", "--quiet"]
+    assert main([*argv, "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "Richardson estimate of L2@end" in text
+    assert "monotone: three resolutions" in text
+    data = json.loads((out / "study.json").read_text())
+    assert data["cost"] == "pairs"
+    est = data["estimate"]["families"]["diffusion"]
+    assert est["quantity"] == "L2@end" and est["resolutions"] == ["40", "20", "10"]
+    assert est["note"].startswith("three resolutions: the asymptotic range is assumed")
+    # the plotted error of each run is its distance from the extrapolated value
+    assert data["error_name"] == "|L2@end - extrapolated|"
+    for r in data["runs"]:
+        assert r["error"] == pytest.approx(abs(r["errors"]["L2@end"] - est["extrapolated"]))
+    assert all(r["pair_interactions"] > 0 and r["cpu_s"] > 0 for r in data["runs"])
+    assert "--cost pairs" in data["command"] and "--estimate L2@end" in data["command"]
