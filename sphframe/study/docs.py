@@ -69,7 +69,7 @@ def studies() -> list[DocStudy]:
             "diffusion",
             "diffusion",
             ["scene.t_end=0.1", "scene.steady_tol=0"],
-            {"scene.n": [10, 20, 40]},
+            {"scene.n": [10, 20, 30, 40]},
             "t_end = 0.1 s instead of the run to steady state (about 0.46 s); forward "
             "Euler with the scene's fixed dt = 1e-5 s (10,000 steps at every resolution)",
         ),
@@ -373,6 +373,8 @@ def section(st: DocStudy, t: StudyTable, figdir: str) -> list[str]:
         out += [st.remark[0].upper() + st.remark[1:] + ".", ""]
     if st.name == "diffusion_integrators":
         out += _equal_error(t)
+    else:
+        out += estimate_lines(t)
     out += run_table(t)
     out += [
         "",
@@ -423,6 +425,42 @@ def _sentence(st: DocStudy, t: StudyTable) -> str:
         f"**No combination reaches 1 %** ({t.error_name}); the smallest error, "
         f"{_pct(s['error'])}, comes from {_composition(t, s)} in {_cost(t, s)}."
     )
+
+
+def estimate_lines(t: StudyTable) -> list[str]:
+    """The Richardson estimate of the plotted error per family, beside its true value: the
+    plotted error is against a reference, so its own true value is 0 and the finest run's
+    true error is the error itself (how well the estimate would do without the reference)."""
+    from sphframe.study.richardson import Richardson, estimates
+
+    if t.resolution is None or t.error_name is None:
+        return []
+    found = estimates(t, t.error_name)
+    if not found:
+        return []
+    lines = [
+        f"Richardson estimate of `{t.error_name}` from the finest three resolutions (what "
+        "`--estimate` reports for a case without a reference), against the finest run's "
+        "actual error; flagged when oscillatory, divergent, or when the order of the finest "
+        "three and of the next three differ by more than a factor 1.5:",
+        "",
+        "| family | order p (finest three; next) | est. error of the finest | actual | "
+        "est. / actual | GCI | flag |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for fam, est in found.items():
+        if not isinstance(est, Richardson):
+            lines.append(f"| {fam} | – | – | – | – | – | {est} |")
+            continue
+        actual = abs(est.values[0])
+        ratio = est.error / actual if actual > 0 and _finite(est.error) else math.nan
+        orders = "; ".join(f"{o:.2f}" for o in est.orders)
+        lines.append(
+            f"| {fam} | {orders} | {_pct(est.error)} | {_pct(actual)} | "
+            + (f"{ratio:.2f}" if _finite(ratio) else "–")
+            + f" | {_pct(est.gci_abs)} | {(est.flag or '–').replace('|', '/')} |"
+        )
+    return [*lines, ""]
 
 
 def _equal_error(t: StudyTable) -> list[str]:
