@@ -40,6 +40,12 @@ def add_bench_arguments(p: argparse.ArgumentParser) -> None:
         "against Martin & Moyce (slow at large sizes)",
     )
     p.add_argument(
+        "--json",
+        action="store_true",
+        help="print the tables as one JSON document on stdout (raw values in SI units, "
+        "null for none), anything else on stderr",
+    )
+    p.add_argument(
         "--dim",
         type=int,
         choices=(2, 3),

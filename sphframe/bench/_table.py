@@ -1,9 +1,19 @@
-"""Helpers shared by the benchmarks: test clouds, timing after warm-up, rich tables.
+"""Helpers shared by the benchmarks: test clouds, timing after warm-up, the tables.
 
 Timings are wall-clock (:func:`time.perf_counter`) after one untimed warm-up call (which also
 triggers numba's compilation or cache load); the tables report the best and the median of
 ``--repeat`` timed calls. On a shared machine the best is the better estimate of the cost and
 the spread between the two shows the noise.
+
+A benchmark fills :class:`Report` tables row by row, each row with its raw values (numbers in
+SI units, keyed by column) and the text shown; :meth:`Report.emit` prints them as rich tables,
+or with ``--json`` as one JSON document on stdout (non-finite numbers as null), with what else
+the benchmark has to say on stderr::
+
+    {"bench": "dam_break", "argv": [...], "machine": {...},
+     "tables": [{"name": "throughput", "title": ..., "caption": ...,
+                 "columns": [{"key": "n", "header": "n (column)", "unit": ""}, ...],
+                 "rows": [{"n": 34, ...}, ...]}, ...]}
 """
 
 from __future__ import annotations
@@ -13,7 +23,7 @@ import platform
 import statistics
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -61,8 +71,8 @@ def jittered_lattice(
     return np.ascontiguousarray(x), dx
 
 
-def machine_line() -> str:
-    """Thread and core counts, for the header of every table."""
+def machine_info() -> dict[str, Any]:
+    """Thread and core counts, load and versions (the header of every table)."""
     import numba
 
     usable: int | None
@@ -70,14 +80,27 @@ def machine_line() -> str:
         usable = len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover - not on Linux
         usable = os.cpu_count()
-    load = ""
-    if hasattr(os, "getloadavg"):
-        load = f", load average {os.getloadavg()[0]:.2f}"
+    return {
+        "numba": numba.__version__,
+        "numba_threads": numba.get_num_threads(),
+        "threading_layer": numba.threading_layer() if _layer_ready() else None,
+        "cores": os.cpu_count(),
+        "usable_cores": usable,
+        "load_average": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+    }
+
+
+def machine_line() -> str:
+    """Thread and core counts, for the header of every table."""
+    m = machine_info()
+    load = f", load average {m['load_average']:.2f}" if m["load_average"] is not None else ""
     return (
-        f"numba {numba.__version__}: {numba.get_num_threads()} threads "
-        f"({numba.threading_layer() if _layer_ready() else 'layer not started'}); "
-        f"machine: {os.cpu_count()} cores ({usable} usable){load}; "
-        f"python {platform.python_version()}, numpy {np.__version__}"
+        f"numba {m['numba']}: {m['numba_threads']} threads "
+        f"({m['threading_layer'] or 'layer not started'}); "
+        f"machine: {m['cores']} cores ({m['usable_cores']} usable){load}; "
+        f"python {m['python']}, numpy {m['numpy']}"
     )
 
 
@@ -118,3 +141,86 @@ def ms(seconds: float) -> str:
 def rate(per_second: float) -> str:
     """A rate in engineering notation, e.g. ``4.5e+08``."""
     return f"{per_second:.2e}"
+
+
+@dataclass
+class Column:
+    """A column of a :class:`BenchTable`: the row key, the header shown, how it is justified
+    and the unit of its raw values (``""`` for a count or a label)."""
+
+    key: str
+    header: str
+    justify: JustifyMethod = "right"
+    unit: str = ""
+
+
+class BenchTable:
+    """A rich table whose rows also keep their raw values, for ``--json``."""
+
+    def __init__(self, name: str, title: str, columns: list[Column], caption: str | None = None):
+        self.name, self.title, self.caption = name, title, caption
+        self.columns = columns
+        self.rows: list[dict[str, Any]] = []
+        self.rich = table(title, [(c.header, c.justify) for c in columns], caption)
+
+    def add_row(self, values: dict[str, Any], cells: list[str]) -> None:
+        """``values``: the raw value of each column key; ``cells``: the text of each column."""
+        keys = [c.key for c in self.columns]
+        if sorted(values) != sorted(keys) or len(cells) != len(keys):
+            raise ValueError(f"row of {self.name!r}: keys {sorted(values)} for columns {keys}")
+        self.rows.append({k: values[k] for k in keys})
+        self.rich.add_row(*cells)
+
+    def add_section(self) -> None:
+        self.rich.add_section()
+
+    def data(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "title": self.title,
+            "caption": self.caption,
+            "columns": [{"key": c.key, "header": c.header, "unit": c.unit} for c in self.columns],
+            "rows": self.rows,
+        }
+
+
+@dataclass
+class Report:
+    """The tables of one benchmark run, printed as rich tables or as JSON."""
+
+    bench: str
+    as_json: bool = False
+    tables: list[BenchTable] = field(default_factory=list)
+
+    def add(self, t: BenchTable) -> BenchTable:
+        self.tables.append(t)
+        return t
+
+    def data(self) -> dict[str, Any]:
+        import sys
+
+        from sphframe.io.manifest import jsonable
+
+        return jsonable(
+            {
+                "bench": self.bench,
+                "argv": sys.argv[1:],
+                "machine": machine_info(),
+                "tables": [t.data() for t in self.tables],
+            }
+        )
+
+    def emit(self) -> None:
+        """Rich tables on stdout; with ``as_json``, the JSON document on stdout instead."""
+        if self.as_json:
+            import json
+            import sys
+
+            json.dump(self.data(), sys.stdout, indent=1, allow_nan=False)
+            sys.stdout.write("\n")
+            sys.stdout.flush()
+            return
+        con = console()
+        con.print(machine_line())
+        for t in self.tables:
+            con.print(t.rich)

@@ -195,57 +195,67 @@ def main(args: argparse.Namespace) -> int:
         if args.threads is None
         else args.threads
     )
-    con = _table.console()
+    C = _table.Column
+    report = _table.Report("dam_break", as_json=bool(getattr(args, "json", False)))
     label3 = " 3D (depth a/2, walls across it)" if dim == 3 else ""
-    t = _table.table(
-        f"dam break{label3}: particle-steps per second (wendland_c2, h = 1.3 dx, scene "
-        "defaults otherwise)",
-        [
-            ("n (column)", "right"),
-            ("equations", "left"),
-            ("particles", "right"),
-            ("fluid", "right"),
-            (f"ms/step ({threads} thr)", "right"),
-            ("particle-steps/s", "right"),
-            ("ms/step (1 thr)", "right"),
-            ("scaling", "right"),
-            ("start-up (s)", "right"),
-        ],
-        caption=(
-            f"{steps} steps after the first (which compiles or loads the cache); "
-            "scaling = 1-thread / multi-thread time; start-up in a fresh process with a "
-            "warm cache: import, setup and first step"
-        ),
+    t = report.add(
+        _table.BenchTable(
+            "throughput",
+            f"dam break{label3}: particle-steps per second (wendland_c2, h = 1.3 dx, scene "
+            "defaults otherwise)",
+            [
+                C("n", "n (column)"),
+                C("equations", "equations", "left"),
+                C("particles", "particles"),
+                C("fluid", "fluid"),
+                C("s_per_step", f"ms/step ({threads} thr)", unit="s"),
+                C("particle_steps_per_s", "particle-steps/s", unit="1/s"),
+                C("s_per_step_1_thread", "ms/step (1 thr)", unit="s"),
+                C("scaling", "scaling"),
+                C("startup_s", "start-up (s)", unit="s"),
+            ],
+            caption=(
+                f"{steps} steps after the first (which compiles or loads the cache); "
+                "scaling = 1-thread / multi-thread time; start-up in a fresh process with a "
+                "warm cache: import, setup and first step"
+            ),
+        )
     )
-    sol = _table.table(
-        "time to solution and memory",
-        [
-            ("n (column)", "right"),
-            ("equations", "left"),
-            ("pair passes", "right"),
-            ("steps/T", "right"),
-            ("wall s/T", "right"),
-            ("front RMS", "right"),
-            ("peak MB", "right"),
-            ("B/particle", "right"),
-        ],
-        caption=(
-            "steps/T over the timed steps, from the start of the collapse (dt follows "
-            "c0 + |v|max, so later steps are a little shorter); wall s/T = ms/step x "
-            "steps/T; front RMS (--front): a full run to T = 3 against Martin & Moyce; "
-            "peak MB: resident memory of a fresh process over setup and four steps, "
-            "less that with the compiled code loaded; pair passes: generated pair loops "
-            "per rate evaluation"
-        ),
+    sol = report.add(
+        _table.BenchTable(
+            "solution",
+            "time to solution and memory",
+            [
+                C("n", "n (column)"),
+                C("equations", "equations", "left"),
+                C("pair_passes", "pair passes"),
+                C("steps_per_T", "steps/T"),
+                C("wall_s_per_T", "wall s/T", unit="s"),
+                C("front_rms", "front RMS"),
+                C("peak_bytes", "peak MB", unit="B"),
+                C("bytes_per_particle", "B/particle", unit="B"),
+            ],
+            caption=(
+                "steps/T over the timed steps, from the start of the collapse (dt follows "
+                "c0 + |v|max, so later steps are a little shorter); wall s/T = ms/step x "
+                "steps/T; front RMS (--front): a full run to T = 3 against Martin & Moyce; "
+                "peak MB: resident memory of a fresh process over setup and four steps, "
+                "less that with the compiled code loaded; pair passes: generated pair loops "
+                "per rate evaluation"
+            ),
+        )
     )
-    parts = _table.table(
-        "share of the step (multi-threaded run)",
-        [
-            ("n (column)", "right"),
-            ("equations", "left"),
-            *((name, "right") for name, _ in PARTS),
-            ("other", "right"),
-        ],
+    parts = report.add(
+        _table.BenchTable(
+            "parts",
+            "share of the step (multi-threaded run)",
+            [
+                C("n", "n (column)"),
+                C("equations", "equations", "left"),
+                *(C(_key(name), name) for name, _ in PARTS),
+                C("other", "other"),
+            ],
+        )
     )
     add = tuple(getattr(args, "add_equations", None) or ())
     if add:
@@ -270,36 +280,74 @@ def main(args: argparse.Namespace) -> int:
         steps_per_T = steps / T if T > 0 else float("nan")
         peak = peak_memory(n, extra, dim)
         err = _front_error(n, dim) if front and not extra else float("nan")
+        startup = su["setup"] + su["first_step"]
         t.add_row(
-            str(n),
-            label,
-            f"{st.particles.n:,}",
-            f"{st.n_free:,}",
-            f"{ms_step:.2f}",
-            _table.rate(st.particles.n * steps / wall),
-            f"{1e3 * wall1 / steps:.2f}",
-            f"{wall1 / wall:.2f}x",
-            f"{su['setup'] + su['first_step']:.2f}",
+            {
+                "n": n,
+                "equations": label,
+                "particles": st.particles.n,
+                "fluid": st.n_free,
+                "s_per_step": wall / steps,
+                "particle_steps_per_s": st.particles.n * steps / wall,
+                "s_per_step_1_thread": wall1 / steps,
+                "scaling": wall1 / wall,
+                "startup_s": startup,
+            },
+            [
+                str(n),
+                label,
+                f"{st.particles.n:,}",
+                f"{st.n_free:,}",
+                f"{ms_step:.2f}",
+                _table.rate(st.particles.n * steps / wall),
+                f"{1e3 * wall1 / steps:.2f}",
+                f"{wall1 / wall:.2f}x",
+                f"{startup:.2f}",
+            ],
         )
         sol.add_row(
-            str(n),
-            label,
-            str(pair_passes(sim)),
-            f"{steps_per_T:,.0f}",
-            f"{ms_step * steps_per_T / 1e3:.2f}",
-            "-" if err != err else f"{100 * err:.1f} %",
-            f"{peak / 1e6:,.0f}",
-            f"{peak / st.particles.n:,.0f}",
+            {
+                "n": n,
+                "equations": label,
+                "pair_passes": pair_passes(sim),
+                "steps_per_T": steps_per_T,
+                "wall_s_per_T": ms_step * steps_per_T / 1e3,
+                "front_rms": err,
+                "peak_bytes": peak,
+                "bytes_per_particle": peak / st.particles.n,
+            },
+            [
+                str(n),
+                label,
+                str(pair_passes(sim)),
+                f"{steps_per_T:,.0f}",
+                f"{ms_step * steps_per_T / 1e3:.2f}",
+                "-" if err != err else f"{100 * err:.1f} %",
+                f"{peak / 1e6:,.0f}",
+                f"{peak / st.particles.n:,.0f}",
+            ],
         )
         shares = [sum(timings.get(k, 0.0) for k in keys) / wall for _, keys in PARTS]
+        other = max(0.0, 1 - sum(shares))
         parts.add_row(
-            str(n),
-            label,
-            *(f"{100 * v:.1f} %" for v in shares),
-            f"{100 * max(0.0, 1 - sum(shares)):.1f} %",
+            {
+                "n": n,
+                "equations": label,
+                **{_key(name): v for (name, _), v in zip(PARTS, shares, strict=True)},
+                "other": other,
+            },
+            [
+                str(n),
+                label,
+                *(f"{100 * v:.1f} %" for v in shares),
+                f"{100 * other:.1f} %",
+            ],
         )
-    con.print(_table.machine_line())
-    con.print(t)
-    con.print(sol)
-    con.print(parts)
+    report.emit()
     return 0
+
+
+def _key(name: str) -> str:
+    """A part's JSON key (``"neighbour build"`` -> ``"neighbour_build"``): a share of the
+    step's wall time, 0 to 1."""
+    return name.replace(" ", "_")

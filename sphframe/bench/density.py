@@ -31,26 +31,30 @@ def main(args: argparse.Namespace) -> int:
     from sphframe.ops.density import summation_density
 
     sizes = args.sizes or DEFAULT_SIZES
-    con = _table.console()
+    C = _table.Column
+    report = _table.Report("density", as_json=bool(getattr(args, "json", False)))
     threads = numba.get_num_threads()
     kernel = registry.get("kernels", "cubic_spline")()  # type: ignore[call-arg]  # a registered plugin declares its kind
     search = registry.get("neighbour_search", "cell_list")()  # type: ignore[call-arg]  # a registered plugin declares its kind
-    t = _table.table(
-        "summation density, cubic spline compiled in, CSR list from cell_list (2D lattice)",
-        [
-            ("threads", "right"),
-            ("N", "right"),
-            ("pairs/particle", "right"),
-            ("best [ms]", "right"),
-            ("median [ms]", "right"),
-            ("pair evals/s", "right"),
-            ("speed-up", "right"),
-            ("median rho/rho0", "right"),
-        ],
-        caption=(
-            f"best and median of {args.repeat} passes after one warm-up pass "
-            f"(h = {kernel.h_factor} dx); the list is built once, untimed."
-        ),
+    t = report.add(
+        _table.BenchTable(
+            "density",
+            "summation density, cubic spline compiled in, CSR list from cell_list (2D lattice)",
+            [
+                C("threads", "threads"),
+                C("particles", "N"),
+                C("pairs_per_particle", "pairs/particle"),
+                C("best_s", "best [ms]", unit="s"),
+                C("median_s", "median [ms]", unit="s"),
+                C("pair_evaluations_per_s", "pair evals/s", unit="1/s"),
+                C("speed_up", "speed-up"),
+                C("median_rho_over_rho0", "median rho/rho0"),
+            ],
+            caption=(
+                f"best and median of {args.repeat} passes after one warm-up pass "
+                f"(h = {kernel.h_factor} dx); the list is built once, untimed."
+            ),
+        )
     )
     for n in sizes:
         x, dx = _table.jittered_lattice(n, 2)
@@ -66,18 +70,30 @@ def main(args: argparse.Namespace) -> int:
                 numba.set_num_threads(threads)
             if serial is None:
                 serial = tm.best
+            med = float(np.median(tm.result) / RHO0)
             t.add_row(
-                str(nthreads),
-                f"{x.shape[0]:,}",
-                f"{nl.n_pairs / x.shape[0]:.2f}",
-                _table.ms(tm.best),
-                _table.ms(tm.median),
-                _table.rate(nl.n_pairs / tm.best),
-                f"{serial / tm.best:.2f}x",
-                f"{np.median(tm.result) / RHO0:.4f}",
+                {
+                    "threads": nthreads,
+                    "particles": int(x.shape[0]),
+                    "pairs_per_particle": nl.n_pairs / x.shape[0],
+                    "best_s": tm.best,
+                    "median_s": tm.median,
+                    "pair_evaluations_per_s": nl.n_pairs / tm.best,
+                    "speed_up": serial / tm.best,
+                    "median_rho_over_rho0": med,
+                },
+                [
+                    str(nthreads),
+                    f"{x.shape[0]:,}",
+                    f"{nl.n_pairs / x.shape[0]:.2f}",
+                    _table.ms(tm.best),
+                    _table.ms(tm.median),
+                    _table.rate(nl.n_pairs / tm.best),
+                    f"{serial / tm.best:.2f}x",
+                    f"{med:.4f}",
+                ],
             )
         t.add_section()
         del nl
-    con.print(_table.machine_line())
-    con.print(t)
+    report.emit()
     return 0

@@ -37,24 +37,28 @@ def _runs(n: int) -> list[tuple[str, str, int | None]]:
 
 def main(args: argparse.Namespace) -> int:
     sizes = args.sizes or DEFAULT_SIZES
-    con = _table.console()
+    C = _table.Column
+    report = _table.Report("neighbours", as_json=bool(getattr(args, "json", False)))
     threads = numba.get_num_threads()
-    t = _table.table(
-        "neighbour search: full CSR build, 2D jittered lattice, r = 2.6 dx",
-        [
-            ("search", "left"),
-            ("N", "right"),
-            ("pairs/particle", "right"),
-            ("best [ms]", "right"),
-            ("median [ms]", "right"),
-            ("pairs/s", "right"),
-            ("vs cell_list", "right"),
-            ("same count", "center"),
-        ],
-        caption=(
-            f"best and median of {args.repeat} builds after one warm-up build; pairs = "
-            "entries of the CSR list. kdtree is scipy's cKDTree (single-threaded)."
-        ),
+    t = report.add(
+        _table.BenchTable(
+            "build",
+            "neighbour search: full CSR build, 2D jittered lattice, r = 2.6 dx",
+            [
+                C("search", "search", "left"),
+                C("particles", "N"),
+                C("pairs_per_particle", "pairs/particle"),
+                C("best_s", "best [ms]", unit="s"),
+                C("median_s", "median [ms]", unit="s"),
+                C("pairs_per_s", "pairs/s", unit="1/s"),
+                C("vs_cell_list", "vs cell_list"),
+                C("same_count", "same count", "center"),
+            ],
+            caption=(
+                f"best and median of {args.repeat} builds after one warm-up build; pairs = "
+                "entries of the CSR list. kdtree is scipy's cKDTree (single-threaded)."
+            ),
+        )
     )
     for n in sizes:
         x, dx = _table.jittered_lattice(n, 2)
@@ -73,17 +77,28 @@ def main(args: argparse.Namespace) -> int:
             if base is None:
                 base, ref_pairs = tm.best, pairs
             t.add_row(
-                label,
-                f"{x.shape[0]:,}",
-                f"{pairs / x.shape[0]:.2f}",
-                _table.ms(tm.best),
-                _table.ms(tm.median),
-                _table.rate(pairs / tm.best),
-                f"{tm.best / base:.2f}x",
-                "yes" if pairs == ref_pairs else "NO",
+                {
+                    "search": label,
+                    "particles": int(x.shape[0]),
+                    "pairs_per_particle": pairs / x.shape[0],
+                    "best_s": tm.best,
+                    "median_s": tm.median,
+                    "pairs_per_s": pairs / tm.best,
+                    "vs_cell_list": tm.best / base,
+                    "same_count": pairs == ref_pairs,
+                },
+                [
+                    label,
+                    f"{x.shape[0]:,}",
+                    f"{pairs / x.shape[0]:.2f}",
+                    _table.ms(tm.best),
+                    _table.ms(tm.median),
+                    _table.rate(pairs / tm.best),
+                    f"{tm.best / base:.2f}x",
+                    "yes" if pairs == ref_pairs else "NO",
+                ],
             )
             del nl, tm
         t.add_section()
-    con.print(_table.machine_line())
-    con.print(t)
+    report.emit()
     return 0

@@ -1,0 +1,51 @@
+"""``sphframe bench ... --json``: the tables as one JSON document on stdout, nothing else there."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from sphframe.bench._table import BenchTable, Column
+from sphframe.cli import main
+
+
+def _run(capsys, argv):
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    return json.loads(out)  # the whole of stdout is the document
+
+
+def test_dam_break_json_rows_hold_the_raw_values(capsys):
+    data = _run(capsys, ["bench", "dam_break", "--sizes", "1500", "--steps", "3", "--json"])
+    assert data["bench"] == "dam_break" and data["machine"]["cores"] >= 1
+    tables = {t["name"]: t for t in data["tables"]}
+    assert set(tables) == {"throughput", "solution", "parts"}
+    (row,) = tables["throughput"]["rows"]
+    assert [c["key"] for c in tables["throughput"]["columns"]] == list(row)
+    assert row["particles"] > row["fluid"] > 0 and row["equations"] == "defaults"
+    # the derived figures are those of the raw ones, unrounded
+    assert row["particle_steps_per_s"] == pytest.approx(row["particles"] / row["s_per_step"])
+    assert row["scaling"] == pytest.approx(row["s_per_step_1_thread"] / row["s_per_step"])
+    assert {c["key"]: c["unit"] for c in tables["throughput"]["columns"]}["s_per_step"] == "s"
+    (sol,) = tables["solution"]["rows"]
+    assert sol["front_rms"] is None  # not asked for (--front): null, not NaN
+    assert sol["pair_passes"] >= 1
+    (parts,) = tables["parts"]["rows"]
+    shares = [v for k, v in parts.items() if k not in ("n", "equations")]
+    assert all(0.0 <= v <= 1.0 for v in shares)
+
+
+def test_neighbours_json(capsys):
+    data = _run(capsys, ["bench", "neighbours", "--sizes", "400", "--repeat", "1", "--json"])
+    rows = data["tables"][0]["rows"]
+    searches = [r["search"] for r in rows]
+    assert searches == ["cell_list", "cell_list (1 thread)", "kdtree", "all_pairs"]
+    assert all(r["same_count"] is True for r in rows)
+    assert rows[0]["vs_cell_list"] == 1.0
+
+
+def test_a_row_must_fill_every_column():
+    t = BenchTable("t", "title", [Column("a", "A"), Column("b", "B")])
+    with pytest.raises(ValueError, match="keys \\['a'\\] for columns \\['a', 'b'\\]"):
+        t.add_row({"a": 1}, ["1", "2"])
