@@ -40,6 +40,15 @@ def add_bench_arguments(p: argparse.ArgumentParser) -> None:
         "against Martin & Moyce (slow at large sizes)",
     )
     p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="dam_break: override a setting of every configuration timed (as in "
+        "`sphframe run`), e.g. --set neighbour_search.reorder=1",
+    )
+    p.add_argument(
         "--json",
         action="store_true",
         help="print the tables as one JSON document on stdout (raw values in SI units, "

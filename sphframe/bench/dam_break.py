@@ -8,6 +8,10 @@ example uses, the Wendland C2 function (PySPH's ``WendlandQuintic``) at h = 1.3 
 the two can be compared at equal particle count and h/dx. ``--sizes`` are target total particle
 counts; the column resolution ``n`` (particles across the column) is chosen to approach them.
 
+``--set PATH=VALUE`` (repeatable, as ``sphframe run`` takes it) changes every configuration
+the bench builds, e.g. ``--set neighbour_search.reorder=1`` to time the re-sorted particle
+order against the default (one command per side, so that an A/B tool can interleave them).
+
 ``--add-equation KIND`` (repeatable) also times, at each size and in the same session, the
 scene's equations plus that one (for example the ``passive_scalar`` of examples/sphframe-scalar),
 and the table says how many pair passes each makes.
@@ -32,6 +36,9 @@ DEFAULT_SIZES = [10**4, 10**5]
 #: the largest column resolution the scene takes (about 2.3e7 particles)
 MAX_N = 4000
 KERNEL = {"kind": "wendland_c2", "h_factor": 1.3}
+#: the ``--set PATH=VALUE`` items of this bench run, applied to every configuration it builds
+#: (the throughput runs, the fresh start-up and memory processes, the particle counts)
+SETS: list[str] = []
 
 
 def _config(n: int, T_end: float = 50.0, add: tuple[str, ...] = (), dim: int = 2) -> dict:
@@ -44,6 +51,10 @@ def _config(n: int, T_end: float = 50.0, add: tuple[str, ...] = (), dim: int = 2
 
         eqs = defaults_for("dam_break", cfg["scene"])["equations"]
         cfg["equations"] = [*eqs, *({"kind": k} for k in add)]
+    if SETS:
+        from sphframe.config.pipeline import apply_overrides
+
+        apply_overrides(cfg, list(SETS))
     return cfg
 
 
@@ -182,6 +193,17 @@ def _front_error(n: int, dim: int) -> float:
 
 
 def main(args: argparse.Namespace) -> int:
+    from sphframe.config.pipeline import resolve_data
+
+    SETS[:] = list(getattr(args, "overrides", None) or [])
+    try:
+        resolve_data(_config(8))  # a bad --set is refused (exit 2) before anything is timed
+        return _main(args)
+    finally:
+        SETS.clear()
+
+
+def _main(args: argparse.Namespace) -> int:
     import numba
 
     from sphframe.solver.simulation import Simulation

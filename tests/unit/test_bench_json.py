@@ -49,3 +49,20 @@ def test_a_row_must_fill_every_column():
     t = BenchTable("t", "title", [Column("a", "A"), Column("b", "B")])
     with pytest.raises(ValueError, match="keys \\['a'\\] for columns \\['a', 'b'\\]"):
         t.add_row({"a": 1}, ["1", "2"])
+
+
+def test_bench_set_changes_every_configuration_and_a_bad_one_is_refused(monkeypatch, capsys):
+    from sphframe.bench import dam_break as bench
+
+    seen = {}
+
+    def fake_main(args):
+        seen["cfg"] = bench._config(20)
+        return 0
+
+    monkeypatch.setattr(bench, "_main", fake_main)
+    assert main(["bench", "dam_break", "--set", "neighbour_search.reorder=3"]) == 0
+    assert seen["cfg"]["neighbour_search"] == {"reorder": 3}
+    assert bench.SETS == [] and "neighbour_search" not in bench._config(20)  # not kept
+    assert main(["bench", "dam_break", "--set", "neighbour_search.reordr=1"]) == 2
+    assert "neighbour_search.reordr" in capsys.readouterr().err
