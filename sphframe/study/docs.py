@@ -442,23 +442,32 @@ def estimate_lines(t: StudyTable) -> list[str]:
         f"Richardson estimate of `{t.error_name}` from the finest three resolutions (what "
         "`--estimate` reports for a case without a reference), against the finest run's "
         "actual error; flagged when oscillatory, divergent, or when the order of the finest "
-        "three and of the next three differ by more than a factor 1.5:",
+        "three and of the next three differ by more than a factor 1.5. The estimate sees "
+        "only the part of the error that vanishes as n grows: the *limit* column is where "
+        "the error itself extrapolates to. Where that limit is not small against the "
+        "actual error, most of the error does not go away with resolution at the fixed "
+        "h/dx, time step and model of these runs (SPH's discretisation error at fixed h/dx, "
+        "a model error against an experiment), and no resolution study can see it:",
         "",
         "| family | order p (finest three; next) | est. error of the finest | actual | "
-        "est. / actual | GCI | flag |",
-        "|---|---|---|---|---|---|---|",
+        "est. / actual | limit | GCI | flag |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for fam, est in found.items():
         if not isinstance(est, Richardson):
-            lines.append(f"| {fam} | – | – | – | – | – | {est} |")
+            lines.append(f"| {fam} | – | – | – | – | – | – | {est} |")
             continue
         actual = abs(est.values[0])
         ratio = est.error / actual if actual > 0 and _finite(est.error) else math.nan
         orders = "; ".join(f"{o:.2f}" for o in est.orders)
+        flag = est.flag
+        if not flag and _finite(est.extrapolated) and abs(est.extrapolated) > est.error:
+            flag = f"limit {_pct(est.extrapolated)}: most of the error does not vanish with n"
         lines.append(
             f"| {fam} | {orders} | {_pct(est.error)} | {_pct(actual)} | "
             + (f"{ratio:.2f}" if _finite(ratio) else "–")
-            + f" | {_pct(est.gci_abs)} | {(est.flag or '–').replace('|', '/')} |"
+            + f" | {_pct(est.extrapolated)} | {_pct(est.gci_abs)} | "
+            + f"{(flag or '–').replace('|', '/')} |"
         )
     return [*lines, ""]
 

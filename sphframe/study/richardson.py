@@ -36,6 +36,12 @@ positive): the coarser runs are not in the asymptotic range, so the finer may no
 With three resolutions only, nothing tells a sequence that is not yet asymptotic from one
 that is: an unflagged estimate from three runs is a hypothesis, not a check.
 
+What it estimates is the distance of the finest run from the limit of the runs as the
+resolution grows with everything else fixed (for SPH: h/dx, the time step, the model). An
+error that does not vanish with resolution there (SPH's discretisation error at a fixed h/dx,
+a model error against an experiment) is invisible to it: for an error against a reference, an
+extrapolated value far from 0 says so.
+
 Only the arithmetic is here; :func:`estimates` applies it to the families of a study
 (runs that differ only in the swept resolution).
 """
