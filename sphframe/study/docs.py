@@ -272,10 +272,13 @@ def page(
         'the "fastest to 1 %" picks use it. '
         + (
             "CPU time is what the run itself consumed: other jobs on a shared machine stretch "
-            "its wall time but barely its CPU time (cache and memory-bandwidth contention "
-            "remain). The pair-interaction count is machine-independent but blind to how "
-            "much a pair costs (a kernel with a larger support evaluates more pairs), and "
-            "to an implicit integrator's sparse solves."
+            "its wall time far more than its CPU time, but they still move it (shared caches, "
+            "memory bandwidth, the host's own load under a virtual machine), so a pick "
+            "between runs within 20 % of each other is a tie, and the runs within 20 % of "
+            "the cheapest are listed beside it (docs/performance.md measures how much two "
+            "regenerations of this page differ). The pair-interaction count is the same on "
+            "every machine (`--cost pairs`) but blind to how much a pair costs, and to an "
+            "implicit integrator's sparse solves."
             if cost == "cpu"
             else ""
         ),
