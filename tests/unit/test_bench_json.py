@@ -66,3 +66,10 @@ def test_bench_set_changes_every_configuration_and_a_bad_one_is_refused(monkeypa
     assert bench.SETS == [] and "neighbour_search" not in bench._config(20)  # not kept
     assert main(["bench", "dam_break", "--set", "neighbour_search.reordr=1"]) == 2
     assert "neighbour_search.reordr" in capsys.readouterr().err
+
+
+def test_gauges_json(capsys):
+    data = _run(capsys, ["bench", "gauges", "--sizes", "800", "--repeat", "1", "--json"])
+    rows = data["tables"][0]["rows"]
+    assert [r["what"] for r in rows] == ["rate evaluation", "probe", "height", "front", "force"]
+    assert rows[0]["per_rate_evaluation"] == 1.0 and all(r["best_s"] > 0 for r in rows)
