@@ -25,18 +25,22 @@ def main(args: argparse.Namespace) -> int:
     from sphframe.solver.simulation import Simulation
 
     sizes = args.sizes or DEFAULT_SIZES
-    con = _table.console()
-    t = _table.table(
-        "one gauge sample on the 2D dam break (cubic spline, h = 1.3 dx), after 20 steps",
-        [
-            ("particles", "right"),
-            ("n", "right"),
-            ("what", "left"),
-            ("best [ms]", "right"),
-            ("median [ms]", "right"),
-            ("/ rate evaluation", "right"),
-        ],
-        caption=f"best and median of {args.repeat} samples after one warm-up sample",
+    C = _table.Column
+    report = _table.Report("gauges", as_json=bool(getattr(args, "json", False)))
+    t = report.add(
+        _table.BenchTable(
+            "samples",
+            "one gauge sample on the 2D dam break (cubic spline, h = 1.3 dx), after 20 steps",
+            [
+                C("particles", "particles"),
+                C("n", "n"),
+                C("what", "what", "left"),
+                C("best_s", "best [ms]", unit="s"),
+                C("median_s", "median [ms]", unit="s"),
+                C("per_rate_evaluation", "/ rate evaluation"),
+            ],
+            caption=f"best and median of {args.repeat} samples after one warm-up sample",
+        )
     )
     for target in sizes:
         n = resolution_for(target, 2)
@@ -67,13 +71,22 @@ def main(args: argparse.Namespace) -> int:
             rows.append((g.kind, _table.timeit(sample, args.repeat)))
         for what, tm in rows:
             t.add_row(
-                f"{st.particles.n:,}",
-                str(n),
-                what,
-                _table.ms(tm.best),
-                _table.ms(tm.median),
-                f"{tm.best / rates.best:.2g}",
+                {
+                    "particles": st.particles.n,
+                    "n": n,
+                    "what": what,
+                    "best_s": tm.best,
+                    "median_s": tm.median,
+                    "per_rate_evaluation": tm.best / rates.best,
+                },
+                [
+                    f"{st.particles.n:,}",
+                    str(n),
+                    what,
+                    _table.ms(tm.best),
+                    _table.ms(tm.median),
+                    f"{tm.best / rates.best:.2g}",
+                ],
             )
-    con.print(_table.machine_line())
-    con.print(t)
+    report.emit()
     return 0
