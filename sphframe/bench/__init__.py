@@ -12,18 +12,46 @@ BENCHES = {
 }
 
 
+def _counts(text: str) -> list[int]:
+    """--sizes: comma-separated particle counts, each a whole number of at least 1."""
+    out = []
+    for v in text.split(","):
+        try:
+            n = float(v)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{v!r} is not a particle count") from None
+        if not (n >= 1 and n == int(n) and n < 1e12):
+            raise argparse.ArgumentTypeError(f"{v!r}: a particle count is a whole number >= 1")
+        out.append(int(n))
+    return out
+
+
+def _positive(text: str) -> int:
+    """--repeat, --steps, --threads: a whole number of at least 1."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be at least 1")
+    return n
+
+
 def add_bench_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("which", choices=list(BENCHES), help="what to time")
     p.add_argument(
         "--sizes",
-        type=lambda s: [int(float(v)) for v in s.split(",")],
+        type=_counts,
         default=None,
         help="comma-separated particle counts (default depends on the benchmark)",
     )
-    p.add_argument("--repeat", type=int, default=5, help="timed repetitions after warm-up")
-    p.add_argument("--threads", type=int, default=None, help="numba threads (default: all)")
+    p.add_argument("--repeat", type=_positive, default=5, help="timed repetitions after warm-up")
+    p.add_argument("--threads", type=_positive, default=None, help="numba threads (default: all)")
     p.add_argument(
-        "--steps", type=int, default=None, help="time steps timed per size (dam_break; default 200)"
+        "--steps",
+        type=_positive,
+        default=None,
+        help="time steps timed per size (dam_break; default 200)",
     )
     p.add_argument(
         "--add-equation",

@@ -320,3 +320,15 @@ def test_a_preview_that_cannot_be_written_is_one_line_exit_4(tmp_path):
     assert err.startswith("sphframe: cannot write the preview: ") and str(dest) in err
     assert "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [["--sizes", "0"], ["--sizes", "1e4,abc"], ["--steps", "0"], ["--repeat", "-1"]],
+)
+def test_bench_refuses_counts_that_are_not_positive(argv, capsys):
+    """`sphframe bench dam_break --sizes 0` timed a 4-particle column and exited 0."""
+    with pytest.raises(SystemExit) as exc:
+        main(["bench", "dam_break", *argv])
+    assert exc.value.code == 2
+    assert "sphframe bench: error: argument" in capsys.readouterr().err
