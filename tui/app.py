@@ -9,7 +9,7 @@ shown in the footer and an entry in the command palette (ctrl+p); the mouse work
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable
+from collections.abc import Awaitable, Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +26,15 @@ from sphframe.errors import ConfigError
 
 from .draft import Draft
 from .screens.config import ConfigPane
-from .screens.dialogs import CompareScreen, ImageScreen, OpenDialog, QuitDialog, SaveDialog
+from .screens.dialogs import (
+    UNSAVED,
+    CompareScreen,
+    ConfirmDialog,
+    ImageScreen,
+    OpenDialog,
+    QuitDialog,
+    SaveDialog,
+)
 from .screens.results import ResultsPane
 from .screens.run import RunPane
 from .widgets.plot import draw
@@ -129,7 +137,9 @@ class SphApp(App[None]):
             yield SystemCommand(
                 f"New {scene} config",
                 f"Start from the {scene} defaults",
-                lambda s=scene: self.run_worker(self.new_scene(s)),
+                lambda s=scene: self.unless_unsaved(
+                    f"starting from the {s} defaults", lambda: self.new_scene(s)
+                ),
             )
 
     @staticmethod
@@ -139,9 +149,10 @@ class SphApp(App[None]):
         return registry.available("scenes")
 
     def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
-        # Run is shown dimmed while the config is invalid; only one of Run / Cancel is shown
+        # only one of Run / Cancel is shown; Run stays enabled on an invalid config, so that
+        # ctrl+r says what is wrong (a disabled binding's action is never reached)
         if action == "run":
-            return False if self.running else True if self.draft.valid else None
+            return not self.running
         if action == "cancel":
             return self.running
         return True
@@ -169,14 +180,37 @@ class SphApp(App[None]):
             )
         return True
 
+    def unless_unsaved(self, what: str, proceed: Callable[[], Awaitable[Any] | None]) -> None:
+        """Call ``proceed`` now if nothing is unsaved; else ask first: save (then go on),
+        discard (go on) or stay (nothing happens)."""
+        if not self.draft.dirty:
+            self.call_later(proceed)
+            return
+
+        def done(choice: str | None) -> None:
+            if choice == "save":
+                self.action_save(then=proceed)
+            elif choice == "discard":
+                self.call_later(proceed)
+
+        self.push_screen(
+            ConfirmDialog(
+                f"[b]Unsaved changes[/] to the config. Save them as TOML before {escape(what)}?",
+                UNSAVED,
+            ),
+            done,
+        )
+
     def action_open(self) -> None:
-        async def done(target: str | None) -> None:
+        def done(target: str | None) -> None:
             if target:
-                await self.open_target(target)
+                self.unless_unsaved(f"opening {target}", lambda: self.open_target(target))
 
         self.push_screen(OpenDialog("."), done)
 
-    def action_save(self, then_quit: bool = False) -> None:
+    def action_save(
+        self, then_quit: bool = False, then: Callable[[], Awaitable[Any] | None] | None = None
+    ) -> None:
         d = self.draft
         if not d.valid:
             self.notify(
@@ -187,9 +221,7 @@ class SphApp(App[None]):
             return
         path = str(d.path) if d.path is not None else f"{d.scene}.toml"
 
-        def done(target: Path | None) -> None:
-            if target is None:
-                return
+        def write(target: Path) -> None:
             try:
                 d.save(target)
             except (ConfigError, OSError) as exc:
@@ -200,6 +232,23 @@ class SphApp(App[None]):
             self._update_title()
             if then_quit:
                 self.exit()
+            elif then is not None:
+                self.call_later(then)
+
+        def done(target: Path | None) -> None:
+            if target is None:
+                return
+            own = d.path is not None and target.resolve() == d.path.resolve()
+            if not target.exists() or own or target.is_dir():
+                write(target)
+                return
+            self.push_screen(
+                ConfirmDialog(
+                    f"[b]{escape(str(target))}[/] exists. Overwrite it with this config?",
+                    [("o", "Overwrite", "overwrite", "error")],
+                ),
+                lambda choice: write(target) if choice == "overwrite" else None,
+            )
 
         self.push_screen(SaveDialog(path, d.toml(), d.diff()), done)
 

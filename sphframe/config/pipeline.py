@@ -301,8 +301,11 @@ def _prefill_lists(data: dict[str, Any], keys: list[str]) -> None:
                 if not isinstance(scene, dict) or "kind" not in scene:
                     return
                 check_scene(scene["kind"])
-                _check_scene_params(scene)
-                defaults = defaults_for(scene["kind"], {k: v for k, v in scene.items()})
+                try:
+                    _check_scene_params(scene)
+                    defaults = defaults_for(scene["kind"], {k: v for k, v in scene.items()})
+                except ConfigError:  # reported by validation, with every other problem
+                    defaults = defaults_for(scene["kind"])
             d: Any = defaults
             for k in [*path, key]:
                 if isinstance(d, dict):
@@ -400,12 +403,38 @@ def read_target(target: str) -> dict[str, Any]:
 
 def validate_data(data: dict[str, Any]) -> BaseModel:
     """Validate a sparse config dict (after overrides): the scene first, so that its errors
-    read ``scene.n: ...``, then the whole model with the scene's defaults filled in."""
+    read ``scene.n: ...``, then the whole model with the scene's defaults filled in.
+
+    Every independent problem is reported at once: when the scene's own parameters are
+    invalid, the other sections are still checked (over the defaults of the scene's default
+    parameters) and their problems follow the scene's in one :class:`ConfigError`."""
     scene = data.get("scene")
     if isinstance(scene, dict) and isinstance(scene.get("kind"), str):
         check_scene(scene["kind"])  # --set scene.kind=... may have changed it
-        _check_scene_params(scene)
+        try:
+            _check_scene_params(scene)
+        except ConfigError as exc:
+            raise ConfigError([*exc.problems, *_section_problems(scene["kind"], data)]) from None
     return load_config(data)
+
+
+def _section_problems(kind: str, data: dict[str, Any]) -> list[str]:
+    """The problems of every section but the scene, over the defaults of the scene's default
+    parameters (what can be checked while the scene's own are invalid). Only the sections'
+    own fields: the checks of the whole composition wait for a valid scene, since they may
+    depend on its parameters."""
+    defaults = defaults_for(kind)
+    rest = {k: v for k, v in data.items() if k != "scene"}
+    candidate = {**_merge(defaults, rest), "scene": defaults["scene"]}
+    try:
+        config_model(kind).model_validate(candidate)
+    except ValidationError as exc:
+        return [
+            ln
+            for ln in _format_errors(exc, candidate)
+            if not ln.startswith(("scene.", "scene:", "(config)"))
+        ]
+    return []
 
 
 def merged(data: dict[str, Any]) -> dict[str, Any]:

@@ -79,7 +79,6 @@ def test_invalid_value_is_marked_at_its_field_with_the_cli_message(tmp_path, cap
             msg = str(row.query_one(".error", Static).render())
             assert row.has_class("-invalid")
             assert app.query_one("#run-button", Button).disabled
-            assert app.check_action("run", ()) is None  # shown disabled in the footer
             await pilot.press("ctrl+r")
             assert app.job is None and not app.runs
             # fixing it enables Run again

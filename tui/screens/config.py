@@ -22,7 +22,7 @@ from textual.widgets import Button, Label, ListItem, ListView, Static
 from sphframe import registry
 from sphframe.config.models import SECTION_GROUPS
 
-from ..draft import Draft, raw_name
+from ..draft import Draft, raw_name, toml_value
 from ..widgets.form import FieldEdited, FieldRow, model_rows, widget_id
 from ..widgets.picker import Entry, PluginPicker, group_entries, time_step_entries
 
@@ -63,6 +63,33 @@ def _info_line(section: str, kind: str) -> str:
             where = f"  [{e.distribution} {e.version}]".rstrip() if e.distribution else ""
             return (e.problem or e.summary) + where
     return f"{kind!r} is not installed"
+
+
+def unknown_rows(model: type, values: dict[str, Any], prefix: str) -> list[Widget]:
+    """A row per key that ``model`` does not have (a misspelled ``h_facter``): its value, the
+    problem, and a button that removes the key (the other edits stay)."""
+    known = {"kind"} | {fi.alias or name for name, fi in model.model_fields.items()}
+    out: list[Widget] = []
+    for key, value in values.items():
+        if key in known:
+            continue
+        path = f"{prefix}.{key}"
+        out.append(
+            Horizontal(
+                Label(key, classes="name", markup=False),
+                Static(f"= {toml_value(value)}  (not a parameter here)", markup=False),
+                OpButton(
+                    "✕ remove",
+                    "unset",
+                    path,
+                    id=widget_id("unknown", path),
+                    variant="error",
+                    tooltip=f"remove {path} from the config",
+                ),
+                classes="unknown-key",
+            )
+        )
+    return out
 
 
 class KindRow(Vertical):
@@ -195,6 +222,7 @@ class ConfigPane(Vertical):
                 model = model_for(section, kind)
                 if model is not None:
                     out.extend(model_rows(model, item, path))
+                    out.extend(unknown_rows(model, item, path))
             out.append(
                 OpButton(
                     f"+ add to {section}", "add", section, id=f"add-{section}", variant="primary"
@@ -210,6 +238,7 @@ class ConfigPane(Vertical):
         model = model_for(section, kind)
         if model is not None:
             out.extend(model_rows(model, values, section))
+            out.extend(unknown_rows(model, values, section))
         return out
 
     # ---- validation ---------------------------------------------------------------------
@@ -272,6 +301,9 @@ class ConfigPane(Vertical):
             self.pick_kind(b.section)
         elif b.op == "add":
             self.pick_kind(b.section, add=True)
+        elif b.op == "unset":  # a key the plugin does not have
+            d.unset(b.section)
+            await self._structural(None)
         elif b.op == "remove":
             d.remove_item(b.section, b.index)
             await self._structural(f"add-{b.section}")

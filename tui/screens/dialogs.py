@@ -132,45 +132,59 @@ class OpenDialog(ModalScreen[str | None]):
         self.dismiss(None)
 
 
-class QuitDialog(ModalScreen[str]):
-    """Unsaved changes: save, discard, or stay. Returns ``save``, ``quit`` or ``stay``."""
+class ConfirmDialog(ModalScreen[str]):
+    """A question with a few answers, each with a key; escape stays (returns ``stay``).
 
-    BINDINGS = [
-        Binding("escape", "stay", "Stay"),
-        Binding("s", "save", "Save"),
-        Binding("d", "discard", "Discard"),
-    ]
+    ``choices``: ``(key, label, answer, variant)``; the dialog returns the answer picked."""
+
+    BINDINGS = [Binding("escape", "answer('stay')", "Stay")]
     DEFAULT_CSS = """
-    QuitDialog { align: center middle; }
-    QuitDialog > Vertical { width: 60; height: auto; border: thick $warning;
-                            background: $surface; padding: 1 2; }
-    QuitDialog .buttons { height: auto; margin-top: 1; }
-    QuitDialog .buttons Button { margin-right: 1; }
+    ConfirmDialog { align: center middle; }
+    ConfirmDialog > Vertical { width: 64; max-width: 100%; height: auto; border: thick $warning;
+                               background: $surface; padding: 1 2; }
+    ConfirmDialog .buttons { height: auto; margin-top: 1; }
+    ConfirmDialog .buttons Button { margin-right: 1; }
     """
 
-    def __init__(self, message: str):
+    def __init__(self, message: str, choices: list[tuple[str, str, str, str]]):
         super().__init__()
-        self.message = message
+        self.message, self.choices = message, choices
+        for key, label, answer, _ in choices:
+            self._bindings.bind(key, f"answer('{answer}')", label)
 
     def compose(self) -> ComposeResult:
         with Vertical():
             yield Static(self.message)
             with Horizontal(classes="buttons"):
-                yield Button("Save (s)", id="q-save", variant="primary", compact=True)
-                yield Button("Discard and quit (d)", id="q-quit", variant="error", compact=True)
+                for key, label, answer, variant in self.choices:
+                    yield Button(
+                        f"{label} ({key})", id=f"q-{answer}", variant=variant, compact=True
+                    )
                 yield Button("Stay (esc)", id="q-stay", compact=True)
 
-    @on(Button.Pressed, "#q-save")
-    def action_save(self) -> None:
-        self.dismiss("save")
+    def on_mount(self) -> None:
+        self.query_one("#q-stay", Button).focus()
 
-    @on(Button.Pressed, "#q-quit")
-    def action_discard(self) -> None:
-        self.dismiss("quit")
+    @on(Button.Pressed)
+    def _pressed(self, event: Button.Pressed) -> None:
+        self.dismiss((event.button.id or "q-stay").removeprefix("q-"))
 
-    @on(Button.Pressed, "#q-stay")
-    def action_stay(self) -> None:
-        self.dismiss("stay")
+    def action_answer(self, answer: str) -> None:
+        self.dismiss(answer)
+
+
+#: the answers to "unsaved changes": save them first, or discard them
+UNSAVED = [("s", "Save", "save", "primary"), ("d", "Discard", "discard", "error")]
+
+
+class QuitDialog(ConfirmDialog):
+    """Unsaved changes on quitting: returns ``save``, ``quit`` or ``stay``."""
+
+    def __init__(self, message: str):
+        super().__init__(
+            message,
+            [("s", "Save", "save", "primary"), ("d", "Discard and quit", "quit", "error")],
+        )
 
 
 def _num(v: Any) -> str:
