@@ -302,7 +302,8 @@ class SphApp(App[None]):
         )
         pane = self.query_one(RunPane)
         pane.query_one("#log").clear()
-        draw(pane.query_one("#live-plot", PlotWidget), None)
+        draw(pane.query_one("#live-plot", PlotWidget), job.figure())
+        self._tick()
         pane.set_running(True, f"run #{number} going; ctrl+k cancels")
         self.action_tab("tab-run")
         self._started = time.perf_counter()
@@ -335,7 +336,7 @@ class SphApp(App[None]):
         self.query_one(RunPane).show(
             job.progress, f"run #{job.record.number} {job.record.scene}", tracked
         )
-        draw(self.query_one("#live-plot", PlotWidget), job.tracked.figure())
+        draw(self.query_one("#live-plot", PlotWidget), job.figure())
 
     @on(Worker.StateChanged)
     def _worker_changed(self, event: Worker.StateChanged) -> None:

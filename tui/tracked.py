@@ -65,6 +65,8 @@ class TrackedQuantity:
         self._sim_curve = Curve("SPH")
         #: the reference curves computed as the run goes, each with its function of x
         self._live: list[tuple[Callable[[float], float], Curve]] = []
+        #: whether ``on_start`` has run (the figure is the scene's from then on)
+        self.started = False
 
     # ---- from the scene's declaration --------------------------------------------------
     def _setup(self, sim: Any) -> None:
@@ -112,6 +114,7 @@ class TrackedQuantity:
             self._sim_curve = Curve("SPH")
             self._live = []
             self._setup(sim)
+            self.started = True
         self._t_end = sim.t_end
         self._next_mark = 0.0
         self._last = -math.inf
@@ -148,3 +151,28 @@ class TrackedQuantity:
         with self._lock:
             c = self._sim_curve
             return (c.x[-1], c.y[-1]) if c.x else None
+
+
+#: the colours of the compared runs' curves, in order (the references keep theirs)
+RUN_COLOURS = ("red", "green", "magenta", "yellow")
+
+
+def overlay(figures: list[Figure | None], labels: list[str]) -> Figure | None:
+    """Several runs' tracked quantities in one figure: the first figure's reference curves
+    once, then each run's own curve (the last of its figure) under ``labels``. Runs that track
+    another quantity (another scene: other axes) are left out; ``None`` if none has a curve."""
+    base = next((f for f in figures if f is not None and f.curves), None)
+    if base is None:
+        return None
+    curves = [Curve(c.label, list(c.x), list(c.y), c.style, c.colour) for c in base.curves[:-1]]
+    xs: list[float] = []
+    for i, (fig, label) in enumerate(zip(figures, labels, strict=True)):
+        if fig is None or not fig.curves or (fig.xlabel, fig.ylabel) != (base.xlabel, base.ylabel):
+            continue
+        own = fig.curves[-1]
+        colour = RUN_COLOURS[i % len(RUN_COLOURS)]
+        curves.append(Curve(label, list(own.x), list(own.y), own.style, colour))
+        if fig.xlim is not None:
+            xs.extend(fig.xlim)
+    xlim = (min(xs), max(xs)) if xs else base.xlim
+    return Figure(base.title, base.xlabel, base.ylabel, curves, xlim, base.ylim, base.legend)

@@ -62,6 +62,16 @@ class Progress:
     particle_steps_per_s: float = math.nan
 
 
+#: the phase shown while the first step compiles the pair loops (or loads numba's cache)
+COMPILING = "compiling… (the first step; numba's cache makes it quick next time)"
+
+
+def compiling(sim: Any) -> Progress:
+    """The progress of a simulation that is set up and has not taken its first step."""
+    st = sim.state
+    return Progress(COMPILING, st.t, sim.t_end, st.step, n=st.particles.n)
+
+
 class _Watch:
     """Observer: progress samples (every ``every`` s of wall time)."""
 
@@ -73,14 +83,7 @@ class _Watch:
         self._last = -math.inf
 
     def on_start(self, sim: Any) -> None:
-        st = sim.state
-        self.job.progress = Progress(
-            "first step (compiling or loading numba's cache)",
-            st.t,
-            sim.t_end,
-            st.step,
-            n=st.particles.n,
-        )
+        self.job.progress = compiling(sim)
 
     def on_step(self, sim: Any) -> None:
         now = time.perf_counter()
@@ -162,7 +165,8 @@ class RunJob:
         self.folder = folder
         self.command = command
         self.log = log or (lambda msg: None)
-        self.progress = Progress()
+        # before the particles exist: this run's end time, not a placeholder's
+        self.progress = Progress("building the particles…", 0.0, float(cfg.scene.t_end))
         self.tracked = TrackedQuantity()
         self.record = RunRecord(number, cfg.scene.kind, to_toml(cfg), to_dict(cfg))
         # from the config dict: fresh plugin objects for every run. The TUI cannot resume a
@@ -188,6 +192,7 @@ class RunJob:
         if session.ready:
             sim = session.simulation
             rec.t_end = sim.t_end
+            self.progress = compiling(sim)
             st = sim.state
             self.log(
                 f"{st.particles.n:,} particles ({st.n_free:,} free), "
@@ -197,6 +202,13 @@ class RunJob:
         self._record(session.execute([_Watch(self), self.tracked]))
         rec.figure = self.tracked.figure()
         return rec
+
+    def figure(self) -> Figure:
+        """What the live plot draws: the tracked quantity once the run has started, else empty
+        axes over this run's time (never the previous run's)."""
+        if self.tracked.started:
+            return self.tracked.figure()
+        return Figure(self.record.scene, "t [s]", "", [], (0.0, self.progress.t_end), (0.0, 1.0))
 
     def _record(self, outcome: Outcome) -> None:
         """The outcome as the TUI shows it: the record's status and message, the log."""

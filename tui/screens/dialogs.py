@@ -16,10 +16,21 @@ from textual.binding import Binding
 from textual.containers import Horizontal, Vertical, VerticalScroll
 from textual.screen import ModalScreen
 from textual.widgets import Button, DirectoryTree, Input, Label, Static, TabbedContent, TabPane
+from textual_plot import PlotWidget
 
 from sphframe.config.pipeline import diff_toml
 
+from ..tracked import overlay
+from ..widgets.plot import draw
 from ..workers import RunRecord
+
+
+def run_name(rec: RunRecord) -> str:
+    """A run in a legend: its number and kernel (what two runs of a scene most often differ
+    by)."""
+    k = rec.config.get("kernel", {}).get("kind", "")
+    return f"#{rec.number} {k}".strip()
+
 
 _BOX = """
     align: center middle;
@@ -191,7 +202,8 @@ def _num(v: Any) -> str:
     if v is None:
         return ""
     if isinstance(v, (int, float)) and math.isfinite(v):
-        return f"{v:,}" if float(v).is_integer() and abs(v) < 1e9 else f"{v:.4g}"
+        # counts (front points, crossings) as integers, as the end table prints them
+        return f"{int(v):,}" if float(v).is_integer() and abs(v) < 1e9 else f"{v:.4g}"
     return str(v)
 
 
@@ -237,7 +249,17 @@ class CompareScreen(ModalScreen[None]):
     """Two runs side by side: errors and times, and the difference of their configs."""
 
     BINDINGS = [Binding("escape", "dismiss", "Close")]
-    DEFAULT_CSS = "CompareScreen {" + _BOX + "}"
+    DEFAULT_CSS = (
+        "CompareScreen {"
+        + _BOX
+        + """
+        & > Vertical { max-width: 100%; width: 100%; height: 100%; }
+        #compare-body { height: 1fr; }
+        #compare-left { width: auto; max-width: 60%; }
+        #compare-table, #compare-diff { width: auto; }
+        #compare-plot { width: 1fr; min-width: 30; }
+        }"""
+    )
 
     def __init__(self, a: RunRecord, b: RunRecord):
         super().__init__()
@@ -249,14 +271,20 @@ class CompareScreen(ModalScreen[None]):
             a.config_toml, b.config_toml, f"run #{a.number}", f"run #{b.number}"
         )
         self.table = compare_table(a, b)
+        self.figure = overlay([a.figure, b.figure], [run_name(a), run_name(b)])
         with Vertical():
             yield Label(f"[b]Compare[/] {a.label}  |  {b.label}   (escape: close)")
-            with VerticalScroll():
-                yield Static(self.table, id="compare-table")
-                yield Static(
-                    Syntax(diff or "(identical configs)", "diff", theme="ansi_dark"),
-                    id="compare-diff",
-                )
+            with Horizontal(id="compare-body"):
+                with VerticalScroll(id="compare-left"):
+                    yield Static(self.table, id="compare-table")
+                    yield Static(
+                        Syntax(diff or "(identical configs)", "diff", theme="ansi_dark"),
+                        id="compare-diff",
+                    )
+                yield PlotWidget(id="compare-plot")
+
+    def on_mount(self) -> None:
+        draw(self.query_one("#compare-plot", PlotWidget), self.figure)
 
 
 class ImageScreen(ModalScreen[None]):

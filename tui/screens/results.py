@@ -62,7 +62,7 @@ def end_table(rec: RunRecord) -> Any:
         header_style="bold",
         pad_edge=False,
     )
-    table.add_column("error vs reference / cost", no_wrap=True)
+    table.add_column("quantity", no_wrap=True)
     table.add_column("value", justify="right", no_wrap=True)
     names, values = full.columns[0]._cells, full.columns[1]._cells
     for i, (name, value) in enumerate(zip(names, values, strict=True)):
@@ -131,7 +131,12 @@ class ResultsPane(Vertical):
     def show(self, rec: RunRecord | None) -> None:
         if rec is None:
             return
-        self.query_one("#res-table", Static).update(Group(end_table(rec)))
+        table = end_table(rec)
+        # the table takes the width it needs (whole names and dt rows), the plot the rest
+        need = self.app.console.measure(table).maximum
+        self.query_one("#res-table", Static).styles.width = need
+        self.query_one("#res-left").styles.width = need + 2  # and the scroll bar
+        self.query_one("#res-table", Static).update(Group(table))
         if rec.folder is not None:
             out = f"output: {rec.folder}"
             figs = [p.name for p in rec.figures if p.suffix == ".png"]
