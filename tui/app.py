@@ -30,6 +30,7 @@ from .screens.dialogs import (
     UNSAVED,
     CompareScreen,
     ConfirmDialog,
+    HelpScreen,
     ImageScreen,
     OpenDialog,
     QuitDialog,
@@ -52,9 +53,13 @@ class SphApp(App[None]):
         Binding("ctrl+k", "cancel", "Cancel", priority=True),
         Binding("ctrl+s", "save", "Save", priority=True),
         Binding("ctrl+o", "open", "Open", priority=True),
-        Binding("f1", "tab('tab-config')", "Config"),
-        Binding("f2", "tab('tab-run')", "Monitor"),
-        Binding("f3", "tab('tab-results')", "Results"),
+        # F1 is help, as in htop and mc; the tabs are F2 to F4 (their labels say so)
+        Binding("f1", "help", "Help"),
+        Binding("question_mark", "help", "Help", show=False),
+        Binding("f2", "tab('tab-config')", "Config tab", show=False),
+        Binding("f3", "tab('tab-run')", "Monitor tab", show=False),
+        Binding("f4", "tab('tab-results')", "Results tab", show=False),
+        Binding("l", "legend", "Show / hide the plots' legends", show=False),
         Binding("ctrl+q", "quit", "Quit", priority=True),
     ]
     #: how often the run monitor redraws [s]
@@ -68,6 +73,9 @@ class SphApp(App[None]):
         self.runs: list[RunRecord] = []
         self.marked: int | None = None
         self._timer: Any = None
+        #: the plots' legends: shown, hidden, or None (shown when the terminal is wide enough
+        #: for a legend not to cover the curves)
+        self.legend: bool | None = None
 
     @property
     def running(self) -> bool:
@@ -77,17 +85,19 @@ class SphApp(App[None]):
     def compose(self) -> ComposeResult:
         yield Header()
         with TabbedContent(initial="tab-config", id="tabs"):
-            with TabPane("Config (F1)", id="tab-config"):
+            with TabPane("Config (F2)", id="tab-config"):
                 yield ConfigPane(id="config")
-            with TabPane("Monitor (F2)", id="tab-run"):
+            with TabPane("Monitor (F3)", id="tab-run"):
                 yield RunPane(id="run")
-            with TabPane("Results (F3)", id="tab-results"):
+            with TabPane("Results (F4)", id="tab-results"):
                 yield ResultsPane(id="results")
         yield Footer(compact=True)
 
-    def on_mount(self) -> None:
+    async def on_mount(self) -> None:
         self._update_title()
         self.query_one("#sections").focus()
+        if not self.draft.valid:
+            self.call_after_refresh(self.query_one(ConfigPane).goto_problem)
 
     def _update_title(self) -> None:
         d = self.draft
@@ -101,28 +111,71 @@ class SphApp(App[None]):
 
     def action_tab(self, tab: str) -> None:
         self.query_one("#tabs", TabbedContent).active = tab
+        self._focus_pane(tab)
+
+    #: what has focus on each tab, so that the arrows work at once
+    PANE_FOCUS = {"tab-config": "#sections", "tab-run": "#log", "tab-results": "#runs"}
+
+    def _focus_pane(self, tab: str) -> None:
+        screen = self.screen_stack[0]  # the tabs' screen, under any dialog
+        focused = screen.focused
+        for pane in screen.query(f"#{tab}"):
+            if focused is None or pane not in focused.ancestors:
+                for w in screen.query(self.PANE_FOCUS[tab]):
+                    w.focus()
+
+    def legend_shown(self) -> bool:
+        return self.legend if self.legend is not None else self.size.width >= 100
+
+    def action_legend(self) -> None:
+        self.legend = not self.legend_shown()
+        for plot in self.query(PlotWidget):
+            plot.show_legend(is_visible=self.legend)
+        for plot in self.screen.query(PlotWidget):
+            plot.show_legend(is_visible=self.legend)
+
+    def action_help(self) -> None:
+        """The keys that work here (the focused widget's, its containers', the app's)."""
+        if isinstance(self.screen, HelpScreen):
+            self.pop_screen()
+            return
+        rows, seen = [], set()
+        for key, active in self.screen.active_bindings.items():
+            b = active.binding
+            desc = b.description or b.action
+            if (key, desc) in seen:
+                continue
+            seen.add((key, desc))
+            where = "app" if active.node is self else type(active.node).__name__
+            rows.append((self.get_key_display(b), desc, where, active.enabled))
+        self.push_screen(HelpScreen(rows))
 
     # ---- the command palette ------------------------------------------------------------
     def get_system_commands(self, screen: Screen) -> Iterable[SystemCommand]:
         yield from super().get_system_commands(screen)
         yield SystemCommand("Run", "Run the config (ctrl+r)", self.action_run)
+        if self.running:
+            yield SystemCommand(
+                "Cancel run", "Stop the run; nothing is written (ctrl+k)", self.action_cancel
+            )
+        yield SystemCommand("Help", "The keys that work here (F1, ?)", self.action_help)
         yield SystemCommand(
-            "Cancel run", "Stop the run; nothing is written (ctrl+k)", self.action_cancel
+            "Toggle legends", "Show or hide the plots' legends (l)", self.action_legend
         )
         yield SystemCommand(
             "Save config", "Save as TOML, with preview and diff (ctrl+s)", self.action_save
         )
         yield SystemCommand("Open config", "Open a TOML config (ctrl+o)", self.action_open)
         yield SystemCommand(
-            "Config tab", "Edit the config (F1)", lambda: self.action_tab("tab-config")
+            "Config tab", "Edit the config (F2)", lambda: self.action_tab("tab-config")
         )
         yield SystemCommand(
             "Monitor tab",
-            "Progress, live plot and log of the run (F2)",
+            "Progress, live plot and log of the run (F3)",
             lambda: self.action_tab("tab-run"),
         )
         yield SystemCommand(
-            "Results tab", "Runs of this session (F3)", lambda: self.action_tab("tab-results")
+            "Results tab", "Runs of this session (F4)", lambda: self.action_tab("tab-results")
         )
         yield SystemCommand(
             "Mark run", "Mark the highlighted run for comparison (space)", self.action_mark_run
@@ -173,6 +226,7 @@ class SphApp(App[None]):
         await self.query_one(ConfigPane).reload()
         self._config_changed()
         if not self.draft.valid:
+            self.query_one(ConfigPane).goto_problem()
             self.notify(
                 f"{len(self.draft.problems)} problem(s); marked at their fields",
                 title="opened an invalid config",
@@ -302,7 +356,7 @@ class SphApp(App[None]):
         )
         pane = self.query_one(RunPane)
         pane.query_one("#log").clear()
-        draw(pane.query_one("#live-plot", PlotWidget), job.figure())
+        draw(pane.query_one("#live-plot", PlotWidget), job.figure(), self.legend_shown())
         self._tick()
         pane.set_running(True, f"run #{number} going; ctrl+k cancels")
         self.action_tab("tab-run")
@@ -336,7 +390,7 @@ class SphApp(App[None]):
         self.query_one(RunPane).show(
             job.progress, f"run #{job.record.number} {job.record.scene}", tracked
         )
-        draw(self.query_one("#live-plot", PlotWidget), job.figure())
+        draw(self.query_one("#live-plot", PlotWidget), job.figure(), self.legend_shown())
 
     @on(Worker.StateChanged)
     def _worker_changed(self, event: Worker.StateChanged) -> None:
@@ -385,21 +439,21 @@ class SphApp(App[None]):
 
     # ---- results ------------------------------------------------------------------------
     def _highlighted_run(self) -> RunRecord | None:
-        t = self.query_one("#runs")
+        t = self.screen_stack[0].query_one("#runs")  # under a dialog too
         if not self.runs or t.cursor_row is None or t.cursor_row >= len(self.runs):
             return None
         return self.runs[t.cursor_row]
 
     @on(TabbedContent.TabActivated)
     def _tab(self, event: TabbedContent.TabActivated) -> None:
-        if event.pane.id == "tab-results" and self.runs:
-            self.query_one("#runs").focus()
+        if event.pane.id in self.PANE_FOCUS:  # a click on a tab too
+            self._focus_pane(event.pane.id)
 
     def on_data_table_row_highlighted(self, event: Any) -> None:
-        if event.data_table.id == "runs":
+        if event.data_table.id == "runs" and self.screen_stack and self.is_running:
             rec = self._highlighted_run()
             if rec is not None:
-                self.query_one(ResultsPane).show(rec)
+                self.screen_stack[0].query_one(ResultsPane).show(rec)
 
     def action_mark_run(self) -> None:
         rec = self._highlighted_run()

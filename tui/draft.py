@@ -122,6 +122,46 @@ class Draft:
                 return None
         return node
 
+    def defaults_at(self, path: str, kind: str | None = None) -> dict[str, Any] | None:
+        """The values of a section or list item (``equations.2``) when the user sets nothing:
+        the scene's defaults there, or ``None`` (the plugin's own) when ``kind`` is not the
+        default's kind (another plugin, an added item)."""
+        if path == "scene":  # the scene's default parameters
+            return pipeline.defaults_for(self.scene)["scene"]
+        scene = self.data.get("scene")
+        params = dict(scene) if isinstance(scene, dict) else {"kind": self.scene}
+        try:
+            node: Any = pipeline.defaults_for(self.scene, params)
+        except (ConfigError, ValueError, TypeError):
+            node = pipeline.defaults_for(self.scene)
+        for k in path.split("."):
+            if isinstance(node, list):
+                node = node[int(k)] if k.isdigit() and int(k) < len(node) else None
+            elif isinstance(node, dict):
+                node = node.get(k)
+            else:
+                node = None
+        if not isinstance(node, dict) or (kind is not None and node.get("kind", kind) != kind):
+            return None
+        return node
+
+    def derived_at(self, path: str) -> dict[str, Any]:
+        """The values the validated config derived for the fields of ``path`` left unset (the
+        dam break's ``t_end`` from ``T_end``); empty while the config is invalid."""
+        node: Any = self.cfg
+        if node is None:
+            return {}
+        for k in path.split("."):
+            node = node[int(k)] if isinstance(node, list) else getattr(node, k, None)
+            if node is None:
+                return {}
+        fields = getattr(type(node), "model_fields", {})
+        return {
+            fi.alias or name: getattr(node, name, None)
+            for name, fi in fields.items()
+            if getattr(node, name, None) is not None
+        }
+
     # ---- edits --------------------------------------------------------------------------
     def set(self, dotted: str, raw: str) -> None:
         """The override ``dotted=raw`` (raw is a TOML value, or taken as a string)."""

@@ -24,6 +24,7 @@ from __future__ import annotations
 import copy
 import difflib
 import math
+import re
 import tomllib
 from collections.abc import Sequence
 from pathlib import Path
@@ -76,10 +77,14 @@ KNOWN_DISTRIBUTIONS = {
 
 
 def _not_installed(kind: str, expected: str) -> str:
-    """The message for a ``kind`` that no installed plugin of its section has."""
+    """The message for a ``kind`` that no installed plugin of its section has (with the
+    closest installed name when one is close: a misspelling)."""
     hint = KNOWN_DISTRIBUTIONS.get(kind)
     tail = f"; it comes with {hint}" if hint else ""
-    return f"kind {kind!r} is not installed{tail}; the kinds there are: {expected}"
+    names = re.findall(r"'([^']+)'", expected)
+    close = difflib.get_close_matches(kind, names, n=1, cutoff=0.6)
+    mean = f"; did you mean {close[0]!r}?" if close and not hint else ""
+    return f"kind {kind!r} is not installed{tail}; the kinds there are: {expected}{mean}"
 
 
 #: pydantic's error types of a numeric bound (ge, gt, le, lt)

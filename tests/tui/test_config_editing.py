@@ -234,9 +234,10 @@ def test_every_bound_action_is_in_the_command_palette() -> None:
             return titles, footer_keys
 
     titles, keys = run(body)
+    assert "Cancel run" not in titles  # only while a run goes on
     assert {
         "Run",
-        "Cancel run",
+        "Help",
         "Save config",
         "Open config",
         "Config tab",
@@ -247,5 +248,5 @@ def test_every_bound_action_is_in_the_command_palette() -> None:
         "View figure",
         "Quit",
     } <= titles
-    assert {"ctrl+r", "ctrl+k", "ctrl+s", "ctrl+o", "f1", "f2", "f3", "ctrl+q"} <= keys
+    assert {"ctrl+r", "ctrl+k", "ctrl+s", "ctrl+o", "f1", "f2", "f3", "f4", "ctrl+q"} <= keys
     assert {"New dam_break config", "New diffusion config"} <= titles

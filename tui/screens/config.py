@@ -14,16 +14,17 @@ from typing import Any
 
 from textual import on
 from textual.app import ComposeResult
+from textual.binding import Binding
 from textual.containers import Horizontal, Vertical, VerticalScroll
 from textual.message import Message
 from textual.widget import Widget
-from textual.widgets import Button, Label, ListItem, ListView, Static
+from textual.widgets import Button, Label, ListItem, ListView, OptionList, Static
 
 from sphframe import registry
 from sphframe.config.models import SECTION_GROUPS
 
 from ..draft import Draft, raw_name, toml_value
-from ..widgets.form import FieldEdited, FieldRow, model_rows, widget_id
+from ..widgets.form import FOCUS_MARK, FieldEdited, FieldRow, model_rows, widget_id
 from ..widgets.picker import Entry, PluginPicker, group_entries, time_step_entries
 
 LIST_SECTIONS = ("equations", "boundaries")
@@ -119,9 +120,15 @@ class KindRow(Vertical):
             label,
         )
 
+    def on_descendant_focus(self) -> None:
+        self.query_one(".name", Label).update(f"{FOCUS_MARK}{self.label}")
+
+    def on_descendant_blur(self) -> None:
+        self.query_one(".name", Label).update(f" {self.label}")
+
     def compose(self) -> ComposeResult:
         with Horizontal():
-            yield Label(self.label, classes="name")
+            yield Label(f" {self.label}", classes="name", markup=False)
             yield OpButton(
                 f"{self.kind} ▾",
                 "kind",
@@ -131,6 +138,46 @@ class KindRow(Vertical):
             )
             yield from self.extra
         yield Static(_info_line(self.section, self.kind), classes="info", markup=False)
+
+
+class FormScroll(VerticalScroll):
+    """The form: up and down move between its rows, escape goes back to the section list."""
+
+    BINDINGS = [
+        Binding("down", "row(1)", "Next field", show=False, priority=True),
+        Binding("up", "row(-1)", "Previous field", show=False, priority=True),
+        Binding("escape", "sections", "Back to the sections", show=False),
+    ]
+
+    @staticmethod
+    def _row_of(w: Widget) -> Widget:
+        for a in w.ancestors_with_self:
+            if isinstance(a, (FieldRow, KindRow)) or a.has_class("unknown-key"):
+                return a
+        return w
+
+    def action_row(self, by: int) -> None:
+        focused = self.app.focused
+        if isinstance(focused, OptionList):  # an open Select's menu keeps its arrows
+            focused.action_cursor_down() if by > 0 else focused.action_cursor_up()
+            return
+        chain = [w for w in self.screen.focus_chain if self in w.ancestors]
+        firsts: list[Widget] = []  # the first control of each row, in order
+        rows: list[Widget] = []
+        for w in chain:
+            row = self._row_of(w)
+            if row not in rows:
+                rows.append(row)
+                firsts.append(w)
+        if not firsts:
+            return
+        here = self._row_of(focused) if focused is not None else None
+        i = rows.index(here) if here in rows else (-1 if by > 0 else len(rows))
+        j = min(max(i + by, 0), len(rows) - 1)
+        firsts[j].focus()
+
+    def action_sections(self) -> None:
+        self.app.query_one("#sections").focus()
 
 
 class ConfigPane(Vertical):
@@ -150,7 +197,7 @@ class ConfigPane(Vertical):
     def compose(self) -> ComposeResult:
         with Horizontal(id="cfg-body"):
             yield ListView(id="sections")
-            form = VerticalScroll(id="form")
+            form = FormScroll(id="form")
             form.can_focus = False  # tab goes from the section list to the first field
             yield form
         with Horizontal(id="cfg-status"):
@@ -192,7 +239,8 @@ class ConfigPane(Vertical):
                 break
 
     def _section_widgets(self, section: str) -> list[Widget]:
-        eff = self.draft.effective()
+        d = self.draft
+        eff = d.effective()
         out: list[Widget] = [Static("", id="section-problems", markup=False)]
         if section in LIST_SECTIONS:
             items = eff.get(section) or []
@@ -221,7 +269,9 @@ class ConfigPane(Vertical):
                 out.append(KindRow(path, section, kind, extra, label=f"[{i}]"))
                 model = model_for(section, kind)
                 if model is not None:
-                    out.extend(model_rows(model, item, path))
+                    out.extend(
+                        model_rows(model, item, path, d.defaults_at(path, kind), d.derived_at(path))
+                    )
                     out.extend(unknown_rows(model, item, path))
             out.append(
                 OpButton(
@@ -237,9 +287,37 @@ class ConfigPane(Vertical):
             )
         model = model_for(section, kind)
         if model is not None:
-            out.extend(model_rows(model, values, section))
+            out.extend(
+                model_rows(
+                    model, values, section, d.defaults_at(section, kind), d.derived_at(section)
+                )
+            )
             out.extend(unknown_rows(model, values, section))
         return out
+
+    async def goto_problem(self) -> None:
+        """Show the section of the first problem and focus its field (after opening a file)."""
+        d = self.draft
+        if not d.problems:
+            return
+        where = d.problems[0].partition(": ")[0]
+        dotted = where.replace("[", ".").replace("]", "")
+        section = dotted.split(".")[0]
+        if section not in d.sections():
+            return
+        if section != self.section:
+            self.section = section
+            self.query_one("#sections", ListView).index = d.sections().index(section)
+            await self.build_form()
+        form = self.query_one("#form")
+        for wid in (
+            widget_id("f", dotted),
+            widget_id("unknown", dotted),
+            widget_id("kind", section),
+        ):
+            for w in form.query(f"#{wid}"):
+                w.focus()
+                return
 
     # ---- validation ---------------------------------------------------------------------
     def refresh_validation(self) -> None:
@@ -287,6 +365,9 @@ class ConfigPane(Vertical):
             self.draft.unset(event.path)
         else:
             self.draft.set(event.path, event.raw)
+        if event.reset:  # the form shows the default (or the derived value) again
+            self.run_worker(self._structural(widget_id("f", event.path)))
+            return
         self.refresh_validation()
         self.post_message(self.Changed())
 

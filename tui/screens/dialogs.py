@@ -284,7 +284,7 @@ class CompareScreen(ModalScreen[None]):
                 yield PlotWidget(id="compare-plot")
 
     def on_mount(self) -> None:
-        draw(self.query_one("#compare-plot", PlotWidget), self.figure)
+        draw(self.query_one("#compare-plot", PlotWidget), self.figure, self.app.legend_shown())  # type: ignore[attr-defined]
 
 
 class ImageScreen(ModalScreen[None]):
@@ -303,3 +303,29 @@ class ImageScreen(ModalScreen[None]):
         with Vertical():
             yield Label(f"[b]{self.path.name}[/]  {self.path.parent}  (escape: close)")
             yield Image(self.path, classes="img")
+
+
+class HelpScreen(ModalScreen[None]):
+    """Every key that works where the focus is: the focused widget's, its containers' and the
+    app's (``rows``: key, what it does, where it is bound, enabled)."""
+
+    BINDINGS = [Binding("escape,f1,question_mark,q", "dismiss", "Close")]
+    DEFAULT_CSS = "HelpScreen {" + _BOX + "}"
+
+    def __init__(self, rows: list[tuple[str, str, str, bool]]):
+        super().__init__()
+        self.rows = rows
+
+    def compose(self) -> ComposeResult:
+        t = Table(box=None, header_style="bold", pad_edge=False)
+        t.add_column("key", style="bold", no_wrap=True)
+        t.add_column("does")
+        t.add_column("where", style="dim", no_wrap=True)
+        for key, desc, where, enabled in self.rows:
+            t.add_row(key, desc if enabled else f"{desc} (not now)", where)
+        t.add_row("tab / shift+tab", "next / previous control", "everywhere")
+        t.add_row("ctrl+p", "command palette: every action by name", "everywhere")
+        with Vertical():
+            yield Label("[b]Keys here[/] (escape, F1 or ? closes)")
+            with VerticalScroll():
+                yield Static(t, id="help-table")

@@ -147,4 +147,4 @@ class ResultsPane(Vertical):
         if rec.status == "unstable":
             out = f"stability guard: {rec.message}\n" + out
         self.query_one("#res-output", Static).update(out)
-        draw(self.query_one("#res-plot", PlotWidget), rec.figure)
+        draw(self.query_one("#res-plot", PlotWidget), rec.figure, self.app.legend_shown())  # type: ignore[attr-defined]

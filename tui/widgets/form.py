@@ -22,6 +22,7 @@ from typing import Any, Literal
 
 from textual import on
 from textual.app import ComposeResult
+from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.message import Message
 from textual.widgets import Input, Label, Select, Static, Switch
@@ -127,11 +128,12 @@ def editable_fields(model: type) -> list[FieldSpec]:
 
 
 class FieldEdited(Message):
-    """A row's value changed: apply ``path=raw`` (``raw`` None: remove the value)."""
+    """A row's value changed: apply ``path=raw`` (``raw`` None: remove the value); ``reset``:
+    the user asked for the default back (the form shows it again)."""
 
-    def __init__(self, path: str, raw: str | None):
+    def __init__(self, path: str, raw: str | None, reset: bool = False):
         super().__init__()
-        self.path, self.raw = path, raw
+        self.path, self.raw, self.reset = path, raw, reset
 
 
 def _text_of(spec: FieldSpec, value: Any) -> str:
@@ -144,13 +146,24 @@ def _text_of(spec: FieldSpec, value: Any) -> str:
     return toml_value(value)
 
 
+#: the marks beside a field's name, visible in a capture without colours
+FOCUS_MARK, CHANGED_MARK = "▸", "•"
+
+
 class FieldRow(Vertical):
-    """One parameter: name, editor, help line, problems."""
+    """One parameter: name, editor, help line, problems.
+
+    The name is marked ``▸`` while the row has focus and ``•`` while its value differs from the
+    default (the scene's, or the plugin's own after a kind change); ctrl+z puts the default back.
+    """
+
+    BINDINGS = [Binding("ctrl+z", "reset", "Reset the field to its default")]
 
     DEFAULT_CSS = """
     FieldRow { height: auto; margin: 0 0 1 0; }
     FieldRow > Horizontal { height: auto; }
     FieldRow .name { width: 18; padding: 0 1 0 0; text-style: bold; }
+    FieldRow.-focus .name { text-style: bold reverse; }
     FieldRow .help { color: $text-muted; padding-left: 2; }
     FieldRow .error { color: $error; padding-left: 2; display: none; }
     FieldRow.-invalid .error { display: block; }
@@ -158,15 +171,48 @@ class FieldRow(Vertical):
     FieldRow Select { width: 1fr; }
     """
 
-    def __init__(self, path: str, spec: FieldSpec, value: Any):
+    def __init__(
+        self,
+        path: str,
+        spec: FieldSpec,
+        value: Any,
+        default: Any = ...,
+        derived: Any = None,
+        name_width: int = 18,
+    ):
         super().__init__(id=widget_id("row", path))
         self.path, self.spec, self.value = path, spec, value
+        #: the value the field has when the user sets nothing (``...``: the model's default)
+        self.default = spec.default if default is ... else default
+        self.derived, self.name_width = derived, name_width
         self._shown: str | None = None
+
+    @property
+    def changed(self) -> bool:
+        """Whether the value differs from the default."""
+        return self.value != self.default and not (self.value is None and self.spec.optional)
+
+    def _name_text(self, focused: bool = False) -> str:
+        mark = FOCUS_MARK if focused else " "
+        return f"{mark}{self.spec.name}" + (f" {CHANGED_MARK}" if self.changed else "")
+
+    def on_descendant_focus(self) -> None:
+        self.set_class(True, "-focus")
+        self.query_one(".name", Label).update(self._name_text(True))
+
+    def on_descendant_blur(self) -> None:
+        self.set_class(False, "-focus")
+        self.query_one(".name", Label).update(self._name_text(False))
+
+    def action_reset(self) -> None:
+        self.post_message(FieldEdited(self.path, None, reset=True))
 
     def compose(self) -> ComposeResult:
         spec, value, wid = self.spec, self.value, widget_id("f", self.path)
         with Horizontal():
-            yield Label(spec.name, classes="name")
+            name = Label(self._name_text(), classes="name", markup=False)
+            name.styles.width = self.name_width
+            yield name
             if spec.kind == "bool":
                 yield Switch(value=bool(value), id=wid)
             elif spec.kind == "choice":
@@ -187,7 +233,13 @@ class FieldRow(Vertical):
                     type=kind,
                     valid_empty=spec.optional,
                     id=wid,
-                    placeholder="derived" if spec.optional else "",
+                    placeholder=(
+                        f"derived: {_show(self.derived)}"
+                        if spec.optional and self.derived is not None
+                        else "derived"
+                        if spec.optional
+                        else ""
+                    ),
                     select_on_focus=False,
                     compact=True,
                 )
@@ -231,9 +283,30 @@ class FieldRow(Vertical):
         self.post_message(FieldEdited(self.path, toml_value(event.value)))
 
 
-def model_rows(model: type, values: dict[str, Any], prefix: str) -> list[FieldRow]:
-    """A row per editable field of ``model``, showing ``values`` (the effective config)."""
+def model_rows(
+    model: type,
+    values: dict[str, Any],
+    prefix: str,
+    defaults: dict[str, Any] | None = None,
+    derived: dict[str, Any] | None = None,
+) -> list[FieldRow]:
+    """A row per editable field of ``model``, showing ``values`` (the effective config);
+    ``defaults``: the values when the user sets nothing (else the model's own); ``derived``:
+    the values a validated config derived for fields left empty (dam break's ``t_end``)."""
+    specs = editable_fields(model)
+    # the longest name, its marks and a space: names never wrap
+    width = max([18, *(len(sp.name) + 4 for sp in specs)])
     rows = []
-    for spec in editable_fields(model):
-        rows.append(FieldRow(f"{prefix}.{spec.name}", spec, values.get(spec.name, spec.default)))
+    for spec in specs:
+        default = (defaults or {}).get(spec.name, spec.default)
+        rows.append(
+            FieldRow(
+                f"{prefix}.{spec.name}",
+                spec,
+                values.get(spec.name, spec.default),
+                default,
+                (derived or {}).get(spec.name),
+                width,
+            )
+        )
     return rows

@@ -14,8 +14,8 @@ from ..tracked import Figure
 _COLOURS = {"grey50": "grey50", "cyan": "cyan", "red": "red"}
 
 
-def draw(plot: PlotWidget, fig: Figure | None) -> None:
-    """Replace what ``plot`` shows by ``fig`` (``None``: empty)."""
+def draw(plot: PlotWidget, fig: Figure | None, legend: bool = True) -> None:
+    """Replace what ``plot`` shows by ``fig`` (``None``: empty); ``legend``: show its legend."""
     plot.clear()
     if fig is None:
         return
@@ -39,4 +39,4 @@ def draw(plot: PlotWidget, fig: Figure | None) -> None:
             lo, hi = min(ys), max(ys)
             pad = 0.05 * (hi - lo) if hi > lo else (abs(hi) * 0.1 or 1.0)
             plot.set_ylimits(lo - pad, hi + pad)
-    plot.show_legend(LegendLocation[fig.legend.upper()])
+    plot.show_legend(LegendLocation[fig.legend.upper()], is_visible=legend)
