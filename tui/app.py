@@ -226,7 +226,7 @@ class SphApp(App[None]):
         await self.query_one(ConfigPane).reload()
         self._config_changed()
         if not self.draft.valid:
-            self.query_one(ConfigPane).goto_problem()
+            await self.query_one(ConfigPane).goto_problem()
             self.notify(
                 f"{len(self.draft.problems)} problem(s); marked at their fields",
                 title="opened an invalid config",

@@ -111,8 +111,9 @@ class Draft:
             return pipeline.to_dict(self.cfg)
         return pipeline.merged(self.data)
 
-    def value(self, dotted: str) -> Any:
-        node: Any = self.effective()
+    def value(self, dotted: str, effective: dict[str, Any] | None = None) -> Any:
+        """The value at ``dotted`` (of ``effective``, else of :meth:`effective`)."""
+        node: Any = self.effective() if effective is None else effective
         for k in dotted.split("."):
             if isinstance(node, list):
                 node = node[int(k)] if k.isdigit() and int(k) < len(node) else None

@@ -60,6 +60,8 @@ def test_monitor_shows_this_runs_end_time_before_the_first_step(tmp_path, monkey
             assert "t = 0 / 0.005 s" in progress and "building the particles" in progress
             assert "starting" not in progress
             assert (plot._x_min, plot._x_max) == (0.0, 0.005)  # not the previous run's 0.002
+            titles = {c.title for c in app.get_system_commands(app.screen)}
+            assert "Cancel run" in titles  # the palette offers it while a run goes on
             built.set()  # the particles exist: the first step compiles
             await until(pilot, lambda: app.job.progress.phase == COMPILING)
             await pilot.pause(0.3)  # a monitor tick

@@ -323,7 +323,9 @@ class ConfigPane(Vertical):
     def refresh_validation(self) -> None:
         d = self.draft
         shown: set[str] = set()
+        eff = d.effective()
         for row in self.query(FieldRow):
+            row.set_value(d.value(row.path, eff))  # its changed mark follows
             lines = d.problems_at(row.path)
             shown.update(lines)
             row.show_problems(lines)

@@ -196,6 +196,14 @@ class FieldRow(Vertical):
         mark = FOCUS_MARK if focused else " "
         return f"{mark}{self.spec.name}" + (f" {CHANGED_MARK}" if self.changed else "")
 
+    def set_value(self, value: Any) -> None:
+        """The config's value now (after an edit): updates the changed mark, not the editor."""
+        if value is None and self.value is not None and self.spec.kind == "text":
+            return  # a text being typed that does not parse yet
+        self.value = value
+        for name in self.query(".name"):
+            name.update(self._name_text(self.has_class("-focus")))  # type: ignore[attr-defined]
+
     def on_descendant_focus(self) -> None:
         self.set_class(True, "-focus")
         self.query_one(".name", Label).update(self._name_text(True))
