@@ -52,7 +52,7 @@ class SphApp(App[None]):
         Binding("ctrl+r", "run", "Run", priority=True),
         Binding("ctrl+k", "cancel", "Cancel", priority=True),
         Binding("ctrl+s", "save", "Save", priority=True),
-        Binding("ctrl+o", "open", "Open", priority=True),
+        Binding("ctrl+o", "open", "Open", priority=True, show=False),  # F1 and ctrl+p list it
         # F1 is help, as in htop and mc; the tabs are F2 to F4 (their labels say so)
         Binding("f1", "help", "Help"),
         Binding("question_mark", "help", "Help", show=False),
@@ -148,6 +148,7 @@ class SphApp(App[None]):
             seen.add((key, desc))
             where = "app" if active.node is self else type(active.node).__name__
             rows.append((self.get_key_display(b), desc, where, active.enabled))
+        self.clear_notifications()
         self.push_screen(HelpScreen(rows))
 
     # ---- the command palette ------------------------------------------------------------
@@ -475,6 +476,7 @@ class SphApp(App[None]):
         if other is None or other is rec:
             other = self.runs[-2] if rec is self.runs[-1] else self.runs[-1]
         a, b = sorted((other, rec), key=lambda r: r.number)
+        self.clear_notifications()  # a toast would cover the comparison's header
         self.push_screen(CompareScreen(a, b))
 
     def action_view_figure(self) -> None:

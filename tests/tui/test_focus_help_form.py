@@ -68,12 +68,12 @@ def test_f1_and_question_mark_list_the_keys_that_work_where_the_focus_is() -> No
     in_form, in_list, text = run(body)
     assert {
         ("^r", "Run"),
-        ("^z", "Reset the field to its default"),
+        ("^z", "Reset to default"),
         ("↓", "Next field"),
         ("esc", "Back to the sections"),
         ("f4", "Results tab"),
     } <= in_form, in_form
-    assert "Reset the field to its default" in text and "Results tab" in text
+    assert "Reset to default" in text and "Results tab" in text
     assert "Next field" not in in_list and "Run" in in_list  # in context: not the form's keys
 
 
@@ -195,14 +195,18 @@ def test_the_footer_fits_80_columns_and_the_legend_leaves_the_plot_there() -> No
         async with app.run_test(size=(80, 24)) as pilot:
             await pilot.pause()
             keys = [(text_of(k).strip(), k.region.right) for k in app.query(FooterKey)]
+            await pilot.press("f4")  # the results' own keys come first there
+            await pilot.pause()
+            results = [(text_of(k).strip(), k.region.right) for k in app.query(FooterKey)]
             narrow = app.legend_shown()
             await pilot.press("f3", "l")  # l shows the legends on demand
             await pilot.pause()
-            return keys, narrow, app.legend_shown()
+            return keys, results, narrow, app.legend_shown()
 
-    keys, narrow, toggled = run(body)
-    shown = [k for k, _ in keys]
-    for item in ("^r Run", "^s Save", "^o Open", "f1 Help", "^q Quit", "^p palette"):
-        assert item in shown, keys
-    assert all(right <= 80 for _, right in keys), keys
+    keys, results, narrow, toggled = run(body)
+    for footer, extra in ((keys, ()), (results, ("space Mark", "c Compare", "v Figure"))):
+        shown = [k for k, _ in footer]
+        for item in ("^r Run", "^s Save", "f1 Help", "^q Quit", "^p palette", *extra):
+            assert item in shown, footer
+        assert all(right <= 80 for _, right in footer), footer
     assert narrow is False and toggled is True

@@ -255,9 +255,10 @@ class CompareScreen(ModalScreen[None]):
         + """
         & > Vertical { max-width: 100%; width: 100%; height: 100%; }
         #compare-body { height: 1fr; }
-        #compare-left { width: auto; max-width: 60%; }
-        #compare-table, #compare-diff { width: auto; }
+        #compare-left { max-width: 60%; height: 1fr; }
+        #compare-left.-narrow { max-width: 100%; width: 1fr; }
         #compare-plot { width: 1fr; min-width: 30; }
+        #compare-left.-narrow #compare-plot { height: 18; }
         }"""
     )
 
@@ -267,23 +268,42 @@ class CompareScreen(ModalScreen[None]):
 
     def compose(self) -> ComposeResult:
         a, b = self.a, self.b
-        self.diff_text = diff = diff_toml(
+        self.diff_text = diff_toml(
             a.config_toml, b.config_toml, f"run #{a.number}", f"run #{b.number}"
         )
         self.table = compare_table(a, b)
         self.figure = overlay([a.figure, b.figure], [run_name(a), run_name(b)])
+        # side by side where the table leaves the plot room; else the plot under the table
+        wide = self.app.size.width >= 120
         with Vertical():
             yield Label(f"[b]Compare[/] {a.label}  |  {b.label}   (escape: close)")
-            with Horizontal(id="compare-body"):
-                with VerticalScroll(id="compare-left"):
+            if wide:
+                with Horizontal(id="compare-body"):
+                    with VerticalScroll(id="compare-left"):
+                        yield from self._numbers()
+                    yield PlotWidget(id="compare-plot")
+            else:
+                with VerticalScroll(id="compare-left", classes="-narrow"):
                     yield Static(self.table, id="compare-table")
-                    yield Static(
-                        Syntax(diff or "(identical configs)", "diff", theme="ansi_dark"),
-                        id="compare-diff",
-                    )
-                yield PlotWidget(id="compare-plot")
+                    yield PlotWidget(id="compare-plot")
+                    yield self._diff()
+
+    def _numbers(self) -> ComposeResult:
+        yield Static(self.table, id="compare-table")
+        yield self._diff()
+
+    def _diff(self) -> Static:
+        return Static(
+            Syntax(self.diff_text or "(identical configs)", "diff", theme="ansi_dark"),
+            id="compare-diff",
+        )
 
     def on_mount(self) -> None:
+        need = self.app.console.measure(self.table).maximum
+        self.query_one("#compare-table").styles.width = need
+        left = self.query_one("#compare-left")
+        if not left.has_class("-narrow"):
+            left.styles.width = need + 2
         draw(self.query_one("#compare-plot", PlotWidget), self.figure, self.app.legend_shown())  # type: ignore[attr-defined]
 
 

@@ -157,7 +157,7 @@ class FieldRow(Vertical):
     default (the scene's, or the plugin's own after a kind change); ctrl+z puts the default back.
     """
 
-    BINDINGS = [Binding("ctrl+z", "reset", "Reset the field to its default")]
+    BINDINGS = [Binding("ctrl+z", "reset", "Reset to default")]
 
     DEFAULT_CSS = """
     FieldRow { height: auto; margin: 0 0 1 0; }
