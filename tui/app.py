@@ -148,6 +148,13 @@ class SphApp(App[None]):
             seen.add((key, desc))
             where = "app" if active.node is self else type(active.node).__name__
             rows.append((self.get_key_display(b), desc, where, active.enabled))
+        # sphframe's own keys first (the form's, the results', the app's), then the widgets'
+        own = {
+            type(a.node).__name__
+            for a in self.screen.active_bindings.values()
+            if type(a.node).__module__.startswith("sphframe_tui")
+        }
+        rows.sort(key=lambda r: r[2] not in own | {"app"})
         self.clear_notifications()
         self.push_screen(HelpScreen(rows))
 
