@@ -428,11 +428,9 @@ class SphApp(App[None]):
         self.query_one(ConfigPane).refresh_validation()
         self.refresh_bindings()
         if rec.status == "done":
+            # the results tab shows it all (the run's row, its table, its output folder): no
+            # toast over the runs' table and the plot
             self.action_tab("tab-results")
-            self.notify(
-                f"run #{rec.number} done in {rec.result.wall_time:.3g} s"
-                + (f"; output: {rec.folder}" if rec.folder else "")
-            )
         elif rec.status == "unstable":
             self.notify(
                 escape(rec.message),
