@@ -139,7 +139,7 @@ class SphApp(App[None]):
         if isinstance(self.screen, HelpScreen):
             self.pop_screen()
             return
-        rows, seen = [], set()
+        rows, seen, own = [], set(), []
         for key, active in self.screen.active_bindings.items():
             b = active.binding
             desc = b.description or b.action
@@ -148,13 +148,14 @@ class SphApp(App[None]):
             seen.add((key, desc))
             where = "app" if active.node is self else type(active.node).__name__
             rows.append((self.get_key_display(b), desc, where, active.enabled))
-        # sphframe's own keys first (the form's, the results', the app's), then the widgets'
-        own = {
-            type(a.node).__name__
-            for a in self.screen.active_bindings.values()
-            if type(a.node).__module__.startswith("sphframe_tui")
-        }
-        rows.sort(key=lambda r: r[2] not in own | {"app"})
+            # sphframe's own keys first (the form's, the results', the app's), then those
+            # its widgets inherit from Textual's (a table's cursor keys)
+            cls = type(active.node)
+            own.append(
+                cls.__module__.startswith("sphframe_tui")
+                and any(x.action == b.action for x in cls.__dict__.get("BINDINGS", []))
+            )
+        rows = [r for _, r in sorted(zip(own, rows, strict=True), key=lambda p: not p[0])]
         self.clear_notifications()
         self.push_screen(HelpScreen(rows))
 

@@ -63,7 +63,9 @@ def end_table(rec: RunRecord) -> Any:
         pad_edge=False,
     )
     table.add_column("quantity", no_wrap=True)
-    table.add_column("value", justify="right", no_wrap=True)
+    # numbers never wrap (21 cells at most: a dt range); the dt limit's shares wrap at their
+    # commas, so that the plot keeps room beside the table at 80 columns
+    table.add_column("value", justify="right", max_width=24)
     names, values = full.columns[0]._cells, full.columns[1]._cells
     for i, (name, value) in enumerate(zip(names, values, strict=True)):
         style = full.rows[i].style if i < len(full.rows) else None
