@@ -101,22 +101,23 @@ def test_results_fit_and_compare_draws_both_runs_against_the_experiment() -> Non
             cmp = app.screen
             assert isinstance(cmp, CompareScreen)
             out["table"] = text_of(cmp.query_one("#compare-table"))
-            out["labels"] = [c.label for c in cmp.figure.curves]
-            out["sph"] = [c.y for c in cmp.figure.curves[-2:]]
+            figure = getattr(cmp, "figure", None)
+            out["labels"] = [c.label for c in figure.curves] if figure else []
+            out["sph"] = [c.y for c in figure.curves[-2:]] if figure else []
             out["runs"] = [r.figure.curves[-1].y for r in app.runs]
         return out
 
     out = run(body)
-    # the end table takes the width it needs: whole names, whole dt rows
-    for name in ("ritter_violations", "wall_crossings", "simulated time", "particle-steps/s"):
-        assert name in out["end"], out["end"]
-    assert "…" not in out["end"], out["end"]
     # counts are integers in the comparison, as in the end table
     rows = [ln.replace("│", " ").replace("┃", " ").split() for ln in out["table"].splitlines()]
     for count in ("front_points", "wall_crossings", "ritter_violations"):
         [row] = [r for r in rows if count in r]
         values = row[row.index(count) + 1 : row.index(count) + 3]
         assert all(v.lstrip("-").replace(",", "").isdigit() for v in values), (count, row)
+    # the end table takes the width it needs: whole names, whole dt rows
+    for name in ("ritter_violations", "wall_crossings", "simulated time", "particle-steps/s"):
+        assert name in out["end"], out["end"]
+    assert "…" not in out["end"], out["end"]
     # both runs' fronts over the experiment's points, each labelled by its run
     assert any("Martin" in lb for lb in out["labels"][:-2]), out["labels"]
     assert out["labels"][-2:] == ["#1 cubic_spline", "#2 quintic_spline"]
