@@ -115,7 +115,7 @@ class ResultsPane(Vertical):
         t.add_row(
             "*" if marked else " ",
             str(rec.number),
-            rec.label,
+            rec.label.removeprefix(f"#{rec.number} "),  # the number has its own column
             Text(rec.status, style=style),
             main_error(rec),
             f"{r.wall_time:.3g} s" if r is not None else "",
