@@ -178,6 +178,7 @@ class DamBreak(TankScene):
     #: relative RMS of the surge front Z(T) against Martin & Moyce (1952) at the measured
     #: times T <= min(3, T_end)
     primary_error: ClassVar[str | None] = "front_rms"
+    resolution: ClassVar[str | None] = "n"
 
     dim: Literal[2, 3] = Field(
         2, description="spatial dimension: 2 (x-y, y up) or 3 (z is the tank's depth) [-]"
@@ -313,6 +314,19 @@ class DamBreak(TankScene):
             xw = tank_walls(dx, nx, ny, wall_layers(ctx))
         return tank_particles(column_fluid(dx, self.n, y, rho, p, nz), xw, self.rho0, dx)
 
+    def particle_count(self, ctx) -> int:
+        """The column's n by 2n (by nz) fluid particles and the tank's walls
+        (:func:`._tank.tank_wall_count`)."""
+        from ._lattice import wall_layers
+        from ._tank import tank_wall_count
+
+        nx, ny = self.tank()
+        nz = self.layers_z() if self.dim == 3 else 0
+        walls = tank_wall_count(
+            nx, wall_layers(ctx), ny, nz, depth_walls=self.depth_boundary == "walls"
+        )
+        return self.n * 2 * self.n * max(nz, 1) + walls
+
     # ---- measurements -------------------------------------------------------------------------
     def recorder(self) -> DamBreakRecord:
         if self.dim == 3:
@@ -435,11 +449,13 @@ class DamBreak(TankScene):
         tau_max = max(float(h["tau"].max()) if h["tau"].size else 1.0, 0.1) * 1.05
         p, f = state.particles, state.free
         x, values, sliced = p["x"][f], p["p"][f] / (self.rho0 * self.g * 2 * self.a), False
+        walls = np.delete(p["x"], f, axis=0)  # the fixed particles (f: a slice)
         if self.dim == 3:
             from ._depth import mid_depth_slice
 
             keep = mid_depth_slice(x, self.box()[1][2], state.dx)
             x, values = x[keep][:, :2], values[keep]
+            walls = walls[mid_depth_slice(walls, self.box()[1][2], state.dx)][:, :2]
             sliced = True
         return [
             Figure(
@@ -468,11 +484,14 @@ class DamBreak(TankScene):
             ),
             Figure(
                 "dam_break_particles",
-                [
+                size=(10.0, 4.0),  # the height follows the tank's aspect
+                panels=[
                     FieldPanel(
                         x,
                         values,
-                        label="p / (rho0 g 2a)",
+                        label=r"pressure $p\,/\,\rho_0 g\,2a$ [-]",
+                        spacing=state.dx,
+                        walls=walls,
                         title=(
                             f"dam break, mid-depth slice, T = {state.t / self.time_unit:.2f}"
                             if sliced

@@ -125,6 +125,7 @@ class Hydrostatic(TankScene):
     #: compressible column, in units of rho0 g H0 (``p_profile_rms`` compares with the
     #: incompressible rho0 g (H0 - y), whose g H0 / 2 c0^2 model error does not converge away)
     primary_error: ClassVar[str | None] = "p_profile_max_wc"
+    resolution: ClassVar[str | None] = "n"
 
     dim: Literal[2, 3] = Field(
         2, description="spatial dimension: 2 (x-y, y up) or 3 (z is the tank's depth) [-]"
@@ -207,6 +208,20 @@ class Hydrostatic(TankScene):
         n_bottom = (nx + 2 * layers) * layers
         rho_w[n_bottom:] = np.tile(side_rho, 2 * layers)
         return tank_particles(column_fluid(dx, nx, y, rho, p), xw, self.rho0, dx, rho_w)
+
+    def particle_count(self, ctx) -> int:
+        """The n rows of the column on its nx (by nz) plan and the tank's walls, whose side
+        walls stand beside the rows and then continue up to ``wall_height``."""
+        from ._lattice import wall_layers
+        from ._tank import tank_wall_count
+
+        nx = max(1, int(round(self.width / ctx.dx)))
+        side = self.n + max(0, math.ceil(self.wall_height * self.n) - self.n)
+        nz = self.layers_z() if self.dim == 3 else 0
+        walls = tank_wall_count(
+            nx, wall_layers(ctx), side, nz, depth_walls=self.depth_boundary == "walls"
+        )
+        return nx * self.n * max(nz, 1) + walls
 
     def _build_3d(self, dx, nx, y, rho, p, side_y, side_rho, layers) -> ParticleSet:
         r"""The 3D tank: the compressed rows of :meth:`rows` on an nx by nz plan, walls from
@@ -315,13 +330,15 @@ class Hydrostatic(TankScene):
         y = np.linspace(0.5 * dx, self.H0 - 0.5 * dx, max(self.probes, 2 * self.n))
         scale = self.rho0 * self.g * self.H0
         yr = np.linspace(0.0, self.H0, 200)
-        p = state.particles
-        x, values, where = p["x"], p["p"] / scale, "fluid and walls"
+        p, f = state.particles, state.free
+        x, values, where = p["x"][f], p["p"][f] / scale, "fluid (walls grey)"
+        walls = np.delete(p["x"], f, axis=0)  # the fixed particles (f: a slice)
         if self.dim == 3:
             from ._depth import mid_depth_slice
 
             keep = mid_depth_slice(x, self.box()[1][2], dx)
             x, values, where = x[keep][:, :2], values[keep], "mid-depth slice"
+            walls = walls[mid_depth_slice(walls, self.box()[1][2], dx)][:, :2]
         return [
             Figure(
                 "hydrostatic_profile",
@@ -343,7 +360,12 @@ class Hydrostatic(TankScene):
                 "hydrostatic_particles",
                 [
                     FieldPanel(
-                        x, values, label="p / (rho0 g H0)", title=f"{where} at t = {state.t:.3g} s"
+                        x,
+                        values,
+                        label=r"pressure $p\,/\,\rho_0 g H_0$ [-]",
+                        title=f"{where} at t = {state.t:.3g} s",
+                        spacing=dx,
+                        walls=walls,
                     )
                 ],
             ),

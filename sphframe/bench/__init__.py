@@ -8,6 +8,7 @@ BENCHES = {
     "neighbours": "sphframe.bench.neighbours",
     "density": "sphframe.bench.density",
     "dam_break": "sphframe.bench.dam_break",
+    "gauges": "sphframe.bench.gauges",
 }
 
 
@@ -38,6 +39,21 @@ def add_bench_arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="dam_break: also run each size to T = 3 and report its front error "
         "against Martin & Moyce (slow at large sizes)",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="dam_break: override a setting of every configuration timed (as in "
+        "`sphframe run`), e.g. --set neighbour_search.reorder=1",
+    )
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print the tables as one JSON document on stdout (raw values in SI units, "
+        "null for none), anything else on stderr",
     )
     p.add_argument(
         "--dim",

@@ -22,6 +22,7 @@ statuses and messages.
 
 from __future__ import annotations
 
+import json
 import shlex
 import sys
 from pathlib import Path
@@ -94,7 +95,15 @@ def dump_config(cfg: Any, dest: str) -> int:
             raise ConfigError([f"--dump-config: {path} is a folder"])
         if not path.parent.exists():
             raise ConfigError([f"--dump-config: folder {path.parent} does not exist"])
-        save_toml(cfg, path)
+        try:
+            save_toml(cfg, path)
+        except OSError as exc:
+            print(
+                f"sphframe: cannot write the config: {exc.strerror or exc}: {path}; "
+                "nothing written",
+                file=sys.stderr,
+            )
+            return EXIT_OUTPUT
         print(f"wrote {path}", file=sys.stderr)
     return EXIT_OK
 
@@ -122,8 +131,11 @@ def run_command(args: Any) -> int:
         checks=not getattr(args, "no_checks", False),
         signals=True,
     )
-    console = Console(highlight=False)
+    as_json = bool(getattr(args, "json", False))
     err = Console(stderr=True, highlight=False)
+    # --json: stdout carries the result record alone; the start line, the progress bar and
+    # the end table go to stderr
+    console = err if as_json else Console(highlight=False)
     for f in session.prepare():
         if f.severity == "warning":
             err.print(f"[yellow]warning:[/] {_esc(f.line())}", soft_wrap=True)
@@ -141,7 +153,36 @@ def run_command(args: Any) -> int:
                 "[yellow]warning:[/] output.checkpoint_every needs an output folder; "
                 "no checkpoints are written with --no-output"
             )
-    return _report(session.execute(observers), session.folder is not None, console, err)
+    outcome = session.execute(observers)
+    code = _report(outcome, session.folder is not None, console, err)
+    if as_json:
+        from sphframe.io.manifest import jsonable
+
+        sys.stdout.write(json.dumps(jsonable(result_record(outcome, code)), indent=2) + "\n")
+        sys.stdout.flush()
+    return code
+
+
+def result_record(outcome: Outcome, exit_status: int) -> dict[str, Any]:
+    """What ``sphframe run --json`` prints: how the run ended (``status``, ``exit_status``,
+    ``reason``), its output folder (null without one) and, for a finished run, the result's
+    :meth:`~sphframe.solver.simulation.RunResult.summary` (``errors``, ``wall_time_s``,
+    ``steps`` ...)."""
+    record: dict[str, Any] = {
+        "status": str(outcome.status),
+        "exit_status": exit_status,
+        "reason": outcome.reason,
+        "output": str(outcome.folder) if outcome.folder is not None else None,
+    }
+    if outcome.checkpoint is not None:
+        record["checkpoint"] = str(outcome.checkpoint)
+    if outcome.result is not None:
+        record.update(outcome.result.summary())
+        record["figures"] = [str(f) for f in outcome.figures]
+    else:
+        record.update({"step": outcome.step, "t": outcome.t})
+    record["warnings"] = list(outcome.warnings)
+    return record
 
 
 def _resolve(args: Any) -> tuple[Any, Any]:
@@ -219,6 +260,15 @@ def _report(outcome: Outcome, output: bool, console: Any, err: Any) -> int:
         sig = Signals(outcome.signal).name if outcome.signal is not None else "SIGINT"
         err.print(f"sphframe: interrupted{where} ({sig}); {_esc(tail)}", soft_wrap=True)
         return 128 + outcome.signal if outcome.signal is not None else EXIT_INTERRUPTED
+    if status is Status.OUT_OF_MEMORY:
+        where = f" at step {outcome.step}" if outcome.step is not None else " while setting up"
+        err.print(
+            f"sphframe: out of memory{where}; "
+            f"{'no output written' if output else 'nothing written'}; "
+            "use a coarser resolution or free memory",
+            soft_wrap=True,
+        )
+        return EXIT_OUTPUT
     if status is Status.OUTPUT_FAILED:
         exc = outcome.error
         assert isinstance(exc, OSError), "the output fails with an OSError"

@@ -44,6 +44,7 @@ from sphframe.interfaces.context import BuildContext
 from sphframe.interfaces.observer import Observer
 from sphframe.interfaces.recorder import Recorder
 from sphframe.solver.checks import ExplicitLimit
+from sphframe.solver.gauges import GaugeRecord
 from sphframe.solver.guard import StabilityGuard
 from sphframe.solver.ordering import SpatialSorter
 from sphframe.solver.state import SolverState
@@ -70,6 +71,13 @@ class RunResult:
     dt_history: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
     output: str | None = None
     extras: dict[str, Any] = field(default_factory=dict)
+    #: CPU seconds of this process over the same steps as ``wall_time`` (every thread's:
+    #: with one numba thread, the work done, whatever else runs on the machine)
+    cpu_time: float = math.nan
+    #: pair interactions evaluated (listed pairs of each pair loop, summed over its calls)
+    pair_interactions: int = 0
+    #: particle updates (free particles advanced, summed over the steps)
+    particle_updates: int = 0
 
     @property
     def particle_steps_per_second(self) -> float:
@@ -88,6 +96,9 @@ class RunResult:
             "free_particles": self.n_free,
             "rate_evaluations": self.rate_evaluations,
             "neighbour_builds": self.neighbour_builds,
+            "pair_interactions": self.pair_interactions,
+            "particle_updates": self.particle_updates,
+            "cpu_time_s": self.cpu_time,
             "dt_min": self.dt_min,
             "dt_max": self.dt_max,
             "dt_limits": self.dt_limits,
@@ -97,10 +108,12 @@ class RunResult:
 
 
 class Simulation:
-    """A composed simulation. Build it from a config or from plugin objects::
+    """A composed simulation.
 
-    sim = Simulation.from_config({"scene": "diffusion"})
-    result = sim.run()
+    Build it from a config or from plugin objects::
+
+        sim = Simulation.from_config({"scene": "diffusion"})
+        result = sim.run()
     """
 
     def __init__(
@@ -133,6 +146,9 @@ class Simulation:
         self.state: SolverState | None = None
         #: this run's record of the scene (made by ``scene.recorder()`` in ``setup``)
         self.recorder: Recorder | None = None
+        #: this run's gauges (``[[gauges]]`` of the config) and their series, made in ``setup``;
+        #: None without gauges
+        self.gauges: GaugeRecord | None = None
         self.dt_limit = ""
         #: the explicit stability limit of a fixed time step on the set-up state
         #: (:class:`~sphframe.solver.checks.ExplicitLimit`), as :meth:`find_explicit_limit` last
@@ -144,6 +160,7 @@ class Simulation:
         self._x_at_build: np.ndarray | None = None
         self._sorter: SpatialSorter | None = None
         self._stepping = False  # within step(): a neighbour rebuild may re-sort the particles
+        self._fused: list[FusedLoop] = []  # the pair loops of the plan (their pair counts)
 
     # ---- construction ---------------------------------------------------------------------
     @classmethod
@@ -247,7 +264,12 @@ class Simulation:
         scene, kernel = self.scene, self.kernel
         kernel.check_dimension(scene.dim)
         dx = scene.spacing()
-        particles = scene.build(self.build_context())
+        ctx = self.build_context()
+        particles = scene.build(ctx)
+        if scene.particle_count(ctx) is None:  # not counted before building: count them now
+            from sphframe.solver.checks import check_memory, raise_on_errors
+
+            raise_on_errors(check_memory(self, particles.n))
         integrated = self._allocate_fields(particles)
         moves = any(f == "x" for f, _ in integrated)
         self._check_groups(particles)
@@ -288,12 +310,17 @@ class Simulation:
             for comp in self.components:
                 comp.setup(st)
             self._plan = self._make_plan(st)
+            self._fused = [s for s in self._plan if isinstance(s, FusedLoop)]
             self.compute_rates()  # compiles every loop now: a pair term that fails is refused
+            gauges = list(getattr(self.config, "gauges", None) or [])
+            self.gauges = GaugeRecord(gauges, scene, st, self.equations) if gauges else None
         except Exception:
             self.state = None  # not set up: a later setup() starts again
             raise
         self.recorder = scene.recorder()  # a fresh record for this run
         self.recorder.on_start(self)
+        if self.gauges is not None:
+            self.gauges.sample(st)
         return st
 
     @property
@@ -381,6 +408,8 @@ class Simulation:
                 st.particles[r].fill(0.0)
         for step in self._plan:
             step(st)
+        for loop in self._fused:
+            st.pair_interactions += loop.last_pairs
         t2 = clock()
         timings["neighbours"] += t1 - t0
         timings["rates"] += t2 - t1
@@ -425,10 +454,13 @@ class Simulation:
             self._stepping = False
         t2 = clock()
         st.step += 1
+        st.particle_updates += st.n_free
         self._dt_history.append(dt)
         self._limit_counts[self.dt_limit] += 1
         assert self.recorder is not None, "setup() makes the run's record"
         self.recorder.on_step(self)
+        if self.gauges is not None:
+            self.gauges.sample(st)
         t3 = clock()
         for ob in self.observers:
             ob.on_step(self)
@@ -517,13 +549,16 @@ class Simulation:
             for ob in self.observers:
                 ob.on_start(self)
             self.step()
-            t1 = time.perf_counter()
+            t1, c1 = time.perf_counter(), time.process_time()
             while not self.done():
                 if max_steps is not None and st.step >= max_steps:
                     break
                 self.step()
-            t2 = time.perf_counter()
+            t2, c2 = time.perf_counter(), time.process_time()
+            if self.gauges is not None:
+                self.gauges.sample(st, final=True)
             result = self.result(wall_time=t2 - t1, startup_time=t1 - t0)
+            result.cpu_time = c2 - c1
             assert self.recorder is not None, "setup() makes the run's record"
             for ob in [self.recorder, *self.observers]:
                 ob.on_end(self, result)
@@ -539,9 +574,12 @@ class Simulation:
         st, record = self.state, self.recorder
         assert st is not None and record is not None, "setup() sets the state and the record"
         dts = np.asarray(self._dt_history)
+        errors = dict(self.scene.errors(st, record))
+        if self.gauges is not None:  # against the gauges' reference series
+            errors.update(self.gauges.errors())
         return RunResult(
             scene=self.scene.kind,
-            errors=self.scene.errors(st, record),
+            errors=errors,
             wall_time=wall_time,
             startup_time=startup_time,
             steps=st.step,
@@ -550,6 +588,8 @@ class Simulation:
             n_free=st.n_free,
             rate_evaluations=st.rate_evaluations,
             neighbour_builds=st.neighbour_builds,
+            pair_interactions=st.pair_interactions,
+            particle_updates=st.particle_updates,
             dt_min=float(dts.min()) if dts.size else math.nan,
             dt_max=float(dts.max()) if dts.size else math.nan,
             dt_limits=dict(self._limit_counts),
@@ -567,7 +607,8 @@ class Simulation:
         criterion, the counters, the dt
         history, the reference positions of the neighbour list (``x_at_build``), whether the
         rates in the arrays are current (first-same-as-last integrators), and the picklable
-        private state of the scene (what it records) and of the integrator (its history)."""
+        private state of the scene (what it records) and of the integrator (its history), and the
+        gauges' series."""
         st = self.setup()
         return {
             "fields": {k: np.array(v, copy=True) for k, v in st.particles.fields.items()},
@@ -580,6 +621,8 @@ class Simulation:
             "rates_valid": st.rates_valid,
             "rate_evaluations": st.rate_evaluations,
             "neighbour_builds": st.neighbour_builds,
+            "pair_interactions": st.pair_interactions,
+            "particle_updates": st.particle_updates,
             "x_at_build": None if self._x_at_build is None else self._x_at_build.copy(),
             "dt_history": list(self._dt_history),
             "limit_counts": dict(self._limit_counts),
@@ -589,6 +632,7 @@ class Simulation:
                 "integrator": _private_state(self.integrator),
             },
             "recorder": _picklable(vars(self.recorder)),
+            "gauges": None if self.gauges is None else self.gauges.state_dict(),
         }
 
     def load_state_dict(self, data: dict[str, Any]) -> None:
@@ -624,6 +668,8 @@ class Simulation:
             st.nl = self.neighbour_search.build(ref, radius, st.period, st.lo)
             self._x_at_build = np.array(ref, copy=True)
         st.neighbour_builds = int(data["neighbour_builds"])
+        st.pair_interactions = int(data.get("pair_interactions", 0))
+        st.particle_updates = int(data.get("particle_updates", 0))
         for obj, saved in (
             (self.scene, data["private"].get("scene", {})),
             (self.integrator, data["private"].get("integrator", {})),
@@ -632,6 +678,8 @@ class Simulation:
             if priv is not None:
                 priv.update(saved)
         vars(self.recorder).update(data.get("recorder", {}))  # what the run had recorded
+        if self.gauges is not None and data.get("gauges") is not None:
+            self.gauges.load_state_dict(data["gauges"])
 
 
 def _private_state(obj: Any) -> dict[str, Any]:

@@ -111,6 +111,29 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="PATH",
         help="the swept path that is the resolution (default scene.n when swept)",
     )
+    p.add_argument(
+        "--cost",
+        default="cpu",
+        choices=("cpu", "wall", "pairs"),
+        help="the cost axis of the work-precision diagram: the worker's CPU time (default; "
+        "other load on the machine barely moves it), the wall time, or the pair "
+        "interactions evaluated (a count, the same on any machine)",
+    )
+    p.add_argument(
+        "--estimate",
+        default=None,
+        metavar="QUANTITY",
+        help="estimate QUANTITY (any scalar the runs report: an error, a probe value; "
+        "see study.csv's errors.* columns) by Richardson extrapolation over three or more "
+        "swept resolutions: observed order, extrapolated value, the finest run's estimated "
+        "error and Roache's GCI, flagged outside the asymptotic range",
+    )
+    p.add_argument(
+        "--plot-estimate",
+        action="store_true",
+        help="with --estimate: plot each run's distance from its family's extrapolated value "
+        "as its error (for a case without a reference)",
+    )
     p.add_argument("--no-figures", action="store_true", help="write no figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -121,12 +144,23 @@ def command_line(args: Any) -> str:
         parts += ["--sweep", s]
     for o in args.overrides:
         parts += ["--set", o]
-    for flag in ("zip", "force", "no_figures"):
+    for flag in ("zip", "force", "no_figures", "plot_estimate"):
         if getattr(args, flag):
             parts.append("--" + flag.replace("_", "-"))
-    for opt in ("repeat", "jobs", "scheduler", "out", "max_runs", "error", "resolution"):
+    for opt in (
+        "repeat",
+        "jobs",
+        "scheduler",
+        "out",
+        "max_runs",
+        "error",
+        "resolution",
+        "cost",
+        "estimate",
+    ):
         v = getattr(args, opt)
-        if v is not None and not (opt == "repeat" and v == 1):
+        default = {"repeat": 1, "cost": "cpu"}.get(opt)
+        if v is not None and v != default:
             parts += ["--" + opt.replace("_", "-"), str(v)]
     return shlex.join(parts)
 
@@ -138,6 +172,7 @@ def study_command(args: Any) -> int:
 
     from sphframe.errors import ConfigError
     from sphframe.io.folder import check_writable
+    from sphframe.study.records import COSTS
     from sphframe.study.run import StudyInterrupted, run_study
 
     console = Console(highlight=False)
@@ -172,6 +207,9 @@ def study_command(args: Any) -> int:
             progress=not args.quiet,
             console=console,
             command=command_line(args),
+            cost=args.cost,
+            estimate=args.estimate,
+            plot_estimate=args.plot_estimate,
         )
     except StudyInterrupted as exc:
         err.print(
@@ -183,11 +221,15 @@ def study_command(args: Any) -> int:
         )
         return 130
     console.print(table.rich_table())
+    est = table.estimate_table()
+    if est is not None:
+        console.print(est)
     ok, failed = len(table.ok), len(table.failed)
     cached = sum(1 for r in table if r.get("cached"))
     console.print(
         f"{len(table)} runs: {ok} ok, {failed} failed or refused, {cached} from the "
-        f"cache; error plotted: {escape(str(table.error_name))}"
+        f"cache; error plotted: {escape(str(table.error_name))}, against "
+        f"{escape(COSTS[table.cost][1])}"
     )
     names = table.error_names()
     if table.ok and table.error_name not in names:

@@ -4,11 +4,14 @@ A record holds the run's swept settings (one column per swept path, the value as
 its outcome (``ok``, ``refused``, ``unstable``, ``error``) and reason, the chosen error
 (``error``, named by ``error_name``) and every error the scene reported (``errors.NAME``), the
 wall time without compilation (``wall_s``: the minimum over the repeats; ``wall_all_s`` each of
-them), the warm-up's start-up time (``startup_s``: setup, numba compilation or cache loading,
-first step), the run's whole time in its worker (``elapsed_s``: warm-up, repeats and error
-evaluation), steps, particles, particle-steps per second, mean neighbours per particle, the
-time-step range and the share of steps each dt limit was active, and whether it came from the
-cache.
+them), the worker's CPU time over the same steps (``cpu_s``, ``cpu_all_s``), the deterministic
+work counts (``pair_interactions``: listed pairs of each pair loop summed over its calls;
+``particle_updates``: free particles advanced summed over the steps; ``rate_evaluations``;
+``neighbour_builds``), the warm-up's start-up time (``startup_s``: setup, numba compilation or
+cache loading, first step), the run's whole time in its worker (``elapsed_s``: warm-up, repeats
+and error evaluation), steps, particles, particle-steps per second, mean neighbours per
+particle, the time-step range and the share of steps each dt limit was active, and whether it
+came from the cache.
 """
 
 from __future__ import annotations
@@ -25,6 +28,9 @@ from typing import Any
 #: the measured figures, in column order (after the settings, outcome and errors)
 FIGURES = (
     "wall_s",
+    "cpu_s",
+    "pair_interactions",
+    "particle_updates",
     "startup_s",
     "steps",
     "t",
@@ -44,6 +50,31 @@ FIGURES = (
 )
 
 
+#: the cost axes of a study (``--cost``): record key, axis label, short name
+COSTS: dict[str, tuple[str, str, str]] = {
+    "cpu": ("cpu_s", "CPU time [s] of the worker (one numba thread), compilation excluded", "CPU"),
+    "wall": ("wall_s", "wall time [s] (stepping, compilation excluded)", "wall"),
+    "pairs": ("pair_interactions", "pair interactions evaluated", "pairs"),
+}
+#: the default cost: the worker's CPU time, which other load on the machine barely moves
+DEFAULT_COST = "cpu"
+
+
+def check_cost(cost: str) -> str:
+    """``cost`` if it is one of :data:`COSTS`; ``ConfigError`` naming the choices if not."""
+    if cost not in COSTS:
+        from sphframe.errors import ConfigError
+
+        raise ConfigError([f"--cost {cost}: not a cost axis; choose one of {', '.join(COSTS)}"])
+    return cost
+
+
+def cost_of(rec: dict[str, Any], cost: str = DEFAULT_COST) -> float:
+    """The run's cost on the ``cost`` axis (NaN when it has none: a failed run)."""
+    v = rec.get(COSTS[cost][0])
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else math.nan
+
+
 @dataclass
 class StudyTable:
     """The records of a study and what it was run on."""
@@ -55,6 +86,14 @@ class StudyTable:
     resolution: str | None = None  # the swept path plotted as resolution (or None)
     dt_path: str | None = None  # the swept time-step path (or None)
     meta: dict[str, Any] = field(default_factory=dict)  # base config, versions, command
+    cost: str = DEFAULT_COST  # the cost axis of the figures and the picks (COSTS)
+    #: the quantity estimated by Richardson extrapolation (``--estimate``), and per family
+    #: its :class:`~sphframe.study.richardson.Richardson` or why there is none
+    estimate_name: str | None = None
+    estimates: dict[str, Any] = field(default_factory=dict)
+
+    def cost_of(self, rec: dict[str, Any]) -> float:
+        return cost_of(rec, self.cost)
 
     # ---- access ---------------------------------------------------------------------------
     def __len__(self) -> int:
@@ -149,6 +188,20 @@ class StudyTable:
                 "error_name": self.error_name,
                 "resolution": self.resolution,
                 "dt_path": self.dt_path,
+                "cost": self.cost,
+                **(
+                    {
+                        "estimate": {
+                            "quantity": self.estimate_name,
+                            "families": {
+                                k: v if isinstance(v, str) else v.as_dict()
+                                for k, v in self.estimates.items()
+                            },
+                        }
+                    }
+                    if self.estimate_name
+                    else {}
+                ),
                 **self.meta,
                 "runs": self.records,
             }
@@ -170,6 +223,40 @@ class StudyTable:
             out.append(dest)
         return out
 
+    def estimate_table(self):
+        """The Richardson estimates as a rich table (one row per family), or None."""
+        if not self.estimate_name:
+            return None
+        from rich.markup import escape
+        from rich.table import Table
+
+        q = escape(self.estimate_name)
+        t = Table(
+            title=f"Richardson estimate of {q} (finest three resolutions; GCI with Fs = 1.25)",
+            title_justify="left",
+            header_style="bold",
+        )
+        for c in ("family", "resolutions", "values", "order p", "extrapolated",
+                  "est. error (finest)", "GCI (finest)", "convergence"):  # fmt: skip
+            t.add_column(c, justify="left" if c in ("family", "convergence") else "right")
+        for fam, est in self.estimates.items():
+            if isinstance(est, str):
+                t.add_row(escape(fam), "", "", "", "", "", "", escape(est), style="yellow")
+                continue
+            orders = ", ".join(_g(o) for o in est.orders)
+            t.add_row(
+                escape(fam),
+                escape(", ".join(est.labels)),
+                escape(", ".join(f"{v:.4g}" for v in est.values)),
+                _g(est.order) + (f" ({orders})" if len(est.orders) > 1 else ""),
+                f"{est.extrapolated:.6g}" if _finite(est.extrapolated) else "-",
+                _e(est.error),
+                f"{100 * est.gci:.3g} %" if _finite(est.gci) else "-",
+                escape(est.convergence + (f": {est.note}" if est.note else "")),
+                style=None if est.asymptotic else "yellow",
+            )
+        return t
+
     def rich_table(self, title: str | None = None):
         from rich.markup import escape
         from rich.table import Table
@@ -181,7 +268,17 @@ class StudyTable:
         for p in self.sweeps:
             t.add_column(escape(_short(p)))
         t.add_column(escape(self.error_name or "error"), justify="right")
-        for c in ("wall", "startup", "steps", "particles", "pt-steps/s", "nbrs", "dt limit"):
+        for c in (
+            "wall",
+            "CPU",
+            "pairs",
+            "startup",
+            "steps",
+            "particles",
+            "pt-steps/s",
+            "nbrs",
+            "dt limit",
+        ):
             t.add_column(c, justify="right" if c != "dt limit" else "left")
         t.add_column("outcome")
         for r in self.records:
@@ -194,6 +291,8 @@ class StudyTable:
                 *(escape(r["settings"][p]) for p in self.sweeps),
                 _e(r.get("error")),
                 _s(r.get("wall_s")),
+                _s(r.get("cpu_s")),
+                _g(r.get("pair_interactions")),
                 _s(r.get("startup_s")),
                 _i(r.get("steps")),
                 _i(r.get("particles")),
