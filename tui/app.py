@@ -9,7 +9,7 @@ shown in the footer and an entry in the command palette (ctrl+p); the mouse work
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable
+from collections.abc import Awaitable, Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +26,16 @@ from sphframe.errors import ConfigError
 
 from .draft import Draft
 from .screens.config import ConfigPane
-from .screens.dialogs import CompareScreen, ImageScreen, OpenDialog, QuitDialog, SaveDialog
+from .screens.dialogs import (
+    UNSAVED,
+    CompareScreen,
+    ConfirmDialog,
+    HelpScreen,
+    ImageScreen,
+    OpenDialog,
+    QuitDialog,
+    SaveDialog,
+)
 from .screens.results import ResultsPane
 from .screens.run import RunPane
 from .widgets.plot import draw
@@ -43,10 +52,14 @@ class SphApp(App[None]):
         Binding("ctrl+r", "run", "Run", priority=True),
         Binding("ctrl+k", "cancel", "Cancel", priority=True),
         Binding("ctrl+s", "save", "Save", priority=True),
-        Binding("ctrl+o", "open", "Open", priority=True),
-        Binding("f1", "tab('tab-config')", "Config"),
-        Binding("f2", "tab('tab-run')", "Monitor"),
-        Binding("f3", "tab('tab-results')", "Results"),
+        Binding("ctrl+o", "open", "Open", priority=True, show=False),  # F1 and ctrl+p list it
+        # F1 is help, as in htop and mc; the tabs are F2 to F4 (their labels say so)
+        Binding("f1", "help", "Help"),
+        Binding("question_mark", "help", "Help", show=False),
+        Binding("f2", "tab('tab-config')", "Config tab", show=False),
+        Binding("f3", "tab('tab-run')", "Monitor tab", show=False),
+        Binding("f4", "tab('tab-results')", "Results tab", show=False),
+        Binding("l", "legend", "Show / hide the plots' legends", show=False),
         Binding("ctrl+q", "quit", "Quit", priority=True),
     ]
     #: how often the run monitor redraws [s]
@@ -60,6 +73,9 @@ class SphApp(App[None]):
         self.runs: list[RunRecord] = []
         self.marked: int | None = None
         self._timer: Any = None
+        #: the plots' legends: shown, hidden, or None (shown when the terminal is wide enough
+        #: for a legend not to cover the curves)
+        self.legend: bool | None = None
 
     @property
     def running(self) -> bool:
@@ -69,17 +85,19 @@ class SphApp(App[None]):
     def compose(self) -> ComposeResult:
         yield Header()
         with TabbedContent(initial="tab-config", id="tabs"):
-            with TabPane("Config (F1)", id="tab-config"):
+            with TabPane("Config (F2)", id="tab-config"):
                 yield ConfigPane(id="config")
-            with TabPane("Monitor (F2)", id="tab-run"):
+            with TabPane("Monitor (F3)", id="tab-run"):
                 yield RunPane(id="run")
-            with TabPane("Results (F3)", id="tab-results"):
+            with TabPane("Results (F4)", id="tab-results"):
                 yield ResultsPane(id="results")
         yield Footer(compact=True)
 
-    def on_mount(self) -> None:
+    async def on_mount(self) -> None:
         self._update_title()
         self.query_one("#sections").focus()
+        if not self.draft.valid:
+            self.call_after_refresh(self.query_one(ConfigPane).goto_problem)
 
     def _update_title(self) -> None:
         d = self.draft
@@ -93,28 +111,80 @@ class SphApp(App[None]):
 
     def action_tab(self, tab: str) -> None:
         self.query_one("#tabs", TabbedContent).active = tab
+        self._focus_pane(tab)
+
+    #: what has focus on each tab, so that the arrows work at once
+    PANE_FOCUS = {"tab-config": "#sections", "tab-run": "#log", "tab-results": "#runs"}
+
+    def _focus_pane(self, tab: str) -> None:
+        screen = self.screen_stack[0]  # the tabs' screen, under any dialog
+        focused = screen.focused
+        for pane in screen.query(f"#{tab}"):
+            if focused is None or pane not in focused.ancestors:
+                for w in screen.query(self.PANE_FOCUS[tab]):
+                    w.focus()
+
+    def legend_shown(self) -> bool:
+        return self.legend if self.legend is not None else self.size.width >= 100
+
+    def action_legend(self) -> None:
+        self.legend = not self.legend_shown()
+        for plot in self.query(PlotWidget):
+            plot.show_legend(is_visible=self.legend)
+        for plot in self.screen.query(PlotWidget):
+            plot.show_legend(is_visible=self.legend)
+
+    def action_help(self) -> None:
+        """The keys that work here (the focused widget's, its containers', the app's)."""
+        if isinstance(self.screen, HelpScreen):
+            self.pop_screen()
+            return
+        rows, seen, own = [], set(), []
+        for key, active in self.screen.active_bindings.items():
+            b = active.binding
+            desc = b.description or b.action
+            if (key, desc) in seen:
+                continue
+            seen.add((key, desc))
+            where = "app" if active.node is self else type(active.node).__name__
+            rows.append((self.get_key_display(b), desc, where, active.enabled))
+            # sphframe's own keys first (the form's, the results', the app's), then those
+            # its widgets inherit from Textual's (a table's cursor keys)
+            cls = type(active.node)
+            own.append(
+                cls.__module__.startswith("sphframe_tui")
+                and any(x.action == b.action for x in cls.__dict__.get("BINDINGS", []))
+            )
+        rows = [r for _, r in sorted(zip(own, rows, strict=True), key=lambda p: not p[0])]
+        self.clear_notifications()
+        self.push_screen(HelpScreen(rows))
 
     # ---- the command palette ------------------------------------------------------------
     def get_system_commands(self, screen: Screen) -> Iterable[SystemCommand]:
         yield from super().get_system_commands(screen)
         yield SystemCommand("Run", "Run the config (ctrl+r)", self.action_run)
+        if self.running:
+            yield SystemCommand(
+                "Cancel run", "Stop the run; nothing is written (ctrl+k)", self.action_cancel
+            )
+        yield SystemCommand("Help", "The keys that work here (F1, ?)", self.action_help)
         yield SystemCommand(
-            "Cancel run", "Stop the run; nothing is written (ctrl+k)", self.action_cancel
+            "Toggle legends", "Show or hide the plots' legends (l)", self.action_legend
         )
         yield SystemCommand(
             "Save config", "Save as TOML, with preview and diff (ctrl+s)", self.action_save
         )
         yield SystemCommand("Open config", "Open a TOML config (ctrl+o)", self.action_open)
         yield SystemCommand(
-            "Config tab", "Edit the config (F1)", lambda: self.action_tab("tab-config")
+            "Config tab", "Edit the config (F2)", lambda: self.action_tab("tab-config")
         )
         yield SystemCommand(
             "Monitor tab",
-            "Progress, live plot and log of the run (F2)",
+            "Progress, live plot and log of the run (F3)",
             lambda: self.action_tab("tab-run"),
         )
         yield SystemCommand(
-            "Results tab", "Runs of this session (F3)", lambda: self.action_tab("tab-results")
+            "Results tab", "Runs of this session (F4)", lambda: self.action_tab("tab-results")
         )
         yield SystemCommand(
             "Mark run", "Mark the highlighted run for comparison (space)", self.action_mark_run
@@ -129,7 +199,9 @@ class SphApp(App[None]):
             yield SystemCommand(
                 f"New {scene} config",
                 f"Start from the {scene} defaults",
-                lambda s=scene: self.run_worker(self.new_scene(s)),
+                lambda s=scene: self.unless_unsaved(
+                    f"starting from the {s} defaults", lambda: self.new_scene(s)
+                ),
             )
 
     @staticmethod
@@ -139,9 +211,10 @@ class SphApp(App[None]):
         return registry.available("scenes")
 
     def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
-        # Run is shown dimmed while the config is invalid; only one of Run / Cancel is shown
+        # only one of Run / Cancel is shown; Run stays enabled on an invalid config, so that
+        # ctrl+r says what is wrong (a disabled binding's action is never reached)
         if action == "run":
-            return False if self.running else True if self.draft.valid else None
+            return not self.running
         if action == "cancel":
             return self.running
         return True
@@ -162,6 +235,7 @@ class SphApp(App[None]):
         await self.query_one(ConfigPane).reload()
         self._config_changed()
         if not self.draft.valid:
+            await self.query_one(ConfigPane).goto_problem()
             self.notify(
                 f"{len(self.draft.problems)} problem(s); marked at their fields",
                 title="opened an invalid config",
@@ -169,14 +243,37 @@ class SphApp(App[None]):
             )
         return True
 
+    def unless_unsaved(self, what: str, proceed: Callable[[], Awaitable[Any] | None]) -> None:
+        """Call ``proceed`` now if nothing is unsaved; else ask first: save (then go on),
+        discard (go on) or stay (nothing happens)."""
+        if not self.draft.dirty:
+            self.call_later(proceed)
+            return
+
+        def done(choice: str | None) -> None:
+            if choice == "save":
+                self.action_save(then=proceed)
+            elif choice == "discard":
+                self.call_later(proceed)
+
+        self.push_screen(
+            ConfirmDialog(
+                f"[b]Unsaved changes[/] to the config. Save them as TOML before {escape(what)}?",
+                UNSAVED,
+            ),
+            done,
+        )
+
     def action_open(self) -> None:
-        async def done(target: str | None) -> None:
+        def done(target: str | None) -> None:
             if target:
-                await self.open_target(target)
+                self.unless_unsaved(f"opening {target}", lambda: self.open_target(target))
 
         self.push_screen(OpenDialog("."), done)
 
-    def action_save(self, then_quit: bool = False) -> None:
+    def action_save(
+        self, then_quit: bool = False, then: Callable[[], Awaitable[Any] | None] | None = None
+    ) -> None:
         d = self.draft
         if not d.valid:
             self.notify(
@@ -187,9 +284,7 @@ class SphApp(App[None]):
             return
         path = str(d.path) if d.path is not None else f"{d.scene}.toml"
 
-        def done(target: Path | None) -> None:
-            if target is None:
-                return
+        def write(target: Path) -> None:
             try:
                 d.save(target)
             except (ConfigError, OSError) as exc:
@@ -200,6 +295,23 @@ class SphApp(App[None]):
             self._update_title()
             if then_quit:
                 self.exit()
+            elif then is not None:
+                self.call_later(then)
+
+        def done(target: Path | None) -> None:
+            if target is None:
+                return
+            own = d.path is not None and target.resolve() == d.path.resolve()
+            if not target.exists() or own or target.is_dir():
+                write(target)
+                return
+            self.push_screen(
+                ConfirmDialog(
+                    f"[b]{escape(str(target))}[/] exists. Overwrite it with this config?",
+                    [("o", "Overwrite", "overwrite", "error")],
+                ),
+                lambda choice: write(target) if choice == "overwrite" else None,
+            )
 
         self.push_screen(SaveDialog(path, d.toml(), d.diff()), done)
 
@@ -253,7 +365,8 @@ class SphApp(App[None]):
         )
         pane = self.query_one(RunPane)
         pane.query_one("#log").clear()
-        draw(pane.query_one("#live-plot", PlotWidget), None)
+        draw(pane.query_one("#live-plot", PlotWidget), job.figure(), self.legend_shown())
+        self._tick()
         pane.set_running(True, f"run #{number} going; ctrl+k cancels")
         self.action_tab("tab-run")
         self._started = time.perf_counter()
@@ -286,7 +399,7 @@ class SphApp(App[None]):
         self.query_one(RunPane).show(
             job.progress, f"run #{job.record.number} {job.record.scene}", tracked
         )
-        draw(self.query_one("#live-plot", PlotWidget), job.tracked.figure())
+        draw(self.query_one("#live-plot", PlotWidget), job.figure(), self.legend_shown())
 
     @on(Worker.StateChanged)
     def _worker_changed(self, event: Worker.StateChanged) -> None:
@@ -316,11 +429,9 @@ class SphApp(App[None]):
         self.query_one(ConfigPane).refresh_validation()
         self.refresh_bindings()
         if rec.status == "done":
+            # the results tab shows it all (the run's row, its table, its output folder): no
+            # toast over the runs' table and the plot
             self.action_tab("tab-results")
-            self.notify(
-                f"run #{rec.number} done in {rec.result.wall_time:.3g} s"
-                + (f"; output: {rec.folder}" if rec.folder else "")
-            )
         elif rec.status == "unstable":
             self.notify(
                 escape(rec.message),
@@ -335,21 +446,21 @@ class SphApp(App[None]):
 
     # ---- results ------------------------------------------------------------------------
     def _highlighted_run(self) -> RunRecord | None:
-        t = self.query_one("#runs")
+        t = self.screen_stack[0].query_one("#runs")  # under a dialog too
         if not self.runs or t.cursor_row is None or t.cursor_row >= len(self.runs):
             return None
         return self.runs[t.cursor_row]
 
     @on(TabbedContent.TabActivated)
     def _tab(self, event: TabbedContent.TabActivated) -> None:
-        if event.pane.id == "tab-results" and self.runs:
-            self.query_one("#runs").focus()
+        if event.pane.id in self.PANE_FOCUS:  # a click on a tab too
+            self._focus_pane(event.pane.id)
 
     def on_data_table_row_highlighted(self, event: Any) -> None:
-        if event.data_table.id == "runs":
+        if event.data_table.id == "runs" and self.screen_stack and self.is_running:
             rec = self._highlighted_run()
             if rec is not None:
-                self.query_one(ResultsPane).show(rec)
+                self.screen_stack[0].query_one(ResultsPane).show(rec)
 
     def action_mark_run(self) -> None:
         rec = self._highlighted_run()
@@ -371,6 +482,7 @@ class SphApp(App[None]):
         if other is None or other is rec:
             other = self.runs[-2] if rec is self.runs[-1] else self.runs[-1]
         a, b = sorted((other, rec), key=lambda r: r.number)
+        self.clear_notifications()  # a toast would cover the comparison's header
         self.push_screen(CompareScreen(a, b))
 
     def action_view_figure(self) -> None:

@@ -79,7 +79,6 @@ def test_invalid_value_is_marked_at_its_field_with_the_cli_message(tmp_path, cap
             msg = str(row.query_one(".error", Static).render())
             assert row.has_class("-invalid")
             assert app.query_one("#run-button", Button).disabled
-            assert app.check_action("run", ()) is None  # shown disabled in the footer
             await pilot.press("ctrl+r")
             assert app.job is None and not app.runs
             # fixing it enables Run again
@@ -235,9 +234,10 @@ def test_every_bound_action_is_in_the_command_palette() -> None:
             return titles, footer_keys
 
     titles, keys = run(body)
+    assert "Cancel run" not in titles  # only while a run goes on
     assert {
         "Run",
-        "Cancel run",
+        "Help",
         "Save config",
         "Open config",
         "Config tab",
@@ -248,5 +248,5 @@ def test_every_bound_action_is_in_the_command_palette() -> None:
         "View figure",
         "Quit",
     } <= titles
-    assert {"ctrl+r", "ctrl+k", "ctrl+s", "ctrl+o", "f1", "f2", "f3", "ctrl+q"} <= keys
+    assert {"ctrl+r", "ctrl+k", "ctrl+s", "ctrl+o", "f1", "f2", "f3", "f4", "ctrl+q"} <= keys
     assert {"New dam_break config", "New diffusion config"} <= titles

@@ -16,10 +16,21 @@ from textual.binding import Binding
 from textual.containers import Horizontal, Vertical, VerticalScroll
 from textual.screen import ModalScreen
 from textual.widgets import Button, DirectoryTree, Input, Label, Static, TabbedContent, TabPane
+from textual_plot import PlotWidget
 
 from sphframe.config.pipeline import diff_toml
 
+from ..tracked import overlay
+from ..widgets.plot import draw
 from ..workers import RunRecord
+
+
+def run_name(rec: RunRecord) -> str:
+    """A run in a legend: its number and kernel (what two runs of a scene most often differ
+    by)."""
+    k = rec.config.get("kernel", {}).get("kind", "")
+    return f"#{rec.number} {k}".strip()
+
 
 _BOX = """
     align: center middle;
@@ -132,52 +143,67 @@ class OpenDialog(ModalScreen[str | None]):
         self.dismiss(None)
 
 
-class QuitDialog(ModalScreen[str]):
-    """Unsaved changes: save, discard, or stay. Returns ``save``, ``quit`` or ``stay``."""
+class ConfirmDialog(ModalScreen[str]):
+    """A question with a few answers, each with a key; escape stays (returns ``stay``).
 
-    BINDINGS = [
-        Binding("escape", "stay", "Stay"),
-        Binding("s", "save", "Save"),
-        Binding("d", "discard", "Discard"),
-    ]
+    ``choices``: ``(key, label, answer, variant)``; the dialog returns the answer picked."""
+
+    BINDINGS = [Binding("escape", "answer('stay')", "Stay")]
     DEFAULT_CSS = """
-    QuitDialog { align: center middle; }
-    QuitDialog > Vertical { width: 60; height: auto; border: thick $warning;
-                            background: $surface; padding: 1 2; }
-    QuitDialog .buttons { height: auto; margin-top: 1; }
-    QuitDialog .buttons Button { margin-right: 1; }
+    ConfirmDialog { align: center middle; }
+    ConfirmDialog > Vertical { width: 64; max-width: 100%; height: auto; border: thick $warning;
+                               background: $surface; padding: 1 2; }
+    ConfirmDialog .buttons { height: auto; margin-top: 1; }
+    ConfirmDialog .buttons Button { margin-right: 1; }
     """
 
-    def __init__(self, message: str):
+    def __init__(self, message: str, choices: list[tuple[str, str, str, str]]):
         super().__init__()
-        self.message = message
+        self.message, self.choices = message, choices
+        for key, label, answer, _ in choices:
+            self._bindings.bind(key, f"answer('{answer}')", label)
 
     def compose(self) -> ComposeResult:
         with Vertical():
             yield Static(self.message)
             with Horizontal(classes="buttons"):
-                yield Button("Save (s)", id="q-save", variant="primary", compact=True)
-                yield Button("Discard and quit (d)", id="q-quit", variant="error", compact=True)
+                for key, label, answer, variant in self.choices:
+                    yield Button(
+                        f"{label} ({key})", id=f"q-{answer}", variant=variant, compact=True
+                    )
                 yield Button("Stay (esc)", id="q-stay", compact=True)
 
-    @on(Button.Pressed, "#q-save")
-    def action_save(self) -> None:
-        self.dismiss("save")
+    def on_mount(self) -> None:
+        self.query_one("#q-stay", Button).focus()
 
-    @on(Button.Pressed, "#q-quit")
-    def action_discard(self) -> None:
-        self.dismiss("quit")
+    @on(Button.Pressed)
+    def _pressed(self, event: Button.Pressed) -> None:
+        self.dismiss((event.button.id or "q-stay").removeprefix("q-"))
 
-    @on(Button.Pressed, "#q-stay")
-    def action_stay(self) -> None:
-        self.dismiss("stay")
+    def action_answer(self, answer: str) -> None:
+        self.dismiss(answer)
+
+
+#: the answers to "unsaved changes": save them first, or discard them
+UNSAVED = [("s", "Save", "save", "primary"), ("d", "Discard", "discard", "error")]
+
+
+class QuitDialog(ConfirmDialog):
+    """Unsaved changes on quitting: returns ``save``, ``quit`` or ``stay``."""
+
+    def __init__(self, message: str):
+        super().__init__(
+            message,
+            [("s", "Save", "save", "primary"), ("d", "Discard and quit", "quit", "error")],
+        )
 
 
 def _num(v: Any) -> str:
     if v is None:
         return ""
     if isinstance(v, (int, float)) and math.isfinite(v):
-        return f"{v:,}" if float(v).is_integer() and abs(v) < 1e9 else f"{v:.4g}"
+        # counts (front points, crossings) as integers, as the end table prints them
+        return f"{int(v):,}" if float(v).is_integer() and abs(v) < 1e9 else f"{v:.4g}"
     return str(v)
 
 
@@ -223,7 +249,18 @@ class CompareScreen(ModalScreen[None]):
     """Two runs side by side: errors and times, and the difference of their configs."""
 
     BINDINGS = [Binding("escape", "dismiss", "Close")]
-    DEFAULT_CSS = "CompareScreen {" + _BOX + "}"
+    DEFAULT_CSS = (
+        "CompareScreen {"
+        + _BOX
+        + """
+        & > Vertical { max-width: 100%; width: 100%; height: 100%; }
+        #compare-body { height: 1fr; }
+        #compare-left { max-width: 60%; height: 1fr; }
+        #compare-left.-narrow { max-width: 100%; width: 1fr; }
+        #compare-plot { width: 1fr; min-width: 30; }
+        #compare-left.-narrow #compare-plot { height: 18; }
+        }"""
+    )
 
     def __init__(self, a: RunRecord, b: RunRecord):
         super().__init__()
@@ -231,18 +268,43 @@ class CompareScreen(ModalScreen[None]):
 
     def compose(self) -> ComposeResult:
         a, b = self.a, self.b
-        self.diff_text = diff = diff_toml(
+        self.diff_text = diff_toml(
             a.config_toml, b.config_toml, f"run #{a.number}", f"run #{b.number}"
         )
         self.table = compare_table(a, b)
+        self.figure = overlay([a.figure, b.figure], [run_name(a), run_name(b)])
+        # side by side where the table leaves the plot room; else the plot under the table
+        wide = self.app.size.width >= 120
         with Vertical():
             yield Label(f"[b]Compare[/] {a.label}  |  {b.label}   (escape: close)")
-            with VerticalScroll():
-                yield Static(self.table, id="compare-table")
-                yield Static(
-                    Syntax(diff or "(identical configs)", "diff", theme="ansi_dark"),
-                    id="compare-diff",
-                )
+            if wide:
+                with Horizontal(id="compare-body"):
+                    with VerticalScroll(id="compare-left"):
+                        yield from self._numbers()
+                    yield PlotWidget(id="compare-plot")
+            else:
+                with VerticalScroll(id="compare-left", classes="-narrow"):
+                    yield Static(self.table, id="compare-table")
+                    yield PlotWidget(id="compare-plot")
+                    yield self._diff()
+
+    def _numbers(self) -> ComposeResult:
+        yield Static(self.table, id="compare-table")
+        yield self._diff()
+
+    def _diff(self) -> Static:
+        return Static(
+            Syntax(self.diff_text or "(identical configs)", "diff", theme="ansi_dark"),
+            id="compare-diff",
+        )
+
+    def on_mount(self) -> None:
+        need = self.app.console.measure(self.table).maximum
+        self.query_one("#compare-table").styles.width = need
+        left = self.query_one("#compare-left")
+        if not left.has_class("-narrow"):
+            left.styles.width = need + 2
+        draw(self.query_one("#compare-plot", PlotWidget), self.figure, self.app.legend_shown())  # type: ignore[attr-defined]
 
 
 class ImageScreen(ModalScreen[None]):
@@ -261,3 +323,29 @@ class ImageScreen(ModalScreen[None]):
         with Vertical():
             yield Label(f"[b]{self.path.name}[/]  {self.path.parent}  (escape: close)")
             yield Image(self.path, classes="img")
+
+
+class HelpScreen(ModalScreen[None]):
+    """Every key that works where the focus is: the focused widget's, its containers' and the
+    app's (``rows``: key, what it does, where it is bound, enabled)."""
+
+    BINDINGS = [Binding("escape,f1,question_mark,q", "dismiss", "Close")]
+    DEFAULT_CSS = "HelpScreen {" + _BOX + "}"
+
+    def __init__(self, rows: list[tuple[str, str, str, bool]]):
+        super().__init__()
+        self.rows = rows
+
+    def compose(self) -> ComposeResult:
+        t = Table(box=None, header_style="bold", pad_edge=False)
+        t.add_column("key", style="bold", no_wrap=True)
+        t.add_column("does")
+        t.add_column("where", style="dim", no_wrap=True)
+        for key, desc, where, enabled in self.rows:
+            t.add_row(key, desc if enabled else f"{desc} (not now)", where)
+        t.add_row("tab / shift+tab", "next / previous control", "everywhere")
+        t.add_row("ctrl+p", "command palette: every action by name", "everywhere")
+        with Vertical():
+            yield Label("[b]Keys here[/] (escape, F1 or ? closes)")
+            with VerticalScroll():
+                yield Static(t, id="help-table")

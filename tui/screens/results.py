@@ -62,8 +62,10 @@ def end_table(rec: RunRecord) -> Any:
         header_style="bold",
         pad_edge=False,
     )
-    table.add_column("error vs reference / cost", no_wrap=True)
-    table.add_column("value", justify="right", no_wrap=True)
+    table.add_column("quantity", no_wrap=True)
+    # numbers never wrap (21 cells at most: a dt range); the dt limit's shares wrap at their
+    # commas, so that the plot keeps room beside the table at 80 columns
+    table.add_column("value", justify="right", max_width=24)
     names, values = full.columns[0]._cells, full.columns[1]._cells
     for i, (name, value) in enumerate(zip(names, values, strict=True)):
         style = full.rows[i].style if i < len(full.rows) else None
@@ -113,7 +115,7 @@ class ResultsPane(Vertical):
         t.add_row(
             "*" if marked else " ",
             str(rec.number),
-            rec.label,
+            rec.label.removeprefix(f"#{rec.number} "),  # the number has its own column
             Text(rec.status, style=style),
             main_error(rec),
             f"{r.wall_time:.3g} s" if r is not None else "",
@@ -131,7 +133,12 @@ class ResultsPane(Vertical):
     def show(self, rec: RunRecord | None) -> None:
         if rec is None:
             return
-        self.query_one("#res-table", Static).update(Group(end_table(rec)))
+        table = end_table(rec)
+        # the table takes the width it needs (whole names and dt rows), the plot the rest
+        need = self.app.console.measure(table).maximum
+        self.query_one("#res-table", Static).styles.width = need
+        self.query_one("#res-left").styles.width = need + 2  # and the scroll bar
+        self.query_one("#res-table", Static).update(Group(table))
         if rec.folder is not None:
             out = f"output: {rec.folder}"
             figs = [p.name for p in rec.figures if p.suffix == ".png"]
@@ -142,4 +149,4 @@ class ResultsPane(Vertical):
         if rec.status == "unstable":
             out = f"stability guard: {rec.message}\n" + out
         self.query_one("#res-output", Static).update(out)
-        draw(self.query_one("#res-plot", PlotWidget), rec.figure)
+        draw(self.query_one("#res-plot", PlotWidget), rec.figure, self.app.legend_shown())  # type: ignore[attr-defined]
