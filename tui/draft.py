@@ -103,7 +103,8 @@ class Draft:
     def sections(self) -> list[str]:
         """The sections of the scene's config, in form order: scene, its sections, output."""
         cls = registry.get("scenes", self.scene)
-        return ["scene", *cls.sections, "output"]
+        # the gauges (a list of their own) where the scene has a fluid to measure
+        return ["scene", *cls.sections, *(["gauges"] if cls.has_fluid else []), "output"]
 
     def effective(self) -> dict[str, Any]:
         """Defaults with the edits over them (validated or not): what the form shows."""

@@ -340,6 +340,12 @@ class ForceGauge(_Gauge):
         return f"F_{self.component}" if self.component != "magnitude" else "|F|"
 
 
+#: the gauge models by their ``kind`` (what a front end offers to add)
+GAUGE_KINDS: dict[str, type[_Gauge]] = {
+    cls.model_fields["kind"].default: cls
+    for cls in (ProbeGauge, HeightGauge, FrontGauge, ForceGauge)
+}
+
 Gauge = Annotated[ProbeGauge | HeightGauge | FrontGauge | ForceGauge, Field(discriminator="kind")]
 
 

@@ -25,9 +25,15 @@ from sphframe.config.models import SECTION_GROUPS
 
 from ..draft import Draft, raw_name, toml_value
 from ..widgets.form import FOCUS_MARK, FieldEdited, FieldRow, model_rows, widget_id
-from ..widgets.picker import Entry, PluginPicker, group_entries, time_step_entries
+from ..widgets.picker import (
+    Entry,
+    PluginPicker,
+    gauge_entries,
+    group_entries,
+    time_step_entries,
+)
 
-LIST_SECTIONS = ("equations", "boundaries")
+LIST_SECTIONS = ("equations", "boundaries", "gauges")
 
 
 class OpButton(Button):
@@ -46,6 +52,10 @@ def model_for(section: str, kind: str) -> type | None:
         return OutputConfig
     if section == "time_step":
         return {"fixed": FixedTimeStep, "adaptive": AdaptiveTimeStep}.get(kind)
+    if section == "gauges":
+        from sphframe.config.gauges import GAUGE_KINDS
+
+        return GAUGE_KINDS.get(kind)
     group = "scenes" if section == "scene" else SECTION_GROUPS.get(section)
     if group is None or kind not in registry.available(group):
         return None
@@ -55,6 +65,8 @@ def model_for(section: str, kind: str) -> type | None:
 def entries_for(section: str) -> list[Entry]:
     if section == "time_step":
         return time_step_entries()
+    if section == "gauges":
+        return gauge_entries()
     return group_entries("scenes" if section == "scene" else SECTION_GROUPS[section])
 
 
@@ -244,14 +256,17 @@ class ConfigPane(Vertical):
         out: list[Widget] = [Static("", id="section-problems", markup=False)]
         if section in LIST_SECTIONS:
             items = eff.get(section) or []
-            group = SECTION_GROUPS[section]
+            kinds = len(entries_for(section))
             out.append(
                 Static(
-                    f"{len(items)} {section} ({len(registry.available(group))} "
-                    "installed: + add at the end); "
+                    f"{len(items)} {section} ({kinds} "
+                    + ("kinds" if section == "gauges" else "installed")
+                    + ": + add at the end); "
                     + (
                         "evaluated by stage, then in this order"
                         if section == "equations"
+                        else "each recorded at its own interval (every)"
+                        if section == "gauges"
                         else "applied in this order"
                     ),
                     classes="hint",

@@ -137,7 +137,7 @@ class FieldEdited(Message):
 
 
 def _text_of(spec: FieldSpec, value: Any) -> str:
-    if value is None:
+    if value is None or value is ...:  # ...: a required field not set yet (a gauge's name)
         return ""
     if spec.kind in ("int", "float"):
         return _show(value) if not isinstance(value, str) else value
@@ -242,7 +242,9 @@ class FieldRow(Vertical):
                     valid_empty=spec.optional,
                     id=wid,
                     placeholder=(
-                        f"derived: {_show(self.derived)}"
+                        "required"
+                        if value is ...
+                        else f"derived: {_show(self.derived)}"
                         if spec.optional and self.derived is not None
                         else "derived"
                         if spec.optional

@@ -44,6 +44,17 @@ def group_entries(group: str) -> list[Entry]:
     return sorted(out, key=lambda e: (bool(e.problem), e.name))
 
 
+def gauge_entries() -> list[Entry]:
+    """The gauge kinds (``[[gauges]]``), each with its docstring's first sentence."""
+    import sphframe
+    from sphframe.config.gauges import GAUGE_KINDS
+
+    return [
+        Entry(kind, first_sentence(cls.__doc__ or ""), "sphframe", sphframe.__version__, "")
+        for kind, cls in GAUGE_KINDS.items()
+    ]
+
+
 def time_step_entries() -> list[Entry]:
     import sphframe
     from sphframe.config.models import AdaptiveTimeStep, FixedTimeStep

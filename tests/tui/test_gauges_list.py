@@ -1,0 +1,59 @@
+"""Gauges edited as a list in the TUI (issue 16): add, fill in, reorder and remove, the same
+config as the CLI's."""
+
+from __future__ import annotations
+
+from textual.widgets import Button
+
+from sphframe_tui.app import SphApp
+from sphframe_tui.draft import Draft
+
+from .conftest import SIZE, goto_section, pick, press, run, type_into
+
+
+def _op(app, op: str, index: int) -> Button:
+    [b] = [b for b in app.query(Button) if getattr(b, "op", "") == op and b.index == index]
+    return b
+
+
+def test_gauges_are_a_list_to_add_to_reorder_and_remove() -> None:
+    async def body():
+        app = SphApp(Draft.for_scene("dam_break"), write_output=False)
+        async with app.run_test(size=SIZE) as pilot:
+            names = [i.id for i in app.query_one("#sections").children]
+            assert "sec-gauges" in names  # a fluid scene: gauges between the sections and output
+            await goto_section(pilot, "gauges")
+            # add a front gauge: it needs its name and interval before the config is valid
+            await press(pilot, app.query_one("#add-gauges"))
+            await pick(pilot, "front")
+            assert not app.draft.valid
+            await type_into(pilot, "f-gauges-0-name", "tip")
+            await type_into(pilot, "f-gauges-0-every", "0.01")
+            assert app.draft.valid, app.draft.problems
+            # then a height gauge at x = a/2, moved before the front
+            await press(pilot, app.query_one("#add-gauges"))
+            await pick(pilot, "height")
+            await type_into(pilot, "f-gauges-1-name", "h_half")
+            await type_into(pilot, "f-gauges-1-every", "0.005")
+            await type_into(pilot, "f-gauges-1-position", "[0.028575]")
+            assert app.draft.valid, app.draft.problems
+            await press(pilot, _op(app, "up", 1))
+            assert [g.name for g in app.draft.cfg.gauges] == ["h_half", "tip"]
+            assert app.draft.cfg.gauges[0].position == [0.028575]
+            # the run's command line carries them as the CLI's --set would
+            assert "gauges=" in app.draft.command_line()
+            # remove the front: one gauge left, still valid
+            await press(pilot, _op(app, "remove", 1))
+            assert [g.kind for g in app.draft.cfg.gauges] == ["height"]
+
+    run(body)
+
+
+def test_a_scene_without_a_fluid_has_no_gauges_section() -> None:
+    async def body():
+        app = SphApp(Draft.for_scene("diffusion"), write_output=False)
+        async with app.run_test(size=SIZE) as pilot:
+            await pilot.pause()
+            assert "sec-gauges" not in [i.id for i in app.query_one("#sections").children]
+
+    run(body)
