@@ -190,8 +190,15 @@ class Draft:
         self.validate()
 
     def set_list(self, section: str, items: list[dict[str, Any]]) -> None:
-        """Replace a list section (equations, boundaries) as a whole."""
-        self.data[section] = copy.deepcopy(items)
+        """Replace a list section (equations, boundaries, gauges, or a scene's own list such
+        as ``scene.geometry``) as a whole."""
+        *parents, last = section.split(".")
+        node = self.data
+        for k in parents:
+            if not isinstance(node.get(k), dict):
+                node[k] = {"kind": self.scene} if k == "scene" else {}
+            node = node[k]
+        node[last] = copy.deepcopy(items)
         self.overrides = [
             o
             for o in self.overrides
@@ -201,7 +208,7 @@ class Draft:
         self.validate()
 
     def list_items(self, section: str) -> list[dict[str, Any]]:
-        items = self.effective().get(section) or []
+        items = self.value(section) or []
         return copy.deepcopy(items)
 
     def add_item(self, section: str, kind: str) -> None:

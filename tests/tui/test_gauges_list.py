@@ -57,3 +57,38 @@ def test_a_scene_without_a_fluid_has_no_gauges_section() -> None:
             assert "sec-gauges" not in [i.id for i in app.query_one("#sections").children]
 
     run(body)
+
+
+def test_a_cases_geometry_is_a_list_to_add_to_reorder_and_remove() -> None:
+    """The case scene's parts are edited as a list in the scene's form (issue 16): an
+    obstacle added in front of the dam-break column and filled in, moved, and removed; the
+    config stays the CLI's."""
+    from pathlib import Path
+
+    case = Path(__file__).parents[2] / "examples" / "cases" / "dam_break.toml"
+
+    async def body():
+        app = SphApp(Draft.open(str(case)), write_output=False)
+        async with app.run_test(size=SIZE) as pilot:
+            await goto_section(pilot, "scene")
+            assert [p["kind"] for p in app.draft.list_items("scene.geometry")] == [
+                "wall_box",
+                "fluid_box",
+            ]
+            app.query_one("#kind-scene-geometry-1")  # one block per part
+            await press(pilot, app.query_one("#add-scene-geometry"))
+            await pick(pilot, "obstacle_box")
+            assert not app.draft.valid  # lo and hi are required
+            await type_into(pilot, "f-scene-geometry-2-name", "block")
+            await type_into(pilot, "f-scene-geometry-2-lo", "[0.15, 0.0]")
+            await type_into(pilot, "f-scene-geometry-2-hi", "[0.17, 0.03]")
+            assert app.draft.valid, app.draft.problems
+            parts = app.draft.cfg.scene.geometry
+            assert [p.kind for p in parts] == ["wall_box", "fluid_box", "obstacle_box"]
+            assert parts[2].hi == [0.17, 0.03]
+            await press(pilot, _op(app, "up", 2))
+            assert [p.kind for p in app.draft.cfg.scene.geometry][1] == "obstacle_box"
+            await press(pilot, _op(app, "remove", 1))
+            assert [p.name for p in app.draft.cfg.scene.geometry] == ["tank", "column"]
+
+    run(body)

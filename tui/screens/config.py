@@ -10,6 +10,7 @@ disabled while there are any.
 
 from __future__ import annotations
 
+import typing
 from typing import Any
 
 from textual import on
@@ -22,6 +23,7 @@ from textual.widgets import Button, Label, ListItem, ListView, OptionList, Stati
 
 from sphframe import registry
 from sphframe.config.models import SECTION_GROUPS
+from sphframe.text import first_sentence
 
 from ..draft import Draft, raw_name, toml_value
 from ..widgets.form import FOCUS_MARK, FieldEdited, FieldRow, model_rows, widget_id
@@ -34,6 +36,46 @@ from ..widgets.picker import (
 )
 
 LIST_SECTIONS = ("equations", "boundaries", "gauges")
+
+
+def union_kinds(annotation: Any) -> dict[str, type] | None:
+    """``{kind: model}`` of a field annotated ``list[A | B | ...]`` of pydantic models told
+    apart by a ``kind`` literal (the case scene's ``geometry``), else None."""
+    if typing.get_origin(annotation) is not list:
+        return None
+    (item,) = typing.get_args(annotation) or (None,)
+    while typing.get_origin(item) is typing.Annotated:
+        item = typing.get_args(item)[0]
+    members = typing.get_args(item)
+    out: dict[str, type] = {}
+    for m in members:
+        field = getattr(m, "model_fields", {}).get("kind")
+        if field is None or not isinstance(field.default, str):
+            return None
+        out[field.default] = m
+    return out or None
+
+
+def scene_lists(scene: str) -> dict[str, dict[str, type]]:
+    """The scene's own list fields of kinds (``geometry`` of the case scene), by name."""
+    if scene not in registry.available("scenes"):
+        return {}
+    cls = registry.get("scenes", scene)
+    out = {}
+    for name, fi in cls.model_fields.items():
+        kinds = union_kinds(fi.annotation)
+        if kinds:
+            out[fi.alias or name] = kinds
+    return out
+
+
+def list_section(path: str) -> str:
+    """The list a path's item belongs to: ``equations.2`` in ``equations``,
+    ``scene.geometry.1`` in ``scene.geometry``; a section's own path otherwise."""
+    keys = path.split(".")
+    if keys[0] == "scene" and len(keys) > 1 and not keys[1].isdigit():
+        return f"scene.{keys[1]}"
+    return keys[0]
 
 
 class OpButton(Button):
@@ -56,6 +98,8 @@ def model_for(section: str, kind: str) -> type | None:
         from sphframe.config.gauges import GAUGE_KINDS
 
         return GAUGE_KINDS.get(kind)
+    if section.startswith("scene."):
+        return _nested_kinds(section).get(kind)
     group = "scenes" if section == "scene" else SECTION_GROUPS.get(section)
     if group is None or kind not in registry.available(group):
         return None
@@ -67,7 +111,21 @@ def entries_for(section: str) -> list[Entry]:
         return time_step_entries()
     if section == "gauges":
         return gauge_entries()
+    if section.startswith("scene."):
+        import sphframe
+
+        return [
+            Entry(k, first_sentence(m.__doc__ or ""), "sphframe", sphframe.__version__, "")
+            for k, m in _nested_kinds(section).items()
+        ]
     return group_entries("scenes" if section == "scene" else SECTION_GROUPS[section])
+
+
+_CURRENT_SCENE: list[str] = [""]
+
+
+def _nested_kinds(section: str) -> dict[str, type]:
+    return scene_lists(_CURRENT_SCENE[0]).get(section.split(".", 1)[1], {})
 
 
 def _info_line(section: str, kind: str) -> str:
@@ -252,48 +310,11 @@ class ConfigPane(Vertical):
 
     def _section_widgets(self, section: str) -> list[Widget]:
         d = self.draft
+        _CURRENT_SCENE[0] = d.scene  # what model_for / entries_for of scene.NAME look in
         eff = d.effective()
         out: list[Widget] = [Static("", id="section-problems", markup=False)]
         if section in LIST_SECTIONS:
-            items = eff.get(section) or []
-            kinds = len(entries_for(section))
-            out.append(
-                Static(
-                    f"{len(items)} {section} ({kinds} "
-                    + ("kinds" if section == "gauges" else "installed")
-                    + ": + add at the end); "
-                    + (
-                        "evaluated by stage, then in this order"
-                        if section == "equations"
-                        else "each recorded at its own interval (every)"
-                        if section == "gauges"
-                        else "applied in this order"
-                    ),
-                    classes="hint",
-                    markup=False,
-                )
-            )
-            for i, item in enumerate(items):
-                kind = str(item.get("kind", ""))
-                path = f"{section}.{i}"
-                extra = [
-                    OpButton("↑", "up", section, i, tooltip="move up"),
-                    OpButton("↓", "down", section, i, tooltip="move down"),
-                    OpButton("✕", "remove", section, i, tooltip="remove", variant="error"),
-                ]
-                out.append(KindRow(path, section, kind, extra, label=f"[{i}]"))
-                model = model_for(section, kind)
-                if model is not None:
-                    out.extend(
-                        model_rows(model, item, path, d.defaults_at(path, kind), d.derived_at(path))
-                    )
-                    out.extend(unknown_rows(model, item, path))
-            out.append(
-                OpButton(
-                    f"+ add to {section}", "add", section, id=f"add-{section}", variant="primary"
-                )
-            )
-            return out
+            return [*out, *self._list_block(section, eff.get(section) or [])]
         values = eff.get(section) or {}
         kind = str(values.get("kind", ""))
         if section != "output":
@@ -301,13 +322,65 @@ class ConfigPane(Vertical):
                 KindRow(section, section, kind, label="scene" if section == "scene" else "kind")
             )
         model = model_for(section, kind)
+        lists = scene_lists(kind) if section == "scene" else {}
         if model is not None:
-            out.extend(
-                model_rows(
-                    model, values, section, d.defaults_at(section, kind), d.derived_at(section)
-                )
+            rows = model_rows(
+                model, values, section, d.defaults_at(section, kind), d.derived_at(section)
             )
+            # a scene's own list of kinds (the case's geometry) is edited as a list below
+            out.extend(r for r in rows if r.spec.name not in lists)
             out.extend(unknown_rows(model, values, section))
+        for name in lists:
+            out.append(Static(f"{name}", classes="hint", markup=False))
+            out.extend(self._list_block(f"scene.{name}", values.get(name) or []))
+        return out
+
+    def _list_block(self, section: str, items: list[dict[str, Any]]) -> list[Widget]:
+        """One block per item of a list section (``equations``, ``gauges``, the case's
+        ``scene.geometry``): its kind picker, up, down, remove, its fields; then + add."""
+        d = self.draft
+        kinds = len(entries_for(section))
+        what = section.split(".")[-1]
+        out: list[Widget] = [
+            Static(
+                f"{len(items)} {what} ({kinds} "
+                + ("installed" if section in ("equations", "boundaries") else "kinds")
+                + ": + add at the end); "
+                + (
+                    "evaluated by stage, then in this order"
+                    if section == "equations"
+                    else "each recorded at its own interval (every)"
+                    if section == "gauges"
+                    else "applied in this order"
+                ),
+                classes="hint",
+                markup=False,
+            )
+        ]
+        for i, item in enumerate(items):
+            kind = str(item.get("kind", ""))
+            path = f"{section}.{i}"
+            extra = [
+                OpButton("↑", "up", section, i, tooltip="move up"),
+                OpButton("↓", "down", section, i, tooltip="move down"),
+                OpButton("✕", "remove", section, i, tooltip="remove", variant="error"),
+            ]
+            out.append(KindRow(path, section, kind, extra, label=f"[{i}]"))
+            model = model_for(section, kind)
+            if model is not None:
+                out.extend(
+                    model_rows(model, item, path, d.defaults_at(path, kind), d.derived_at(path))
+                )
+                out.extend(unknown_rows(model, item, path))
+        out.append(
+            OpButton(
+                f"+ add to {what}",
+                "add",
+                section,
+                id=f"add-{section.replace('.', '-')}",
+                variant="primary",
+            )
+        )
         return out
 
     async def goto_problem(self) -> None:
@@ -404,7 +477,7 @@ class ConfigPane(Vertical):
             await self._structural(None)
         elif b.op == "remove":
             d.remove_item(b.section, b.index)
-            await self._structural(f"add-{b.section}")
+            await self._structural(f"add-{b.section.replace('.', '-')}")
         elif b.op in ("up", "down"):
             j = d.move_item(b.section, b.index, -1 if b.op == "up" else 1)
             await self._structural(widget_id("kind", f"{b.section}.{j}"))
@@ -415,7 +488,7 @@ class ConfigPane(Vertical):
 
     def pick_kind(self, path: str, add: bool = False) -> None:
         """Open the plugin picker for ``path`` (a section or ``equations.2``)."""
-        section = path.split(".")[0]
+        section = list_section(path)
         current = None if add else self.draft.value(f"{path}.kind")
         title = f"add to {section}" if add else "scene" if section == "scene" else f"{path}: plugin"
 
