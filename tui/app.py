@@ -60,6 +60,7 @@ class SphApp(App[None]):
         Binding("f3", "tab('tab-run')", "Monitor tab", show=False),
         Binding("f4", "tab('tab-results')", "Results tab", show=False),
         Binding("l", "legend", "Show / hide the plots' legends", show=False),
+        Binding("f5", "preview", "Preview the particles", show=False),
         Binding("ctrl+q", "quit", "Quit", priority=True),
     ]
     #: how often the run monitor redraws [s]
@@ -163,6 +164,9 @@ class SphApp(App[None]):
     def get_system_commands(self, screen: Screen) -> Iterable[SystemCommand]:
         yield from super().get_system_commands(screen)
         yield SystemCommand("Run", "Run the config (ctrl+r)", self.action_run)
+        yield SystemCommand(
+            "Preview", "Draw the particles a run starts from, by part (F5)", self.action_preview
+        )
         if self.running:
             yield SystemCommand(
                 "Cancel run", "Stop the run; nothing is written (ctrl+k)", self.action_cancel
@@ -341,6 +345,21 @@ class SphApp(App[None]):
     @on(Button.Pressed, "#cancel-button")
     def _cancel_button(self) -> None:
         self.action_cancel()
+
+    def action_preview(self) -> None:
+        """The initial particles coloured by part, in the terminal (built, not run)."""
+        from .screens.dialogs import PreviewScreen, preview_figure
+
+        d = self.draft
+        if not d.valid:
+            self.notify("\n".join(d.problems[:5]), title="the config is invalid", severity="error")
+            return
+        try:
+            fig, counts = preview_figure(d.cfg)
+        except (ConfigError, ValueError) as exc:
+            self.notify(str(exc), title="cannot build the particles", severity="error")
+            return
+        self.push_screen(PreviewScreen(fig, counts))
 
     def action_run(self) -> None:
         if self.running:

@@ -31,6 +31,7 @@ class Curve:
     y: list[float] = field(default_factory=list)
     style: str = "line"  # "line" or "points"
     colour: str = "red"
+    marker: str = "o"  # the character of a "points" curve
 
 
 @dataclass

@@ -92,3 +92,34 @@ def test_a_cases_geometry_is_a_list_to_add_to_reorder_and_remove() -> None:
             assert [p.name for p in app.draft.cfg.scene.geometry] == ["tank", "column"]
 
     run(body)
+
+
+def test_f5_previews_a_cases_particles_by_part_before_running() -> None:
+    """The geometry preview in the terminal (issue 16): F5 draws the particles a run would
+    start from, one marker per part, with each part's count, and runs nothing."""
+    from pathlib import Path
+
+    from textual_plot import PlotWidget
+
+    from sphframe.io.preview import initial_particles, labels
+    from sphframe_tui.screens.dialogs import PreviewScreen
+
+    case = Path(__file__).parents[2] / "examples" / "cases" / "dam_break_obstacle.toml"
+
+    async def body():
+        app = SphApp(Draft.open(str(case)), write_output=False)
+        async with app.run_test(size=SIZE) as pilot:
+            await pilot.press("f5")
+            await pilot.pause()
+            assert isinstance(app.screen, PreviewScreen)
+            lab, names = labels(app.draft.cfg.scene, initial_particles(app.draft.cfg))
+            want = {n: int((lab == i).sum()) for i, n in enumerate(names)}
+            assert app.screen.counts == want and set(want) == {"water", "tank", "block"}
+            assert [c.marker for c in app.screen.fig.curves] == ["o", "#", "x"]
+            app.screen.query_one(PlotWidget)
+            assert not app.runs  # nothing ran
+            await pilot.press("escape")
+            await pilot.pause()
+            assert not isinstance(app.screen, PreviewScreen)
+
+    run(body)

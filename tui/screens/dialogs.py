@@ -349,3 +349,73 @@ class HelpScreen(ModalScreen[None]):
             yield Label("[b]Keys here[/] (escape, F1 or ? closes)")
             with VerticalScroll():
                 yield Static(t, id="help-table")
+
+
+#: at most this many points drawn per part in the terminal preview (evenly taken)
+PREVIEW_POINTS = 3000
+
+
+def preview_figure(cfg: Any) -> tuple[Any, dict[str, int]]:
+    """The initial particles of ``cfg`` as a figure of points, one curve per part (the case's
+    parts, else the particle groups), x against y (a 3D case from the side: its x-y
+    projection), and the count of each part. Built, not run."""
+    import numpy as np
+
+    from sphframe.io.preview import initial_particles, labels
+
+    from ..tracked import Curve, Figure
+
+    particles = initial_particles(cfg)
+    lab, names = labels(cfg.scene, particles)
+    x = particles["x"]
+    colours = ["cyan", "grey50", "red", "yellow", "green", "magenta", "blue", "white"]
+    markers = "o#x+*%@&"  # told apart in a capture without colours too
+    curves, counts = [], {}
+    for i, name in enumerate(names):
+        rows = np.flatnonzero(lab == i)
+        counts[name] = int(rows.size)
+        if rows.size > PREVIEW_POINTS:
+            rows = rows[:: -(-rows.size // PREVIEW_POINTS)]
+        curves.append(
+            Curve(
+                f"{name} ({counts[name]:,})",
+                x[rows, 0].tolist(),
+                x[rows, 1].tolist(),
+                style="points",
+                colour=colours[i % len(colours)],
+                marker=markers[i % len(markers)],
+            )
+        )
+    lo, hi = x.min(axis=0), x.max(axis=0)
+    pad = 0.05 * float(max(hi[0] - lo[0], hi[1] - lo[1]))
+    fig = Figure(
+        f"{cfg.scene.kind}: {particles.n:,} particles",
+        "x [m]",
+        "y [m]",
+        curves,
+        xlim=(float(lo[0]) - pad, float(hi[0]) + pad),
+        ylim=(float(lo[1]) - pad, float(hi[1]) + pad),
+        legend="topright",
+    )
+    return fig, counts
+
+
+class PreviewScreen(ModalScreen[None]):
+    """The particles a run would start from, coloured by part, drawn in the terminal before
+    running (what ``sphframe preview`` writes as a PNG)."""
+
+    BINDINGS = [Binding("escape,f5,q", "dismiss", "Close")]
+    DEFAULT_CSS = "PreviewScreen {" + _BOX + "} PreviewScreen PlotWidget { height: 1fr; }"
+
+    def __init__(self, fig: Any, counts: dict[str, int]):
+        super().__init__()
+        self.fig, self.counts = fig, counts
+
+    def compose(self) -> ComposeResult:
+        parts = ", ".join(f"{k} {v:,}" for k, v in self.counts.items())
+        with Vertical():
+            yield Label(f"[b]{self.fig.title}[/]  ({parts}; escape closes)", id="preview-title")
+            yield PlotWidget(id="preview-plot")
+
+    def on_mount(self) -> None:
+        draw(self.query_one("#preview-plot", PlotWidget), self.fig)

@@ -26,7 +26,7 @@ def draw(plot: PlotWidget, fig: Figure | None, legend: bool = True) -> None:
             continue
         style = _COLOURS.get(c.colour, c.colour)
         if c.style == "points":
-            plot.scatter(c.x, c.y, marker="o", marker_style=style, label=c.label)
+            plot.scatter(c.x, c.y, marker=c.marker, marker_style=style, label=c.label)
         else:
             plot.plot(c.x, c.y, line_style=style, hires_mode=HiResMode.BRAILLE, label=c.label)
     if fig.xlim is not None and all(math.isfinite(v) for v in fig.xlim):
