@@ -395,3 +395,38 @@ def test_initial_state_hydrostatic_from_each_surface_and_velocity():
         np.testing.assert_allclose(p["rho"][m], eos.density(p["p"][m], 1000.0, c0), rtol=1e-12)
     np.testing.assert_array_equal(p["v"][lab == 1], np.tile([0.5, 0.0], ((lab == 1).sum(), 1)))
     assert not p["v"][lab == 0].any()
+
+
+@pytest.mark.parametrize("name", EXAMPLES)
+def test_particle_count_is_the_built_count_on_the_examples(name):
+    # the memory check's count (Scene.particle_count, from the layout without the particles'
+    # fields) is the built count exactly while the lattice is small, as on every example
+    cfg = load_config(read_toml(CASES / f"{name}.toml"))
+    sim = Simulation.from_config(cfg)
+    ctx = sim.build_context()
+    assert sim.scene.particle_count(ctx) == sim.scene.build(ctx).n
+
+
+@pytest.mark.parametrize(("name", "dx"), [("dam_break_obstacle", 0.0025), ("beach", 0.005)])
+@pytest.mark.parametrize("k", [2, 3])
+def test_particle_count_of_a_fine_case_is_scaled_from_a_coarser_lattice(monkeypatch, name, dx, k):
+    # above COUNT_LATTICE_POINTS the count is taken on the lattice k dx and scaled (fluid k^d,
+    # walls k^(d-1)): within 3 % of the built count (measured: 0.07 to 2.5 %; the beach's
+    # slope, off the coarse lattice, is the worst), which is what the memory check needs (its
+    # bytes-per-particle fit is itself good to 3 %); counting a fluid area as a wall shell
+    # (k^(d-1) for both) would be off by a factor near k
+    import sphframe_plugins.scenes.case.scene as case_scene
+    from sphframe_plugins.scenes._lattice import wall_layers
+
+    data = read_toml(CASES / f"{name}.toml")
+    data["scene"]["dx"] = dx
+    sim = Simulation.from_config(data)
+    ctx = sim.build_context()
+    built = sim.scene.build(ctx).n
+    lo, hi = sim.scene.box()
+    cells = np.ceil((hi - lo) / (k * dx) - 1e-9) + 2 * (wall_layers(ctx) + 1)
+    coarse = int(np.prod(cells))
+    monkeypatch.setattr(case_scene, "COUNT_LATTICE_POINTS", coarse)
+    assert sim.scene.particle_count(ctx) == pytest.approx(built, rel=0.03)
+    monkeypatch.setattr(case_scene, "COUNT_LATTICE_POINTS", coarse - 1)  # k + 1: coarser still
+    assert sim.scene.particle_count(ctx) != pytest.approx(built, rel=1e-9)

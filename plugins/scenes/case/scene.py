@@ -16,6 +16,12 @@ from sphframe.interfaces.recorder import Recorder
 
 from .models import AnyPart, Vector
 
+#: the largest lattice (points, the wall layers' margin included) on which
+#: :meth:`Case.particle_count` counts exactly; a finer case is counted on a coarser lattice
+#: and scaled (counting takes about 50 bytes a lattice point: 32 MB for the 667,800 of the
+#: 3D building example, 0.2 GB at this limit)
+COUNT_LATTICE_POINTS = 4_000_000
+
 
 class Domain(BaseModel):
     """The box the fluid lives in (walls may stand outside it, beside its faces)."""
@@ -266,6 +272,43 @@ class Case(Scene):
         ps = tank_particles(fluid, xw, self.rho0, self.dx)
         ps["v"][ps.group("fluid")] = v
         return ps
+
+    def particle_count(self, ctx) -> int:
+        r"""How many particles :meth:`build` makes, from the layout of the geometry on the
+        lattice (the masks :meth:`build` fills from, without the particles' fields).
+
+        Exact while the lattice (the domain and the wall layers' margin) has at most
+        :data:`COUNT_LATTICE_POINTS` points, as every example does (the 3D building at dx =
+        0.01 m: 667,800 lattice points, 0.2 s). A finer case is counted on the lattice of
+        spacing :math:`k\Delta x` with :math:`k` the least factor that brings it under that
+        limit, the wall layers as many cells thick, and scaled: the fluid fills a volume,
+        :math:`N_f \approx k^d N_f'`, the walls a shell of the same number of cells,
+        :math:`N_w \approx k^{d-1} N_w'`. That is an estimate for the memory check, within a
+        few percent (the parts' faces are off the coarse lattice by up to :math:`k\Delta x`;
+        measured at k = 2 and 3: 0.07 to 2.5 % on the 2D obstacle, beach and Koshizuka & Oka
+        examples at a quarter of their spacing, 0.9 and 3.2 % on the 3D building at dx =
+        0.005 m, 1.05 million particles; tests/unit/test_case_scene.py), not the exact count;
+        parts a few :math:`\Delta x` thin are the least well counted.
+        """
+        from sphframe_plugins.scenes._lattice import wall_layers
+
+        from .walls import layout
+
+        layers = wall_layers(ctx)
+        lo, hi = self.box()
+        k = 1
+        while True:
+            cells = np.ceil((hi - lo) / (k * self.dx) - 1e-9) + 2 * (layers + 1)
+            if float(np.prod(cells)) <= COUNT_LATTICE_POINTS:
+                break
+            k += 1
+        scene = self if k == 1 else self.model_copy(update={"dx": k * self.dx})
+        lay = layout(scene, layers)
+        fluid = sum(int(m.sum()) for m in lay.fluid.values())
+        wall = sum(int(m.sum()) for m in lay.wall.values())
+        if k == 1:
+            return fluid + wall
+        return int(round(fluid * k**self.dim + wall * k ** (self.dim - 1)))
 
     def parts_layout(self, particles: ParticleSet):
         """The layout whose walls are the wall group of ``particles`` (the wall layers follow
