@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 import math
 from pathlib import Path
 
@@ -66,32 +65,38 @@ def test_dam_break_case_front_equals_the_built_in_scene():
 
 @pytest.fixture(scope="module")
 def tank():
-    # the hydrostatic case, half size (H0 = 0.5 m, dx = 0.025: 400 fluid particles), settled
-    # for 0.5 s (5 acoustic periods 4 H0 / c0)
-    data = copy.deepcopy(case("hydrostatic"))
-    s = data["scene"]
-    s.update(t_end=0.5, flow_speed=math.sqrt(9.81 * 0.5))
-    s["domain"]["hi"] = [0.5, 0.6]
-    s["geometry"][0]["hi"] = [0.5, 0.6]
-    s["geometry"][1]["hi"] = [0.5, 0.5]
+    # examples/cases/hydrostatic.toml with its own probes, at half its resolution (dx = H0 /
+    # 20 = 0.05 m: 400 fluid particles), settled for its t_end = 1 s (about three acoustic
+    # periods 4 H0 / c0, and the built-in scene's settling time)
+    data = case("hydrostatic")
+    data["scene"]["dx"] = 0.05
     sim = Simulation.from_config(data)
     sim.run()
     return sim
 
 
-def test_hydrostatic_case_pressure_at_three_depths(tank):
-    # rho0 g d at depths d = H/4, H/2, 3H/4 below the surface H of the compressed column
-    # (0.49756 m: the rows of _tank.hydrostatic_rows), Shepard-interpolated from the fluid
-    # (as a probe gauge reads it). The issue's bound is 1 %; the discretisation error of the
-    # settled column is 0.1-0.3 % of rho0 g H0 (the built-in scene's p_profile_max_wc, 0.14 %
-    # at this resolution), which is at most 0.6 % of rho0 g d at d = H/4. Measured:
-    # +0.24 %, +0.26 %, +0.34 % at d = H/4, H/2, 3H/4.
-    from sphframe_plugins.scenes._tank import shepard
+def test_hydrostatic_case_gauges_read_rho0_g_d_at_three_depths(tank):
+    # The Done-when of issue 16: the hydrostatic case's pressure gauges at three depths agree
+    # with rho0 g d within 1 % after settling. d is the depth of each probe below the surface
+    # H of the compressed column (the top of the rows of _tank.hydrostatic_rows, 0.5 % below
+    # H0). What the reading may differ by: the weakly compressible model's own excess, p =
+    # rho0 g d (1 + g d / 2 c0^2 + ...), at most g d / 2 c0^2 = 0.375 % at d = 0.75 m (c0 =
+    # 10 sqrt(g H0)); what is left of the column's acoustic ringing; the lattice quadrature
+    # error of Shepard's average (0.1-0.3 % of rho0 g H0 settled, the built-in scene's
+    # p_profile_max_wc). A probe that read one particle row off (dx = 0.05 m: 20 % of rho0 g
+    # d at d = 0.25 m, 6.7 % at 0.75 m) fails. Measured: +0.09 %, +0.13 %, +0.23 % at d =
+    # 0.25, 0.5, 0.75 m (the file at its own dx = 0.025 m: +0.12 %, +0.23 %, +0.35 %).
+    from sphframe_plugins.scenes._tank import hydrostatic_rows
 
-    st = tank.state
-    H = 0.49756423285425655
-    d = np.array([0.25, 0.5, 0.75]) * H
-    pts = np.column_stack([np.full(3, 0.25), H - d])
-    p = shepard(st, pts, "p", st.free)
-    rel = p / (1000.0 * 9.81 * d) - 1.0
-    assert np.all(np.abs(rel) < 0.01), rel
+    st, sc = tank.state, tank.scene
+    H = hydrostatic_rows(
+        20, 0.05, sc.rho0, sc.g(), lambda p: st.eos.density(p, sc.rho0, sc.sound_speed)
+    )[3]
+    names = ("p_quarter", "p_half", "p_three_quarters")
+    assert [g.name for g in tank.gauges.gauges] == list(names)
+    for g in tank.gauges.gauges:
+        t, p = tank.gauges.arrays(g.name)
+        assert t[0] == 0.0 and t[-1] == pytest.approx(1.0)
+        d = H - g.point[1]
+        assert 0.2 < d < 0.8
+        assert p[-1] == pytest.approx(sc.rho0 * sc.g() * d, rel=0.01), (g.name, d, p[-1])

@@ -303,6 +303,42 @@ def test_study_runs_on_a_case_file(tmp_path):
     assert (out / "work_precision.png").exists()
 
 
+def test_study_of_a_case_on_a_gauges_error(tmp_path):
+    # `sphframe study CASE.toml --sweep scene.dx=... --error NAME.rel_rms`: the error a study
+    # plots is a gauge's against its measured series (the Koshizuka & Oka front against the
+    # measured tips, the reference file found relative to the case file from any folder),
+    # coarse and short here (a/dx = 5 and 10, to t = 0.3 s: the three tips measured before then)
+    import csv
+
+    out = tmp_path / "study"
+    rc = main(
+        [
+            "study",
+            str(CASES / "koshizuka_oka.toml"),
+            "--sweep",
+            "scene.dx=0.2,0.1",
+            "--set",
+            "scene.t_end=0.3",
+            "--error",
+            "tip.rel_rms",
+            "--out",
+            str(out),
+            "--jobs",
+            "1",
+        ]
+    )
+    assert rc == 0
+    rows = list(csv.DictReader((out / "study.csv").open()))
+    assert len(rows) == 2
+    assert all(r["outcome"] == "ok" and r["error_name"] == "tip.rel_rms" for r in rows), rows
+    assert all(float(r["errors.tip.points"]) == 3 for r in rows), rows
+    # the front of a column 1 m wide against tips measured at 1.128 to 1.464 m: a relative
+    # error of a few percent, not 0 (a gauge compared with itself) nor order 1 (no surge)
+    assert all(1e-3 < float(r["errors.tip.rel_rms"]) < 0.3 for r in rows), rows
+    assert all(float(r["error"]) == float(r["errors.tip.rel_rms"]) for r in rows), rows
+    assert (out / "work_precision.png").exists()
+
+
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     r=st.floats(0.04, 0.09),
