@@ -303,6 +303,42 @@ def test_study_runs_on_a_case_file(tmp_path):
     assert (out / "work_precision.png").exists()
 
 
+def test_study_of_a_case_on_a_gauges_error(tmp_path):
+    # `sphframe study CASE.toml --sweep scene.dx=... --error NAME.rel_rms`: the error a study
+    # plots is a gauge's against its measured series (the Koshizuka & Oka front against the
+    # measured tips, the reference file found relative to the case file from any folder),
+    # coarse and short here (a/dx = 5 and 10, to t = 0.3 s: the three tips measured before then)
+    import csv
+
+    out = tmp_path / "study"
+    rc = main(
+        [
+            "study",
+            str(CASES / "koshizuka_oka.toml"),
+            "--sweep",
+            "scene.dx=0.2,0.1",
+            "--set",
+            "scene.t_end=0.3",
+            "--error",
+            "tip.rel_rms",
+            "--out",
+            str(out),
+            "--jobs",
+            "1",
+        ]
+    )
+    assert rc == 0
+    rows = list(csv.DictReader((out / "study.csv").open()))
+    assert len(rows) == 2
+    assert all(r["outcome"] == "ok" and r["error_name"] == "tip.rel_rms" for r in rows), rows
+    assert all(float(r["errors.tip.points"]) == 3 for r in rows), rows
+    # the front of a column 1 m wide against tips measured at 1.128 to 1.464 m: a relative
+    # error of a few percent, not 0 (a gauge compared with itself) nor order 1 (no surge)
+    assert all(1e-3 < float(r["errors.tip.rel_rms"]) < 0.3 for r in rows), rows
+    assert all(float(r["error"]) == float(r["errors.tip.rel_rms"]) for r in rows), rows
+    assert (out / "work_precision.png").exists()
+
+
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     r=st.floats(0.04, 0.09),
@@ -395,3 +431,38 @@ def test_initial_state_hydrostatic_from_each_surface_and_velocity():
         np.testing.assert_allclose(p["rho"][m], eos.density(p["p"][m], 1000.0, c0), rtol=1e-12)
     np.testing.assert_array_equal(p["v"][lab == 1], np.tile([0.5, 0.0], ((lab == 1).sum(), 1)))
     assert not p["v"][lab == 0].any()
+
+
+@pytest.mark.parametrize("name", EXAMPLES)
+def test_particle_count_is_the_built_count_on_the_examples(name):
+    # the memory check's count (Scene.particle_count, from the layout without the particles'
+    # fields) is the built count exactly while the lattice is small, as on every example
+    cfg = load_config(read_toml(CASES / f"{name}.toml"))
+    sim = Simulation.from_config(cfg)
+    ctx = sim.build_context()
+    assert sim.scene.particle_count(ctx) == sim.scene.build(ctx).n
+
+
+@pytest.mark.parametrize(("name", "dx"), [("dam_break_obstacle", 0.0025), ("beach", 0.005)])
+@pytest.mark.parametrize("k", [2, 3])
+def test_particle_count_of_a_fine_case_is_scaled_from_a_coarser_lattice(monkeypatch, name, dx, k):
+    # above COUNT_LATTICE_POINTS the count is taken on the lattice k dx and scaled (fluid k^d,
+    # walls k^(d-1)): within 3 % of the built count (measured: 0.07 to 2.5 %; the beach's
+    # slope, off the coarse lattice, is the worst), which is what the memory check needs (its
+    # bytes-per-particle fit is itself good to 3 %); counting a fluid area as a wall shell
+    # (k^(d-1) for both) would be off by a factor near k
+    import sphframe_plugins.scenes.case.scene as case_scene
+    from sphframe_plugins.scenes._lattice import wall_layers
+
+    data = read_toml(CASES / f"{name}.toml")
+    data["scene"]["dx"] = dx
+    sim = Simulation.from_config(data)
+    ctx = sim.build_context()
+    built = sim.scene.build(ctx).n
+    lo, hi = sim.scene.box()
+    cells = np.ceil((hi - lo) / (k * dx) - 1e-9) + 2 * (wall_layers(ctx) + 1)
+    coarse = int(np.prod(cells))
+    monkeypatch.setattr(case_scene, "COUNT_LATTICE_POINTS", coarse)
+    assert sim.scene.particle_count(ctx) == pytest.approx(built, rel=0.03)
+    monkeypatch.setattr(case_scene, "COUNT_LATTICE_POINTS", coarse - 1)  # k + 1: coarser still
+    assert sim.scene.particle_count(ctx) != pytest.approx(built, rel=1e-9)
