@@ -302,9 +302,19 @@ def _diff(a: Any, b: Any, path: str = "") -> list[str]:
 
 def verify(data: dict[str, Any], cfg: Any) -> None:
     """Refuse (``ConfigError``) a resume whose config or plugins differ from the checkpoint's."""
+    from sphframe.config.pipeline import load_config
+    from sphframe.errors import ConfigError
     from sphframe.io.manifest import plugin_info
 
-    problems = [f"--resume: config changed: {d}" for d in _diff(data["config"], _resolved(cfg))]
+    then = data["config"]
+    try:
+        # the checkpoint's config as this version resolves it: a field added since it was
+        # written (output.frames) takes its default, which is what the run did without it;
+        # every field it had keeps its value, so a changed one is still found
+        then = _resolved(load_config(copy.deepcopy(then)))
+    except (ConfigError, ValueError):
+        pass  # it no longer validates: compared as stored, the differences say why
+    problems = [f"--resume: config changed: {d}" for d in _diff(then, _resolved(cfg))]
     now = plugin_info(cfg)
     for d in _diff(data["plugins"], now):
         problems.append(f"--resume: plugin changed: {d}")

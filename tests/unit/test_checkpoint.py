@@ -241,3 +241,36 @@ def test_a_refused_resume_is_headed_as_such_not_as_an_invalid_configuration(tmp_
     rc, _, err = _main(["run", "--resume", str(tmp_path / "nothing")])
     assert rc == 2 and err.startswith("sphframe: cannot resume:\n")
     assert "invalid configuration" not in err
+
+
+def test_a_checkpoint_from_before_a_field_was_added_resumes(tmp_path):
+    """A checkpoint written by a version without a field added since (output.frames and
+    output.animation came after some runs were checkpointed) resumes: the field takes its
+    default, which is what that run did. Found resuming a 3D case checkpointed an hour earlier
+    ('config changed: output.frames: not in the checkpoint, 0 now')."""
+    import pickle
+
+    tmp = _fake_killed(tmp_path)
+    path = tmp / "checkpoint" / "checkpoint.pkl"
+    data = pickle.loads(path.read_bytes())
+    for key in ("frames", "animation"):
+        data["config"]["output"].pop(key, None)
+    path.write_bytes(pickle.dumps(data))
+    rc, _, err = _main(["run", "--resume", str(tmp_path / "run"), "--quiet"])
+    assert rc == 0, err
+    assert (tmp_path / "run" / "manifest.json").is_file()
+
+
+def test_a_checkpoint_whose_existing_field_differs_is_still_refused(tmp_path):
+    import pickle
+
+    tmp = _fake_killed(tmp_path)
+    path = tmp / "checkpoint" / "checkpoint.pkl"
+    data = pickle.loads(path.read_bytes())
+    data["config"]["output"].pop("frames", None)
+    data["config"]["scene"]["n"] = 13  # as if the run had been another
+    path.write_bytes(pickle.dumps(data))
+    rc, _, err = _main(["run", *DAM, "--resume", str(tmp_path / "run")])
+    assert rc == 2
+    assert "--resume: config changed: scene.n: 13 in the checkpoint, 12 now" in err
+    assert "output.frames" not in err
