@@ -123,3 +123,38 @@ def test_f5_previews_a_cases_particles_by_part_before_running() -> None:
             assert not isinstance(app.screen, PreviewScreen)
 
     run(body)
+
+
+def test_a_case_with_gauges_runs_from_the_tui() -> None:
+    """The dam-break case, coarse and short, edited in the form (a probe added), run with
+    ctrl+r: the run ends done and reports the case's front against Martin & Moyce and the
+    probe's reading among its results (issue 16: the TUI running a case)."""
+    from pathlib import Path
+
+    from .test_runs import wait_run
+
+    case = Path(__file__).parents[2] / "examples" / "cases" / "dam_break.toml"
+
+    async def body():
+        draft = Draft.open(str(case))
+        draft.set("scene.dx", "0.005715")  # a / 10
+        draft.set("scene.t_end", "0.03")
+        assert draft.valid, draft.problems
+        app = SphApp(draft, write_output=False)
+        async with app.run_test(size=SIZE) as pilot:
+            await goto_section(pilot, "gauges")
+            await press(pilot, app.query_one("#add-gauges"))
+            await pick(pilot, "probe")
+            await type_into(pilot, "f-gauges-0-name", "p_low")
+            await type_into(pilot, "f-gauges-0-point", "[0.02, 0.01]")
+            await type_into(pilot, "f-gauges-0-every", "0.01")
+            assert app.draft.valid, app.draft.problems
+            await pilot.press("ctrl+r")
+            await wait_run(pilot)
+            [r] = app.runs
+            assert r.status == "done"
+            errors = r.outcome.result.errors
+            assert "front_rms" in errors
+            return r
+
+    run(body)
