@@ -29,6 +29,7 @@ Units and bounds come from the fields themselves: the unit is the description's 
 
 from __future__ import annotations
 
+import abc
 import argparse
 import enum
 import re
@@ -309,11 +310,12 @@ def _directives() -> tuple[type, type, type]:
     from sphinx.util.docutils import SphinxDirective
     from sphinx.util.nodes import nested_parse_with_titles
 
-    class _Generated(SphinxDirective):
+    class _Generated(SphinxDirective, abc.ABC):
         has_content = False
 
-        def lines(self) -> list[str]:  # pragma: no cover - overridden
-            raise NotImplementedError
+        @abc.abstractmethod
+        def lines(self) -> list[str]:
+            """The reStructuredText the directive stands for, an item a line."""
 
         def run(self) -> list[Any]:
             node = nodes.section()

@@ -200,6 +200,14 @@ def _scatter(
 WALL_GREY = "0.6"
 
 
+def _wall_tiles(walls: Any, spacing: float, marker: str, ax: Any):
+    """The fixed particles ``walls`` as grey tiles for ``ax``, or None where there are none."""
+    if walls is None or not len(walls):
+        return None
+    w = np.asarray(walls, float)
+    return _tiles(w, spacing, marker, ax.transData, facecolors=WALL_GREY, linewidths=0)
+
+
 def _tiles(x: np.ndarray, spacing: float, marker: str, offset_transform, **kw):
     """One disc (``marker="s"``: square) of diameter ``spacing`` in data units per particle."""
     from matplotlib.collections import EllipseCollection, PolyCollection
@@ -227,10 +235,9 @@ def _to_scale(fig, ax, panel: FieldPanel, x: np.ndarray, values: np.ndarray, vmi
     assert panel.spacing is not None
     dx = float(panel.spacing)
     walls = None if panel.walls is None else np.asarray(panel.walls, float).reshape(-1, x.shape[1])
-    if walls is not None and len(walls):
-        ax.add_collection(
-            _tiles(walls, dx, panel.marker, ax.transData, facecolors=WALL_GREY, linewidths=0)
-        )
+    wall_tiles = _wall_tiles(walls, dx, panel.marker, ax)
+    if wall_tiles is not None:
+        ax.add_collection(wall_tiles)
     tiles = _tiles(x, dx, panel.marker, ax.transData, cmap=panel.cmap, linewidths=0)
     tiles.set_array(values)
     tiles.set_norm(Normalize(vmin=vmin, vmax=vmax))
@@ -542,17 +549,9 @@ def small_multiples(
     tiles = None
     for ax, panel, frame in zip(axes.ravel(), panels, frames, strict=False):
         x = np.asarray(panel.x, float)
-        if panel.walls is not None and len(panel.walls):
-            ax.add_collection(
-                _tiles(
-                    np.asarray(panel.walls, float),
-                    spacing,
-                    "o",
-                    ax.transData,
-                    facecolors=WALL_GREY,
-                    linewidths=0,
-                )
-            )
+        wall_tiles = _wall_tiles(panel.walls, spacing, "o", ax)
+        if wall_tiles is not None:
+            ax.add_collection(wall_tiles)
         tiles = _tiles(x, spacing, "o", ax.transData, cmap=panel.cmap, linewidths=0)
         tiles.set_array(np.asarray(frame.values, float))
         tiles.set_norm(Normalize(vmin=vmin, vmax=vmax))
@@ -619,18 +618,8 @@ def animate(
     for target, writer in targets:
         with writer.saving(fig, str(target), dpi=fig.dpi):
             for panel, frame in zip(panels, frames, strict=True):
-                drawn = []
-                if panel.walls is not None and len(panel.walls):
-                    drawn.append(
-                        _tiles(
-                            np.asarray(panel.walls, float),
-                            spacing,
-                            "o",
-                            ax.transData,
-                            facecolors=WALL_GREY,
-                            linewidths=0,
-                        )
-                    )
+                wall_tiles = _wall_tiles(panel.walls, spacing, "o", ax)
+                drawn = [] if wall_tiles is None else [wall_tiles]
                 tiles = _tiles(
                     np.asarray(panel.x, float),
                     spacing,

@@ -11,6 +11,7 @@ the case, refused unless the case says ``remove_overlap = true``.
 
 from __future__ import annotations
 
+import abc
 import functools
 import os
 from typing import Annotated, ClassVar, Literal, Union
@@ -23,7 +24,7 @@ from . import shapes
 Vector = list[float]
 
 
-class Part(BaseModel):
+class Part(BaseModel, abc.ABC):
     """What every part has: a kind, a name, the dimensions it exists in."""
 
     model_config = ConfigDict(extra="forbid")
@@ -42,19 +43,19 @@ class Part(BaseModel):
         name = f" {self.name!r}" if self.name else ""
         return f"scene.geometry[{index}]{name} ({self.kind})"
 
+    @abc.abstractmethod
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """The shape's bounding box (lo, hi)."""
-        raise NotImplementedError
 
     def thickness(self) -> float:
         """The shape's smallest extent, compared with dx (inf: a surface, no thickness)."""
         lo, hi = self.bounds()
         return float((hi - lo).min())
 
+    @abc.abstractmethod
     def covers(self, x: np.ndarray, band: float) -> np.ndarray:
         """Mask of the points of ``x`` (n, dim) the part covers; ``band`` is the thickness of
         a surface part's wall (a polyline's)."""
-        raise NotImplementedError
 
     def problem(self) -> str | None:
         """A shape-specific mistake (an unusable polygon, an open mesh), or None."""
