@@ -244,7 +244,15 @@ def _report(outcome: Outcome, output: bool, console: Any, err: Any) -> int:
         raise outcome.error
     if status is Status.UNSTABLE:
         err.print(f"[bold red]sphframe: the run became unstable:[/] {_esc(outcome.diagnosis)}")
-        err.print("no output written" if output else "")
+        if outcome.checkpoint is not None:
+            err.print(
+                f"no output written; the run's last checkpoint, with its snapshots and gauges "
+                f"so far, is kept in {_esc(shlex.quote(str(outcome.checkpoint)))} (resuming it "
+                f"repeats the same steps; read it with sphframe.io.checkpoint.load)",
+                soft_wrap=True,
+            )
+        else:
+            err.print("no output written" if output else "")
         return EXIT_UNSTABLE
     if status is Status.CANCELLED:
         where = (

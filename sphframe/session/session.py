@@ -304,8 +304,12 @@ class RunSession:
                     [*observers, *last], max_steps=max_steps, check=False
                 )  # checked in prepare()
             except SimulationUnstable as exc:
-                _discard(writer)
-                return self._outcome(Status.UNSTABLE, diagnosis=exc)
+                # the last checkpoint (and the snapshots and gauges before it) stays: the
+                # state it holds passed the guard, and it may be an hour's work
+                kept = _checkpointed(writer, checkpointer)
+                if kept is None:
+                    _discard(writer)
+                return self._outcome(Status.UNSTABLE, diagnosis=exc, checkpoint=kept)
             except (KeyboardInterrupt, Cancelled) as exc:
                 return self._stopped(exc, writer, checkpointer, stop)
             except OSError as exc:
@@ -402,6 +406,17 @@ class RunSession:
             t_end=sim.t_end if sim is not None else math.nan,
             **kw,
         )
+
+
+def _checkpointed(writer: OutputWriter | None, checkpointer: Checkpointer | None) -> Path | None:
+    """The temporary folder of a run that holds a checkpoint (written by this run, or the one
+    it resumed from), else None."""
+    if writer is None or checkpointer is None or writer.tmp is None:
+        return None
+    from sphframe.io.checkpoint import FILE, FOLDER
+
+    tmp = Path(writer.tmp)
+    return tmp if (tmp / FOLDER / FILE).is_file() else None
 
 
 def _discard(writer: OutputWriter | None) -> None:

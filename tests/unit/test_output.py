@@ -112,6 +112,35 @@ def test_cli_unstable_run_exits_3_and_leaves_no_folder(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_cli_unstable_run_with_checkpoints_keeps_its_last_checkpoint(tmp_path):
+    # the run of the test above, checkpointed every 2 steps: the guard stops it, and the folder
+    # with the last checkpoint (the state before the blow-up, an hour's work in a real run)
+    # stays, named in the message; resuming it reaches the same instability and keeps it again
+    out = tmp_path / "a" / "b"
+    args = ["--set", "scene.n=8", "--set", "scene.t_end=1", "--set", "time_step.dt=0.01"]
+    args += ["--set", "output.checkpoint_every='2 steps'", "--out", str(out), "--no-checks"]
+    rc, _, err = _main(["run", "diffusion", *args])
+    assert rc == 3, err
+    assert "became unstable" in err and "last checkpoint" in err and "Traceback" not in err
+    assert not out.exists()
+    (kept,) = (tmp_path / "a").iterdir()
+    assert str(kept) in err.replace("\n", "")
+    from sphframe.io.checkpoint import load
+
+    data = load(kept)
+    assert 0 < data["sim"]["step"] < 100
+    # as after the process that wrote it has ended (here it has not: the folder's pid is ours)
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()
+    dead = kept.with_name(f".b.tmp-{gone.pid}")
+    kept.rename(dead)
+    rc, _, err = _main(["run", "--resume", str(dead)])
+    assert rc == 3 and "became unstable" in err and "last checkpoint" in err, err
+    (again,) = (tmp_path / "a").iterdir()
+    assert load(again)["sim"]["step"] == data["sim"]["step"]
+    assert not out.exists()
+
+
 def test_cli_ctrl_c_exits_130_and_leaves_no_folder(tmp_path, monkeypatch):
     from sphframe.solver import simulation
 
