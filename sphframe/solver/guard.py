@@ -65,6 +65,7 @@ class StabilityGuard(Observer):
         self._rho: tuple[float, float] | None = None
         self._box: tuple[np.ndarray, np.ndarray] | None = None
         self._bounded: dict[str, tuple[float, float]] = {}
+        self._offender: int | None = None
 
     # ---- reference scales -----------------------------------------------------------------
     def on_start(self, sim: Simulation) -> None:
@@ -247,6 +248,7 @@ class StabilityGuard(Observer):
         p = st.particles
         pos = None
         where = ""
+        self._offender = i
         if i is not None and 0 <= i < p.n:
             group = next((g for g, s in p.groups.items() if s.start <= i < s.stop), "?")
             pos = np.asarray(p["x"][i], dtype=float).copy()
@@ -296,6 +298,10 @@ class StabilityGuard(Observer):
                 "the flow is faster than the weakly compressible model allows: raise the "
                 "sound speed (c0 >= 10 x the largest speed)"
             )
+        if "domain" in what:
+            over = self._over_wall(sim, what)
+            if over:
+                return over
         if "density" in what or "domain" in what:
             return (
                 "the particles lost their order (pressure waves or wall penetration): "
@@ -306,6 +312,45 @@ class StabilityGuard(Observer):
             "an explicit integrator past its stability limit, or a composition that is "
             "not well posed: reduce the time step or use the adaptive policy"
         )
+
+    def _over_wall(self, sim: Simulation, what: str) -> str:
+        """For a particle beyond a walled face of the domain: whether it passed *over* that
+        wall (beyond the wall particles' extent along another axis, e.g. above a tank wall's
+        top) rather than through it. Then it is a splash that left the domain, not a wall
+        penetration, and the remedy is a taller wall, not a smaller dt. '' otherwise."""
+        st = sim.current_state
+        box = sim.scene.box()
+        i = self._offender
+        if box is None or i is None:
+            return ""
+        x = st.particles["x"]
+        pos = np.asarray(x[i], dtype=float)
+        lo, hi = np.asarray(box[0], dtype=float), np.asarray(box[1], dtype=float)
+        fixed = np.ones(x.shape[0], dtype=bool)
+        fixed[st.free] = False
+        xf = x[fixed]
+        tol = self.wall_tolerance * st.dx
+        names = "xyz"
+        for a in range(st.dim):
+            for side, sign in ((lo[a], -1.0), (hi[a], 1.0)):
+                beyond = sign * (xf[:, a] - side) > 0
+                if sign * (pos[a] - side) <= tol or not beyond.any():
+                    continue
+                wall = xf[beyond]
+                for b in range(st.dim):
+                    if b == a:
+                        continue
+                    top, bottom = float(wall[:, b].max()), float(wall[:, b].min())
+                    if pos[b] > top + tol or pos[b] < bottom - tol:
+                        edge = top if pos[b] > top else bottom
+                        return (
+                            f"it went over the wall at {names[a]} = {side:.4g}, not through "
+                            f"it: that wall's particles end at {names[b]} = {edge:.4g} and the "
+                            f"particle is at {names[b]} = {pos[b]:.4g} (a splash that left the "
+                            f"domain). sphframe keeps every particle: make that wall taller "
+                            f"(with the domain), or lower the flow"
+                        )
+        return ""
 
 
 def _first(count: Callable[..., int], locate: Callable[..., int], *args: Any) -> int:

@@ -167,6 +167,31 @@ def test_a_free_surface_splash_above_the_open_top_is_not_a_wall_crossing():
     assert lo[1] == pytest.approx(-0.5 * sim.state.dx)  # the bottom wall: half a spacing
 
 
+def test_a_particle_over_a_wall_top_is_diagnosed_as_a_splash_not_a_penetration():
+    """Beyond the side wall but above its top (the 3D building's far-corner splash that went
+    over a 0.45 m wall): the cause says so and names the remedy; through the wall (below its
+    top) keeps the generic diagnosis."""
+    sim = _dam()
+    sim.setup()
+    guard = sim.observers[0]
+    guard.on_start(sim)
+    st = sim.state
+    x = st.particles["x"]
+    walls = np.ones(x.shape[0], dtype=bool)
+    walls[st.free] = False
+    top = float(x[walls, 1].max())
+    hi = sim.scene.box()[1]
+    x[0] = (hi[0] + 2 * st.dx, top + 3 * st.dx)  # beyond the right wall, above its top
+    with pytest.raises(SimulationUnstable, match="left the domain") as info:
+        guard.check(sim, force=True)
+    assert "over the wall at x" in info.value.cause and "taller" in info.value.cause
+    assert f"y = {top:.4g}" in info.value.cause
+    x[0] = (hi[0] + 2 * st.dx, 0.5 * top)  # through the right wall
+    with pytest.raises(SimulationUnstable, match="left the domain") as info:
+        guard.check(sim, force=True)
+    assert "over the wall" not in info.value.cause and "wall penetration" in info.value.cause
+
+
 def test_a_poked_snapshot_state_is_never_written(tmp_path):
     """An observer between the guard and the writer corrupts the state at a snapshot step:
     the writer makes the guard look again before writing, so no folder appears."""
