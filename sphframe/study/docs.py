@@ -127,14 +127,36 @@ def studies() -> list[DocStudy]:
 
 
 # ---- reading a study ------------------------------------------------------------------------
-def fastest_below(table: StudyTable, target: float) -> dict[str, Any] | None:
-    """The cheapest run, on the table's cost axis, whose error is at most ``target``."""
-    ok = [
+def below(table: StudyTable, target: float) -> list[dict[str, Any]]:
+    """The finished runs with a cost whose error is at most ``target``."""
+    return [
         r
         for r in table.ok
         if _finite(r.get("error")) and r["error"] <= target and _finite(table.cost_of(r))
     ]
-    return min(ok, key=table.cost_of) if ok else None
+
+
+def tied(table: StudyTable, target: float) -> list[dict[str, Any]]:
+    """The runs reaching ``target`` that cost at most :data:`CLOSE` times the cheapest such
+    run, cheapest first. On a measured axis (CPU or wall time) the clock does not rank these:
+    equal-work runs spread by about as much. On the pair count (exact) only the cheapest."""
+    ok = below(table, target)
+    if not ok:
+        return []
+    ok.sort(key=table.cost_of)
+    if table.cost == "pairs":
+        return ok[:1]
+    limit = CLOSE * table.cost_of(ok[0])
+    return [r for r in ok if table.cost_of(r) <= limit]
+
+
+def fastest_below(table: StudyTable, target: float) -> dict[str, Any] | None:
+    """The pick "fastest to ``target``": of the runs the clock does not separate
+    (:func:`tied`), the one with the smallest error (deterministic: a second regeneration of
+    the page, with other timings, picks the same run unless the tie set itself changes); on
+    the pair count, the cheapest run."""
+    ties = tied(table, target)
+    return min(ties, key=lambda r: (r["error"], table.cost_of(r))) if ties else None
 
 
 def smallest(table: StudyTable) -> dict[str, Any] | None:
@@ -273,10 +295,10 @@ def page(
         + (
             "CPU time is what the run itself consumed: other jobs on a shared machine stretch "
             "its wall time far more than its CPU time, but they still move it (shared caches, "
-            "memory bandwidth, the host's own load under a virtual machine), so a pick "
-            "between runs within 20 % of each other is a tie, and the runs within 20 % of "
-            "the cheapest are listed beside it (docs/performance.md measures how much two "
-            "regenerations of this page differ). The pair-interaction count is the same on "
+            "memory bandwidth, the host's own load under a virtual machine), so runs within "
+            "20 % of the cheapest one's cost are a tie: the pick is the most accurate of "
+            "them and the others are listed beside it (docs/performance.md measures how much "
+            "two regenerations of this page differ). The pair-interaction count is the same on "
             "every machine (`--cost pairs`) but blind to how much a pair costs, and to an "
             "implicit integrator's sparse solves."
             if cost == "cpu"
@@ -399,21 +421,14 @@ def section(st: DocStudy, t: StudyTable, figdir: str) -> list[str]:
 def _sentence(st: DocStudy, t: StudyTable) -> str:
     best = fastest_below(t, TARGET)
     if best is not None:
-        close = [
-            r
-            for r in t.ok
-            if r is not best
-            and _finite(r.get("error"))
-            and r["error"] <= TARGET
-            and t.cost_of(r) <= CLOSE * t.cost_of(best)
-        ]
+        close = [r for r in tied(t, TARGET) if r is not best]
         tail = ""
         if close:  # closer than the spread of equal-work runs: not a ranking
             tail = (
-                f" Within {100 * (CLOSE - 1):.0f} % of its cost also: "
+                f" It is the most accurate of the runs within {100 * (CLOSE - 1):.0f} % of "
+                "the cheapest one's cost, which the clock does not rank; the others: "
                 + "; ".join(
-                    f"{_composition(t, r)} ({_pct(r['error'])}, {_cost(t, r)})"
-                    for r in sorted(close, key=t.cost_of)
+                    f"{_composition(t, r)} ({_pct(r['error'])}, {_cost(t, r)})" for r in close
                 )
                 + "."
             )

@@ -119,6 +119,30 @@ def test_fastest_to_one_percent_is_picked_on_the_cost_axis(cost, run):
     assert fastest_below(_table(cost), 0.01)["run"] == run
 
 
+def test_runs_the_clock_does_not_separate_are_a_tie_won_by_the_smaller_error():
+    """Within 20 % of the cheapest CPU time the pick is the most accurate run (a second set of
+    timings reorders such runs; their errors do not move); beyond 20 % the cheaper wins; on
+    the exact pair count the cheapest always wins."""
+    runs = [
+        {"run": 0, "settings": {"scene.n": "10"}, "outcome": "ok", "error": 0.009,
+         "wall_s": 1.0, "cpu_s": 1.0, "pair_interactions": 4_000_000},
+        {"run": 1, "settings": {"scene.n": "20"}, "outcome": "ok", "error": 0.004,
+         "wall_s": 1.0, "cpu_s": 1.15, "pair_interactions": 4_000_001},
+        {"run": 2, "settings": {"scene.n": "30"}, "outcome": "ok", "error": 0.001,
+         "wall_s": 1.0, "cpu_s": 1.3, "pair_interactions": 9_000_000},
+    ]  # fmt: skip
+    cpu = StudyTable("diffusion", ["scene.n"], runs, "L2", resolution="scene.n", cost="cpu")
+    assert fastest_below(cpu, 0.01)["run"] == 1
+    runs[1]["cpu_s"], runs[0]["cpu_s"] = 1.0, 1.15  # the other order of the clock: same pick
+    assert fastest_below(cpu, 0.01)["run"] == 1
+    runs[1]["cpu_s"] = 0.9  # now run 0 costs more than 1.2 x run 1: not in the tie
+    assert fastest_below(cpu, 0.01)["run"] == 1
+    runs[1]["cpu_s"], runs[0]["cpu_s"] = 1.25, 1.0  # run 1 beyond 1.2 x the cheapest
+    assert fastest_below(cpu, 0.01)["run"] == 0
+    pairs = StudyTable("diffusion", ["scene.n"], runs, "L2", resolution="scene.n", cost="pairs")
+    assert fastest_below(pairs, 0.01)["run"] == 0
+
+
 def test_a_run_without_the_cost_is_not_plotted():
     rec = {"outcome": "ok", "error": 0.1, "wall_s": 1.0}
     assert plottable(rec, "wall")
