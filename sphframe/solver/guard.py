@@ -299,7 +299,7 @@ class StabilityGuard(Observer):
                 "sound speed (c0 >= 10 x the largest speed)"
             )
         if "domain" in what:
-            over = self._over_wall(sim, what)
+            over = self._over_wall(sim)
             if over:
                 return over
         if "density" in what or "domain" in what:
@@ -313,7 +313,7 @@ class StabilityGuard(Observer):
             "not well posed: reduce the time step or use the adaptive policy"
         )
 
-    def _over_wall(self, sim: Simulation, what: str) -> str:
+    def _over_wall(self, sim: Simulation) -> str:
         """For a particle beyond a walled face of the domain: whether it passed *over* that
         wall (beyond the wall particles' extent along another axis, e.g. above a tank wall's
         top) rather than through it. Then it is a splash that left the domain, not a wall
