@@ -40,6 +40,14 @@ def labels(scene: Any, particles: Any) -> tuple[np.ndarray, list[str]]:
     return out, names
 
 
+def lattice_slice(x: np.ndarray, axis: int, at: float, spacing: float) -> tuple[np.ndarray, float]:
+    """The particles of the lattice layer along ``axis`` nearest to ``at`` (within half a
+    spacing of it), and that layer's coordinate: a 3D view through the middle of a tank, where
+    a projection would show only its side walls."""
+    layer = float(x[np.argmin(np.abs(x[:, axis] - at)), axis])
+    return np.abs(x[:, axis] - layer) <= 0.5 * spacing * (1 + 1e-9), layer
+
+
 def draw_preview(cfg: Any, path: str | Path) -> tuple[Path, dict[str, int]]:
     """Draw the initial particles of ``cfg`` coloured by part to ``path`` (PNG); returns the
     path and the particle count of each part."""
@@ -62,8 +70,8 @@ def draw_preview(cfg: Any, path: str | Path) -> tuple[Path, dict[str, int]]:
         mid_y = float(np.median(x[fluid, 1])) if fluid.stop > fluid.start else mid_z
         cuts, titles = [], []
         for axis, at in ((2, mid_z), (1, mid_y)):
-            layer = x[np.argmin(np.abs(x[:, axis] - at)), axis]
-            cuts.append(np.abs(x[:, axis] - layer) <= 0.5 * spacing * (1 + 1e-9))
+            cut, layer = lattice_slice(x, axis, at, spacing)
+            cuts.append(cut)
             titles.append(
                 f"{'side view' if axis == 2 else 'plan'}: slice {'xyz'[axis]} = {layer:.4g} m"
             )

@@ -125,6 +125,36 @@ def test_f5_previews_a_cases_particles_by_part_before_running() -> None:
     run(body)
 
 
+def test_the_preview_of_a_3d_case_is_a_side_slice_not_a_projection() -> None:
+    """A 3D case's terminal preview draws the lattice layer through the middle of the depth (a
+    projection shows only the tank's side walls over the water), as ``sphframe preview``
+    does; the counts stay those of whole parts."""
+    from pathlib import Path
+
+    import numpy as np
+
+    from sphframe.config.pipeline import load_config
+    from sphframe.config.read import read_toml
+    from sphframe.io.preview import initial_particles, labels
+    from sphframe_tui.screens.dialogs import preview_figure
+
+    case = Path(__file__).parents[2] / "examples" / "cases" / "dam_break_3d_building.toml"
+    data = read_toml(case)
+    data["scene"]["dx"] = 0.04
+    cfg = load_config(data)
+    fig, counts = preview_figure(cfg)
+    lab, names = labels(cfg.scene, initial_particles(cfg))
+    assert counts == {n: int((lab == i).sum()) for i, n in enumerate(names)}
+    assert "side view: slice z = " in fig.title
+    water = next(c for c in fig.curves if c.label.startswith("water"))
+    # one layer of the water block: its x-y lattice points once each, not every layer's
+    points = {(round(a, 6), round(b, 6)) for a, b in zip(water.x, water.y, strict=True)}
+    assert len(points) == len(water.x) < counts["water"]
+    tank = next(c for c in fig.curves if c.label.startswith("tank"))
+    inside = (np.asarray(tank.x) > 0.0) & (np.asarray(tank.x) < 1.6) & (np.asarray(tank.y) > 0.0)
+    assert not inside.any(), "the side walls are not drawn over the water"
+
+
 def test_a_case_with_gauges_runs_from_the_tui() -> None:
     """The dam-break case, coarse and short, edited in the form (a probe added), run with
     ctrl+r: the run ends done and reports the case's front against Martin & Moyce and the

@@ -357,23 +357,31 @@ PREVIEW_POINTS = 3000
 
 def preview_figure(cfg: Any) -> tuple[Any, dict[str, int]]:
     """The initial particles of ``cfg`` as a figure of points, one curve per part (the case's
-    parts, else the particle groups), x against y (a 3D case from the side: its x-y
-    projection), and the count of each part. Built, not run."""
+    parts, else the particle groups), x against y (a 3D case from the side: the lattice layer
+    through the middle of its depth, as ``sphframe preview`` draws it, since a projection shows
+    only the tank's side walls), and the count of each part (all its particles). Built, not
+    run."""
     import numpy as np
 
-    from sphframe.io.preview import initial_particles, labels
+    from sphframe.io.preview import initial_particles, labels, lattice_slice
 
     from ..tracked import Curve, Figure
 
     particles = initial_particles(cfg)
     lab, names = labels(cfg.scene, particles)
     x = particles["x"]
+    title = f"{cfg.scene.kind}: {particles.n:,} particles"
+    shown = np.ones(len(x), dtype=bool)
+    if x.shape[1] == 3 and len(x):
+        mid_z = 0.5 * (float(x[:, 2].min()) + float(x[:, 2].max()))
+        shown, layer = lattice_slice(x, 2, mid_z, float(cfg.scene.spacing()))
+        title += f", side view: slice z = {layer:.4g} m"
     colours = ["cyan", "grey50", "red", "yellow", "green", "magenta", "blue", "white"]
     markers = "o#x+*%@&"  # told apart in a capture without colours too
     curves, counts = [], {}
     for i, name in enumerate(names):
-        rows = np.flatnonzero(lab == i)
-        counts[name] = int(rows.size)
+        counts[name] = int((lab == i).sum())
+        rows = np.flatnonzero((lab == i) & shown)
         if rows.size > PREVIEW_POINTS:
             rows = rows[:: -(-rows.size // PREVIEW_POINTS)]
         curves.append(
@@ -389,7 +397,7 @@ def preview_figure(cfg: Any) -> tuple[Any, dict[str, int]]:
     lo, hi = x.min(axis=0), x.max(axis=0)
     pad = 0.05 * float(max(hi[0] - lo[0], hi[1] - lo[1]))
     fig = Figure(
-        f"{cfg.scene.kind}: {particles.n:,} particles",
+        title,
         "x [m]",
         "y [m]",
         curves,
