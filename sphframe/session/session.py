@@ -413,10 +413,9 @@ def _checkpointed(writer: OutputWriter | None, checkpointer: Checkpointer | None
     it resumed from), else None."""
     if writer is None or checkpointer is None or writer.tmp is None:
         return None
-    from sphframe.io.checkpoint import FILE, FOLDER
+    from sphframe.io.folder import has_checkpoint
 
-    tmp = Path(writer.tmp)
-    return tmp if (tmp / FOLDER / FILE).is_file() else None
+    return Path(writer.tmp) if has_checkpoint(writer.tmp) else None
 
 
 def _discard(writer: OutputWriter | None) -> None:

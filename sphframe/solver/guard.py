@@ -65,7 +65,6 @@ class StabilityGuard(Observer):
         self._rho: tuple[float, float] | None = None
         self._box: tuple[np.ndarray, np.ndarray] | None = None
         self._bounded: dict[str, tuple[float, float]] = {}
-        self._offender: int | None = None
 
     # ---- reference scales -----------------------------------------------------------------
     def on_start(self, sim: Simulation) -> None:
@@ -117,9 +116,6 @@ class StabilityGuard(Observer):
     def _domain(self, sim: Simulation) -> tuple[np.ndarray, np.ndarray]:
         st = sim.current_state
         x = st.particles["x"]
-        f = st.free
-        fixed = np.ones(x.shape[0], dtype=bool)
-        fixed[f] = False
         box = sim.scene.box()
         if box is None:
             lo, hi = x.min(axis=0).astype(float), x.max(axis=0).astype(float)
@@ -127,7 +123,7 @@ class StabilityGuard(Observer):
             lo, hi = np.array(box[0], dtype=float), np.array(box[1], dtype=float)
         ext = np.maximum(hi - lo, st.dx)
         tol = self.wall_tolerance * st.dx
-        xf = x[fixed]
+        xf = _fixed_positions(st)
         out_lo, out_hi = lo.copy(), hi.copy()
         for a in range(st.dim):
             if st.period[a] > 0:
@@ -248,14 +244,13 @@ class StabilityGuard(Observer):
         p = st.particles
         pos = None
         where = ""
-        self._offender = i
         if i is not None and 0 <= i < p.n:
             group = next((g for g, s in p.groups.items() if s.start <= i < s.stop), "?")
             pos = np.asarray(p["x"][i], dtype=float).copy()
             where = f" at particle {i} ({group}, x = ({_vec(pos)}))"
         when = f" in {label}" if label else ""
         criterion = sim.dt_limit or ("fixed" if sim.time_step.config.kind == "fixed" else "")
-        cause = self._cause(sim, what)
+        cause = self._cause(sim, what, i)
         msg = (
             f"{what}{where}{when} at step {st.step}, t = {st.t:.6g} s; "
             f"dt = {st.dt:.4g} s, set by the {criterion or 'n/a'} criterion. "
@@ -273,7 +268,7 @@ class StabilityGuard(Observer):
             cause=cause,
         )
 
-    def _cause(self, sim: Simulation, what: str) -> str:
+    def _cause(self, sim: Simulation, what: str, i: int | None = None) -> str:
         st = sim.current_state
         lim = sim.explicit_limit
         if sim.time_step.config.kind == "fixed" and lim is not None and st.dt > lim.dt * 1.0001:
@@ -299,7 +294,7 @@ class StabilityGuard(Observer):
                 "sound speed (c0 >= 10 x the largest speed)"
             )
         if "domain" in what:
-            over = self._over_wall(sim)
+            over = self._over_wall(sim, i)
             if over:
                 return over
         if "density" in what or "domain" in what:
@@ -313,22 +308,19 @@ class StabilityGuard(Observer):
             "not well posed: reduce the time step or use the adaptive policy"
         )
 
-    def _over_wall(self, sim: Simulation) -> str:
+    def _over_wall(self, sim: Simulation, i: int | None) -> str:
         """For a particle beyond a walled face of the domain: whether it passed *over* that
         wall (beyond the wall particles' extent along another axis, e.g. above a tank wall's
         top) rather than through it. Then it is a splash that left the domain, not a wall
         penetration, and the remedy is a taller wall, not a smaller dt. '' otherwise."""
         st = sim.current_state
         box = sim.scene.box()
-        i = self._offender
         if box is None or i is None:
             return ""
         x = st.particles["x"]
         pos = np.asarray(x[i], dtype=float)
         lo, hi = np.asarray(box[0], dtype=float), np.asarray(box[1], dtype=float)
-        fixed = np.ones(x.shape[0], dtype=bool)
-        fixed[st.free] = False
-        xf = x[fixed]
+        xf = _fixed_positions(st)
         tol = self.wall_tolerance * st.dx
         names = "xyz"
         for a in range(st.dim):
@@ -351,6 +343,14 @@ class StabilityGuard(Observer):
                             f"(with the domain), or lower the flow"
                         )
         return ""
+
+
+def _fixed_positions(st: Any) -> np.ndarray:
+    """The positions of the particles the integrator does not move (walls, obstacles)."""
+    x = st.particles["x"]
+    fixed = np.ones(x.shape[0], dtype=bool)
+    fixed[st.free] = False
+    return x[fixed]
 
 
 def _first(count: Callable[..., int], locate: Callable[..., int], *args: Any) -> int:
