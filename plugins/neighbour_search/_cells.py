@@ -20,9 +20,11 @@ The build has three parallel stages, none with a Python call per particle:
 Each stage is a :func:`sphframe.compile.jit.sized_loop`, compiled with threads
 (:data:`parallel`) and serially (:data:`serial`, used for small sets).
 
-The grid is padded to three axes (unused ones have one cell). Along a periodic axis the
-neighbouring cells wrap around; with fewer than three cells the wrapped neighbours would repeat
-a cell, so then every cell of that axis is visited exactly once.
+The grid is padded to three axes (unused ones have one cell). A particle's candidates are the
+cells within :data:`REACH` of its own along each axis; along x they are one run of sorted slots,
+tested in one loop. Along a periodic axis the neighbouring cells wrap around; with fewer than
+``2 REACH + 1`` cells the wrapped neighbours would repeat a cell, so then every cell of that
+axis is visited exactly once.
 
 Distances are the minimum-image ones of :func:`sphframe.ops.pairs.min_image`, summed over
 k = 0, 1, 2 and compared with ``r2max = r * r``: bit for bit what the all-pairs reference does.
@@ -36,6 +38,12 @@ from numba import prange
 
 from sphframe.compile.jit import sized_loop
 from sphframe.ops.pairs import min_image
+
+#: cells are at least r / REACH wide along every used axis, and a particle's neighbours lie
+#: within REACH cells of its own along each axis. Half-radius cells (REACH = 2) test
+#: (5/2)^d r^d of candidates' space instead of 3^d r^d with cells of r: 31 % fewer distance
+#: tests in 2D, 42 % fewer in 3D
+REACH = 2
 
 
 @sized_loop()
@@ -144,11 +152,12 @@ def gather_rows(x, order):
 @numba.njit(cache=True, inline="always")
 def _wrap(c, d, n, periodic):
     """Index of the neighbour cell ``c + d`` along one axis, or -1 if there is none (or it
-    was already visited: with fewer than 3 periodic cells only the offsets 0..n-1 are used)."""
+    is visited at another offset: with fewer than ``2 REACH + 1`` periodic cells only the n
+    offsets ``-((n - 1) // 2) .. n // 2`` are used, one for each cell)."""
     cc = c + d
     if periodic:
-        if n < 3:
-            if d < 0 or d >= n:
+        if n < 2 * REACH + 1:
+            if d < -((n - 1) // 2) or d > n // 2:
                 return -1
             return cc % n
         if cc < 0:
@@ -171,33 +180,65 @@ def _dist2(xs, p, q, period):
 
 
 @numba.njit(cache=True, inline="always")
+def _take(xs, order, p, q0, q1, period, r2max, out, w, limit):
+    """Test the slots q0..q1-1 against the particle in slot p; write ``order[q]`` of each one
+    within the radius at ``out[w]`` while ``w < limit``, and advance w (returned)."""
+    for q in range(q0, q1):
+        if _dist2(xs, p, q, period) <= r2max:
+            if w < limit:
+                out[w] = order[q]
+            w += 1
+    return w
+
+
+@numba.njit(cache=True, inline="always")
 def _scan(xs, order, start, c, p, ncell, periodic, period, r2max, out, w, limit):
-    """Visit the neighbour cells of cell c for the particle in slot p and every slot q there
-    within the radius: write ``order[q]`` at ``out[w]`` while ``w < limit`` and advance w.
-    Returns the advanced w: with ``limit = w`` (nothing written) the count, with a padded row
-    and ``limit`` its length the count of a row that may have overflowed it."""
+    """Visit the neighbour cells of cell c (``REACH`` cells along each axis) for the particle
+    in slot p and every slot q there within the radius: write ``order[q]`` at ``out[w]`` while
+    ``w < limit`` and advance w. Returns the advanced w: with ``limit = w`` (nothing written)
+    the count, with a padded row and ``limit`` its length the count of a row that may have
+    overflowed it.
+
+    Cells that follow each other along x follow each other in the sorted slots, so the cells
+    of one (y, z) row are one run of slots, tested in one loop; only a periodic x row that
+    wraps around (a cell within ``REACH`` of an end) is visited cell by cell."""
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
     cx = c % nx
     cy = (c // nx) % ny
     cz = c // (nx * ny)
-    for dz in range(-1, 2):
+    px = periodic[0]
+    one_run = not px or (nx >= 2 * REACH + 1 and REACH <= cx < nx - REACH)
+    x0 = max(cx - REACH, 0) if not px else cx - REACH
+    x1 = min(cx + REACH, nx - 1) if not px else cx + REACH
+    for dz in range(-REACH, REACH + 1):
         z = _wrap(cz, dz, nz, periodic[2])
         if z < 0:
             continue
-        for dy in range(-1, 2):
+        for dy in range(-REACH, REACH + 1):
             y = _wrap(cy, dy, ny, periodic[1])
             if y < 0:
                 continue
-            for dx in range(-1, 2):
-                xq = _wrap(cx, dx, nx, periodic[0])
+            base = nx * (y + ny * z)
+            if one_run:
+                w = _take(
+                    xs,
+                    order,
+                    p,
+                    start[base + x0],
+                    start[base + x1 + 1],
+                    period,
+                    r2max,
+                    out,
+                    w,
+                    limit,
+                )
+                continue
+            for dx in range(-REACH, REACH + 1):
+                xq = _wrap(cx, dx, nx, px)
                 if xq < 0:
                     continue
-                nc = xq + nx * (y + ny * z)
-                for q in range(start[nc], start[nc + 1]):
-                    if _dist2(xs, p, q, period) <= r2max:
-                        if w < limit:
-                            out[w] = order[q]
-                        w += 1
+                nc = base + xq
+                w = _take(xs, order, p, start[nc], start[nc + 1], period, r2max, out, w, limit)
     return w
 
 

@@ -1,11 +1,12 @@
 r"""Cell-list (linked-cell) neighbour search, O(N), built in parallel with numba.
 
-Space is cut into a grid of cells no smaller than the search radius r along every axis, so the
-neighbours of a particle lie in its own cell and the :math:`3^d - 1` cells around it. Along a
-periodic axis the grid covers the box ``[lo, lo + L)`` with :math:`\lfloor L / r \rfloor`
-cells and the neighbouring cells wrap around; along the others it covers the particles'
-bounding box. The total number of cells is capped at N (and at least 64) by enlarging
-the cells, so that a sparse cloud with a small radius does not allocate a huge grid.
+Space is cut into a grid of cells no smaller than r / R along every axis (R =
+:data:`._cells.REACH`, 2), so the neighbours of a particle lie within R cells of its own along
+each axis. Along a periodic axis the grid covers the box ``[lo, lo + L)`` with
+:math:`\lfloor R L / r \rfloor` cells and the neighbouring cells wrap around; along the others
+it covers the particles' bounding box. The total number of cells is capped at
+:data:`CELLS_PER_PARTICLE` N (and at least 64) by enlarging the cells, so that a sparse cloud
+with a small radius does not allocate a huge grid.
 
 Particles are counting-sorted by cell in parallel and the CSR list is filled in two parallel
 passes (count, then fill), gathering per particle; see :mod:`._cells` for the stages.
@@ -29,6 +30,9 @@ from ._common import prepare, trivial
 #: cells are made this much (relatively) larger than r, so that a pair at distance exactly r
 #: is never put two cells apart by the rounding of ``(x - origin) / size``
 CELL_MARGIN = 1e-9
+#: the most cells per particle: half-radius cells hold 2 to 4 particles where the fluid is
+#: (2D and 3D lattices at h = 1.3 dx), and the bounding box of a dam break is mostly air
+CELLS_PER_PARTICLE = 4
 #: the largest padded table (entries of 4 bytes) of the one-pass build, 64 MB: up to about
 #: 4 x 10^5 particles in 2D (2 x 10^5 in 3D); larger sets count and then fill, so that the
 #: table never adds to the memory per particle of the largest runs
@@ -36,19 +40,26 @@ TABLE_MAX = 2**24
 
 
 def grid(
-    n: int, xmin: np.ndarray, xmax: np.ndarray, radius: float, per: np.ndarray, lo: np.ndarray
+    n: int,
+    xmin: np.ndarray,
+    xmax: np.ndarray,
+    radius: float,
+    per: np.ndarray,
+    lo: np.ndarray,
+    reach: int = 1,
 ):
     """Cell geometry padded to 3 axes, ``(origin, size, ncell, periodic)``, for n particles
-    whose bounding box is ``[xmin, xmax]``.
+    whose bounding box is ``[xmin, xmax]``, searched ``reach`` cells along each axis.
 
-    ``size[k] >= radius * (1 + CELL_MARGIN)`` on every used axis; unused axes have one cell.
+    ``size[k] >= radius * (1 + CELL_MARGIN) / reach`` on every used axis; unused axes have one
+    cell.
     """
     dim = xmin.shape[0]
     periodic = per > 0.0
     lower = np.where(periodic, lo, xmin)
     extent = np.where(periodic, per, xmax - lower)
-    cap = max(64, n)
-    cell = radius * (1.0 + CELL_MARGIN)
+    cap = max(64, CELLS_PER_PARTICLE * n)
+    cell = radius * (1.0 + CELL_MARGIN) / reach
     if cell <= 0.0:  # r = 0: only coincident points are neighbours; any cell size works
         cell = max(float(extent.max()), 1.0) / cap ** (1.0 / dim)
 
@@ -70,7 +81,7 @@ def grid(
 
 
 class CellList(NeighbourSearch):
-    """Cell-list search, O(N): parallel counting sort into cells of size >= r, CSR filled in
+    """Cell-list search, O(N): parallel counting sort into cells of size >= r / 2, CSR filled in
     one pass once a build has sized the rows (two passes the first time).
 
     Contract: row i of the returned CSR list holds every j (i included) with minimum-image
@@ -99,7 +110,7 @@ class CellList(NeighbourSearch):
         serial = nthreads == 1 or runs_serial(n, n * PAIRS_PER_ROW)
         k = _cells.serial if serial else _cells.parallel
         xmin, xmax = k.bounds(x, nthreads)
-        origin, size, ncell, periodic = grid(n, xmin, xmax, radius, per, lo)
+        origin, size, ncell, periodic = grid(n, xmin, xmax, radius, per, lo, _cells.REACH)
         cid = k.cell_ids(x, origin, size, ncell, periodic)
         order, start = k.counting_sort(cid, int(np.prod(ncell)), nthreads)
         xs = k.gather_rows(x, order)
