@@ -62,4 +62,6 @@ class DeltaSPH(Equation):
             return []
         from ._delta_sph_terms import delta_sph_pair
 
-        return [PairTerm(delta_sph_pair, into=("drho",), constants=self.constants)]
+        # a mapping, not the function: its values are fixed for the run (c0, g, h, the law), and
+        # evaluating them cost 30 us a rate evaluation, 1 % of a 12k-particle step
+        return [PairTerm(delta_sph_pair, into=("drho",), constants=self.constants(state))]

@@ -78,6 +78,7 @@ class FusedLoop:
         #: interactions this loop evaluated (a count per call, nothing per pair)
         self.last_pairs = 0
         self.pairs = 0
+        self._views: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
     # -- calling --------------------------------------------------------------------------
     def arguments(self, state: LoopState) -> list[Any]:
@@ -100,9 +101,7 @@ class FusedLoop:
         for name in lay.writable:
             args.append(field_array(p.fields, name, self.bound))
         for name in lay.readonly:
-            view = field_array(p.fields, name, self.bound).view()
-            view.flags.writeable = False
-            args.append(view)
+            args.append(self._readonly(name, field_array(p.fields, name, self.bound)))
         consts: dict[int, Mapping[str, Any]] = {}
         for k, name in lay.const_names:
             if k not in consts:
@@ -112,6 +111,17 @@ class FusedLoop:
                 value = tuple(float(c) for c in value)  # a tuple: no array in the pair loop
             args.append(value)
         return args
+
+    def _readonly(self, name: str, arr: np.ndarray) -> np.ndarray:
+        """A read-only view of field ``name``'s array ``arr``, made again only when the field's
+        array is another one (a view and its flag, at every call, cost a rate evaluation of
+        12k particles 1 % of its time)."""
+        cached = self._views.get(name)
+        if cached is None or cached[0] is not arr:
+            view = arr.view()
+            view.flags.writeable = False
+            self._views[name] = cached = (arr, view)
+        return cached[1]
 
     def __call__(self, state: LoopState) -> None:
         if state.period is not self._period and periodic_axes(state) != self.periodic:
