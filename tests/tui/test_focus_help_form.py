@@ -123,7 +123,8 @@ def test_changed_values_are_marked_reset_with_a_key_and_derived_values_shown() -
 
     placeholder, changed, n, app = run(body)
     t_end = Draft.for_scene("dam_break").cfg.scene.t_end
-    assert placeholder == f"derived: {t_end!r}"
+    assert placeholder == f"derived: {t_end:.6g}"  # a hint, not the 17 digits of repr
+    assert len(placeholder) < len(f"derived: {t_end!r}")
     assert "•" in changed
     assert n == 25 and not app.draft.dirty
 

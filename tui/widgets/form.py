@@ -72,6 +72,12 @@ def _show(v: Any) -> str:
     return repr(v) if isinstance(v, float) else str(v)  # repr: the shortest exact float
 
 
+def _show_derived(v: Any) -> str:
+    """A derived value as a hint: six significant digits for a float (the dam break's t_end,
+    0.1712... s, is not to be read to 17 digits; it is not typed back in)."""
+    return f"{v:.6g}" if isinstance(v, float) else _show(v)
+
+
 def _bounds(metadata: list[Any]) -> str:
     out = []
     for m in metadata:
@@ -244,7 +250,7 @@ class FieldRow(Vertical):
                     placeholder=(
                         "required"
                         if value is ...
-                        else f"derived: {_show(self.derived)}"
+                        else f"derived: {_show_derived(self.derived)}"
                         if spec.optional and self.derived is not None
                         else "derived"
                         if spec.optional
