@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
 from pydantic import Field
 
 #: the periodic boundary a depth-periodic 3D tank adds to its defaults
@@ -69,14 +68,3 @@ def check_depth(scene, config, who: str) -> None:
                 f"({scene.layers_z()} particle layers) is shorter than two "
                 f"kernel support radii ({2 * radius:.4g} m); make it deeper"
             )
-
-
-def mid_depth_slice(x: np.ndarray, depth: float, dx: float) -> np.ndarray:
-    """Mask of the particles within half a spacing of the mid-depth plane z = D/2 (the layer
-    nearest to it when the layers straddle the plane), for a side view of a 3D tank."""
-    z = x[:, 2]
-    dist = np.abs(z - 0.5 * depth)
-    near = dist <= 0.5 * dx * (1 + 1e-9)
-    if not near.any() and len(z):
-        near = dist <= dist.min() + 1e-9 * dx
-    return near

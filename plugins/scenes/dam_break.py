@@ -451,11 +451,11 @@ class DamBreak(TankScene):
         x, values, sliced = p["x"][f], p["p"][f] / (self.rho0 * self.g * 2 * self.a), False
         walls = np.delete(p["x"], f, axis=0)  # the fixed particles (f: a slice)
         if self.dim == 3:
-            from ._depth import mid_depth_slice
+            from sphframe.io.preview import lattice_slice
 
-            keep = mid_depth_slice(x, self.box()[1][2], state.dx)
+            keep = lattice_slice(x, 2, 0.5 * self.box()[1][2], state.dx)[0]
             x, values = x[keep][:, :2], values[keep]
-            walls = walls[mid_depth_slice(walls, self.box()[1][2], state.dx)][:, :2]
+            walls = walls[lattice_slice(walls, 2, 0.5 * self.box()[1][2], state.dx)[0]][:, :2]
             sliced = True
         return [
             Figure(

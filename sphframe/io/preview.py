@@ -43,7 +43,11 @@ def labels(scene: Any, particles: Any) -> tuple[np.ndarray, list[str]]:
 def lattice_slice(x: np.ndarray, axis: int, at: float, spacing: float) -> tuple[np.ndarray, float]:
     """The particles of the lattice layer along ``axis`` nearest to ``at`` (within half a
     spacing of it), and that layer's coordinate: a 3D view through the middle of a tank, where
-    a projection would show only its side walls."""
+    a projection would show only its side walls. One layer, also where two straddle ``at``
+    (the first of the two nearest). Used by ``sphframe preview``, the TUI's preview and the
+    3D scenes' figures."""
+    if not len(x):
+        return np.zeros(0, dtype=bool), float(at)
     layer = float(x[np.argmin(np.abs(x[:, axis] - at)), axis])
     return np.abs(x[:, axis] - layer) <= 0.5 * spacing * (1 + 1e-9), layer
 

@@ -144,9 +144,14 @@ def test_3d_figures_show_a_mid_depth_slice(kind, tmp_path):
     fields = [pn for fig in figures for pn in fig.panels if isinstance(pn, FieldPanel)]
     assert len(fields) == 1
     x = np.asarray(fields[0].x)
-    # one or two particle layers around z = D/2, drawn in the x-y plane
+    # one particle layer, the one nearest z = D/2, drawn in the x-y plane: also where the
+    # layers straddle the plane (an even number of them: both were drawn, twice the density)
     assert x.shape[1] == 2 and "mid-depth slice" in fields[0].title
-    assert 0 < len(x) < sim.state.particles.n / 2
+    st = sim.state
+    z = st.particles["x"][st.free][:, 2]
+    layers = np.unique(np.round(z / st.dx - 0.5))
+    assert len(layers) % 2 == 0 or kind == "dam_break"  # the hydrostatic box straddles
+    assert len(x) * len(layers) == st.free.stop - st.free.start
     for fig in figures:
         assert draw(fig, tmp_path).read_bytes()[:4] == b"\x89PNG"
     errors = sim.scene.errors(sim.state, sim.recorder)
