@@ -27,8 +27,8 @@ from sphframe.interfaces import NeighbourSearch
 
 from ._common import prepare, trivial
 
-#: cells are made this much (relatively) larger than r, so that a pair at distance exactly r
-#: is never put two cells apart by the rounding of ``(x - origin) / size``
+#: cells are made this much (relatively) larger than r / REACH, so that a pair at distance
+#: exactly r is never put more than REACH cells apart by the rounding of ``(x - origin) / size``
 CELL_MARGIN = 1e-9
 #: the most cells per particle: half-radius cells hold 2 to 4 particles where the fluid is
 #: (2D and 3D lattices at h = 1.3 dx), and the bounding box of a dam break is mostly air
