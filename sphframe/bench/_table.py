@@ -191,6 +191,9 @@ class Report:
     bench: str
     as_json: bool = False
     tables: list[BenchTable] = field(default_factory=list)
+    #: warnings about the figures (an unsteady machine), printed after the tables: on stderr
+    #: with ``--json``, so that stdout stays the document; also in it, under "notes"
+    notes: list[str] = field(default_factory=list)
 
     def add(self, t: BenchTable) -> BenchTable:
         self.tables.append(t)
@@ -207,6 +210,7 @@ class Report:
                 "argv": sys.argv[1:],
                 "machine": machine_info(),
                 "tables": [t.data() for t in self.tables],
+                "notes": list(self.notes),
             }
         )
 
@@ -219,8 +223,12 @@ class Report:
             json.dump(self.data(), sys.stdout, indent=1, allow_nan=False)
             sys.stdout.write("\n")
             sys.stdout.flush()
+            for note in self.notes:
+                print(f"warning: {note}", file=sys.stderr)
             return
         con = console()
         con.print(machine_line())
         for t in self.tables:
             con.print(t.rich)
+        for note in self.notes:
+            con.print(f"[yellow]warning:[/] {note}", highlight=False)

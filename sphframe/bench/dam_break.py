@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import time
@@ -163,8 +164,23 @@ PARTS = (
 )
 
 
-def _timed(sim, steps: int, threads: int | None) -> tuple[float, float, dict]:
-    """(wall seconds, simulated T advanced, timings) of ``steps`` steps at ``threads``."""
+#: untimed steps before the timed ones: the first compiles or loads the cache, and the next
+#: ones still ran 15 to 70 % slower than the steps after them (buffers and caches warming)
+WARMUP_STEPS = 5
+#: blocks the timed steps are cut into to see whether the machine held still
+BLOCKS = 5
+#: a spread of the blocks' step time beyond this (or one thread faster than several) marks the
+#: figures as taken on a machine that did not hold still
+UNSTEADY = 0.25
+
+
+def _timed(sim, steps: int, threads: int | None) -> tuple[float, float, dict, float]:
+    """(wall seconds, simulated T advanced, timings, spread) of ``steps`` steps at ``threads``.
+
+    ``spread``: the steps are timed in :data:`BLOCKS` blocks; for each, the time per step less
+    its neighbour rebuilds (which fall on some blocks and not others); the spread is (largest -
+    smallest) / median of those, :func:`block_spread`. The work per step changes little over a
+    bench's steps, so a large spread is the machine, not the run."""
     import numba
 
     before = numba.get_num_threads()
@@ -173,15 +189,52 @@ def _timed(sim, steps: int, threads: int | None) -> tuple[float, float, dict]:
     st = sim.state
     st.timings.clear()
     t_sim0 = st.t
+    nblocks = max(1, min(BLOCKS, steps))
+    per_step: list[float] = []
     t0 = time.perf_counter()
     try:
-        for _ in range(steps):
-            sim.step()
+        for b in range(nblocks):
+            k = steps * (b + 1) // nblocks - steps * b // nblocks
+            tb, nb = time.perf_counter(), st.timings.get("neighbours", 0.0)
+            for _ in range(k):
+                sim.step()
+            work = time.perf_counter() - tb - (st.timings.get("neighbours", 0.0) - nb)
+            per_step.append(work / max(k, 1))
     finally:
         numba.set_num_threads(before)
     wall = time.perf_counter() - t0
     T = (st.t - t_sim0) / sim.scene.time_unit  # t sqrt(2g/a)
-    return wall, T, dict(st.timings)
+    return wall, T, dict(st.timings), block_spread(per_step)
+
+
+def block_spread(per_step: list[float]) -> float:
+    """(largest - smallest) / median of the blocks' times per step; 0 for fewer than two."""
+    if len(per_step) < 2:
+        return 0.0
+    mid = statistics.median(per_step)
+    return (max(per_step) - min(per_step)) / mid if mid > 0 else 0.0
+
+
+def steadiness_note(rows: list[dict], threads: int) -> str | None:
+    """The warning for a table whose timings the machine disturbed, or None: a block spread
+    beyond :data:`UNSTEADY`, or, with several threads, one thread faster than them."""
+    what = []
+    for r in rows:
+        why = []
+        if r["spread"] > UNSTEADY:
+            why.append(f"the step time moved by {100 * r['spread']:.0f} % within a run")
+        if threads > 1 and r["scaling"] < 1.0:
+            why.append(f"one thread ran faster than {threads}")
+        if why:
+            what.append(f"at {r['particles']:,} particles " + " and ".join(why))
+    if not what:
+        return None
+    return (
+        "unsteady machine: "
+        + "; ".join(what)
+        + ". Something else is using the cores, so these figures are not fit to compare; "
+        "rerun on an idle machine"
+    )
 
 
 def _front_error(n: int, dim: int) -> float:
@@ -234,12 +287,16 @@ def _main(args: argparse.Namespace) -> int:
                 C("particle_steps_per_s", "particle-steps/s", unit="1/s"),
                 C("s_per_step_1_thread", "ms/step (1 thr)", unit="s"),
                 C("scaling", "scaling"),
+                C("spread", "spread"),
                 C("startup_s", "start-up (s)", unit="s"),
             ],
             caption=(
-                f"{steps} steps after the first (which compiles or loads the cache); "
-                "scaling = 1-thread / multi-thread time; start-up in a fresh process with a "
-                "warm cache: import, setup and first step"
+                f"{steps} steps after {WARMUP_STEPS} untimed ones (the first compiles or loads "
+                "the cache); "
+                "scaling = 1-thread / multi-thread time; spread = (largest - smallest) / "
+                "median step time of 5 blocks of either run, neighbour rebuilds left out "
+                f"(over {100 * UNSTEADY:.0f} %: the machine did not hold still); start-up in a "
+                "fresh process with a warm cache: import, setup and first step"
             ),
         )
     )
@@ -290,9 +347,10 @@ def _main(args: argparse.Namespace) -> int:
         n = resolution_for(target, dim)
         sim = Simulation.from_config(_config(n, add=extra, dim=dim))
         sim.setup()
-        sim.step()  # compile / load the cache
-        wall, T, timings = _timed(sim, steps, threads)
-        wall1, _, _ = _timed(sim, max(steps // 4, 5), 1)
+        for _ in range(WARMUP_STEPS):  # the first compiles or loads the cache
+            sim.step()
+        wall, T, timings, spread = _timed(sim, steps, threads)
+        wall1, _, _, spread1 = _timed(sim, max(steps // 4, 5), 1)
         wall1 *= steps / max(steps // 4, 5)
         st = sim.state
         assert st is not None, "set up above"
@@ -313,6 +371,7 @@ def _main(args: argparse.Namespace) -> int:
                 "particle_steps_per_s": st.particles.n * steps / wall,
                 "s_per_step_1_thread": wall1 / steps,
                 "scaling": wall1 / wall,
+                "spread": max(spread, spread1),
                 "startup_s": startup,
             },
             [
@@ -324,6 +383,7 @@ def _main(args: argparse.Namespace) -> int:
                 _table.rate(st.particles.n * steps / wall),
                 f"{1e3 * wall1 / steps:.2f}",
                 f"{wall1 / wall:.2f}x",
+                f"{100 * max(spread, spread1):.0f} %",
                 f"{startup:.2f}",
             ],
         )
@@ -365,6 +425,9 @@ def _main(args: argparse.Namespace) -> int:
                 f"{100 * other:.1f} %",
             ],
         )
+    note = steadiness_note(t.rows, threads)
+    if note:
+        report.notes.append(note)
     report.emit()
     return 0
 

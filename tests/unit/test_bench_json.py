@@ -27,6 +27,7 @@ def test_dam_break_json_rows_hold_the_raw_values(capsys):
     # the derived figures are those of the raw ones, unrounded
     assert row["particle_steps_per_s"] == pytest.approx(row["particles"] / row["s_per_step"])
     assert row["scaling"] == pytest.approx(row["s_per_step_1_thread"] / row["s_per_step"])
+    assert row["spread"] >= 0.0 and isinstance(data["notes"], list)
     assert {c["key"]: c["unit"] for c in tables["throughput"]["columns"]}["s_per_step"] == "s"
     (sol,) = tables["solution"]["rows"]
     assert sol["front_rms"] is None  # not asked for (--front): null, not NaN
@@ -73,3 +74,35 @@ def test_gauges_json(capsys):
     rows = data["tables"][0]["rows"]
     assert [r["what"] for r in rows] == ["rate evaluation", "probe", "height", "front", "force"]
     assert rows[0]["per_rate_evaluation"] == 1.0 and all(r["best_s"] > 0 for r in rows)
+
+
+def test_block_spread_is_the_range_over_the_median():
+    from sphframe.bench.dam_break import block_spread
+
+    assert block_spread([1.0, 1.1, 0.9, 1.0, 1.2]) == pytest.approx(0.3)
+    assert block_spread([2.0]) == 0.0 and block_spread([]) == 0.0
+
+
+def test_an_unsteady_machine_is_named_and_a_steady_one_is_not():
+    from sphframe.bench.dam_break import UNSTEADY, steadiness_note
+
+    steady = {"particles": 10104, "spread": 0.05, "scaling": 1.9}
+    assert steadiness_note([steady], threads=2) is None
+    noisy = {"particles": 99800, "spread": UNSTEADY + 0.2, "scaling": 1.7}
+    note = steadiness_note([steady, noisy], threads=2)
+    assert note is not None and "99,800" in note and "10,104" not in note and "45 %" in note
+    # one thread beating two is the machine, whatever the blocks say
+    inverted = {"particles": 10104, "spread": 0.05, "scaling": 0.95}
+    assert "one thread ran faster than 2" in (steadiness_note([inverted], threads=2) or "")
+    assert steadiness_note([inverted], threads=1) is None  # --threads 1: nothing to beat
+
+
+def test_the_warning_goes_to_stderr_with_json(capsys):
+    from sphframe.bench._table import Report
+
+    report = Report("x", as_json=True)
+    report.notes.append("unsteady machine: test")
+    report.emit()
+    out, err = capsys.readouterr()
+    assert json.loads(out)["notes"] == ["unsteady machine: test"]
+    assert "warning: unsteady machine: test" in err
