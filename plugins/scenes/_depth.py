@@ -68,3 +68,11 @@ def check_depth(scene, config, who: str) -> None:
                 f"({scene.layers_z()} particle layers) is shorter than two "
                 f"kernel support radii ({2 * radius:.4g} m); make it deeper"
             )
+
+
+def mid_depth_layer(scene, x, dx: float):
+    """Mask of the lattice layer of ``x`` nearest the mid-depth plane z = D/2 of a 3D tank, for
+    its side view (:func:`sphframe.io.preview.lattice_slice`)."""
+    from sphframe.io.preview import lattice_slice
+
+    return lattice_slice(x, 2, 0.5 * scene.box()[1][2], dx)[0]

@@ -451,11 +451,11 @@ class DamBreak(TankScene):
         x, values, sliced = p["x"][f], p["p"][f] / (self.rho0 * self.g * 2 * self.a), False
         walls = np.delete(p["x"], f, axis=0)  # the fixed particles (f: a slice)
         if self.dim == 3:
-            from sphframe.io.preview import lattice_slice
+            from ._depth import mid_depth_layer
 
-            keep = lattice_slice(x, 2, 0.5 * self.box()[1][2], state.dx)[0]
+            keep = mid_depth_layer(self, x, state.dx)
             x, values = x[keep][:, :2], values[keep]
-            walls = walls[lattice_slice(walls, 2, 0.5 * self.box()[1][2], state.dx)[0]][:, :2]
+            walls = walls[mid_depth_layer(self, walls, state.dx)][:, :2]
             sliced = True
         return [
             Figure(

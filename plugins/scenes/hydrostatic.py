@@ -334,11 +334,11 @@ class Hydrostatic(TankScene):
         x, values, where = p["x"][f], p["p"][f] / scale, "fluid (walls grey)"
         walls = np.delete(p["x"], f, axis=0)  # the fixed particles (f: a slice)
         if self.dim == 3:
-            from sphframe.io.preview import lattice_slice
+            from ._depth import mid_depth_layer
 
-            keep = lattice_slice(x, 2, 0.5 * self.box()[1][2], dx)[0]
+            keep = mid_depth_layer(self, x, dx)
             x, values, where = x[keep][:, :2], values[keep], "mid-depth slice"
-            walls = walls[lattice_slice(walls, 2, 0.5 * self.box()[1][2], dx)[0]][:, :2]
+            walls = walls[mid_depth_layer(self, walls, dx)][:, :2]
         return [
             Figure(
                 "hydrostatic_profile",

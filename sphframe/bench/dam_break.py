@@ -294,7 +294,7 @@ def _main(args: argparse.Namespace) -> int:
                 f"{steps} steps after {WARMUP_STEPS} untimed ones (the first compiles or loads "
                 "the cache); "
                 "scaling = 1-thread / multi-thread time; spread = (largest - smallest) / "
-                "median step time of 5 blocks of either run, neighbour rebuilds left out "
+                f"median step time of {BLOCKS} blocks of either run, neighbour rebuilds left out "
                 f"(over {100 * UNSTEADY:.0f} %: the machine did not hold still); start-up in a "
                 "fresh process with a warm cache: import, setup and first step"
             ),

@@ -74,7 +74,7 @@ def _show(v: Any) -> str:
 
 def _show_derived(v: Any) -> str:
     """A derived value as a hint: six significant digits for a float (the dam break's t_end,
-    0.1712... s, is not to be read to 17 digits; it is not typed back in)."""
+    0.18889769572321755 s, is not to be read to 17 digits; it is not typed back in)."""
     return f"{v:.6g}" if isinstance(v, float) else _show(v)
 
 
