@@ -211,3 +211,18 @@ def test_the_footer_fits_80_columns_and_the_legend_leaves_the_plot_there() -> No
             assert item in shown, footer
         assert all(right <= 80 for _, right in footer), footer
     assert narrow is False and toggled is True
+
+
+def test_a_derived_hint_follows_the_field_it_is_derived_from() -> None:
+    async def body():
+        app = SphApp(Draft.for_scene("dam_break"), write_output=False)
+        async with app.run_test(size=SIZE) as pilot:
+            before = app.query_one("#f-scene-t_end").placeholder
+            await type_into(pilot, "f-scene-T_end", "1")
+            await pilot.press("tab")
+            await pilot.pause()
+            return before, app.query_one("#f-scene-t_end").placeholder, app
+
+    before, after, app = run(body)
+    t_end = app.draft.cfg.scene.t_end  # T_end = 1: t_end = sqrt(a / 2g)
+    assert after == f"derived: {t_end:.6g}" != before

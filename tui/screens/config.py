@@ -459,7 +459,18 @@ class ConfigPane(Vertical):
             self.run_worker(self._structural(widget_id("f", event.path)))
             return
         self.refresh_validation()
+        self._refresh_derived()
         self.post_message(self.Changed())
+
+    def _refresh_derived(self) -> None:
+        """The hints of the fields the config derives (t_end from T_end) after an edit; a
+        config that does not validate derives nothing and leaves the last hints."""
+        if not self.draft.valid:
+            return
+        for row in self.query(FieldRow):
+            if row.spec.optional:
+                parent = row.path.rpartition(".")[0]
+                row.set_derived(self.draft.derived_at(parent).get(row.spec.name))
 
     @on(OpButton.Pressed)
     async def _op(self, event: Button.Pressed) -> None:

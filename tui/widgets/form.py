@@ -210,6 +210,23 @@ class FieldRow(Vertical):
         for name in self.query(".name"):
             name.update(self._name_text(self.has_class("-focus")))  # type: ignore[attr-defined]
 
+    def _placeholder(self) -> str:
+        """What an empty editor shows: "required", the value the config derives, or nothing."""
+        if self.value is ...:
+            return "required"
+        if not self.spec.optional:
+            return ""
+        return "derived" if self.derived is None else f"derived: {_show_derived(self.derived)}"
+
+    def set_derived(self, derived: Any) -> None:
+        """The value the config now derives for this field (another field changed it: the dam
+        break's t_end follows T_end): the empty editor's hint follows."""
+        if derived == self.derived:
+            return
+        self.derived = derived
+        for editor in self.query(Input):
+            editor.placeholder = self._placeholder()
+
     def on_descendant_focus(self) -> None:
         self.set_class(True, "-focus")
         self.query_one(".name", Label).update(self._name_text(True))
@@ -247,15 +264,7 @@ class FieldRow(Vertical):
                     type=kind,
                     valid_empty=spec.optional,
                     id=wid,
-                    placeholder=(
-                        "required"
-                        if value is ...
-                        else f"derived: {_show_derived(self.derived)}"
-                        if spec.optional and self.derived is not None
-                        else "derived"
-                        if spec.optional
-                        else ""
-                    ),
+                    placeholder=self._placeholder(),
                     select_on_focus=False,
                     compact=True,
                 )
