@@ -42,7 +42,7 @@ class Continuity(Equation):
         from sphframe.ops import terms
 
         if self.form == 3:
-            return [PairTerm(terms.continuity_monaghan_pair, into=("drho",))]
+            return [PairTerm(terms.continuity_monaghan_pair, into=("drho",), mirror=1)]
         pair = terms.continuity_direct_pair if self.form == 1 else terms.continuity_difference_pair
         return [PairTerm(pair, into=("acc",), finish=terms.times_rho_finish)]
 
@@ -77,4 +77,6 @@ class SummationDensity(Equation):
                     include_self=True,
                 )
             ]
-        return [PairTerm(terms.summation_pair, into=("rho",), assign=True, include_self=True)]
+        return [
+            PairTerm(terms.summation_pair, into=("rho",), assign=True, include_self=True, mirror=1)
+        ]

@@ -138,6 +138,7 @@ class Momentum(Equation):
                 constants=self.constants(state),
                 prepare=prepare,
                 prepared=("pr", "inv_rho"),
+                mirror=-1,
             )
         ]
 
@@ -186,5 +187,6 @@ class ArtificialViscosity(Equation):
                 terms.artificial_viscosity_pair,
                 into=("dv",),
                 constants={"alpha_c": self.alpha * float(state.constant("c0"))},
+                mirror=-1,
             )
         ]

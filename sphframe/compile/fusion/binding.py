@@ -99,6 +99,7 @@ def bind(term: PairTerm, index: int, particles: Any, constants: Mapping[str, Any
     pair_args = b.resolve(term.pair, (), f"pair function {b.fname}()", arrays=False)
     prepare_args = b.prepare_args()
     finish_args = b.finish_args()
+    b.mirror_weight()
     written = {n for n in term.into if n in particles.fields}
     if term.finish is not None:
         written |= set(term.owner.writes) & {a for a, k in finish_args if k is Arg.FIELD}
@@ -182,6 +183,22 @@ class _Binder:
             f"particles have ({', '.join(known) or 'none'}), nor one of its constants "
             f"({', '.join(sorted(self.constants)) or 'none'}){hint}"
         )
+
+    def mirror_weight(self) -> None:
+        """Check the field a mirrored term weighs its mirrored value by (``mirror_weight``)."""
+        w = self.term.mirror_weight
+        if self.term.mirror is None:
+            return
+        if w == "vol":
+            self.reads.update(("m", "rho"))
+        elif has_field(w, self.comp, self.particles):
+            self.reads.add(w)
+        else:
+            raise PairTermError(
+                f"{self.who}: pair term {self.fname}() mirrors by {w!r} "
+                "(`mirror_weight`), which is neither 'vol' nor a field the component "
+                "declares and the particles have"
+            )
 
     def prepare_args(self) -> list[tuple[str, Arg]]:
         """The parameters of the term's prepare function: constants and field values."""

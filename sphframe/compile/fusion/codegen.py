@@ -22,12 +22,37 @@ Every pair quantity is computed once per pair and only when a term asks for it; 
 plain difference instead of the minimum image. The module decorates ``fused`` with
 :func:`sphframe.compile.jit.sized_loop`, which compiles its serial twin; the terms' functions
 (and the njit functions among their constants) are inlined at numba's IR level.
+
+The half loop
+-------------
+A loop over the free particles whose terms all sum (none stores per pair, none skips the free
+neighbours) is written as a *half loop* (:attr:`Layout.half`): it takes two more arguments,
+``chunks`` (row bounds) and ``half`` (a flag), and when ``half`` is set it visits each pair of
+free particles once, from the lower index, adding the value of the pair (j, i) to j's sums at
+the same visit (the term's ``mirror``, or its pair function called again with i and j
+exchanged: :mod:`.term`, *Each pair once*)::
+
+    for phase in range(2):                              # even chunks, then odd ones
+        for cc in prange(...):                          # the chunks of one phase, in parallel
+            for i in range(chunks[ch], chunks[ch + 1]):  # ch = 2 cc + phase
+                ... as above; a free j < i is skipped, a free j > i also gets its value
+                acc[i] += <the row's sums>
+    for i in prange(i0, i1):                            # then each row's finish
+        <finish, or the sums stored, from acc[i]>
+
+Rows of one chunk write only their own chunk and the next: :func:`.chunks.half_chunks` makes
+the bounds so, from the list. Two chunks of one phase are never neighbours, so no two threads
+write the same j, without atomics or per-thread copies. Per pair, the shared work (the loads,
+the square root, the kernel, the mirrored terms) is done once instead of twice. With ``half``
+False the same function is the full loop (one phase; every row sums every neighbour): for a
+list whose free neighbours lie too far apart in index for enough chunks (a periodic wrap).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from dataclasses import field as dc_field
 from typing import Any
 
 import numpy as np
@@ -57,6 +82,36 @@ LEADING_ARGS = (
 )
 
 
+#: the half loop's two more (FusedLoop.arguments): its row bounds and whether to visit pairs once
+HALF_ARGS = ("chunks", "half")
+
+#: what a pair quantity becomes when i and j are exchanged (the exchanged call of a term)
+SWAPPED = {
+    "i": "j",
+    "j": "i",
+    "xij": "xji",
+    "gradW": "gradWji",
+    "vij": "vji",
+    "vol_i": "vol_j",
+    "vol_j": "vol_i",
+    "j_free": "True",  # i is a free particle: the half loop's rows are the free ones
+}
+
+
+def other_end(name: str) -> str:
+    """``rho_i`` <-> ``rho_j``: the same value at the pair's other particle."""
+    return name[:-2] + ("_j" if name.endswith("_i") else "_i")
+
+
+def half_eligible(bound: Sequence[BoundTerm]) -> bool:
+    """Whether the loop of ``bound`` can visit each pair once: its rows are the free particles,
+    and every term sums over them (none stores per pair or skips the free neighbours)."""
+    return all(
+        b.term.rows is None and not b.term.per_pair and not b.term.free_neighbours_only
+        for b in bound
+    )
+
+
 def readonly_name(name: str) -> str:
     """The loop's name for a field passed read-only (a pair function never writes)."""
     return f"{name}__ro"
@@ -78,10 +133,14 @@ class Layout:
     values_i: list[str]  # fields whose value at i (per row) some term asks for
     values_j: list[str]  # ... and at j (per pair)
     vector: dict[str, bool]  # field -> whether its values are 3-tuples
+    half: bool = False  # written as a half loop (the module docstring)
+    swap_i: list[str] = dc_field(default_factory=list)  # values at i only the exchanged calls take
+    swap_j: list[str] = dc_field(default_factory=list)  # ... and at j (loaded for mutual pairs)
 
     def signature(self) -> list[str]:
         return [
             *LEADING_ARGS,
+            *(HALF_ARGS if self.half else ()),
             *self.writable,
             *map(readonly_name, self.readonly),
             *(f"t{k}_{n}" for k, n in self.const_names),
@@ -101,10 +160,12 @@ class Layout:
         return not any(b.term.include_self for b in self.bound)
 
     def prepared_used(self) -> list[tuple[int, str]]:
-        """(term index, ``<name>_i`` / ``<name>_j``) of the prepared values the terms take."""
-        return sorted(
-            {(b.index, a) for b in self.bound for a, kind in b.pair_args if kind is Arg.PREPARED}
-        )
+        """(term index, ``<name>_i`` / ``<name>_j``) of the prepared values the terms take (in a
+        half loop, with the other ends the exchanged calls take)."""
+        used = {(b.index, a) for b in self.bound for a, kind in b.pair_args if kind is Arg.PREPARED}
+        if self.half:
+            used |= {(k, other_end(a)) for k, a in used if self.bound[k].term.mirror is None}
+        return sorted(used)
 
 
 def layout(
@@ -137,6 +198,27 @@ def layout(
         *values_j,
         *(a for b in bound for a, kind in b.prepare_args if kind is Arg.VALUE),
     }
+    half = half_eligible(bound)
+    swap_i: set[str] = set()
+    swap_j: set[str] = set()
+    if half:
+        for b in bound:
+            if b.term.mirror is not None:
+                w = b.term.mirror_weight
+                if w == "vol":
+                    uses |= {"vol_i", "vol_j"}
+                else:
+                    swap_i.add(w)
+                    swap_j.add(w)
+                continue
+            for a, kind in b.pair_args:
+                if kind is Arg.VALUE:  # the exchanged call takes f_j where it took f_i
+                    (swap_j if a.endswith("_i") else swap_i).add(a[:-2])
+                elif kind is Arg.CONTEXT and a in ("vol_i", "vol_j"):
+                    uses |= {"vol_i", "vol_j"}
+        swap_i -= set(values_i)
+        swap_j -= set(values_j)
+        loaded |= swap_i | swap_j
     vector = {name: field_array(fields, name, bound).ndim == 2 for name in loaded}
     return Layout(
         bound=list(bound),
@@ -151,6 +233,9 @@ def layout(
         values_i=values_i,
         values_j=values_j,
         vector=vector,
+        half=half,
+        swap_i=sorted(swap_i),
+        swap_j=sorted(swap_j),
     )
 
 
@@ -182,9 +267,7 @@ def generate(lay: Layout) -> Generated:
         from sphframe.compile.kernel_eval import Q_TINY
 
         head.append(f"Q_TINY = {Q_TINY!r}")
-    body = [
-        *_signature(lay),
-        *_particle_pass(lay),
+    row = [
         *_row_open(lay),
         *_neighbour_open(lay),
         *_geometry(lay),
@@ -193,8 +276,25 @@ def generate(lay: Layout) -> Generated:
         *_kernel(lay),
         *_motion(lay),
         *_term_calls(lay),
-        *_row_close(lay),
+        *_mirrored(lay),
     ]
+    if lay.half:
+        body = [
+            *_signature(lay),
+            *_particle_pass(lay),
+            *_accumulators(lay),
+            *_chunk_loops(lay),
+            *("        " + ln for ln in [*row, *_row_store(lay)]),
+            *_finish_pass(lay),
+        ]
+    else:
+        body = [
+            *_signature(lay),
+            *_particle_pass(lay),
+            "    for i in numba.prange(i0, i1):",
+            *row,
+            *_row_close(lay),
+        ]
     source = "\n".join([*head, "", "", f"@sized_loop(cache={cacheable}, fastmath=True)", *body, ""])
     return Generated(source, functions, cacheable)
 
@@ -270,7 +370,10 @@ def _call(lay: Layout, b: BoundTerm, role: str, args: list[tuple[str, Arg]]) -> 
 
 # ---- the sections ---------------------------------------------------------------------------
 def _signature(lay: Layout) -> list[str]:
-    return [f"def fused({', '.join(lay.signature())}):", f"    dim = {lay.dim}"]
+    out = [f"def fused({', '.join(lay.signature())}):", f"    dim = {lay.dim}"]
+    if lay.half:
+        out.append(f"    n__ = {readonly_name('x')}.shape[0]")
+    return out
 
 
 def _particle_pass(lay: Layout) -> list[str]:
@@ -279,11 +382,11 @@ def _particle_pass(lay: Layout) -> list[str]:
     need_vol = bool(lay.uses & {"vol_i", "vol_j"})
     if not prep and not need_vol:
         return []
-    out = [f"    n = {readonly_name('x')}.shape[0]"]
+    out = [] if lay.half else [f"    n__ = {readonly_name('x')}.shape[0]"]
     if need_vol:
-        out.append("    vol = np.empty(n)")
-    out += [f"    {b.local(name)} = np.empty(n)" for b in prep for name in b.term.prepared]
-    out.append("    for j in numba.prange(n):")
+        out.append("    vol = np.empty(n__)")
+    out += [f"    {b.local(name)} = np.empty(n__)" for b in prep for name in b.term.prepared]
+    out.append("    for j in numba.prange(n__):")
     if need_vol:
         out.append(f"        vol[j] = {readonly_name('m')}[j] / {readonly_name('rho')}[j]")
     for b in prep:
@@ -301,9 +404,8 @@ def _particle_pass(lay: Layout) -> list[str]:
 
 
 def _row_open(lay: Layout) -> list[str]:
-    """The row loop: the sums set to zero, the position and the i-values loaded."""
-    out = ["    for i in numba.prange(i0, i1):"]
-    out += [
+    """The row loop's body: the sums set to zero, the position and the i-values loaded."""
+    out = [
         f"{ROW}{var} = 0.0"
         for b in lay.bound
         if not b.term.per_pair  # stored per pair
@@ -311,7 +413,7 @@ def _row_open(lay: Layout) -> list[str]:
         for var in _sum(lay, b, name)
     ]
     out += [f"{ROW}xi{k} = {readonly_name('x')}[i, {k}]" for k in range(lay.dim)]
-    out += [f"{ROW}{name}_i = {_load(lay, name, 'i')}" for name in lay.values_i]
+    out += [f"{ROW}{name}_i = {_load(lay, name, 'i')}" for name in [*lay.values_i, *lay.swap_i]]
     if "vol_i" in lay.uses:
         out.append(f"{ROW}vol_i = vol[i]")
     out += [f"{ROW}t{k}_{a} = t{k}_{a[:-2]}[i]" for k, a in lay.prepared_used() if a.endswith("_i")]
@@ -325,6 +427,12 @@ def _neighbour_open(lay: Layout) -> list[str]:
         out += [f"{PAIR}if j < f0 or j >= f1:", f"{PAIR}    continue"]
     if lay.skips_self:
         out += [f"{PAIR}if j == i:", f"{PAIR}    continue"]
+    if lay.half:  # a free j below i was visited from j's row
+        out += [
+            f"{PAIR}mutual__ = half and j >= i0 and j < i1",
+            f"{PAIR}if mutual__ and j < i:",
+            f"{PAIR}    continue",
+        ]
     return out
 
 
@@ -423,4 +531,125 @@ def _row_close(lay: Layout) -> list[str]:
         for name in b.term.into:
             at_i = [f"{name}[i, {k}]" for k in range(lay.dim)] if b.vector[name] else [f"{name}[i]"]
             out += [f"{ROW}{f} {op} {v}" for f, v in zip(at_i, _sum(lay, b, name), strict=True)]
+    return out
+
+
+# ---- the half loop's sections (Layout.half) -----------------------------------------------------
+def _acc(b: BoundTerm, name: str) -> str:
+    """The array of one term's sums of ``name`` over all particles (half loop)."""
+    return f"{b.local(name)}__acc"
+
+
+def _accumulators(lay: Layout) -> list[str]:
+    """The sums of every particle, zero (of length 0 for the full loop: not used)."""
+    out = []
+    for b in lay.bound:
+        for name in b.term.into:
+            shape = "(n__ if half else 0, dim)" if b.vector[name] else "n__ if half else 0"
+            out.append(f"    {_acc(b, name)} = np.zeros({shape})")
+    return out
+
+
+def _chunk_loops(lay: Layout) -> list[str]:
+    """The rows by chunk: even chunks in parallel, then odd ones; one phase for the full loop."""
+    return [
+        "    nchunk__ = chunks.shape[0] - 1",
+        "    nphase__ = 2 if half else 1",
+        "    for phase__ in range(nphase__):",
+        "        for cc__ in numba.prange((nchunk__ - phase__ + nphase__ - 1) // nphase__):",
+        "            ch__ = cc__ * nphase__ + phase__",
+        "            for i in range(chunks[ch__], chunks[ch__ + 1]):",
+    ]
+
+
+def _swapped_call(lay: Layout, b: BoundTerm) -> str:
+    """The term's pair call for the pair (j, i), from the names of the pair (i, j)."""
+    parts = []
+    for a, kind in b.pair_args:
+        if kind is Arg.CONTEXT:
+            parts.append(SWAPPED.get(a, a))
+        elif kind is Arg.VALUE:
+            parts.append(other_end(a))
+        elif kind is Arg.PREPARED:
+            parts.append(b.local(other_end(a)))
+        else:  # a constant (pair functions take no arrays or sums)
+            parts.append(b.local(a))
+    return f"{b.local('pair')}({', '.join(parts)})"
+
+
+def _mirrored(lay: Layout) -> list[str]:
+    """For a mutual pair (both free, j > i): each term's value of the pair (j, i), added to j's
+    sums: the mirrored value ``mirror * q_i / q_j * c_ij``, or the exchanged call."""
+    if not lay.half:
+        return []
+    ind = PAIR + "    "
+    exchanged = [b for b in lay.bound if b.term.mirror is None]
+    args = {a for b in exchanged for a, kind in b.pair_args if kind is Arg.CONTEXT}
+    out = [f"{PAIR}if mutual__ and j > i:"]
+    out += [f"{ind}{name}_j = {_load(lay, name, 'j')}" for name in lay.swap_j]
+    if "xij" in args:
+        out.append(f"{ind}xji = " + _tuple(lay, [f"-d{k}" for k in range(lay.dim)]))
+    if "gradW" in args:
+        out.append(f"{ind}gradWji = " + _tuple(lay, [f"-F * d{k}" for k in range(lay.dim)]))
+    if "vij" in args:
+        out.append(f"{ind}vji = " + _tuple(lay, [f"-vij[{k}]" for k in range(lay.dim)]))
+    weights = sorted({b.term.mirror_weight for b in lay.bound if b.term.mirror is not None})
+    for w in weights:
+        out.append(f"{ind}q__{w} = {w}_i / {w}_j")
+    for b in lay.bound:
+        if b.term.mirror is None:
+            value = f"s{b.index}"
+            out.append(f"{ind}{value} = {_swapped_call(lay, b)}")
+            scale = ""
+        else:
+            value = f"c{b.index}"
+            sign = "-" if b.term.mirror < 0 else ""
+            scale = f"{sign}q__{b.term.mirror_weight} * "
+        for n_k, name in enumerate(b.term.into):
+            ref = value if len(b.term.into) == 1 else f"{value}[{n_k}]"
+            arr = _acc(b, name)
+            if b.vector[name]:
+                out += [f"{ind}{arr}[j, {k}] += {scale}{ref}[{k}]" for k in range(lay.dim)]
+            else:
+                out.append(f"{ind}{arr}[j] += {scale}{ref}")
+    return out
+
+
+def _row_store(lay: Layout) -> list[str]:
+    """The end of a row of the half loop: its sums added to its particle's (the full loop
+    closes the row there instead)."""
+    out = [f"{ROW}if half:"]
+    for b in lay.bound:
+        for name in b.term.into:
+            var = _sum(lay, b, name)
+            if b.vector[name]:
+                out += [f"{ROW}    {_acc(b, name)}[i, {k}] += {v}" for k, v in enumerate(var)]
+            else:
+                out.append(f"{ROW}    {_acc(b, name)}[i] += {var[0]}")
+    out.append(f"{ROW}else:")
+    out += ["    " + ln for ln in _row_close(lay)]
+    return out
+
+
+def _finish_pass(lay: Layout) -> list[str]:
+    """After every pair: each row's finish (or store) from the sums of its particle."""
+    out = ["    if half:", "        for i in numba.prange(i0, i1):"]
+    for b in lay.bound:
+        for name in b.term.into:
+            var = _sum(lay, b, name)
+            if b.vector[name]:
+                out += [f"{ROW}    {v} = {_acc(b, name)}[i, {k}]" for k, v in enumerate(var)]
+            else:
+                out.append(f"{ROW}    {var[0]} = {_acc(b, name)}[i]")
+    loads: dict[str, str] = {}  # what the finish functions take of row i, loaded again here
+    for b in lay.bound:
+        for a, kind in b.finish_args:
+            if kind is Arg.VALUE:
+                loads[a] = _load(lay, a[:-2], "i")
+            elif kind is Arg.PREPARED:
+                loads[b.local(a)] = f"{b.local(a[:-2])}[i]"
+            elif kind is Arg.CONTEXT and a == "vol_i":
+                loads[a] = "vol[i]"
+    out += [f"{ROW}    {name} = {value}" for name, value in loads.items()]
+    out += ["    " + ln for ln in _row_close(lay)]
     return out

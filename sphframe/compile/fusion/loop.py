@@ -22,6 +22,14 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["FusedLoop", "LoopState"]
 
 
+#: the half loop's chunks (:mod:`.chunks`): about this many over the rows, of at least
+#: MIN_CHUNK rows; below CHUNKS_PER_THREAD chunks a thread (a list whose mutual neighbours lie
+#: far apart in index) the parallel loop visits every pair from both ends instead
+MAX_CHUNKS = 64
+MIN_CHUNK = 64
+CHUNKS_PER_THREAD = 2
+
+
 class LoopState(Protocol):
     """The part of a solver state that a fused loop reads (the operators of :mod:`sphframe.ops`
     hand it a stand-in); a term's ``constants`` function gets the whole state."""
@@ -79,10 +87,15 @@ class FusedLoop:
         self.last_pairs = 0
         self.pairs = 0
         self._views: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        #: the half loop's chunks of the last neighbour list (its identity, the bounds)
+        self._chunks: tuple[Any, np.ndarray] | None = None
+        #: whether the last call visited each mutual pair once (a half loop with enough chunks)
+        self.last_half = False
 
     # -- calling --------------------------------------------------------------------------
-    def arguments(self, state: LoopState) -> list[Any]:
-        """The loop's arguments, in the order of :meth:`codegen.Layout.signature`."""
+    def arguments(self, state: LoopState, serial: bool = False) -> list[Any]:
+        """The loop's arguments, in the order of :meth:`codegen.Layout.signature`; ``serial``:
+        for the serial twin (a half loop then needs no more than one chunk)."""
         p, ck, nl, lay = state.particles, state.ck, state.nl, self.layout
         rows = state.free if self.rows is None else p.group(self.rows)
         args: list[Any] = [
@@ -98,6 +111,8 @@ class FusedLoop:
             state.free.start,
             state.free.stop,
         ]
+        if lay.half:
+            args += self._half_arguments(nl, rows, serial)
         for name in lay.writable:
             args.append(field_array(p.fields, name, self.bound))
         for name in lay.readonly:
@@ -111,6 +126,29 @@ class FusedLoop:
                 value = tuple(float(c) for c in value)  # a tuple: no array in the pair loop
             args.append(value)
         return args
+
+    def _half_arguments(self, nl: Any, rows: slice, serial: bool) -> list[Any]:
+        """``chunks`` and ``half`` of a half loop (:mod:`.chunks`): its chunks of this list,
+        made once per list; the pairs are visited once when the loop runs serially or has at
+        least :data:`CHUNKS_PER_THREAD` chunks a thread (else the full loop, on even chunks).
+        ``SPHFRAME_HALF_LOOP=0`` always takes the full loop (for comparisons)."""
+        import numba
+
+        threads = numba.get_num_threads()
+        if self._chunks is None or self._chunks[0] is not nl:
+            from sphframe.compile.fusion.chunks import half_chunks
+
+            target = max(MIN_CHUNK, (rows.stop - rows.start) // MAX_CHUNKS)
+            bounds = half_chunks(nl.offsets, nl.indices, rows.start, rows.stop, target)
+            self._chunks = (nl, bounds)
+        bounds = self._chunks[1]
+        enough = serial or len(bounds) - 1 >= CHUNKS_PER_THREAD * threads
+        self.last_half = enough and os.environ.get("SPHFRAME_HALF_LOOP", "1") != "0"
+        if not self.last_half:
+            from sphframe.compile.fusion.chunks import even_chunks
+
+            bounds = even_chunks(rows.start, rows.stop, 4 * threads)
+        return [bounds, self.last_half]
 
     def _readonly(self, name: str, arr: np.ndarray) -> np.ndarray:
         """A read-only view of field ``name``'s array ``arr``, made again only when the field's
@@ -138,11 +176,11 @@ class FusedLoop:
                     f"{p.fields[name].shape}, the neighbour list "
                     f"{nl.indices.shape} (one entry per listed pair)"
                 )
-        args = self.arguments(state)
         rows = state.free if self.rows is None else state.particles.group(self.rows)
         offsets = state.nl.offsets
         npairs = int(offsets[rows.stop]) - int(offsets[rows.start])
         fn = self._loop.pick(rows.stop - rows.start, npairs)
+        args = self.arguments(state, serial=fn is self._loop.serial)
         self.last_pairs = npairs
         self.pairs += npairs
         if self._compiled:

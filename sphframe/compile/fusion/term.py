@@ -52,6 +52,26 @@ implicit integrators), assembled by a generated loop from the same pair weight a
 Slots the loop skips keep their value (the pair (i, i) without ``include_self``, pairs beyond
 the support); such a term gives scalars, and has no ``finish``.
 
+Each pair once
+-------------
+The framework's loops visit each pair of free particles once (the *half loop*,
+:mod:`sphframe.compile.fusion.codegen`): the pair quantities are computed for (i, j) with
+i < j, and the value of the pair (j, i) is added to j's sums in the same visit. A term says how
+that value follows from the value of (i, j) with ``mirror``:
+
+- ``mirror=-1`` or ``+1``: :math:`c_{ji} = \pm (q_i / q_j)\,c_{ij}`, with :math:`q` the field
+  ``mirror_weight`` (the mass ``m`` by default, or ``"vol"`` for the volume :math:`m/\rho`).
+  The symmetric pressure gradient is antisymmetric in this sense (``-1``: :math:`m_i` instead
+  of :math:`m_j`, and :math:`\nabla_j W_{ji} = -\nabla_i W_{ij}`), Monaghan's continuity
+  symmetric (``+1``). Its pair function is called once per pair.
+- ``mirror=None`` (the default): nothing is assumed; the loop calls the pair function a second
+  time with i and j exchanged (``xij``, ``gradW`` and ``vij`` negated, ``<f>_i`` and
+  ``<f>_j`` exchanged, ``j_free`` True). Any term is correct so; a declared mirror saves the
+  second call. A wrong declaration gives wrong physics: ``tests/unit/test_mirror.py`` checks
+  every declared mirror of sphframe's plugins against the exchanged call.
+
+Pairs with a wall or fixed particle are visited from the free side only, as before.
+
 No term knows another: continuity, delta-SPH, artificial viscosity, momentum and a third-party
 passive scalar each give their own term, and the framework fuses them into one pass.
 """
@@ -134,6 +154,10 @@ class PairTerm:
     #: row (the names in ``into`` are then arrays of one entry per listed pair; see the module
     #: docstring): the coefficients of a sparse operator
     per_pair: bool = False
+    #: c_ji = mirror * (q_i / q_j) * c_ij with q the field ``mirror_weight`` ("vol": m/rho):
+    #: the half loop then adds the mirrored value to j instead of calling ``pair`` again
+    mirror: int | None = None
+    mirror_weight: str = "m"
     #: the component that owns the term (set by the framework)
     owner: Any = None
 
@@ -146,6 +170,10 @@ class PairTerm:
             raise ValueError(
                 "a per-pair term stores scalars, one per pair: no `finish`, `assign` or `vectors`"
             )
+        if self.mirror not in (None, 1, -1):
+            raise ValueError(f"`mirror` is +1, -1 or None, not {self.mirror!r}")
+        if self.mirror is not None and self.per_pair:
+            raise ValueError("a per-pair term stores each pair's own value: no `mirror`")
 
     def constants_for(self, state: Any) -> Mapping[str, Any]:
         c = self.constants

@@ -1,0 +1,204 @@
+"""The half loop (each pair of free particles visited once, :mod:`sphframe.compile.fusion`)
+against the full loop on the same state, and every mirror that sphframe's plugins declare
+against the exchanged call of the same pair function."""
+
+import numpy as np
+import pytest
+
+from sphframe.compile.fusion.binding import Arg
+from sphframe.compile.fusion.chunks import half_chunks
+from sphframe.compile.fusion.codegen import SWAPPED, other_end
+from sphframe.solver.simulation import Simulation
+
+DAM = {"scene": {"kind": "dam_break", "n": 14, "T_end": 0.3}}
+EQUATIONS = [
+    {"kind": "continuity"},
+    {"kind": "delta_sph"},
+    {"kind": "tait"},
+    {"kind": "momentum"},
+    {"kind": "artificial_viscosity"},
+]
+
+
+def _with(equations):
+    return {**DAM, "equations": equations}
+
+
+CASES = {
+    "dam break": DAM,
+    "3D dam break": {"scene": {"kind": "dam_break", "dim": 3, "n": 6, "T_end": 0.3}},
+    "modified pressure": _with(
+        [*EQUATIONS[:3], {"kind": "momentum", "modified_pressure": True}, EQUATIONS[4]]
+    ),
+    "summation density": _with([{"kind": "summation_density"}, *EQUATIONS[2:]]),
+    "Shepard density": _with([{"kind": "summation_density", "normalised": True}, *EQUATIONS[2:]]),
+    "continuity form 1": _with([{"kind": "continuity", "form": 1}, *EQUATIONS[1:]]),
+    "continuity form 2": _with([{"kind": "continuity", "form": 2}, *EQUATIONS[1:]]),
+    "Taylor-Green (periodic)": {"scene": {"kind": "taylor_green", "n": 16}},
+}
+
+
+def _stepped(config, steps=30):
+    sim = Simulation.from_config(config)
+    sim.setup()
+    for _ in range(steps):  # a moved state: the velocities and densities differ per pair
+        sim.step()
+    return sim
+
+
+def _outputs(loop, st, half, monkeypatch):
+    """The fields the loop writes, after one call from the same state, half or full."""
+    monkeypatch.setenv("SPHFRAME_HALF_LOOP", "1" if half else "0")
+    p = st.particles
+    before = {name: p.fields[name].copy() for name in loop.layout.writable}
+    loop(st)
+    after = {name: p.fields[name].copy() for name in loop.layout.writable}
+    for name, arr in before.items():
+        p.fields[name][...] = arr
+    return after, loop.last_half
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_the_half_loop_sums_what_the_full_loop_sums(case, monkeypatch):
+    sim = _stepped(CASES[case])
+    st = sim.state
+    halves = [loop for loop in sim.fused_loops if loop.layout.half]
+    assert halves, "every case has a loop over the free particles"
+    for loop in halves:
+        full, was_half = _outputs(loop, st, False, monkeypatch)
+        assert not was_half
+        half, was_half = _outputs(loop, st, True, monkeypatch)
+        for name in full:
+            a, b = full[name][st.free], half[name][st.free]
+            scale = np.abs(a).max()
+            # the same sums in another order, mirrored values in place of calls: roundoff
+            assert np.abs(a - b).max() <= 1e-12 * scale, (loop.names, name)
+        if case != "Taylor-Green (periodic)":
+            assert was_half, f"{loop.names}: a tank's lattice gives enough chunks"
+
+
+def test_the_half_loop_changes_the_result_when_a_mirror_is_wrong(monkeypatch):
+    """The comparison above can fail: declare the continuity term's mirror with the wrong
+    sign, and the half loop's density rate is no longer the full loop's."""
+    import dataclasses
+
+    from sphframe_plugins.equations import continuity
+
+    real = continuity.Continuity.pair_terms
+
+    def wrong(self, state):
+        return [dataclasses.replace(t, mirror=-t.mirror) for t in real(self, state)]
+
+    monkeypatch.setattr(continuity.Continuity, "pair_terms", wrong)
+    sim = _stepped(DAM, steps=5)
+    loop = next(lp for lp in sim.fused_loops if lp.layout.half)
+    full, _ = _outputs(loop, sim.state, False, monkeypatch)
+    half, _ = _outputs(loop, sim.state, True, monkeypatch)
+    a, b = full["drho"][sim.state.free], half["drho"][sim.state.free]
+    assert np.abs(a - b).max() > 1e-3 * np.abs(a).max()
+
+
+def _random_arguments(bound, vector, rng):
+    """Random values for every parameter name of a bound term's pair function, as the loop
+    names them at both ends: pair quantities, i- and j-values, prepared values."""
+    x = rng.normal(size=3)
+    v_i, v_j = rng.normal(size=3), rng.normal(size=3)
+    F = -abs(rng.normal())
+    vals = {
+        "i": 3,
+        "j": 7,
+        "xij": tuple(x),
+        "xji": tuple(-x),
+        "r2": float(x @ x),
+        "r": float(np.sqrt(x @ x)),
+        "W": abs(rng.normal()),
+        "F": F,
+        "gradW": tuple(F * x),
+        "gradWji": tuple(-F * x),
+        "vij": tuple(v_i - v_j),
+        "vji": tuple(v_j - v_i),
+        "vol_i": abs(rng.normal()) + 0.1,
+        "vol_j": abs(rng.normal()) + 0.1,
+        "h": 0.3,
+        "eta2": 1e-4 * 0.09,
+        "dim": 3,
+        "j_free": True,
+        "True": True,
+    }
+    for a, kind in bound.pair_args:
+        if kind in (Arg.VALUE, Arg.PREPARED):
+            for end in (a, other_end(a)):
+                field = end[:-2]
+                if field == "v":
+                    vals[end] = tuple(v_i if end.endswith("_i") else v_j)
+                elif vector.get(field):
+                    vals[end] = tuple(rng.normal(size=3))
+                else:
+                    vals[end] = abs(rng.normal()) + 0.5
+    w = bound.term.mirror_weight
+    if w != "vol":
+        vals.setdefault(f"{w}_i", abs(rng.normal()) + 0.5)
+        vals.setdefault(f"{w}_j", abs(rng.normal()) + 0.5)
+    return vals
+
+
+def _call(bound, consts, vals, swapped):
+    args = []
+    for a, kind in bound.pair_args:
+        if kind is Arg.CONST:
+            args.append(consts[a])
+        elif kind is Arg.CONTEXT:
+            args.append(vals[SWAPPED.get(a, a) if swapped else a])
+        else:
+            args.append(vals[other_end(a) if swapped else a])
+    out = bound.term.pair.py_func(*args)
+    return np.atleast_1d(np.asarray(out, dtype=float))
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if "periodic" not in c])
+def test_every_declared_mirror_is_the_exchanged_call(case):
+    """c_ji = mirror (q_i / q_j) c_ij, checked against the pair function itself called with i
+    and j exchanged, over random pair quantities: a wrong sign or weight fails."""
+    sim = Simulation.from_config(CASES[case])
+    st = sim.setup()
+    rng = np.random.default_rng(7)
+    checked = 0
+    for loop in sim.fused_loops:
+        for b in loop.bound:
+            if b.term.mirror is None:
+                continue
+            consts = b.term.constants_for(st)
+            vector = {**loop.layout.vector, "v": True}
+            for _ in range(20):
+                vals = _random_arguments(b, vector, rng)
+                w = b.term.mirror_weight
+                q = vals[f"{w}_i"] / vals[f"{w}_j"]
+                direct = _call(b, consts, vals, swapped=False)
+                exchanged = _call(b, consts, vals, swapped=True)
+                np.testing.assert_allclose(
+                    exchanged, b.term.mirror * q * direct, rtol=1e-12, atol=1e-14
+                )
+            checked += 1
+    assert checked, "each case composes at least one mirrored term"
+
+
+def test_chunks_keep_each_chunks_writes_within_the_next():
+    """The chunk rule of the half loop's phases, on a list whose reach varies: the mutual
+    neighbours of every row of chunk t lie below the end of chunk t + 1."""
+    rng = np.random.default_rng(3)
+    n = 2000
+    rows = []
+    for i in range(n):
+        span = 300 if i % 97 == 0 else 20  # a few rows reach far ahead
+        rows.append(np.unique(rng.integers(max(0, i - 20), min(n, i + span), 8)))
+    offsets = np.concatenate([[0], np.cumsum([len(r) for r in rows])]).astype(np.int64)
+    indices = np.concatenate(rows).astype(np.int64)
+    b = half_chunks(offsets, indices, 0, n, 50)
+    assert b[0] == 0 and b[-1] == n and np.all(np.diff(b) >= 1)
+    for t in range(len(b) - 1):
+        for i in range(b[t], b[t + 1]):
+            js = indices[offsets[i] : offsets[i + 1]]
+            js = js[js > i]
+            if js.size:
+                assert js.max() < b[min(t + 2, len(b) - 1)]
+    assert len(b) - 1 >= 4, "a mostly local list gives several chunks"
