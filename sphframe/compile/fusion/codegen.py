@@ -535,19 +535,17 @@ def _row_close(lay: Layout) -> list[str]:
 
 
 # ---- the half loop's sections (Layout.half) -----------------------------------------------------
-def _acc(b: BoundTerm, name: str) -> str:
-    """The array of one term's sums of ``name`` over all particles (half loop)."""
-    return f"{b.local(name)}__acc"
+def _columns(lay: Layout) -> dict[str, int]:
+    """The column of each sum variable in the half loop's one array of sums, ``acc__`` (n,
+    columns): one row per particle, so a pair's additions to j fall in one cache line (one
+    array per sum cost the 12k dam break's loop a fifth more)."""
+    names = [v for b in lay.bound for name in b.term.into for v in _sum(lay, b, name)]
+    return {v: k for k, v in enumerate(names)}
 
 
 def _accumulators(lay: Layout) -> list[str]:
-    """The sums of every particle, zero (of length 0 for the full loop: not used)."""
-    out = []
-    for b in lay.bound:
-        for name in b.term.into:
-            shape = "(n__ if half else 0, dim)" if b.vector[name] else "n__ if half else 0"
-            out.append(f"    {_acc(b, name)} = np.zeros({shape})")
-    return out
+    """The sums of every particle, zero (no rows for the full loop: not used)."""
+    return [f"    acc__ = np.zeros((n__ if half else 0, {len(_columns(lay))}))"]
 
 
 def _chunk_loops(lay: Layout) -> list[str]:
@@ -593,6 +591,7 @@ def _mirrored(lay: Layout) -> list[str]:
         out.append(f"{ind}gradWji = " + _tuple(lay, [f"-F * d{k}" for k in range(lay.dim)]))
     if "vij" in args:
         out.append(f"{ind}vji = " + _tuple(lay, [f"-vij[{k}]" for k in range(lay.dim)]))
+    cols = _columns(lay)
     weights = sorted({b.term.mirror_weight for b in lay.bound if b.term.mirror is not None})
     for w in weights:
         out.append(f"{ind}q__{w} = {w}_i / {w}_j")
@@ -607,11 +606,9 @@ def _mirrored(lay: Layout) -> list[str]:
             scale = f"{sign}q__{b.term.mirror_weight} * "
         for n_k, name in enumerate(b.term.into):
             ref = value if len(b.term.into) == 1 else f"{value}[{n_k}]"
-            arr = _acc(b, name)
-            if b.vector[name]:
-                out += [f"{ind}{arr}[j, {k}] += {scale}{ref}[{k}]" for k in range(lay.dim)]
-            else:
-                out.append(f"{ind}{arr}[j] += {scale}{ref}")
+            refs = [f"{ref}[{k}]" for k in range(lay.dim)] if b.vector[name] else [ref]
+            for v, r in zip(_sum(lay, b, name), refs, strict=True):
+                out.append(f"{ind}acc__[j, {cols[v]}] += {scale}{r}")
     return out
 
 
@@ -619,13 +616,7 @@ def _row_store(lay: Layout) -> list[str]:
     """The end of a row of the half loop: its sums added to its particle's (the full loop
     closes the row there instead)."""
     out = [f"{ROW}if half:"]
-    for b in lay.bound:
-        for name in b.term.into:
-            var = _sum(lay, b, name)
-            if b.vector[name]:
-                out += [f"{ROW}    {_acc(b, name)}[i, {k}] += {v}" for k, v in enumerate(var)]
-            else:
-                out.append(f"{ROW}    {_acc(b, name)}[i] += {var[0]}")
+    out += [f"{ROW}    acc__[i, {k}] += {v}" for v, k in _columns(lay).items()]
     out.append(f"{ROW}else:")
     out += ["    " + ln for ln in _row_close(lay)]
     return out
@@ -634,13 +625,7 @@ def _row_store(lay: Layout) -> list[str]:
 def _finish_pass(lay: Layout) -> list[str]:
     """After every pair: each row's finish (or store) from the sums of its particle."""
     out = ["    if half:", "        for i in numba.prange(i0, i1):"]
-    for b in lay.bound:
-        for name in b.term.into:
-            var = _sum(lay, b, name)
-            if b.vector[name]:
-                out += [f"{ROW}    {v} = {_acc(b, name)}[i, {k}]" for k, v in enumerate(var)]
-            else:
-                out.append(f"{ROW}    {var[0]} = {_acc(b, name)}[i]")
+    out += [f"{ROW}    {v} = acc__[i, {k}]" for v, k in _columns(lay).items()]
     loads: dict[str, str] = {}  # what the finish functions take of row i, loaded again here
     for b in lay.bound:
         for a, kind in b.finish_args:
