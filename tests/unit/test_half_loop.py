@@ -73,8 +73,34 @@ def test_the_half_loop_sums_what_the_full_loop_sums(case, monkeypatch):
             scale = np.abs(a).max()
             # the same sums in another order, mirrored values in place of calls: roundoff
             assert np.abs(a - b).max() <= 1e-12 * scale, (loop.names, name)
-        if case != "Taylor-Green (periodic)":
-            assert was_half, f"{loop.names}: a tank's lattice gives enough chunks"
+        assert was_half
+
+
+@pytest.mark.parametrize("case", ["dam break", "Taylor-Green (periodic)"])
+@pytest.mark.parametrize("chunks", [3, 16, 64])
+def test_pairs_further_apart_than_a_chunk_are_evaluated_from_both_ends(case, chunks):
+    """Even chunks too small to hold the list's reach (as a parallel loop takes when the list
+    gives too few): the pairs beyond a chunk's reach are evaluated from both rows, the others
+    once, and the sums are the full loop's."""
+    from sphframe.compile.fusion.chunks import even_chunks
+
+    sim = _stepped(CASES[case])
+    st = sim.state
+    loop = next(lp for lp in sim.fused_loops if lp.layout.half)
+    p = st.particles
+    results = []
+    for half in (False, True):
+        args = loop.arguments(st, serial=True)
+        k = loop.layout.signature().index("chunks")
+        args[k] = even_chunks(st.free.start, st.free.stop, chunks)
+        args[k + 1] = half
+        before = {name: p.fields[name].copy() for name in loop.layout.writable}
+        loop._loop.serial(*args)
+        results.append({name: p.fields[name][st.free].copy() for name in before})
+        for name, arr in before.items():
+            p.fields[name][...] = arr
+    for name, a in results[0].items():
+        assert np.abs(a - results[1][name]).max() <= 1e-12 * np.abs(a).max(), name
 
 
 def test_the_half_loop_changes_the_result_when_a_mirror_is_wrong(monkeypatch):

@@ -1,14 +1,14 @@
-"""Row bounds of the half loop: chunks such that the rows of one chunk write only their own
-chunk and the next (imports numba; :mod:`.loop` imports it when a half loop is first called).
+"""Row bounds of the half loop (imports numba; :mod:`.loop` imports it when a half loop is
+first called).
 
-In the half loop (:mod:`.codegen`) row i adds the value of a mutual pair (i, j), j > i, to j.
-If the rows are cut into chunks :math:`[b_t, b_{t+1})` with every such j of chunk t below
-:math:`b_{t+2}`, the even chunks write disjoint ranges, and so do the odd ones: each phase runs
-its chunks in parallel with no two threads writing one particle. :func:`half_chunks` cuts the
-rows greedily from the left, each chunk at least ``target`` rows and stretched until the reach
-of the one before it ends inside it. Particles in spatial order (the scenes' lattices, the
-column sweep of :mod:`sphframe.solver.ordering`) reach a few columns ahead; a periodic wrap
-reaches across the box, and then the chunks are few.
+In the half loop (:mod:`.codegen`, *The half loop*) row i of chunk t gives the value of a pair
+(i, j), j > i, to j when j lies in chunk t or t + 1; the pairs further apart are evaluated from
+both ends. :func:`half_chunks` cuts the rows so that no pair is further apart: greedily from
+the left, each chunk at least ``target`` rows and stretched until the reach of the one before
+it ends inside it. Particles in spatial order (the scenes' lattices, the column sweep of
+:mod:`sphframe.solver.ordering`) reach a few columns ahead, so the chunks stay small; a
+periodic wrap reaches across the box, and the chunks become few (:mod:`.loop` then takes even
+ones).
 """
 
 from __future__ import annotations

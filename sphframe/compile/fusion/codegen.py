@@ -27,25 +27,30 @@ The half loop
 -------------
 A loop over the free particles whose terms all sum (none stores per pair, none skips the free
 neighbours) is written as a *half loop* (:attr:`Layout.half`): it takes two more arguments,
-``chunks`` (row bounds) and ``half`` (a flag), and when ``half`` is set it visits each pair of
-free particles once, from the lower index, adding the value of the pair (j, i) to j's sums at
-the same visit (the term's ``mirror``, or its pair function called again with i and j
-exchanged: :mod:`.term`, *Each pair once*)::
+``chunks`` (row bounds) and ``half`` (a flag), and when ``half`` is set it visits a pair of free
+particles once, from the lower index, adding the value of the pair (j, i) to j's sums at the
+same visit (the term's ``mirror``, or its pair function called again with i and j exchanged:
+:mod:`.term`, *Each pair once*)::
 
     for phase in range(2):                              # even chunks, then odd ones
         for cc in prange(...):                          # the chunks of one phase, in parallel
+            lo, hi = <start of the chunk before>, <end of the chunk after>
             for i in range(chunks[ch], chunks[ch + 1]):  # ch = 2 cc + phase
-                ... as above; a free j < i is skipped, a free j > i also gets its value
+                ... as above; a free j in [lo, i) is skipped (its row gave i its value),
+                a free j in (i, hi) also gets its value from this visit
                 acc[i] += <the row's sums>
     for i in prange(i0, i1):                            # then each row's finish
         <finish, or the sums stored, from acc[i]>
 
-Rows of one chunk write only their own chunk and the next: :func:`.chunks.half_chunks` makes
-the bounds so, from the list. Two chunks of one phase are never neighbours, so no two threads
-write the same j, without atomics or per-thread copies. Per pair, the shared work (the loads,
-the square root, the kernel, the mirrored terms) is done once instead of twice. With ``half``
-False the same function is the full loop (one phase; every row sums every neighbour): for a
-list whose free neighbours lie too far apart in index for enough chunks (a periodic wrap).
+A row writes only its own chunk and the next, so two chunks of one phase (never neighbours)
+never write the same particle: no atomics, no per-thread copies. A pair of free particles
+further apart in index than that (across a periodic wrap, or in a shuffled order) is
+evaluated from both rows, each adding only its own value, as in the full loop. Both rows
+apply the same rule (i and j in the same or neighbouring chunks), so each pair is counted
+once. :func:`.chunks.half_chunks` stretches the chunks until every mutual pair of the list
+lies within that reach. Per pair, the shared work (the loads, the square root, the kernel,
+the mirrored terms) is done once instead of twice. With ``half`` False the same function is
+the full loop (one phase; every row sums every neighbour; ``SPHFRAME_HALF_LOOP=0``).
 """
 
 from __future__ import annotations
@@ -428,11 +433,7 @@ def _neighbour_open(lay: Layout) -> list[str]:
     if lay.skips_self:
         out += [f"{PAIR}if j == i:", f"{PAIR}    continue"]
     if lay.half:  # a free j below i was visited from j's row
-        out += [
-            f"{PAIR}mutual__ = half and j >= i0 and j < i1",
-            f"{PAIR}if mutual__ and j < i:",
-            f"{PAIR}    continue",
-        ]
+        out += [f"{PAIR}if half and j < i and j >= lo__:", f"{PAIR}    continue"]
     return out
 
 
@@ -556,6 +557,9 @@ def _chunk_loops(lay: Layout) -> list[str]:
         "    for phase__ in range(nphase__):",
         "        for cc__ in numba.prange((nchunk__ - phase__ + nphase__ - 1) // nphase__):",
         "            ch__ = cc__ * nphase__ + phase__",
+        # the rows this chunk shares its pairs with: the chunk before it and the one after
+        "            lo__ = chunks[ch__ - 1] if ch__ > 0 else chunks[0]",
+        "            hi__ = chunks[ch__ + 2] if ch__ + 2 <= nchunk__ else chunks[nchunk__]",
         "            for i in range(chunks[ch__], chunks[ch__ + 1]):",
     ]
 
@@ -583,7 +587,7 @@ def _mirrored(lay: Layout) -> list[str]:
     ind = PAIR + "    "
     exchanged = [b for b in lay.bound if b.term.mirror is None]
     args = {a for b in exchanged for a, kind in b.pair_args if kind is Arg.CONTEXT}
-    out = [f"{PAIR}if mutual__ and j > i:"]
+    out = [f"{PAIR}if half and j > i and j < hi__:"]
     out += [f"{ind}{name}_j = {_load(lay, name, 'j')}" for name in lay.swap_j]
     if "xij" in args:
         out.append(f"{ind}xji = " + _tuple(lay, [f"-d{k}" for k in range(lay.dim)]))

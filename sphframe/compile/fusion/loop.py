@@ -24,7 +24,8 @@ __all__ = ["FusedLoop", "LoopState"]
 
 #: the half loop's chunks (:mod:`.chunks`): about this many over the rows, of at least
 #: MIN_CHUNK rows; below CHUNKS_PER_THREAD chunks a thread (a list whose mutual neighbours lie
-#: far apart in index) the parallel loop visits every pair from both ends instead
+#: far apart in index) the parallel loop takes even chunks instead, and the pairs further apart
+#: in index than a chunk are evaluated from both ends
 MAX_CHUNKS = 64
 MIN_CHUNK = 64
 CHUNKS_PER_THREAD = 2
@@ -89,7 +90,7 @@ class FusedLoop:
         self._views: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         #: the half loop's chunks of the last neighbour list (its identity, the bounds)
         self._chunks: tuple[Any, np.ndarray] | None = None
-        #: whether the last call visited each mutual pair once (a half loop with enough chunks)
+        #: whether the last call was a half loop (not ``SPHFRAME_HALF_LOOP=0``)
         self.last_half = False
 
     # -- calling --------------------------------------------------------------------------
@@ -128,10 +129,12 @@ class FusedLoop:
         return args
 
     def _half_arguments(self, nl: Any, rows: slice, serial: bool) -> list[Any]:
-        """``chunks`` and ``half`` of a half loop (:mod:`.chunks`): its chunks of this list,
-        made once per list; the pairs are visited once when the loop runs serially or has at
-        least :data:`CHUNKS_PER_THREAD` chunks a thread (else the full loop, on even chunks).
-        ``SPHFRAME_HALF_LOOP=0`` always takes the full loop (for comparisons)."""
+        """``chunks`` and ``half`` of a half loop (:mod:`.codegen`, *The half loop*): chunks
+        that hold every mutual pair of this list (:func:`.chunks.half_chunks`, made once per
+        list) where there are at least :data:`CHUNKS_PER_THREAD` of them a thread (or the loop
+        runs serially); else even chunks, and the pairs further apart in index than a chunk
+        are evaluated from both ends. ``SPHFRAME_HALF_LOOP=0`` takes the full loop (for
+        comparisons)."""
         import numba
 
         threads = numba.get_num_threads()
@@ -142,12 +145,11 @@ class FusedLoop:
             bounds = half_chunks(nl.offsets, nl.indices, rows.start, rows.stop, target)
             self._chunks = (nl, bounds)
         bounds = self._chunks[1]
-        enough = serial or len(bounds) - 1 >= CHUNKS_PER_THREAD * threads
-        self.last_half = enough and os.environ.get("SPHFRAME_HALF_LOOP", "1") != "0"
-        if not self.last_half:
+        self.last_half = os.environ.get("SPHFRAME_HALF_LOOP", "1") != "0"
+        if not serial and len(bounds) - 1 < CHUNKS_PER_THREAD * threads:
             from sphframe.compile.fusion.chunks import even_chunks
 
-            bounds = even_chunks(rows.start, rows.stop, 4 * threads)
+            bounds = even_chunks(rows.start, rows.stop, 2 * CHUNKS_PER_THREAD * threads)
         return [bounds, self.last_half]
 
     def _readonly(self, name: str, arr: np.ndarray) -> np.ndarray:
