@@ -50,13 +50,22 @@ def count_outside_box(x, start, stop, lo, hi):
 
 @sized_loop()
 def max_row_norm2(v, start, stop):
-    """Largest |v_i|^2 over rows start..stop of ``v`` (n, dim); 0 for no rows."""
+    """Largest |v_i|^2 over rows start..stop of ``v`` (n, dim); 0 for no rows. The common
+    widths are written out: a loop over the columns of unknown length inside the loop over
+    rows kept the compiler from vectorising it (3x slower on 12k rows of 2)."""
     best = 0.0
-    for i in numba.prange(start, stop):
-        s = 0.0
-        for d in range(v.shape[1]):
-            s += v[i, d] * v[i, d]
-        best = max(best, s)
+    if v.shape[1] == 2:
+        for i in numba.prange(start, stop):
+            best = max(best, v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1])
+    elif v.shape[1] == 3:
+        for i in numba.prange(start, stop):
+            best = max(best, v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2])
+    else:
+        for i in numba.prange(start, stop):
+            s = 0.0
+            for d in range(v.shape[1]):
+                s += v[i, d] * v[i, d]
+            best = max(best, s)
     return best
 
 
