@@ -10,15 +10,18 @@ dam break with Wendland C2 (December 2026, this repository):
 =====  ========  ==========  ==========  ============
 dim    h / dx    neighbours  N           bytes / N
 =====  ========  ==========  ==========  ============
-2      1.3       20          333,656     428
-2      2.0       44          338,216     730
-3      1.3       80          191,628     1,098
-3      1.8       178         244,244     2,096
+2      1.3       20          317,517     479
+2      2.0       44          321,964     790
+3      1.3       80          419,582     1,020
+3      1.8       178         322,256     2,185
 =====  ========  ==========  ==========  ============
 
 so :data:`BYTES_BASE` + :data:`BYTES_PER_NEIGHBOUR` × (neighbours on the lattice) per
-particle, a fit rounded up: it over-estimates the four measurements by 2–3 % and the small
-3D one by 3 %. What is free is the smallest of the memory the kernel reports available
+particle, a fit rounded up: it over-estimates the four measurements by 2 %, 1 %, 17 % and 2 %.
+The fluid pair loop visits each pair once and keeps every particle's sums in one array while
+it does (:mod:`sphframe.compile.fusion.codegen`, *The half loop*): 6 sums in 2D, 8 in 3D, 48
+and 64 bytes a particle, measured as such (2D at h = 1.3 dx: 431 bytes a particle before,
+3D at 1.8 dx: 2,116), and included in :data:`BYTES_BASE`. What is free is the smallest of the memory the kernel reports available
 (``MemAvailable``), a control group's limit less its usage, and the address-space limit
 (``ulimit -v``) less the process's current size, over :data:`ADDRESS_SPACE_FACTOR`.
 """
@@ -33,8 +36,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-#: bytes per particle besides its neighbours, by dimension (see the module's table)
-BYTES_BASE = {1: 150.0, 2: 180.0, 3: 290.0}
+#: bytes per particle besides its neighbours, by dimension (see the module's table; 1D, not
+#: measured again, has 32 added for a half loop of four sums)
+BYTES_BASE = {1: 182.0, 2: 228.0, 3: 354.0}
 #: bytes per listed neighbour of a particle, by dimension
 BYTES_PER_NEIGHBOUR = {1: 13.0, 2: 13.0, 3: 10.5}
 #: a run's address space (what ``ulimit -v`` limits) over its resident memory (what the

@@ -58,6 +58,8 @@ def test_estimate_covers_the_arrays_a_run_allocates(dim):
     st = sim.setup()
     held = sum(a.nbytes for a in st.particles.fields.values())
     held += st.nl.offsets.nbytes + st.nl.indices.nbytes
+    # the half loop's sums of every particle, allocated at each evaluation
+    held += max(loop.layout.sum_columns for loop in sim.fused_loops) * 8 * st.particles.n
     k = checks.lattice_neighbours(sim.kernel, dim)[0]
     estimate = st.particles.n * memory.bytes_per_particle(dim, k)
     assert held <= estimate <= 1.6 * held

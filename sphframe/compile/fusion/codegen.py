@@ -164,6 +164,12 @@ class Layout:
         """Whether no term takes the pair (i, i), so the neighbour loop skips it for all."""
         return not any(b.term.include_self for b in self.bound)
 
+    @property
+    def sum_columns(self) -> int:
+        """The columns of a half loop's array of every particle's sums (0 for another loop):
+        what it allocates per particle and evaluation, 8 bytes each."""
+        return len(_columns(self)) if self.half else 0
+
     def prepared_used(self) -> list[tuple[int, str]]:
         """(term index, ``<name>_i`` / ``<name>_j``) of the prepared values the terms take (in a
         half loop, with the other ends the exchanged calls take)."""
