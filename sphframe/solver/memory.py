@@ -21,9 +21,11 @@ particle, a fit rounded up: it over-estimates the four measurements by 2 %, 1 %,
 The fluid pair loop visits each pair once and keeps every particle's sums in one array while
 it does (:mod:`sphframe.compile.fusion.codegen`, *The half loop*): 6 sums in 2D, 8 in 3D, 48
 and 64 bytes a particle, measured as such (2D at h = 1.3 dx: 431 bytes a particle before,
-3D at 1.8 dx: 2,116), and included in :data:`BYTES_BASE`. What is free is the smallest of the memory the kernel reports available
-(``MemAvailable``), a control group's limit less its usage, and the address-space limit
-(``ulimit -v``) less the process's current size, over :data:`ADDRESS_SPACE_FACTOR`.
+3D at 1.8 dx: 2,116), and included in :data:`BYTES_BASE`.
+
+What is free is the smallest of the memory the kernel reports available (``MemAvailable``),
+a control group's limit less its usage, and the address-space limit (``ulimit -v``) less the
+process's current size, over :data:`ADDRESS_SPACE_FACTOR`.
 """
 
 from __future__ import annotations
