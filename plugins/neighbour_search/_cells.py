@@ -182,12 +182,48 @@ def _dist2(xs, p, q, period):
 @numba.njit(cache=True, inline="always")
 def _take(xs, order, p, q0, q1, period, r2max, out, w, limit):
     """Test the slots q0..q1-1 against the particle in slot p; write ``order[q]`` of each one
-    within the radius at ``out[w]`` while ``w < limit``, and advance w (returned)."""
-    for q in range(q0, q1):
-        if _dist2(xs, p, q, period) <= r2max:
+    within the radius at ``out[w]`` while ``w < limit``, and advance w (returned).
+
+    Without a branch on the test: half the candidates of half-radius cells lie within the
+    radius, a coin toss the processor cannot predict. Every candidate is written at ``out[w]``
+    and w advances only for one within the radius, so the next one overwrites a rejected one
+    (a row ends with its last accepted entry; the padded table's slack may hold a rejected
+    one, beyond the count). Open 2D and 3D boxes have their distance written out (no loop of
+    unknown length, no minimum image per component); the sums are the same as
+    :func:`_dist2`'s, and :class:`AllPairs`'s, bit for bit."""
+    dim = xs.shape[1]
+    open_box = True
+    for k in range(dim):
+        open_box = open_box and not period[k] > 0.0
+    if open_box and dim == 2:
+        a0, a1 = xs[p, 0], xs[p, 1]
+        for q in range(q0, q1):
+            d0 = a0 - xs[q, 0]
+            d1 = a1 - xs[q, 1]
+            r2 = 0.0 + d0 * d0
+            r2 += d1 * d1
             if w < limit:
                 out[w] = order[q]
-            w += 1
+            w += r2 <= r2max
+        return w
+    if open_box and dim == 3:
+        a0, a1, a2 = xs[p, 0], xs[p, 1], xs[p, 2]
+        for q in range(q0, q1):
+            d0 = a0 - xs[q, 0]
+            d1 = a1 - xs[q, 1]
+            d2 = a2 - xs[q, 2]
+            r2 = 0.0 + d0 * d0
+            r2 += d1 * d1
+            r2 += d2 * d2
+            if w < limit:
+                out[w] = order[q]
+            w += r2 <= r2max
+        return w
+    for q in range(q0, q1):
+        inside = _dist2(xs, p, q, period) <= r2max
+        if w < limit:
+            out[w] = order[q]
+        w += inside
     return w
 
 
@@ -243,62 +279,58 @@ def _scan(xs, order, start, c, p, ncell, periodic, period, r2max, out, w, limit)
 
 
 @sized_loop()
-def count_rows(xs, order, start, ncell, periodic, period, r2max):
-    """Neighbour count of every particle, indexed by original particle number."""
+def count_rows(xs, order, cid, start, ncell, periodic, period, r2max):
+    """Neighbour count of every particle, indexed by original particle number. In parallel
+    over the sorted slots (``cid``: each particle's cell), not the cells: the threads then
+    share the particles evenly wherever they sit (by cells, the thread given the lower half
+    of a dam break's tank got most of the fluid)."""
     n = xs.shape[0]
-    ncells = start.shape[0] - 1
     counts = np.empty(n, dtype=np.int64)
     dummy = np.empty(0, dtype=np.int64)
-    for c in prange(ncells):
-        for p in range(start[c], start[c + 1]):
-            counts[order[p]] = _scan(
-                xs, order, start, c, p, ncell, periodic, period, r2max, dummy, 0, 0
-            )
+    for p in prange(n):
+        i = order[p]
+        counts[i] = _scan(xs, order, start, cid[i], p, ncell, periodic, period, r2max, dummy, 0, 0)
     return counts
 
 
 @sized_loop()
-def fill_rows(xs, order, start, ncell, periodic, period, r2max, offsets):
+def fill_rows(xs, order, cid, start, ncell, periodic, period, r2max, offsets):
     """CSR indices for the ``offsets`` that :func:`count_rows` gave (same loop, same test)."""
     n = xs.shape[0]
-    ncells = start.shape[0] - 1
     indices = np.empty(offsets[n], dtype=np.int64)
-    for c in prange(ncells):
-        for p in range(start[c], start[c + 1]):
-            i = order[p]
-            _scan(
-                xs,
-                order,
-                start,
-                c,
-                p,
-                ncell,
-                periodic,
-                period,
-                r2max,
-                indices,
-                offsets[i],
-                offsets[i + 1],
-            )
+    for p in prange(n):
+        i = order[p]
+        _scan(
+            xs,
+            order,
+            start,
+            cid[i],
+            p,
+            ncell,
+            periodic,
+            period,
+            r2max,
+            indices,
+            offsets[i],
+            offsets[i + 1],
+        )
     return indices
 
 
 @sized_loop()
-def count_fill_capped(xs, order, start, ncell, periodic, period, r2max, cap):
+def count_fill_capped(xs, order, cid, start, ncell, periodic, period, r2max, cap):
     """One pass for both :func:`count_rows` and :func:`fill_rows`: every particle's count and
     its first ``cap`` neighbours in a padded ``(n, cap)`` table (rows indexed by original
     particle number). Where no count exceeds ``cap`` the table is the list
     (:func:`compress_rows`), and the distance tests are made once instead of twice."""
     n = xs.shape[0]
-    ncells = start.shape[0] - 1
     counts = np.empty(n, dtype=np.int64)
     table = np.empty((n, cap), dtype=np.int32)  # half the memory of int64 (n < 2^31)
-    for c in prange(ncells):
-        for p in range(start[c], start[c + 1]):
-            i = order[p]
-            counts[i] = _scan(
-                xs, order, start, c, p, ncell, periodic, period, r2max, table[i], 0, cap
-            )
+    for p in prange(n):
+        i = order[p]
+        counts[i] = _scan(
+            xs, order, start, cid[i], p, ncell, periodic, period, r2max, table[i], 0, cap
+        )
     return counts, table
 
 

@@ -118,15 +118,17 @@ class CellList(NeighbourSearch):
         cap = self._row_cap
         table = None
         if cap:
-            counts, table = k.count_fill_capped(xs, order, start, ncell, periodic, per, r2max, cap)
+            counts, table = k.count_fill_capped(
+                xs, order, cid, start, ncell, periodic, per, r2max, cap
+            )
         else:
-            counts = k.count_rows(xs, order, start, ncell, periodic, per, r2max)
+            counts = k.count_rows(xs, order, cid, start, ncell, periodic, per, r2max)
         offsets = k.prefix_offsets(counts)
         most = int(counts.max())
         if table is not None and most <= cap:
             indices = k.compress_rows(table, offsets)
         else:  # no table, or a row outgrew it: fill the list in a second pass
-            indices = k.fill_rows(xs, order, start, ncell, periodic, per, r2max, offsets)
+            indices = k.fill_rows(xs, order, cid, start, ncell, periodic, per, r2max, offsets)
         # the next build of a set of this size fills a padded table in one pass when its rows
         # fit: a quarter more than the fullest row now (rebuilds of a moving set change little)
         cap = int(1.25 * most) + 4
