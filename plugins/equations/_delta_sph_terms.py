@@ -23,3 +23,38 @@ def delta_sph_pair(
     if correct:
         psi -= excess_density(-rho0 * dot3(grav, xij), rho0, c0, eos_k)  # p_h = rho0 g.x_ji
     return -coeff * vol_j * psi * brookshaw_weight(F, r2, eta2)
+
+
+@numba.njit(cache=True)
+def delta_sph_split_pair(
+    xij, r2, F, eta2, vol_j, rho_i, rho_j, coeff, grav, rho0, c0, eos_k, excess_density
+):
+    r""":func:`delta_sph_pair` with the hydrostatic correction, as two values whose sum it is.
+    With :math:`E(p) = \rho(p) - \rho_0` and :math:`p = \rho_0\mathbf g\cdot\mathbf x_{ij}`,
+    the correction :math:`E(-p)` is :math:`E_e - E_o`, with the even part :math:`E_e = [E(p) +
+    E(-p)]/2` and the odd part :math:`E_o = [E(p) - E(-p)]/2`, so that :math:`c_{ij}` is the
+    sum of
+
+    .. math:: c^o_{ij} = -2\delta h c_0 V_j(\rho_j - \rho_i + E_o)\,w,\qquad
+              c^e_{ij} = 2\delta h c_0 V_j E_e\,w,\qquad
+              w = \frac{\mathbf x_{ij}\cdot\nabla_i W_{ij}}{r^2 + \eta^2}.
+
+    Exchanging i and j flips the sign of :math:`\rho_j - \rho_i` and of :math:`E_o`, not of
+    :math:`E_e` or w: the odd value of (j, i) is :math:`-(V_i/V_j)` times that of (i, j), the
+    even one :math:`+(V_i/V_j)` times. A loop over each pair once (``mirror=(-1, 1)``,
+    weighed by the volume) then evaluates the pair's two inverse laws of state once, instead
+    of calling the pair function again; the nonlinear inverse law is neither odd nor even, so
+    the whole correction has no mirror."""
+    p = rho0 * dot3(grav, xij)
+    e_plus = excess_density(p, rho0, c0, eos_k)
+    e_minus = excess_density(-p, rho0, c0, eos_k)
+    k = coeff * vol_j * brookshaw_weight(F, r2, eta2)
+    odd = -k * (rho_j - rho_i + 0.5 * (e_plus - e_minus))
+    even = k * 0.5 * (e_plus + e_minus)
+    return odd, even
+
+
+@numba.njit(cache=True)
+def add_parts_finish(i, odd, even, drho):
+    """drho_i += the odd and the even sum of :func:`delta_sph_split_pair`."""
+    drho[i] += odd + even

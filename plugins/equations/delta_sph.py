@@ -60,8 +60,24 @@ class DeltaSPH(Equation):
     def pair_terms(self, state):
         if self.delta == 0:
             return []
-        from ._delta_sph_terms import delta_sph_pair
+        from ._delta_sph_terms import add_parts_finish, delta_sph_pair, delta_sph_split_pair
 
         # a mapping, not the function: its values are fixed for the run (c0, g, h, the law), and
         # evaluating them cost 30 us a rate evaluation, 1 % of a 12k-particle step
-        return [PairTerm(delta_sph_pair, into=("drho",), constants=self.constants(state))]
+        consts = self.constants(state)
+        if not consts["correct"]:  # rho_j - rho_i alone: antisymmetric
+            return [
+                PairTerm(
+                    delta_sph_pair, into=("drho",), constants=consts, mirror=-1, mirror_weight="vol"
+                )
+            ]
+        return [
+            PairTerm(
+                delta_sph_split_pair,
+                into=("odd", "even"),
+                finish=add_parts_finish,
+                constants={k: v for k, v in consts.items() if k != "correct"},
+                mirror=(-1, 1),
+                mirror_weight="vol",
+            )
+        ]

@@ -201,11 +201,26 @@ def test_every_declared_mirror_is_the_exchanged_call(case):
                 q = vals[f"{w}_i"] / vals[f"{w}_j"]
                 direct = _call(b, consts, vals, swapped=False)
                 exchanged = _call(b, consts, vals, swapped=True)
-                np.testing.assert_allclose(
-                    exchanged, b.term.mirror * q * direct, rtol=1e-12, atol=1e-14
-                )
+                signs = np.array(b.term.mirror_signs())
+                np.testing.assert_allclose(exchanged, signs * q * direct, rtol=1e-12, atol=1e-14)
             checked += 1
     assert checked, "each case composes at least one mirrored term"
+
+
+def test_delta_sph_split_sums_to_the_whole_pair():
+    """The odd and even parts of delta-SPH's corrected term add up to the term itself."""
+    from sphframe_plugins.equations._delta_sph_terms import delta_sph_pair, delta_sph_split_pair
+    from sphframe_plugins.equations._eos_kernels import tait_excess_density
+
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        x = tuple(rng.normal(size=3) * 0.01)
+        r2 = float(np.dot(x, x))
+        args = (x, r2, -abs(rng.normal()), 1e-8, 1e-4, 1000 + rng.normal(), 1000 + rng.normal())
+        consts = (0.3, np.array([0.0, -9.81, 0.0]), 1000.0, 30.0, 7.0, tait_excess_density)
+        whole = delta_sph_pair.py_func(*args, consts[0], True, *consts[1:])
+        odd, even = delta_sph_split_pair.py_func(*args, *consts)
+        np.testing.assert_allclose(odd + even, whole, rtol=1e-10, atol=1e-18)
 
 
 def test_chunks_keep_each_chunks_writes_within_the_next():

@@ -612,9 +612,10 @@ def _mirrored(lay: Layout) -> list[str]:
             scale = ""
         else:
             value = f"c{b.index}"
-            sign = "-" if b.term.mirror < 0 else ""
-            scale = f"{sign}q__{b.term.mirror_weight} * "
         for n_k, name in enumerate(b.term.into):
+            if b.term.mirror is not None:
+                sign = "-" if b.term.mirror_signs()[n_k] < 0 else ""
+                scale = f"{sign}q__{b.term.mirror_weight} * "
             ref = value if len(b.term.into) == 1 else f"{value}[{n_k}]"
             refs = [f"{ref}[{k}]" for k in range(lay.dim)] if b.vector[name] else [ref]
             for v, r in zip(_sum(lay, b, name), refs, strict=True):

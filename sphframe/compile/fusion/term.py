@@ -63,7 +63,10 @@ that value follows from the value of (i, j) with ``mirror``:
   ``mirror_weight`` (the mass ``m`` by default, or ``"vol"`` for the volume :math:`m/\rho`).
   The symmetric pressure gradient is antisymmetric in this sense (``-1``: :math:`m_i` instead
   of :math:`m_j`, and :math:`\nabla_j W_{ji} = -\nabla_i W_{ij}`), Monaghan's continuity
-  symmetric (``+1``). Its pair function is called once per pair.
+  symmetric (``+1``). Its pair function is called once per pair. A term with several
+  names in ``into`` may give one sign per name, ``mirror=(-1, 1)``: delta-SPH's density
+  diffusion sums the odd and the even part of its hydrostatic correction apart, so that
+  each is mirrored exactly.
 - ``mirror=None`` (the default): nothing is assumed; the loop calls the pair function a second
   time with i and j exchanged (``xij``, ``gradW`` and ``vij`` negated, ``<f>_i`` and
   ``<f>_j`` exchanged, ``j_free`` True). Any term is correct so; a declared mirror saves the
@@ -156,7 +159,7 @@ class PairTerm:
     per_pair: bool = False
     #: c_ji = mirror * (q_i / q_j) * c_ij with q the field ``mirror_weight`` ("vol": m/rho):
     #: the half loop then adds the mirrored value to j instead of calling ``pair`` again
-    mirror: int | None = None
+    mirror: int | tuple[int, ...] | None = None
     mirror_weight: str = "m"
     #: the component that owns the term (set by the framework)
     owner: Any = None
@@ -170,10 +173,24 @@ class PairTerm:
             raise ValueError(
                 "a per-pair term stores scalars, one per pair: no `finish`, `assign` or `vectors`"
             )
-        if self.mirror not in (None, 1, -1):
-            raise ValueError(f"`mirror` is +1, -1 or None, not {self.mirror!r}")
+        signs = self.mirror if isinstance(self.mirror, tuple) else (self.mirror,)
+        if self.mirror is not None and (
+            any(s not in (1, -1) for s in signs)
+            or (isinstance(self.mirror, tuple) and len(signs) != len(self.into))
+        ):
+            raise ValueError(
+                f"`mirror` is +1, -1, None, or one of +1 and -1 for each name in `into` "
+                f"{self.into}, not {self.mirror!r}"
+            )
         if self.mirror is not None and self.per_pair:
             raise ValueError("a per-pair term stores each pair's own value: no `mirror`")
+
+    def mirror_signs(self) -> tuple[int, ...]:
+        """The mirror's sign for each name in ``into`` (a mirrored term only)."""
+        assert self.mirror is not None, "only a mirrored term has signs"
+        if isinstance(self.mirror, tuple):
+            return self.mirror
+        return (self.mirror,) * len(self.into)
 
     def constants_for(self, state: Any) -> Mapping[str, Any]:
         c = self.constants
