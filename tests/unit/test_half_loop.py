@@ -243,3 +243,36 @@ def test_chunks_keep_each_chunks_writes_within_the_next():
             if js.size:
                 assert js.max() < b[min(t + 2, len(b) - 1)]
     assert len(b) - 1 >= 4, "a mostly local list gives several chunks"
+
+
+def test_a_mirror_that_cannot_hold_is_refused_with_its_rule():
+    """A sign other than +1 or -1, signs that do not match ``into``, a per-pair term with a
+    mirror, and a weight that is no field: refused before anything is compiled."""
+    import numba
+
+    from sphframe.compile.fusion import PairTerm, PairTermError
+    from sphframe.data.neighbours import NeighbourList
+    from sphframe.ops.run import run_terms
+    from sphframe_plugins.kernels.cubic_spline import CubicSpline
+
+    @numba.njit
+    def mass_pair(W, m_j):
+        return m_j * W
+
+    with pytest.raises(ValueError, match=r"`mirror` is \+1, -1, None"):
+        PairTerm(mass_pair, into=("s",), mirror=2)
+    with pytest.raises(ValueError, match="for each name in `into`"):
+        PairTerm(mass_pair, into=("s", "t"), mirror=(1,))
+    with pytest.raises(ValueError, match="per-pair term"):
+        PairTerm(mass_pair, into=("s",), mirror=1, per_pair=True)
+    x = np.array([[0.0, 0.0], [0.1, 0.0]])
+    ck = CubicSpline().compiled(0.1, 2)
+    nl = NeighbourList(
+        offsets=np.array([0, 2, 4]),
+        indices=np.array([0, 1, 0, 1]),
+        radius=ck.radius,
+        period=np.zeros(2),
+    )
+    term = PairTerm(mass_pair, into=("s",), include_self=True, mirror=1, mirror_weight="nope")
+    with pytest.raises(PairTermError, match="mirrors by 'nope'"):
+        run_terms(ck, nl, {"x": x, "m": np.ones(2)}, [term], out={"s": 1})
