@@ -381,10 +381,11 @@ def _call(lay: Layout, b: BoundTerm, role: str, args: list[tuple[str, Arg]]) -> 
 
 # ---- the sections ---------------------------------------------------------------------------
 def _signature(lay: Layout) -> list[str]:
-    out = [f"def fused({', '.join(lay.signature())}):", f"    dim = {lay.dim}"]
-    if lay.half:
-        out.append(f"    n__ = {readonly_name('x')}.shape[0]")
-    return out
+    return [
+        f"def fused({', '.join(lay.signature())}):",
+        f"    dim = {lay.dim}",
+        f"    n__ = {readonly_name('x')}.shape[0]",  # the particles (the rows are i0..i1)
+    ]
 
 
 def _particle_pass(lay: Layout) -> list[str]:
@@ -393,7 +394,7 @@ def _particle_pass(lay: Layout) -> list[str]:
     need_vol = bool(lay.uses & {"vol_i", "vol_j"})
     if not prep and not need_vol:
         return []
-    out = [] if lay.half else [f"    n__ = {readonly_name('x')}.shape[0]"]
+    out = []
     if need_vol:
         out.append("    vol = np.empty(n__)")
     out += [f"    {b.local(name)} = np.empty(n__)" for b in prep for name in b.term.prepared]

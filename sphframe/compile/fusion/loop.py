@@ -88,8 +88,9 @@ class FusedLoop:
         self.last_pairs = 0
         self.pairs = 0
         self._views: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-        #: the half loop's chunks of the last neighbour list (its identity, the bounds)
-        self._chunks: tuple[Any, np.ndarray] | None = None
+        #: the half loop's chunks of the last neighbour list: (the list, whether serial, the
+        #: threads) -> its bounds, made once per list
+        self._chunks: tuple[tuple[Any, bool, int], np.ndarray] | None = None
         #: whether the last call was a half loop (not ``SPHFRAME_HALF_LOOP=0``)
         self.last_half = False
 
@@ -137,20 +138,18 @@ class FusedLoop:
         comparisons)."""
         import numba
 
-        threads = numba.get_num_threads()
-        if self._chunks is None or self._chunks[0] is not nl:
-            from sphframe.compile.fusion.chunks import half_chunks
+        key = (nl, serial, numba.get_num_threads())
+        cached = self._chunks
+        if cached is None or cached[0][0] is not nl or cached[0][1:] != key[1:]:
+            from sphframe.compile.fusion.chunks import even_chunks, half_chunks
 
             target = max(MIN_CHUNK, (rows.stop - rows.start) // MAX_CHUNKS)
             bounds = half_chunks(nl.offsets, nl.indices, rows.start, rows.stop, target)
-            self._chunks = (nl, bounds)
-        bounds = self._chunks[1]
+            if not serial and len(bounds) - 1 < CHUNKS_PER_THREAD * key[2]:
+                bounds = even_chunks(rows.start, rows.stop, 2 * CHUNKS_PER_THREAD * key[2])
+            self._chunks = cached = (key, bounds)
         self.last_half = os.environ.get("SPHFRAME_HALF_LOOP", "1") != "0"
-        if not serial and len(bounds) - 1 < CHUNKS_PER_THREAD * threads:
-            from sphframe.compile.fusion.chunks import even_chunks
-
-            bounds = even_chunks(rows.start, rows.stop, 2 * CHUNKS_PER_THREAD * threads)
-        return [bounds, self.last_half]
+        return [cached[1], self.last_half]
 
     def _readonly(self, name: str, arr: np.ndarray) -> np.ndarray:
         """A read-only view of field ``name``'s array ``arr``, made again only when the field's

@@ -70,7 +70,7 @@ that value follows from the value of (i, j) with ``mirror``:
 - ``mirror=None`` (the default): nothing is assumed; the loop calls the pair function a second
   time with i and j exchanged (``xij``, ``gradW`` and ``vij`` negated, ``<f>_i`` and
   ``<f>_j`` exchanged, ``j_free`` True). Any term is correct so; a declared mirror saves the
-  second call. A wrong declaration gives wrong physics: ``tests/unit/test_mirror.py`` checks
+  second call. A wrong declaration gives wrong physics: ``tests/unit/test_half_loop.py`` checks
   every declared mirror of sphframe's plugins against the exchanged call.
 
 Pairs with a wall or fixed particle are visited from the free side only, as before.
