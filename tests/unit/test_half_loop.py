@@ -94,6 +94,8 @@ def test_pairs_further_apart_than_a_chunk_are_evaluated_from_both_ends(case, chu
         k = loop.layout.signature().index("chunks")
         args[k] = even_chunks(st.free.start, st.free.stop, chunks)
         args[k + 1] = half
+        # the list a half loop visits over these chunks, the whole list for the full loop
+        args[5], args[6] = loop.visited(st.nl, args[k]) if half else (st.nl.offsets, st.nl.indices)
         before = {name: p.fields[name].copy() for name in loop.layout.writable}
         loop._loop.serial(*args)
         results.append({name: p.fields[name][st.free].copy() for name in before})

@@ -36,8 +36,8 @@ same visit (the term's ``mirror``, or its pair function called again with i and 
         for cc in prange(...):                          # the chunks of one phase, in parallel
             lo, hi = <start of the chunk before>, <end of the chunk after>
             for i in range(chunks[ch], chunks[ch + 1]):  # ch = 2 cc + phase
-                ... as above; a free j in [lo, i) is skipped (its row gave i its value),
-                a free j in (i, hi) also gets its value from this visit
+                ... as above, over row i of the list without the free j in [lo, i) (their
+                rows gave i its value); a free j in (i, hi) also gets its value here
                 acc[i] += <the row's sums>
     for i in prange(i0, i1):                            # then each row's finish
         <finish, or the sums stored, from acc[i]>
@@ -48,9 +48,12 @@ further apart in index than that (across a periodic wrap, or in a shuffled order
 evaluated from both rows, each adding only its own value, as in the full loop. Both rows
 apply the same rule (i and j in the same or neighbouring chunks), so each pair is counted
 once. :func:`.chunks.half_chunks` stretches the chunks until every mutual pair of the list
-lies within that reach. Per pair, the shared work (the loads, the square root, the kernel,
-the mirrored terms) is done once instead of twice. With ``half`` False the same function is
-the full loop (one phase; every row sums every neighbour; ``SPHFRAME_HALF_LOOP=0``).
+lies within that reach. The list the loop is given has, when ``half`` is set, each row
+without the neighbours it skips (:func:`.chunks.half_rows`, made once per list by
+:class:`~.loop.FusedLoop`), so the pair loop tests no entry for it. Per pair, the shared
+work (the loads, the square root, the kernel, the mirrored terms) is done once instead of
+twice. With ``half`` False the same function is the full loop (one phase; every row sums
+every neighbour; ``SPHFRAME_HALF_LOOP=0``).
 """
 
 from __future__ import annotations
@@ -439,8 +442,8 @@ def _neighbour_open(lay: Layout) -> list[str]:
         out += [f"{PAIR}if j < f0 or j >= f1:", f"{PAIR}    continue"]
     if lay.skips_self:
         out += [f"{PAIR}if j == i:", f"{PAIR}    continue"]
-    if lay.half:  # a free j below i was visited from j's row
-        out += [f"{PAIR}if half and j < i and j >= lo__:", f"{PAIR}    continue"]
+    # the half loop's list holds no free j below i in the chunk before i's or in i's own (their
+    # rows give i the pair's value): FusedLoop passes it without them (chunks.half_rows)
     return out
 
 
@@ -564,8 +567,7 @@ def _chunk_loops(lay: Layout) -> list[str]:
         "    for phase__ in range(nphase__):",
         "        for cc__ in numba.prange((nchunk__ - phase__ + nphase__ - 1) // nphase__):",
         "            ch__ = cc__ * nphase__ + phase__",
-        # the rows this chunk shares its pairs with: the chunk before it and the one after
-        "            lo__ = chunks[ch__ - 1] if ch__ > 0 else chunks[0]",
+        # the rows past this chunk that it shares its pairs with: the next chunk's
         "            hi__ = chunks[ch__ + 2] if ch__ + 2 <= nchunk__ else chunks[nchunk__]",
         "            for i in range(chunks[ch__], chunks[ch__ + 1]):",
     ]

@@ -88,9 +88,11 @@ class FusedLoop:
         self.last_pairs = 0
         self.pairs = 0
         self._views: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-        #: the half loop's chunks of the last neighbour list: (the list, whether serial, the
-        #: threads) -> its bounds, made once per list
-        self._chunks: tuple[tuple[Any, bool, int], np.ndarray] | None = None
+        #: the half loop's chunks of the last neighbour list and the list it visits: (the list,
+        #: whether serial, the threads), its bounds, (offsets, indices); made once per list
+        self._chunks: (
+            tuple[tuple[Any, bool, int], np.ndarray, tuple[np.ndarray, np.ndarray]] | None
+        ) = None
         #: whether the last call was a half loop (not ``SPHFRAME_HALF_LOOP=0``)
         self.last_half = False
 
@@ -114,7 +116,10 @@ class FusedLoop:
             state.free.stop,
         ]
         if lay.half:
-            args += self._half_arguments(nl, rows, serial)
+            chunks, half, visited = self._half_arguments(nl, rows, serial)
+            if half:  # the list without the neighbours a half loop skips
+                args[5], args[6] = visited
+            args += [chunks, half]
         for name in lay.writable:
             args.append(field_array(p.fields, name, self.bound))
         for name in lay.readonly:
@@ -129,12 +134,15 @@ class FusedLoop:
             args.append(value)
         return args
 
-    def _half_arguments(self, nl: Any, rows: slice, serial: bool) -> list[Any]:
-        """``chunks`` and ``half`` of a half loop (:mod:`.codegen`, *The half loop*): chunks
-        that hold every mutual pair of this list (:func:`.chunks.half_chunks`, made once per
-        list) where there are at least :data:`CHUNKS_PER_THREAD` of them a thread (or the loop
-        runs serially); else even chunks, and the pairs further apart in index than a chunk
-        are evaluated from both ends. ``SPHFRAME_HALF_LOOP=0`` takes the full loop (for
+    def _half_arguments(
+        self, nl: Any, rows: slice, serial: bool
+    ) -> tuple[np.ndarray, bool, tuple[np.ndarray, np.ndarray]]:
+        """``chunks`` and ``half`` of a half loop (:mod:`.codegen`, *The half loop*), and the
+        list it visits when ``half`` is set (:meth:`visited`). The chunks hold every mutual
+        pair of this list (:func:`.chunks.half_chunks`) where there are at least
+        :data:`CHUNKS_PER_THREAD` of them a thread (or the loop runs serially); else they are
+        even, and the pairs further apart in index than a chunk are evaluated from both ends.
+        Both are made once per list. ``SPHFRAME_HALF_LOOP=0`` takes the full loop (for
         comparisons)."""
         import numba
 
@@ -147,9 +155,19 @@ class FusedLoop:
             bounds = half_chunks(nl.offsets, nl.indices, rows.start, rows.stop, target)
             if not serial and len(bounds) - 1 < CHUNKS_PER_THREAD * key[2]:
                 bounds = even_chunks(rows.start, rows.stop, 2 * CHUNKS_PER_THREAD * key[2])
-            self._chunks = cached = (key, bounds)
+            self._chunks = cached = (key, bounds, self.visited(nl, bounds, serial))
         self.last_half = os.environ.get("SPHFRAME_HALF_LOOP", "1") != "0"
-        return [cached[1], self.last_half]
+        return cached[1], self.last_half, cached[2]
+
+    def visited(
+        self, nl: Any, chunks: np.ndarray, serial: bool = True
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The CSR list ``(offsets, indices)`` that the half loop over ``chunks`` visits:
+        ``nl`` without the neighbours it would skip (:func:`.chunks.half_rows`)."""
+        from sphframe.compile.fusion.chunks import half_rows
+
+        fn = half_rows.serial if serial else half_rows.parallel
+        return fn(nl.offsets, nl.indices, chunks, self.layout.skips_self)
 
     def _readonly(self, name: str, arr: np.ndarray) -> np.ndarray:
         """A read-only view of field ``name``'s array ``arr``, made again only when the field's
