@@ -152,7 +152,8 @@ class FusedLoop:
             from sphframe.compile.fusion.chunks import even_chunks, half_chunks
 
             target = max(MIN_CHUNK, (rows.stop - rows.start) // MAX_CHUNKS)
-            bounds = half_chunks(nl.offsets, nl.indices, rows.start, rows.stop, target)
+            cut = half_chunks.serial if serial else half_chunks.parallel
+            bounds = cut(nl.offsets, nl.indices, rows.start, rows.stop, target)
             if not serial and len(bounds) - 1 < CHUNKS_PER_THREAD * key[2]:
                 bounds = even_chunks(rows.start, rows.stop, 2 * CHUNKS_PER_THREAD * key[2])
             self._chunks = cached = (key, bounds, self.visited(nl, bounds, serial))
@@ -163,11 +164,20 @@ class FusedLoop:
         self, nl: Any, chunks: np.ndarray, serial: bool = True
     ) -> tuple[np.ndarray, np.ndarray]:
         """The CSR list ``(offsets, indices)`` that the half loop over ``chunks`` visits:
-        ``nl`` without the neighbours it would skip (:func:`.chunks.half_rows`)."""
-        from sphframe.compile.fusion.chunks import half_rows
+        ``nl`` without the neighbours it would skip, each row's free ones in ascending order
+        (:func:`.chunks.sorted_half_rows`), or as listed where the list is not symmetric
+        (:func:`.chunks.half_rows`)."""
+        import numba
 
+        from sphframe.compile.fusion.chunks import half_rows, sorted_half_rows
+
+        skip, parts = self.layout.skips_self, 1 if serial else numba.get_num_threads()
+        fn = sorted_half_rows.serial if serial else sorted_half_rows.parallel
+        offsets, indices, symmetric = fn(nl.offsets, nl.indices, chunks, skip, parts)
+        if symmetric:
+            return offsets, indices
         fn = half_rows.serial if serial else half_rows.parallel
-        return fn(nl.offsets, nl.indices, chunks, self.layout.skips_self)
+        return fn(nl.offsets, nl.indices, chunks, skip)
 
     def _readonly(self, name: str, arr: np.ndarray) -> np.ndarray:
         """A read-only view of field ``name``'s array ``arr``, made again only when the field's
