@@ -49,7 +49,7 @@ evaluated from both rows, each adding only its own value, as in the full loop. B
 apply the same rule (i and j in the same or neighbouring chunks), so each pair is counted
 once. :func:`.chunks.half_chunks` stretches the chunks until every mutual pair of the list
 lies within that reach. The list the loop is given has, when ``half`` is set, each row
-without the neighbours it skips (:func:`.chunks.half_rows`, made once per list by
+without the neighbours it skips (:func:`.visited.half_rows`, made once per list by
 :class:`~.loop.FusedLoop`), so the pair loop tests no entry for it. Per pair, the shared
 work (the loads, the square root, the kernel, the mirrored terms) is done once instead of
 twice. With ``half`` False the same function is the full loop (one phase; every row sums
@@ -443,7 +443,7 @@ def _neighbour_open(lay: Layout) -> list[str]:
     if lay.skips_self:
         out += [f"{PAIR}if j == i:", f"{PAIR}    continue"]
     # the half loop's list holds no free j below i in the chunk before i's or in i's own (their
-    # rows give i the pair's value): FusedLoop passes it without them (chunks.half_rows)
+    # rows give i the pair's value): FusedLoop passes it without them (visited.py)
     return out
 
 

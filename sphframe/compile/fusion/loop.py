@@ -95,6 +95,13 @@ class FusedLoop:
         ) = None
         #: whether the last call was a half loop (not ``SPHFRAME_HALF_LOOP=0``)
         self.last_half = False
+        #: a loop whose terms all take free neighbours only, and store nothing per pair (which
+        #: is written at the listed pair's slot), visits a list of those only: for the last
+        #: neighbour list, (the list, whether serial) and (offsets, indices)
+        self._free_only = not self.layout.half and all(
+            b.term.free_neighbours_only and not b.term.per_pair for b in self.bound
+        )
+        self._free_list: tuple[tuple[Any, bool], tuple[np.ndarray, np.ndarray]] | None = None
 
     # -- calling --------------------------------------------------------------------------
     def arguments(self, state: LoopState, serial: bool = False) -> list[Any]:
@@ -120,6 +127,8 @@ class FusedLoop:
             if half:  # the list without the neighbours a half loop skips
                 args[5], args[6] = visited
             args += [chunks, half]
+        elif self._free_only:  # the list without the neighbours the terms do not take
+            args[5], args[6] = self._free_rows(state, rows, serial)
         for name in lay.writable:
             args.append(field_array(p.fields, name, self.bound))
         for name in lay.readonly:
@@ -165,11 +174,11 @@ class FusedLoop:
     ) -> tuple[np.ndarray, np.ndarray]:
         """The CSR list ``(offsets, indices)`` that the half loop over ``chunks`` visits:
         ``nl`` without the neighbours it would skip, each row's free ones in ascending order
-        (:func:`.chunks.sorted_half_rows`), or as listed where the list is not symmetric
-        (:func:`.chunks.half_rows`)."""
+        (:func:`.visited.sorted_half_rows`), or as listed where the list is not symmetric
+        (:func:`.visited.half_rows`)."""
         import numba
 
-        from sphframe.compile.fusion.chunks import half_rows, sorted_half_rows
+        from sphframe.compile.fusion.visited import half_rows, sorted_half_rows
 
         skip, parts = self.layout.skips_self, 1 if serial else numba.get_num_threads()
         fn = sorted_half_rows.serial if serial else sorted_half_rows.parallel
@@ -178,6 +187,20 @@ class FusedLoop:
             return offsets, indices
         fn = half_rows.serial if serial else half_rows.parallel
         return fn(nl.offsets, nl.indices, chunks, skip)
+
+    def _free_rows(self, state: LoopState, rows: slice, serial: bool) -> Any:
+        """The list a loop of free-neighbour terms visits (:func:`.visited.free_rows`), made
+        once per neighbour list."""
+        nl = state.nl
+        cached = self._free_list
+        if cached is None or cached[0][0] is not nl or cached[0][1] != serial:
+            from sphframe.compile.fusion.visited import free_rows
+
+            fn = free_rows.serial if serial else free_rows.parallel
+            f = state.free
+            lists = fn(nl.offsets, nl.indices, rows.start, rows.stop, f.start, f.stop)
+            self._free_list = cached = ((nl, serial), lists)
+        return cached[1]
 
     def _readonly(self, name: str, arr: np.ndarray) -> np.ndarray:
         """A read-only view of field ``name``'s array ``arr``, made again only when the field's
