@@ -288,3 +288,17 @@ def test_the_guard_counts_find_what_the_scans_find():
         inside = np.all((v >= lo) & (v <= hi), axis=1)
         assert g.count_outside_box(v, 0, n, lo, hi) == int((~inside).sum())
         assert g.outside_box(v, 0, n, lo, hi) == int(np.argmin(inside))
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_the_box_count_is_the_rows_outside_nan_included(dim):
+    """:func:`count_outside_box` (its 2D and 3D rows written out) counts what numpy counts,
+    a NaN coordinate as outside, within the rows asked."""
+    from sphframe.solver._guard_loops import count_outside_box
+
+    rng = np.random.default_rng(dim)
+    x = rng.uniform(-0.2, 1.2, (3000, dim))
+    x[7, dim - 1] = np.nan
+    lo, hi = np.zeros(dim), np.ones(dim)
+    want = int((~((x[5:2900] >= lo) & (x[5:2900] <= hi)).all(axis=1)).sum())
+    assert count_outside_box(x, 5, 2900, lo, hi) == want

@@ -278,4 +278,3 @@ def test_a_mirror_that_cannot_hold_is_refused_with_its_rule():
     term = PairTerm(mass_pair, into=("s",), include_self=True, mirror=1, mirror_weight="nope")
     with pytest.raises(PairTermError, match="mirrors by 'nope'"):
         run_terms(ck, nl, {"x": x, "m": np.ones(2)}, [term], out={"s": 1})
-

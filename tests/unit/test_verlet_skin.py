@@ -89,3 +89,15 @@ def test_every_pair_within_the_support_is_listed_at_every_step(scene):
         sim.step()
     assert len(checked) >= 120
     assert checked[-1] < len(checked) / 2  # the skin is used: not a rebuild every evaluation
+
+
+def test_the_written_out_2d_bound_is_the_general_one_bit_for_bit():
+    """The open 2D rows of :func:`max_relative_displacement2` are written out; the same
+    points with a zero third coordinate take the general loop, and give the same bits."""
+    rng = np.random.default_rng(8)
+    x0 = rng.uniform(0, 1, (5000, 2))
+    x = x0 + rng.normal(0, 1e-3, x0.shape) + np.array([0.02, -0.01])
+    pad = np.zeros((5000, 1))
+    flat = max_relative_displacement2(x, x0, np.zeros(2))
+    general = max_relative_displacement2(np.hstack([x, pad]), np.hstack([x0, pad]), np.zeros(3))
+    assert flat == general
