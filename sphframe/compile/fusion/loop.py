@@ -102,9 +102,6 @@ class FusedLoop:
             b.term.free_neighbours_only and not b.term.per_pair for b in self.bound
         )
         self._free_list: tuple[tuple[Any, bool], tuple[np.ndarray, np.ndarray]] | None = None
-        #: the constants' arguments, where every term gives a mapping (not a function of the
-        #: state): taken at the first call
-        self._fixed_constants: list[Any] | None = None
 
     # -- calling --------------------------------------------------------------------------
     def arguments(self, state: LoopState, serial: bool = False) -> list[Any]:
@@ -136,22 +133,15 @@ class FusedLoop:
             args.append(field_array(p.fields, name, self.bound))
         for name in lay.readonly:
             args.append(self._readonly(name, field_array(p.fields, name, self.bound)))
-        if self._fixed_constants is not None:
-            return args + self._fixed_constants
         consts: dict[int, Mapping[str, Any]] = {}
-        values = []
         for k, name in lay.const_names:
             if k not in consts:
                 consts[k] = self.terms[k].constants_for(state)
             value = consts[k][name]
             if isinstance(value, np.ndarray) and value.ndim == 1 and value.size <= 3:
                 value = tuple(float(c) for c in value)  # a tuple: no array in the pair loop
-            values.append(value)
-        if not any(callable(t.constants) for t in self.terms):
-            # a mapping's values are fixed for the run: taken once (12 us a call for the dam
-            # break's fluid loop, 0.5 % of its step)
-            self._fixed_constants = values
-        return args + values
+            args.append(value)
+        return args
 
     def _half_arguments(
         self, nl: Any, rows: slice, serial: bool
