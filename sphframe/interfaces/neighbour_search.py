@@ -24,6 +24,10 @@ class NeighbourSearch(PluginSpec, abc.ABC):
         holds
         every j (i itself included) with :math:`|\\mathbf{x}_i - \\mathbf{x}_j| \\le r` — with the
         minimum-image distance along periodic directions. The order within a row is free.
+        The list is then symmetric (j in row i exactly when i is in row j); the fused loops
+        use that to put each row they visit in ascending order
+        (:func:`sphframe.compile.fusion.visited.sorted_half_rows`), and keep the rows as
+        listed where a list is not.
     May assume
         finite coordinates; for periodic directions, coordinates in ``[lo, lo + L)`` and
         ``L >= 2 r``.

@@ -16,7 +16,9 @@ The package, in the order a loop is made:
 - :mod:`.plan`: which terms fuse into one loop (:func:`plan_groups`);
 - :mod:`.binding`: what each parameter of a term's functions stands for (:class:`~.binding.Arg`);
 - :mod:`.codegen`: the loop's source, section by section;
-- :mod:`.loop`: :class:`FusedLoop`, which compiles, caches and calls it.
+- :mod:`.loop`: :class:`FusedLoop`, which compiles, caches and calls it;
+- :mod:`.chunks` and :mod:`.visited`: made once per neighbour list, the half loop's row
+  chunks, and the lists each loop visits (the neighbour list without what the loop skips).
 """
 
 from sphframe.compile.fusion.loop import FusedLoop, LoopState
