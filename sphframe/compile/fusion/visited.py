@@ -23,6 +23,16 @@ __all__ = ["free_rows", "half_rows", "sorted_half_rows"]
 
 
 @numba.njit(cache=True, inline="always")
+def _offsets(counts):
+    """CSR offsets (n + 1) from the row counts: an exclusive prefix sum."""
+    out = np.empty(counts.shape[0] + 1, dtype=np.int64)
+    out[0] = 0
+    for i in range(counts.shape[0]):
+        out[i + 1] = out[i] + counts[i]
+    return out
+
+
+@numba.njit(cache=True, inline="always")
 def _kept(i, j, lo, skip_self):
     """Whether the half loop's row i (of a chunk whose rows share pairs from ``lo`` on) visits
     its listed neighbour j: not a j in [lo, i), whose own row gave i the pair's value, nor i
@@ -50,10 +60,7 @@ def half_rows(offsets, indices, chunks, skip_self):
             for kk in range(offsets[i], offsets[i + 1]):
                 k += _kept(i, indices[kk], lo, skip_self)
             counts[i] = k
-    out_offsets = np.empty(n + 1, dtype=np.int64)
-    out_offsets[0] = 0
-    for i in range(n):
-        out_offsets[i + 1] = out_offsets[i] + counts[i]
+    out_offsets = _offsets(counts)
     out = np.empty(out_offsets[n], dtype=indices.dtype)
     for c in prange(nchunk):
         lo = chunks[c - 1] if c > 0 else chunks[0]
@@ -104,10 +111,7 @@ def sorted_half_rows(offsets, indices, chunks, skip_self, nparts):
             kb += j < i0
             ka += j >= i1
         counts[i], below[i], above[i] = k, kb, ka
-    out_offsets = np.empty(n + 1, dtype=np.int64)
-    out_offsets[0] = 0
-    for i in range(n):
-        out_offsets[i + 1] = out_offsets[i] + counts[i]
+    out_offsets = _offsets(counts)
     out = np.empty(out_offsets[n], dtype=indices.dtype)
     total = offsets[i1] - offsets[i0]
     nparts = max(1, min(nparts, i1 - i0))
@@ -167,10 +171,7 @@ def free_rows(offsets, indices, r0, r1, f0, f1):
             j = indices[kk]
             k += (j >= f0) & (j < f1)
         counts[i] = k
-    out_offsets = np.empty(n + 1, dtype=np.int64)
-    out_offsets[0] = 0
-    for i in range(n):
-        out_offsets[i + 1] = out_offsets[i] + counts[i]
+    out_offsets = _offsets(counts)
     out = np.empty(out_offsets[n], dtype=indices.dtype)
     for i in prange(r0, r1):
         w = out_offsets[i]
