@@ -60,7 +60,12 @@ class DeltaSPH(Equation):
     def pair_terms(self, state):
         if self.delta == 0:
             return []
-        from ._delta_sph_terms import add_parts_finish, delta_sph_pair, delta_sph_split_pair
+        from ._delta_sph_terms import (
+            add_parts_finish,
+            delta_sph_pair,
+            delta_sph_parts_pair,
+            delta_sph_split_pair,
+        )
 
         # a mapping, not the function: its values are fixed for the run (c0, g, h, the law), and
         # evaluating them cost 30 us a rate evaluation, 1 % of a 12k-particle step
@@ -71,12 +76,19 @@ class DeltaSPH(Equation):
                     delta_sph_pair, into=("drho",), constants=consts, mirror=-1, mirror_weight="vol"
                 )
             ]
+        split = {k: v for k, v in consts.items() if k != "correct"}
+        pair = delta_sph_split_pair
+        parts = state.eos.excess_density_parts_function()
+        if parts is not None and float(parts[1]) == split["eos_k"]:  # the law's parts in one call
+            pair = delta_sph_parts_pair
+            del split["excess_density"]
+            split["excess_parts"] = parts[0]
         return [
             PairTerm(
-                delta_sph_split_pair,
+                pair,
                 into=("odd", "even"),
                 finish=add_parts_finish,
-                constants={k: v for k, v in consts.items() if k != "correct"},
+                constants=split,
                 mirror=(-1, 1),
                 mirror_weight="vol",
             )

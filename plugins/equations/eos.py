@@ -56,6 +56,11 @@ class Tait(EquationOfState):
 
         return tait_excess_density, float(self.gamma)
 
+    def excess_density_parts_function(self):
+        from ._eos_kernels import tait_excess_density_parts
+
+        return tait_excess_density_parts, float(self.gamma)
+
     def evaluate(self, state):
         from ._loops import tait
 
@@ -94,6 +99,11 @@ class LinearEOS(EquationOfState):
         from ._eos_kernels import linear_excess_density
 
         return linear_excess_density, 0.0
+
+    def excess_density_parts_function(self):
+        from ._eos_kernels import linear_excess_density_parts
+
+        return linear_excess_density_parts, 0.0
 
     def dt_limits(self, state):
         return acoustic_limit(state)

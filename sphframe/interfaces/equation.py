@@ -109,7 +109,9 @@ class EquationOfState(Equation):
         the value of ``k``. The excess rather than the density, so that small hydrostatic
         differences are computed without cancellation.
     May provide
-        a faster :meth:`evaluate` (the default applies :meth:`pressure` to the free particles).
+        a faster :meth:`evaluate` (the default applies :meth:`pressure` to the free particles);
+        :meth:`excess_density_parts_function`, the odd and even parts of the excess in one
+        call (the default None: a pair loop that needs them calls the excess twice).
     Must
         satisfy :math:`p(\rho_0) = 0` and :math:`\rho(p(\rho)) = \rho`, with
         :math:`dp/d\rho = c_0^2` at :math:`\rho_0` (the conformance tests check these).
@@ -136,6 +138,21 @@ class EquationOfState(Equation):
     def excess_density_function(self) -> tuple[Callable[..., float], float]:
         r"""``(drho, k)``: an njit scalar function ``drho(p, rho0, c0, k)`` giving
         :math:`\rho(p) - \rho_0`, and its constant ``k``."""
+
+    def excess_density_parts_function(
+        self,
+    ) -> tuple[Callable[..., tuple[float, float]], float] | None:
+        r"""``(parts, k)`` or None: an njit scalar function ``parts(p, rho0, c0, k)`` giving the
+        odd and the even part of the excess :math:`E(p) = \rho(p) - \rho_0` in p,
+
+        .. math:: E_o = \tfrac12[E(p) - E(-p)],\qquad E_e = \tfrac12[E(p) + E(-p)],
+
+        with the same ``k`` as :meth:`excess_density_function`. delta-SPH's hydrostatic
+        correction of a pair takes both (:func:`~sphframe_plugins.equations._delta_sph_terms.
+        delta_sph_parts_pair`); a law whose parts have a closed form gives them in one
+        evaluation, and the even one without the cancellation of the two odd halves. None (the
+        default): the pair calls :meth:`excess_density_function` at p and at -p."""
+        return None
 
     def evaluate(self, state: SolverState) -> None:
         p, f = state.particles, state.free

@@ -8,7 +8,9 @@ Each check takes an :class:`~sphframe.interfaces.EquationOfState` instance and r
 * :func:`check_sound_speed`: :math:`dp/d\\rho = c^2(\\rho)` by central differences, and
   :math:`c(\\rho_0) = c_0`;
 * :func:`check_excess_density_function`: the compiled scalar inverse used in pair loops,
-  :math:`\\rho(p) - \\rho_0`, agrees with the vectorised :meth:`density`.
+  :math:`\\rho(p) - \\rho_0`, agrees with the vectorised :meth:`density`;
+* :func:`check_excess_density_parts_function`: where the law gives them, the odd and even
+  parts of that excess agree with :math:`[E(p) \\mp E(-p)]/2`.
 
 They use the law's own methods only, never its constants: a wrong stiffness, exponent or
 inverse fails at least one of them.
@@ -23,6 +25,7 @@ __all__ = [
     "check_inverse",
     "check_sound_speed",
     "check_excess_density_function",
+    "check_excess_density_parts_function",
     "ALL_CHECKS",
 ]
 
@@ -70,9 +73,42 @@ def check_excess_density_function(eos, rho0: float = RHO0, c0: float = C0) -> No
     )
 
 
+def check_excess_density_parts_function(eos, rho0: float = RHO0, c0: float = C0) -> None:
+    """The parts in one call, against the excess at p and -p, over the weakly compressible
+    pressures and the hydrostatic ones of a few spacings (where a closed form may differ from
+    the law's own branch). Both ways agree to rounding: 1e-12 of :math:`|E(p)| + |E(-p)|`
+    leaves room for the cancellation in :math:`E(p) + E(-p)`, and a part with a wrong sign,
+    order or coefficient is off by its own size."""
+    given = eos.excess_density_parts_function()
+    if given is None:  # optional: pair loops call the excess twice
+        return
+    parts, k = given
+    fn, k_excess = eos.excess_density_function()
+    assert float(k) == float(k_excess), (
+        f"{_name(eos)}: the parts function's constant {k} is not the excess function's {k_excess}"
+    )
+    scale = rho0 * c0 * c0
+    p = np.concatenate(
+        [np.asarray(eos.pressure(RHO, rho0, c0), float), scale * np.geomspace(1e-9, 1e-2, 40)]
+    )
+    for pi in np.concatenate([p, -p]):
+        e_plus, e_minus = fn(float(pi), rho0, c0, float(k)), fn(float(-pi), rho0, c0, float(k))
+        odd, even = parts(float(pi), rho0, c0, float(k))
+        tol = 1e-12 * (abs(e_plus) + abs(e_minus)) + 1e-300
+        for what, got, want in (
+            ("odd", odd, 0.5 * (e_plus - e_minus)),
+            ("even", even, 0.5 * (e_plus + e_minus)),
+        ):
+            assert abs(got - want) <= tol, (
+                f"{_name(eos)}: the {what} part of the excess density at p = {pi:.6g} is "
+                f"{got:.17g}, not {want:.17g}"
+            )
+
+
 ALL_CHECKS = (
     check_reference_state,
     check_inverse,
     check_sound_speed,
     check_excess_density_function,
+    check_excess_density_parts_function,
 )

@@ -58,6 +58,14 @@ class _WrongCompiled(Tait):
         return linear_excess_density, 0.0
 
 
+class _SwappedParts(Tait):
+    def excess_density_parts_function(self):
+        from sphframe_plugins.equations._eos_kernels import tait_excess_density_parts
+
+        fn, k = tait_excess_density_parts, float(self.gamma)
+        return (lambda p, rho0, c0, k: fn(p, rho0, c0, k)[::-1]), k
+
+
 @pytest.mark.parametrize(
     ("broken", "check"),
     [
@@ -65,6 +73,7 @@ class _WrongCompiled(Tait):
         (_WrongInverse(), ec.check_inverse),
         (_Offset(), ec.check_reference_state),
         (_WrongCompiled(), ec.check_excess_density_function),
+        (_SwappedParts(), ec.check_excess_density_parts_function),
     ],
 )
 def test_the_checks_catch_broken_laws(broken, check):

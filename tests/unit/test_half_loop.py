@@ -225,6 +225,31 @@ def test_delta_sph_split_sums_to_the_whole_pair():
         np.testing.assert_allclose(odd + even, whole, rtol=1e-10, atol=1e-18)
 
 
+@pytest.mark.parametrize("law", ["tait", "linear_eos"])
+def test_delta_sph_parts_in_one_call_are_the_split_pair(law):
+    """The pair that takes the law's odd and even parts in one call gives the split pair's two
+    values (the even one more exactly: without the cancellation of the odd halves)."""
+    from sphframe import registry
+    from sphframe_plugins.equations._delta_sph_terms import (
+        delta_sph_parts_pair,
+        delta_sph_split_pair,
+    )
+
+    eos = registry.get("equations", law)()
+    excess, k = eos.excess_density_function()
+    parts, _ = eos.excess_density_parts_function()
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        x = tuple(rng.normal(size=3) * 0.01)
+        r2 = float(np.dot(x, x))
+        args = (x, r2, -abs(rng.normal()), 1e-8, 1e-4, 1000 + rng.normal(), 1000 + rng.normal())
+        consts = (0.3, np.array([0.0, -9.81, 0.0]), 1000.0, 30.0, k)
+        want = delta_sph_split_pair.py_func(*args, *consts, excess)
+        got = delta_sph_parts_pair.py_func(*args, *consts, parts)
+        scale = abs(want[0]) + abs(want[1])
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * scale)
+
+
 def test_chunks_keep_each_chunks_writes_within_the_next():
     """The chunk rule of the half loop's phases, on a list whose reach varies: the mutual
     neighbours of every row of chunk t lie below the end of chunk t + 1."""

@@ -173,6 +173,20 @@ class Layout:
         what it allocates per particle and evaluation, 8 bytes each."""
         return len(_columns(self)) if self.half else 0
 
+    @property
+    def mirror_weights(self) -> list[str]:
+        """The weights q of the mirrored terms (``c_ji = mirror * q_i/q_j * c_ij``), sorted."""
+        if not self.half:
+            return []
+        return sorted({b.term.mirror_weight for b in self.bound if b.term.mirror is not None})
+
+    @property
+    def volume_ratio_from_mass(self) -> bool:
+        r"""Whether a mutual pair takes :math:`V_i/V_j` as :math:`(m_i/m_j)\,\rho_j/\rho_i`
+        (both weights mirrored): the mass ratio is divided out anyway and :math:`1/\rho_i` once a
+        row, one division a pair fewer (2 % of the 12k dam break's fluid loop)."""
+        return {"m", "vol"} <= set(self.mirror_weights)
+
     def prepared_used(self) -> list[tuple[int, str]]:
         """(term index, ``<name>_i`` / ``<name>_j``) of the prepared values the terms take (in a
         half loop, with the other ends the exchanged calls take)."""
@@ -431,6 +445,8 @@ def _row_open(lay: Layout) -> list[str]:
     out += [f"{ROW}{name}_i = {_load(lay, name, 'i')}" for name in [*lay.values_i, *lay.swap_i]]
     if "vol_i" in lay.uses:
         out.append(f"{ROW}vol_i = vol[i]")
+    if lay.volume_ratio_from_mass:
+        out.append(f"{ROW}irho_i__ = 1.0 / {_load(lay, 'rho', 'i')}")
     out += [f"{ROW}t{k}_{a} = t{k}_{a[:-2]}[i]" for k, a in lay.prepared_used() if a.endswith("_i")]
     return out
 
@@ -605,9 +621,11 @@ def _mirrored(lay: Layout) -> list[str]:
     if "vij" in args:
         out.append(f"{ind}vji = " + _tuple(lay, [f"-vij[{k}]" for k in range(lay.dim)]))
     cols = _columns(lay)
-    weights = sorted({b.term.mirror_weight for b in lay.bound if b.term.mirror is not None})
-    for w in weights:
-        out.append(f"{ind}q__{w} = {w}_i / {w}_j")
+    for w in lay.mirror_weights:  # "m" before "vol"
+        if w == "vol" and lay.volume_ratio_from_mass:
+            out.append(f"{ind}q__vol = q__m * {_load(lay, 'rho', 'j')} * irho_i__")
+        else:
+            out.append(f"{ind}q__{w} = {w}_i / {w}_j")
     for b in lay.bound:
         if b.term.mirror is None:
             value = f"s{b.index}"
