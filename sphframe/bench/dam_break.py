@@ -187,6 +187,8 @@ def _timed(sim, steps: int, threads: int | None) -> tuple[float, float, dict, fl
     if threads is not None:
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]  # set at run time
     st = sim.state
+    for loop in sim.fused_loops:  # their lists depend on the threads: derived before the clock
+        loop.prepare(st)
     st.timings.clear()
     t_sim0 = st.t
     nblocks = max(1, min(BLOCKS, steps))

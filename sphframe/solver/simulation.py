@@ -373,6 +373,8 @@ class Simulation:
                 st.reorder(order)
         radius = st.radius * (1.0 + self.neighbour_search.skin)
         st.nl = self.neighbour_search.build(st.particles["x"], radius, st.period, st.lo)
+        for loop in self._fused:  # what each loop visits of the new list, timed as the build's
+            loop.prepare(st)
         st.neighbour_builds += 1
         if st.moves:
             self._x_at_build = st.particles["x"].copy()

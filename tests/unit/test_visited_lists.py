@@ -76,3 +76,24 @@ def test_the_visited_list_keeps_what_the_half_loop_visits_in_ascending_order(par
     bad_off = offsets.copy()
     bad_off[r + 1 :] -= 1
     assert not fn(bad_off, indices[keep], chunks, skip_self, 3 if parallel else 1)[2]
+
+
+def test_the_lists_are_derived_with_each_build_not_in_the_first_rate_evaluation():
+    """A build derives what each loop visits of its new list (``FusedLoop.prepare``), so that
+    the work is timed with the build: the rate evaluation after it reuses the lists, and a
+    loop prepared again for the same list and threads keeps them."""
+    sim = Simulation.from_config({"scene": {"kind": "dam_break", "n": 14, "T_end": 0.3}})
+    st = sim.setup()
+    sim.step()
+    half = next(lp for lp in sim.fused_loops if lp.layout.half)
+    walls = next(lp for lp in sim.fused_loops if lp._free_only)
+    builds = st.neighbour_builds
+    sim._build_neighbours()
+    assert st.neighbour_builds == builds + 1
+    assert half._chunks is not None and half._chunks[0][0] is st.nl
+    assert walls._free_list is not None and walls._free_list[0][0] is st.nl
+    derived, free = half._chunks, walls._free_list
+    sim.compute_rates()
+    half.prepare(st)
+    walls.prepare(st)
+    assert half._chunks is derived and walls._free_list is free
