@@ -148,8 +148,8 @@ class EquationOfState(Equation):
         .. math:: E_o = \tfrac12[E(p) - E(-p)],\qquad E_e = \tfrac12[E(p) + E(-p)],
 
         with the same ``k`` as :meth:`excess_density_function`. delta-SPH's hydrostatic
-        correction of a pair takes both (:func:`~sphframe_plugins.equations._delta_sph_terms.
-        delta_sph_parts_pair`); a law whose parts have a closed form gives them in one
+        correction of a pair takes both (``delta_sph_parts_pair`` of the ``delta_sph``
+        plugin); a law whose parts have a closed form gives them in one
         evaluation, and the even one without the cancellation of the two odd halves. None (the
         default): the pair calls :meth:`excess_density_function` at p and at -p."""
         return None
