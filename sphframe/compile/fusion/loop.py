@@ -102,6 +102,7 @@ class FusedLoop:
             b.term.free_neighbours_only and not b.term.per_pair for b in self.bound
         )
         self._free_list: tuple[tuple[Any, bool], tuple[np.ndarray, np.ndarray]] | None = None
+        self._acc: np.ndarray | None = None  # the half loop's sums (_sums)
 
     # -- calling --------------------------------------------------------------------------
     def arguments(self, state: LoopState, serial: bool = False) -> list[Any]:
@@ -126,7 +127,7 @@ class FusedLoop:
             chunks, half, visited = self._half_arguments(nl, rows, serial)
             if half:  # the list without the neighbours a half loop skips
                 args[5], args[6] = visited
-            args += [chunks, half]
+            args += [chunks, half, self._sums(p.n if half else 0)]
         elif self._free_only:  # the list without the neighbours the terms do not take
             args[5], args[6] = self._free_rows(state, rows, serial)
         for name in lay.writable:
@@ -187,6 +188,15 @@ class FusedLoop:
             return offsets, indices
         fn = half_rows.serial if serial else half_rows.parallel
         return fn(nl.offsets, nl.indices, chunks, skip)
+
+    def _sums(self, rows: int) -> np.ndarray:
+        """The half loop's array of every particle's sums, ``rows`` × its columns, kept from
+        call to call (the loop sets it to zero): a fresh one at every call came from fresh
+        pages of memory, whose faults cost the 10⁶-particle dam break's step a sixth."""
+        shape = (rows, self.layout.sum_columns)
+        if self._acc is None or self._acc.shape != shape:
+            self._acc = np.empty(shape)
+        return self._acc
 
     def _free_rows(self, state: LoopState, rows: slice, serial: bool) -> Any:
         """The list a loop of free-neighbour terms visits (:func:`.visited.free_rows`), made
