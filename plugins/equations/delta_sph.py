@@ -13,6 +13,21 @@ from sphframe.interfaces import Equation
 from .continuity import EVOLVED_DENSITY
 
 
+def _compiled(eos, method: str, fn):
+    """``fn``, the function the law's ``method`` returned, if numba compiled it; else a
+    :class:`~sphframe.errors.PluginError` naming the law and the rule (the pair loop that
+    calls it would otherwise fail to compile with numba's typing error)."""
+    from sphframe.compile.fusion.term import is_jit_function
+    from sphframe.errors import PluginError
+
+    if not is_jit_function(fn):
+        raise PluginError(
+            f"equation of state {getattr(eos, 'kind', type(eos).__name__)!r}: {method}() "
+            f"must return a numba @njit function and its constant; it returned {fn!r}"
+        )
+    return fn
+
+
 class DeltaSPH(Equation):
     r"""Density diffusion of Molteni & Colagrossi (2009), Comput. Phys. Commun. 180, 861:
 
@@ -47,6 +62,8 @@ class DeltaSPH(Equation):
         g = gravity_vector(state, pad=3)
         correct = bool(self.hydrostatic_correction and state.eos is not None and g.any())
         excess, k = state.eos.excess_density_function() if correct else (linear_excess_density, 0.0)
+        if correct:
+            _compiled(state.eos, "excess_density_function", excess)
         return {
             "coeff": 2.0 * self.delta * state.ck.h * c0,
             "correct": correct,
@@ -82,7 +99,7 @@ class DeltaSPH(Equation):
         if parts is not None and float(parts[1]) == split["eos_k"]:  # the law's parts in one call
             pair = delta_sph_parts_pair
             del split["excess_density"]
-            split["excess_parts"] = parts[0]
+            split["excess_parts"] = _compiled(state.eos, "excess_density_parts_function", parts[0])
         return [
             PairTerm(
                 pair,

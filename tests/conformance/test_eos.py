@@ -89,3 +89,21 @@ def test_tait_density_clamps_beyond_the_tension_limit():
     assert np.isclose(
         1000.0 + fn(-2 * b, 1000.0, 30.0, k), t.density(np.array([-2 * b]), 1000.0, 30.0)[0]
     )
+
+
+def test_a_law_whose_parts_are_not_compiled_is_refused_by_name():
+    """delta-SPH's pair loop calls the law's parts function: a Python function there is a
+    PluginError that names the law and the method, not numba's typing error."""
+    from sphframe.errors import PluginError
+    from sphframe.solver.simulation import Simulation
+
+    class _PythonParts(Tait):
+        def excess_density_parts_function(self):
+            return (lambda p, rho0, c0, k: (0.0, 0.0)), float(self.gamma)
+
+    sim = Simulation.from_config({"scene": {"kind": "dam_break", "n": 8, "T_end": 0.01}})
+    k = next(i for i, q in enumerate(sim.equations) if isinstance(q, Tait))
+    sim.equations[k] = _PythonParts()
+    with pytest.raises(PluginError, match=r"'tait'.*excess_density_parts_function\(\)"):
+        sim.setup()
+        sim.step()
