@@ -406,12 +406,17 @@ def _signature(lay: Layout) -> list[str]:
     ]
 
 
+def _has_particle_pass(lay: Layout) -> bool:
+    """Whether the loop computes per-particle quantities first: volumes or prepared values."""
+    return bool(lay.uses & {"vol_i", "vol_j"}) or any(b.term.prepare is not None for b in lay.bound)
+
+
 def _particle_pass(lay: Layout) -> list[str]:
     """Per-particle quantities, all in one parallel region (one wake-up of the threads)."""
+    if not _has_particle_pass(lay):
+        return []
     prep = [b for b in lay.bound if b.term.prepare is not None]
     need_vol = bool(lay.uses & {"vol_i", "vol_j"})
-    if not prep and not need_vol:
-        return []
     out = []
     if need_vol:
         out.append("    vol = np.empty(n__)")
@@ -586,7 +591,7 @@ def _accumulators(lay: Layout) -> list[str]:
     call to call (:meth:`FusedLoop.arguments`), for the half loop, and has no rows for the
     full one. Allocated at every call, the 10⁶-particle dam break's 56 MB of it came from
     fresh pages each time, and their faults cost a sixth of the step."""
-    if _particle_pass(lay):
+    if _has_particle_pass(lay):
         return []
     return ["    for j in numba.prange(acc__.shape[0]):", *_zero_sums(lay, "j")]
 
